@@ -1,0 +1,474 @@
+"""Episode recording format: one episode = one compressed ``.npz`` file.
+
+The same format is written by the simulator's evaluation and by the robot's trial logger, so
+one set of metric functions reads both. The layout is specified in ``docs/recording.md``;
+:data:`FORMAT_VERSION` changes whenever a key or shape changes meaning.
+
+Per-step arrays (``T`` steps, ``P`` pedestrians, ``P`` may be 0):
+
+========================  ============  =====================================================
+key                       shape, dtype  meaning
+========================  ============  =====================================================
+t                         (T,) f64      time since the episode began [s]
+pose                      (T, 3) f64    robot pose (x [m], y [m], yaw [rad]) in the map frame
+velocity                  (T, 2) f64    measured (v [m/s], w [rad/s])
+action                    (T, 2) f64    commanded (v, w) that was executed
+expert_action             (T, 2) f64    expert's (v, w) for the same state, NaN where unknown
+mode                      (T,) int8     0 policy, 1 safe policy, 2 back-off (see :class:`Mode`)
+min_obstacle_distance     (T,) f64      footprint distance to the nearest obstacle [m]
+reward                    (T,) f64      reward of the step, NaN where none (on the robot)
+r_collision               (T,) f64      collision term of the reward, NaN where unknown
+contact_wall              (T,) bool     footprint touches a wall or furniture
+contact_person            (T,) bool     footprint touches a person
+pedestrians               (T, P, 4) f32 rows (x, y, vx, vy), NaN-padded where fewer than P
+goal                      (2,) f64      final goal (x, y) [m]
+meta                      () str        JSON object, see :class:`EpisodeMeta`
+========================  ============  =====================================================
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import enum
+import json
+import os
+import tempfile
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Literal
+
+import numpy as np
+import numpy.typing as npt
+
+from nav_core.errors import NavCoreError
+
+__all__ = [
+    "FORMAT_VERSION",
+    "Episode",
+    "EpisodeMeta",
+    "EpisodeRecorder",
+    "Mode",
+    "RecordingError",
+    "load_episode",
+    "save_episode",
+]
+
+FORMAT_VERSION = 1
+"""Version of the on-disk layout written by this module (``meta["format_version"]``)."""
+
+Source = Literal["sim", "robot"]
+
+
+class RecordingError(NavCoreError, ValueError):
+    """An episode file or a recorded step is malformed (the message names the key)."""
+
+
+class Mode(enum.IntEnum):
+    """Which controller produced the executed action (stored as ``int8``)."""
+
+    POLICY = 0
+    SAFE = 1
+    BACKOFF = 2
+
+
+_PER_STEP_VECTOR_KEYS: dict[str, int] = {"pose": 3, "velocity": 2, "action": 2, "expert_action": 2}
+_PER_STEP_SCALAR_KEYS = ("t", "min_obstacle_distance", "reward", "r_collision")
+_PER_STEP_BOOL_KEYS = ("contact_wall", "contact_person")
+_ALL_KEYS = (
+    "t",
+    "pose",
+    "velocity",
+    "action",
+    "expert_action",
+    "mode",
+    "min_obstacle_distance",
+    "reward",
+    "r_collision",
+    "contact_wall",
+    "contact_person",
+    "pedestrians",
+    "goal",
+    "meta",
+)
+
+
+@dataclass
+class EpisodeMeta:
+    """Episode-level facts stored as JSON next to the arrays."""
+
+    source: Source
+    """Where the episode was recorded: ``"sim"`` or ``"robot"``."""
+    map_name: str = ""
+    """Name of the map (``"hospital"`` or a yaml file's stem)."""
+    policy_name: str = ""
+    """Which policy drove (``"dwa"``, a checkpoint name, ...)."""
+    seed: int | None = None
+    """World seed in simulation, ``None`` on the robot."""
+    terminated: bool = False
+    """The episode ended in a terminal state (goal reached or collision)."""
+    truncated: bool = False
+    """The episode was cut off (step cap, time limit, aborted trial)."""
+    success: bool = False
+    """The robot reached the final goal."""
+    dt: float = 0.1
+    """Nominal control period [s]."""
+    robot_radius: float = 0.25
+    """Footprint radius [m]."""
+    extra: dict[str, Any] = field(default_factory=dict)
+    """Free-form JSON-serialisable details (trial scores, route name, ...)."""
+    format_version: int = FORMAT_VERSION
+    """Layout version; :func:`load_episode` refuses other versions."""
+
+    def to_json(self) -> str:
+        """Serialise to a JSON object string (:class:`RecordingError` if not serialisable)."""
+        try:
+            return json.dumps(dataclasses.asdict(self), sort_keys=True, allow_nan=True)
+        except (TypeError, ValueError) as exc:
+            raise RecordingError(
+                f"episode meta is not JSON-serialisable ({exc}); keep 'extra' to str, numbers, "
+                "bools, lists and dicts"
+            ) from exc
+
+    @classmethod
+    def from_json(cls, text: str) -> EpisodeMeta:
+        """Parse and check the ``meta`` string of an episode file."""
+        try:
+            raw = json.loads(text)
+        except json.JSONDecodeError as exc:
+            raise RecordingError(f"episode 'meta' is not valid JSON: {exc}") from exc
+        if not isinstance(raw, dict):
+            raise RecordingError(f"episode 'meta' must be a JSON object, got {type(raw).__name__}")
+        version = raw.get("format_version")
+        if version != FORMAT_VERSION:
+            raise RecordingError(
+                f"episode format_version is {version!r}; this nav_core reads version "
+                f"{FORMAT_VERSION} only (re-record, or use the nav_core release that wrote it)"
+            )
+        known = {f.name for f in dataclasses.fields(cls)}
+        unknown = sorted(set(raw) - known)
+        if unknown:
+            raise RecordingError(
+                f"episode 'meta' has unknown keys {unknown}; known: {sorted(known)}"
+            )
+        if raw.get("source") not in ("sim", "robot"):
+            raise RecordingError(
+                f"episode meta 'source' must be 'sim' or 'robot', got {raw.get('source')!r}"
+            )
+        if not isinstance(raw.get("extra", {}), dict):
+            raise RecordingError("episode meta 'extra' must be a JSON object")
+        return cls(**raw)
+
+
+@dataclass
+class Episode:
+    """One recorded episode; constructing it validates every shape (see module docstring)."""
+
+    t: npt.NDArray[np.float64]
+    pose: npt.NDArray[np.float64]
+    velocity: npt.NDArray[np.float64]
+    action: npt.NDArray[np.float64]
+    expert_action: npt.NDArray[np.float64]
+    mode: npt.NDArray[np.int8]
+    min_obstacle_distance: npt.NDArray[np.float64]
+    reward: npt.NDArray[np.float64]
+    r_collision: npt.NDArray[np.float64]
+    contact_wall: npt.NDArray[np.bool_]
+    contact_person: npt.NDArray[np.bool_]
+    pedestrians: npt.NDArray[np.float32]
+    goal: npt.NDArray[np.float64]
+    meta: EpisodeMeta
+
+    def __post_init__(self) -> None:
+        self.t = _as_array("t", self.t, np.float64)
+        if self.t.ndim != 1:
+            raise RecordingError(f"episode 't' must have shape (T,), got {self.t.shape}")
+        n = self.t.shape[0]
+        for key, width in _PER_STEP_VECTOR_KEYS.items():
+            arr = _as_array(key, getattr(self, key), np.float64)
+            _check_shape(key, arr, (n, width))
+            setattr(self, key, arr)
+        for key in _PER_STEP_SCALAR_KEYS[1:]:
+            arr = _as_array(key, getattr(self, key), np.float64)
+            _check_shape(key, arr, (n,))
+            setattr(self, key, arr)
+        for key in _PER_STEP_BOOL_KEYS:
+            arr = _as_array(key, getattr(self, key), np.bool_)
+            _check_shape(key, arr, (n,))
+            setattr(self, key, arr)
+        mode = _as_array("mode", self.mode, np.int8)
+        _check_shape("mode", mode, (n,))
+        valid = {int(m) for m in Mode}
+        bad = sorted({int(m) for m in np.unique(mode)} - valid)
+        if bad:
+            raise RecordingError(f"episode 'mode' holds {bad}; valid values are {sorted(valid)}")
+        self.mode = mode
+        peds = _as_array("pedestrians", self.pedestrians, np.float32)
+        if peds.ndim != 3 or peds.shape[0] != n or peds.shape[2] != 4:
+            raise RecordingError(
+                f"episode 'pedestrians' must have shape (T={n}, P, 4), got {peds.shape}"
+            )
+        self.pedestrians = peds
+        goal = _as_array("goal", self.goal, np.float64)
+        _check_shape("goal", goal, (2,))
+        self.goal = goal
+        if n > 1 and not np.all(np.diff(self.t) >= 0.0):
+            raise RecordingError("episode 't' must be non-decreasing")
+        if not isinstance(self.meta, EpisodeMeta):
+            raise RecordingError(f"episode 'meta' must be an EpisodeMeta, got {type(self.meta)}")
+
+    @property
+    def n_steps(self) -> int:
+        """Number of recorded steps ``T``."""
+        return int(self.t.shape[0])
+
+    @property
+    def duration(self) -> float:
+        """Time from the first to the last step [s] (0 for fewer than two steps)."""
+        return float(self.t[-1] - self.t[0]) if self.n_steps > 1 else 0.0
+
+    def path_length(self) -> float:
+        """Length of the driven path [m] (sum of distances between consecutive poses)."""
+        if self.n_steps < 2:
+            return 0.0
+        return float(np.sum(np.hypot(*np.diff(self.pose[:, :2], axis=0).T)))
+
+
+def _as_array(key: str, value: Any, dtype: type[np.generic]) -> np.ndarray:
+    try:
+        arr = np.asarray(value)
+    except (TypeError, ValueError) as exc:
+        raise RecordingError(f"episode {key!r} is not array-like: {exc}") from exc
+    if dtype is np.bool_ and arr.dtype != np.bool_:
+        if arr.size and not np.isin(arr, (0, 1)).all():
+            raise RecordingError(f"episode {key!r} must be boolean, got values other than 0/1")
+    elif dtype is np.int8 and arr.size and not np.issubdtype(arr.dtype, np.integer):
+        raise RecordingError(f"episode {key!r} must be integer, got dtype {arr.dtype}")
+    elif (
+        dtype in (np.float32, np.float64)
+        and arr.size
+        and not (
+            np.issubdtype(arr.dtype, np.floating)
+            or np.issubdtype(arr.dtype, np.integer)
+            or arr.dtype == np.bool_
+        )
+    ):
+        raise RecordingError(f"episode {key!r} must be numeric, got dtype {arr.dtype}")
+    return np.ascontiguousarray(arr, dtype=dtype)
+
+
+def _check_shape(key: str, arr: np.ndarray, shape: tuple[int, ...]) -> None:
+    if arr.shape != shape:
+        raise RecordingError(f"episode {key!r} must have shape {shape}, got {arr.shape}")
+
+
+def save_episode(episode: Episode, path: str | os.PathLike[str]) -> Path:
+    """Write ``episode`` to ``path`` (``.npz``, compressed) atomically; return the path.
+
+    The file is written to a temporary file in the same directory, flushed to disk and then
+    renamed over ``path``, so a reader never sees a half-written episode and a crash never
+    destroys an earlier file of the same name.
+    """
+    target = Path(path)
+    if target.suffix != ".npz":
+        raise RecordingError(f"episode files end in '.npz', got {str(target)!r}")
+    target.parent.mkdir(parents=True, exist_ok=True)
+    arrays: dict[str, Any] = {key: getattr(episode, key) for key in _ALL_KEYS if key != "meta"}
+    arrays["meta"] = np.array(episode.meta.to_json())
+    fd, tmp_name = tempfile.mkstemp(prefix=f".{target.stem}.", suffix=".tmp", dir=target.parent)
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            np.savez_compressed(fh, **arrays)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp_name, target)
+    except BaseException:
+        Path(tmp_name).unlink(missing_ok=True)
+        raise
+    return target
+
+
+def load_episode(path: str | os.PathLike[str]) -> Episode:
+    """Read and validate one episode file written by :func:`save_episode`.
+
+    Raises :class:`RecordingError` naming the missing key, the wrong shape or the unsupported
+    format version; ``FileNotFoundError`` if ``path`` does not exist.
+    """
+    source = Path(path)
+    try:
+        with np.load(source, allow_pickle=False) as data:
+            missing = [key for key in _ALL_KEYS if key not in data.files]
+            if missing:
+                raise RecordingError(
+                    f"{source}: episode file lacks keys {missing} (expected {list(_ALL_KEYS)})"
+                )
+            arrays = {key: data[key] for key in _ALL_KEYS}
+    except FileNotFoundError:
+        raise
+    except RecordingError:
+        raise
+    except (OSError, ValueError, EOFError) as exc:
+        raise RecordingError(f"{source}: not a readable .npz episode file ({exc})") from exc
+    meta_arr = arrays.pop("meta")
+    if meta_arr.shape != () or meta_arr.dtype.kind != "U":
+        raise RecordingError(
+            f"{source}: episode 'meta' must be a 0-d string array, got {meta_arr.dtype} "
+            f"{meta_arr.shape}"
+        )
+    try:
+        return Episode(meta=EpisodeMeta.from_json(str(meta_arr)), **arrays)
+    except RecordingError as exc:
+        raise RecordingError(f"{source}: {exc}") from exc
+
+
+class EpisodeRecorder:
+    """Collects one episode step by step, then writes it with :meth:`save`.
+
+    Example::
+
+        rec = EpisodeRecorder(goal=(3.0, 4.0), source="sim", map_name="hospital", seed=0)
+        for each step:
+            rec.append(t=..., pose=..., velocity=..., action=..., mode=Mode.POLICY, ...)
+        rec.save("runs/ep_000.npz", terminated=True, success=True)
+    """
+
+    def __init__(
+        self,
+        goal: Sequence[float] | np.ndarray,
+        *,
+        source: Source,
+        map_name: str = "",
+        policy_name: str = "",
+        seed: int | None = None,
+        dt: float = 0.1,
+        robot_radius: float = 0.25,
+        extra: Mapping[str, Any] | None = None,
+    ) -> None:
+        if source not in ("sim", "robot"):
+            raise RecordingError(f"source must be 'sim' or 'robot', got {source!r}")
+        goal_arr = np.asarray(goal, dtype=np.float64)
+        if goal_arr.shape != (2,):
+            raise RecordingError(f"goal must be (x, y), got shape {goal_arr.shape}")
+        self.goal = goal_arr
+        self.meta = EpisodeMeta(
+            source=source,
+            map_name=map_name,
+            policy_name=policy_name,
+            seed=seed,
+            dt=float(dt),
+            robot_radius=float(robot_radius),
+            extra=dict(extra or {}),
+        )
+        self._rows: dict[str, list[Any]] = {key: [] for key in _ALL_KEYS if key not in ("goal",)}
+        self._rows.pop("meta")
+
+    def __len__(self) -> int:
+        return len(self._rows["t"])
+
+    def append(
+        self,
+        *,
+        t: float,
+        pose: Sequence[float] | np.ndarray,
+        velocity: Sequence[float] | np.ndarray,
+        action: Sequence[float] | np.ndarray,
+        expert_action: Sequence[float] | np.ndarray | None = None,
+        mode: int | Mode = Mode.POLICY,
+        min_obstacle_distance: float = float("nan"),
+        reward: float = float("nan"),
+        r_collision: float = float("nan"),
+        contact_wall: bool = False,
+        contact_person: bool = False,
+        pedestrians: np.ndarray | None = None,
+    ) -> None:
+        """Add one step (validated before anything is stored).
+
+        ``expert_action=None`` stores NaN; ``pedestrians`` is ``(P, 4)`` or None for none.
+        """
+        vectors: dict[str, np.ndarray] = {}
+        for key, value in (("pose", pose), ("velocity", velocity), ("action", action)):
+            arr = np.asarray(value, dtype=np.float64)
+            if arr.shape != (_PER_STEP_VECTOR_KEYS[key],):
+                raise RecordingError(
+                    f"{key} must have shape ({_PER_STEP_VECTOR_KEYS[key]},), got {arr.shape}"
+                )
+            vectors[key] = arr
+        expert = (
+            np.full(2, np.nan) if expert_action is None else np.asarray(expert_action, np.float64)
+        )
+        if expert.shape != (2,):
+            raise RecordingError(f"expert_action must have shape (2,), got {expert.shape}")
+        if int(mode) not in {int(m) for m in Mode}:
+            raise RecordingError(f"mode must be one of {[m.name for m in Mode]}, got {mode!r}")
+        peds = (
+            np.zeros((0, 4), np.float32)
+            if pedestrians is None
+            else np.asarray(pedestrians, dtype=np.float32)
+        )
+        if peds.ndim != 2 or peds.shape[1] != 4:
+            raise RecordingError(f"pedestrians must have shape (P, 4), got {peds.shape}")
+        for key, arr in vectors.items():
+            self._rows[key].append(arr)
+        self._rows["expert_action"].append(expert)
+        self._rows["t"].append(float(t))
+        self._rows["mode"].append(int(mode))
+        self._rows["min_obstacle_distance"].append(float(min_obstacle_distance))
+        self._rows["reward"].append(float(reward))
+        self._rows["r_collision"].append(float(r_collision))
+        self._rows["contact_wall"].append(bool(contact_wall))
+        self._rows["contact_person"].append(bool(contact_person))
+        self._rows["pedestrians"].append(peds)
+
+    def to_episode(
+        self,
+        *,
+        terminated: bool = False,
+        truncated: bool = False,
+        success: bool = False,
+        extra: Mapping[str, Any] | None = None,
+    ) -> Episode:
+        """Build the :class:`Episode` of everything appended so far."""
+        n = len(self)
+        peds_rows: list[np.ndarray] = self._rows["pedestrians"]
+        p_max = max((p.shape[0] for p in peds_rows), default=0)
+        peds = np.full((n, p_max, 4), np.nan, dtype=np.float32)
+        for i, p in enumerate(peds_rows):
+            peds[i, : p.shape[0]] = p
+        meta = dataclasses.replace(
+            self.meta,
+            terminated=bool(terminated),
+            truncated=bool(truncated),
+            success=bool(success),
+            extra={**self.meta.extra, **(extra or {})},
+        )
+        return Episode(
+            t=np.asarray(self._rows["t"], np.float64),
+            pose=np.asarray(self._rows["pose"], np.float64).reshape(n, 3),
+            velocity=np.asarray(self._rows["velocity"], np.float64).reshape(n, 2),
+            action=np.asarray(self._rows["action"], np.float64).reshape(n, 2),
+            expert_action=np.asarray(self._rows["expert_action"], np.float64).reshape(n, 2),
+            mode=np.asarray(self._rows["mode"], np.int8),
+            min_obstacle_distance=np.asarray(self._rows["min_obstacle_distance"], np.float64),
+            reward=np.asarray(self._rows["reward"], np.float64),
+            r_collision=np.asarray(self._rows["r_collision"], np.float64),
+            contact_wall=np.asarray(self._rows["contact_wall"], np.bool_),
+            contact_person=np.asarray(self._rows["contact_person"], np.bool_),
+            pedestrians=peds,
+            goal=self.goal.copy(),
+            meta=meta,
+        )
+
+    def save(
+        self,
+        path: str | os.PathLike[str],
+        *,
+        terminated: bool = False,
+        truncated: bool = False,
+        success: bool = False,
+        extra: Mapping[str, Any] | None = None,
+    ) -> Path:
+        """Write the episode atomically to ``path`` (see :func:`save_episode`)."""
+        episode = self.to_episode(
+            terminated=terminated, truncated=truncated, success=success, extra=extra
+        )
+        return save_episode(episode, path)
