@@ -1,0 +1,681 @@
+"""The fuzzy safety supervisor (paper Sec. IV "Supervisor"; DESIGN.md "supervisor", "safe policy").
+
+Every control step the supervisor chooses which of three actions the robot executes:
+
+* ``distance < critical_distance`` (0.3 m)   -> the **back-off** action (reverse after checking
+  the rear; the env computes it),
+* ``distance < radius(|v|)``                 -> the **safe** action (pure pursuit at 0.5 m/s),
+* otherwise                                  -> the **policy** action (E2TD3, DWA, anything).
+
+``distance`` is the footprint distance to the nearest obstacle [m] and ``v`` the robot's linear
+velocity [m/s]. The radius comes from a two-rule Mamdani fuzzy system (paper, Algorithm "Fuzzy
+Rules for Supervisor Radius"): IF velocity is high THEN radius is big; IF velocity is low THEN
+radius is small. The paper writes the second rule as ``ElsIf``; in a Mamdani system both rules
+fire in parallel with their own strengths, which is what the authors' skfuzzy code does.
+
+Fuzzy model (all memberships Gaussian, ``exp(-(x - c)^2 / (2 sigma^2))``):
+
+=========  ===========  ============  =================  ==========================
+variable   universe     term          centre             width (tuned parameter)
+=========  ===========  ============  =================  ==========================
+velocity   [0, 1.5] m/s low / high    0 / 1.5 m/s        ``sigma_v_low/high`` [m/s]
+radius     [0, 1.3] m   small / big   0 / 1.3 m          ``sigma_r_small/big`` [m]
+=========  ===========  ============  =================  ==========================
+
+Min implication, max aggregation, centroid defuzzification over the radius universe. The radius
+universe is the paper's [0, 1.3] m (not widened): the centroid of a Gaussian truncated to the
+universe never reaches the ends, so the radius lies strictly inside (0, 1.3) m -- with the
+defaults it runs from 0.319 m at standstill to 0.981 m at 1.5 m/s. ``|v|`` is clamped to the
+velocity universe (reverse speeds use ``|v|``; the velocity limits are [-0.5, 1.5] m/s anyway).
+
+Two implementations compute the same radius:
+
+* :func:`radius_skfuzzy` -- the reference, built with ``skfuzzy.control`` exactly as the
+  authors did (about 1.7 ms per call on one core);
+* :class:`FuzzyRadius` -- the fast path: a lookup table over ``|v|`` in [0, 1.5] m/s every
+  1 mm/s, filled once by :func:`mamdani_radius` (vectorised numpy Mamdani + centroid), then
+  linearly interpolated (well under a microsecond per scalar call). It matches the reference to
+  better than 1e-3 m over the whole velocity range for every sigma in :data:`SIGMA_RANGE`
+  (``tests/test_supervisor.py``).
+
+The switching itself is :class:`Supervisor` (one or N worlds, vectorised over worlds, with
+per-world hysteresis latch and counters of switch events, mode steps and critical steps), and
+:class:`SupervisedPolicy` wraps any ``policy(obs) -> action`` with it using the env's ``info``.
+
+Invalid readings never hand control to the policy: a NaN distance counts as 0 m (back off) and a
+NaN speed as the top of the velocity universe (largest radius).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import enum
+import functools
+import json
+import math
+import os
+import tempfile
+import warnings
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+from nav_core.errors import ConfigError
+
+__all__ = [
+    "CRITICAL_SITUATION_DISTANCE",
+    "RADIUS_BIG_CENTRE",
+    "RADIUS_SMALL_CENTRE",
+    "RADIUS_UNIVERSE",
+    "SIGMA_RANGE",
+    "SIGMA_TUNING_BOUNDS",
+    "VELOCITY_HIGH_CENTRE",
+    "VELOCITY_LOW_CENTRE",
+    "VELOCITY_UNIVERSE",
+    "FuzzyRadius",
+    "Mode",
+    "SupervisedPolicy",
+    "Supervisor",
+    "SupervisorParams",
+    "SupervisorStats",
+    "mamdani_radius",
+    "radius_skfuzzy",
+]
+
+# --- the fuzzy model's fixed shape (paper Sec. V "Learning Supervisor Parameters") -------------
+VELOCITY_UNIVERSE: tuple[float, float] = (0.0, 1.5)  # [m/s] |v| is clamped into it
+RADIUS_UNIVERSE: tuple[float, float] = (0.0, 1.3)  # [m] centroid is taken over it
+VELOCITY_LOW_CENTRE = 0.0  # [m/s]
+VELOCITY_HIGH_CENTRE = 1.5  # [m/s]
+RADIUS_SMALL_CENTRE = 0.0  # [m]
+RADIUS_BIG_CENTRE = 1.3  # [m]
+
+SIGMA_RANGE: tuple[float, float] = (0.05, 5.0)
+"""Accepted values of every sigma (inclusive). Below 0.05 a membership is narrower than the
+numerics resolve to 1e-3 m; above 5 it is flat over the universe and the rule means nothing."""
+
+SIGMA_TUNING_BOUNDS: tuple[float, float] = (0.05, 1.5)
+"""Box bounds for NSGA-II over each sigma (velocity sigmas in m/s, radius sigmas in m): from a
+membership much narrower than the universe to one as wide as the whole universe."""
+
+CRITICAL_SITUATION_DISTANCE = 0.3
+"""[m] The paper's critical situation: footprint distance to the nearest obstacle < 0.3 m. This
+is the metric counted in :attr:`Supervisor.stats` (one definition across the project); it does
+not move when ``SupervisorParams.critical_distance`` (the back-off trigger) is changed."""
+
+_DISTANCE_RANGE: tuple[float, float] = (0.0, RADIUS_UNIVERSE[1])  # critical_distance, hysteresis
+
+# Lookup-table resolution of the fast path and the grid of the numpy Mamdani it is filled from.
+_LUT_SPEED_STEP = 0.001  # [m/s]
+_MAMDANI_RADIUS_STEP = 0.0005  # [m]
+_MAMDANI_CHUNK = 128  # speeds per vectorised block (bounds the temporary to ~2.7 MB per array)
+
+# The skfuzzy reference universes (1 mm/s and 1 mm: fine enough that skfuzzy's piecewise-linear
+# memberships sit within ~1e-5 m of the Gaussians, and the cost per call is the familiar ~2 ms).
+_SKFUZZY_SPEED_STEP = 0.001  # [m/s]
+_SKFUZZY_RADIUS_STEP = 0.001  # [m]
+
+
+class Mode(enum.IntEnum):
+    """Which action the supervisor handed to the robot."""
+
+    POLICY = 0
+    """The learned (or any) policy's action."""
+    SAFE = 1
+    """The safe policy's action (pure pursuit, 0.5 m/s, lookahead 0.3 m)."""
+    BACKOFF = 2
+    """The back-off action (reverse after checking the rear)."""
+
+
+# --------------------------------------------------------------------------------------------
+# Parameters
+# --------------------------------------------------------------------------------------------
+
+
+def _check_number(name: str, value: object, lo: float, hi: float, *, open_lo: bool) -> float:
+    """Return ``value`` as float if it is a real number in the range, else raise ConfigError."""
+    lo_bracket = "(" if open_lo else "["
+    valid = f"a finite number in {lo_bracket}{lo}, {hi}]"
+    if isinstance(value, bool) or not isinstance(value, int | float | np.integer | np.floating):
+        raise ConfigError(
+            f"SupervisorParams.{name} must be {valid}, got {value!r} of type {type(value).__name__}"
+        )
+    x = float(value)
+    if not math.isfinite(x) or x > hi or x < lo or (open_lo and x == lo):
+        raise ConfigError(f"SupervisorParams.{name} must be {valid}, got {x!r}")
+    return x
+
+
+@dataclass(frozen=True)
+class SupervisorParams:
+    """Parameters of the fuzzy supervisor. The four sigmas are what NSGA-II tunes.
+
+    Every field is validated on construction (also from :meth:`from_dict` and :meth:`load`):
+    sigmas must lie in :data:`SIGMA_RANGE` = [0.05, 5.0], ``critical_distance`` and
+    ``hysteresis`` in [0, 1.3] m; anything else raises :class:`~nav_core.errors.ConfigError`
+    naming the field and its valid range.
+    """
+
+    sigma_v_low: float = 0.5
+    """[m/s] width of "velocity is low" (Gaussian centred at 0 m/s)."""
+    sigma_v_high: float = 0.5
+    """[m/s] width of "velocity is high" (Gaussian centred at 1.5 m/s)."""
+    sigma_r_small: float = 0.4
+    """[m] width of "radius is small" (Gaussian centred at 0 m)."""
+    sigma_r_big: float = 0.4
+    """[m] width of "radius is big" (Gaussian centred at 1.3 m)."""
+    critical_distance: float = 0.3
+    """[m] back off when the footprint distance to the nearest obstacle is below this."""
+    hysteresis: float = 0.0
+    """[m] latch: once in SAFE or BACKOFF, stay in SAFE until distance > radius + hysteresis.
+    0 switches the latch off (plain thresholds, as in the paper)."""
+
+    def __post_init__(self) -> None:
+        lo, hi = SIGMA_RANGE
+        for name in ("sigma_v_low", "sigma_v_high", "sigma_r_small", "sigma_r_big"):
+            value = _check_number(name, getattr(self, name), lo, hi, open_lo=False)
+            object.__setattr__(self, name, value)
+        for name in ("critical_distance", "hysteresis"):
+            value = _check_number(name, getattr(self, name), *_DISTANCE_RANGE, open_lo=False)
+            object.__setattr__(self, name, value)
+
+    @property
+    def sigmas(self) -> tuple[float, float, float, float]:
+        """``(sigma_v_low, sigma_v_high, sigma_r_small, sigma_r_big)``: the NSGA-II genome."""
+        return (self.sigma_v_low, self.sigma_v_high, self.sigma_r_small, self.sigma_r_big)
+
+    def to_dict(self) -> dict[str, float]:
+        """All fields as plain floats, in declaration order."""
+        return {f.name: float(getattr(self, f.name)) for f in dataclasses.fields(self)}
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any]) -> SupervisorParams:
+        """Build from a mapping; missing fields take their defaults, unknown fields are errors."""
+        if not isinstance(data, Mapping):
+            raise ConfigError(
+                f"supervisor parameters must be a mapping of field -> number, "
+                f"got {type(data).__name__}"
+            )
+        known = [f.name for f in dataclasses.fields(cls)]
+        unknown = sorted(str(k) for k in data if k not in known)
+        if unknown:
+            raise ConfigError(
+                f"unknown supervisor parameter(s) {unknown}; valid fields are {known}"
+            )
+        return cls(**dict(data))
+
+    def save(self, path: str | os.PathLike[str]) -> None:
+        """Write the parameters to ``path`` (``.yaml``/``.yml`` as YAML, anything else as JSON).
+
+        The file is written to a temporary sibling and renamed, so an existing file is never
+        left half-written.
+        """
+        path = Path(path)
+        if path.suffix.lower() in (".yaml", ".yml"):
+            import yaml
+
+            text = yaml.safe_dump(self.to_dict(), sort_keys=False)
+        else:
+            text = json.dumps(self.to_dict(), indent=2) + "\n"
+        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+        try:
+            with os.fdopen(fd, "w", encoding="utf-8") as f:
+                f.write(text)
+            os.replace(tmp, path)
+        except BaseException:
+            Path(tmp).unlink(missing_ok=True)
+            raise
+
+    @classmethod
+    def load(cls, path: str | os.PathLike[str]) -> SupervisorParams:
+        """Read parameters written by :meth:`save` (JSON, or YAML by suffix)."""
+        path = Path(path)
+        try:
+            text = path.read_text(encoding="utf-8")
+        except FileNotFoundError:
+            raise ConfigError(
+                f"supervisor parameter file {str(path)!r} does not exist; write one with "
+                f"SupervisorParams.save()"
+            ) from None
+        except (OSError, UnicodeDecodeError) as e:
+            raise ConfigError(f"cannot read supervisor parameter file {str(path)!r}: {e}") from e
+        try:
+            if path.suffix.lower() in (".yaml", ".yml"):
+                import yaml
+
+                data = yaml.safe_load(text)
+            else:
+                data = json.loads(text)
+        except Exception as e:  # json.JSONDecodeError, yaml.YAMLError
+            raise ConfigError(
+                f"supervisor parameter file {str(path)!r} is not valid "
+                f"{'YAML' if path.suffix.lower() in ('.yaml', '.yml') else 'JSON'}: {e}"
+            ) from e
+        if not isinstance(data, Mapping):
+            raise ConfigError(
+                f"supervisor parameter file {str(path)!r} must hold a mapping of field -> number "
+                f"(e.g. {json.dumps(cls().to_dict())}), got {type(data).__name__}"
+            )
+        return cls.from_dict(data)
+
+
+# --------------------------------------------------------------------------------------------
+# Fuzzy radius
+# --------------------------------------------------------------------------------------------
+
+
+def _gauss(x: npt.NDArray[np.float64], centre: float, sigma: float) -> npt.NDArray[np.float64]:
+    """Gaussian membership ``exp(-(x - centre)^2 / (2 sigma^2))`` (same formula as gaussmf)."""
+    return np.exp(-((x - centre) ** 2) / (2.0 * sigma * sigma))
+
+
+def _clamp_speed(speed: npt.ArrayLike) -> npt.NDArray[np.float64]:
+    """``|v|`` clamped to the velocity universe; NaN becomes the top (largest radius)."""
+    s = np.abs(np.asarray(speed, dtype=np.float64))
+    return np.clip(np.where(np.isnan(s), VELOCITY_UNIVERSE[1], s), *VELOCITY_UNIVERSE)
+
+
+def mamdani_radius(
+    speed: npt.ArrayLike,
+    params: SupervisorParams,
+    *,
+    radius_step: float = _MAMDANI_RADIUS_STEP,
+) -> npt.NDArray[np.float64]:
+    """Supervisor radius [m] for speeds [m/s], by a vectorised numpy Mamdani system.
+
+    Rule strengths are the velocity memberships at ``|v|`` (clamped to [0, 1.5] m/s); each
+    rule's output set is its radius membership clipped at that strength (min implication); the
+    two are combined with max and defuzzified by the centroid over [0, 1.3] m, integrating the
+    piecewise-linear aggregate on a grid of ``radius_step`` [m] exactly (trapezoids), as skfuzzy's
+    ``centroid`` does. This is what :class:`FuzzyRadius` tabulates; call that for speed.
+    """
+    s = _clamp_speed(speed)
+    shape = s.shape
+    s = s.ravel()
+    n_r = round((RADIUS_UNIVERSE[1] - RADIUS_UNIVERSE[0]) / radius_step) + 1
+    r = np.linspace(*RADIUS_UNIVERSE, n_r)
+    mu_small = _gauss(r, RADIUS_SMALL_CENTRE, params.sigma_r_small)
+    mu_big = _gauss(r, RADIUS_BIG_CENTRE, params.sigma_r_big)
+    w_low = _gauss(s, VELOCITY_LOW_CENTRE, params.sigma_v_low)
+    w_high = _gauss(s, VELOCITY_HIGH_CENTRE, params.sigma_v_high)
+    h = np.diff(r)  # [m] segment widths
+    x1 = r[:-1]
+    out = np.empty_like(s)
+    for i in range(0, s.size, _MAMDANI_CHUNK):
+        block = slice(i, i + _MAMDANI_CHUNK)
+        agg = np.maximum(
+            np.minimum(w_low[block, None], mu_small), np.minimum(w_high[block, None], mu_big)
+        )
+        y1, y2 = agg[:, :-1], agg[:, 1:]
+        # Trapezoid from x1 to x1 + h with heights y1, y2: area and first moment about 0.
+        area = 0.5 * h * (y1 + y2)
+        moment = area * x1 + h * h * (y1 + 2.0 * y2) / 6.0
+        out[block] = moment.sum(axis=1) / area.sum(axis=1)
+    return out.reshape(shape)
+
+
+class FuzzyRadius:
+    """Fast supervisor radius r(|v|) [m]: a lookup table filled by :func:`mamdani_radius`.
+
+    The table holds the radius every 1 mm/s over [0, 1.5] m/s (1501 entries, built in tens of
+    milliseconds); a call linearly interpolates it. Accepts a scalar (returns ``float``) or an
+    array of any shape (returns an array of that shape). ``|v|`` is used, clamped to the
+    universe; NaN counts as the top speed.
+    """
+
+    __slots__ = ("_inv_step", "_last", "_table_list", "params", "speeds", "table")
+
+    def __init__(self, params: SupervisorParams | None = None) -> None:
+        self.params = params if params is not None else SupervisorParams()
+        n = round((VELOCITY_UNIVERSE[1] - VELOCITY_UNIVERSE[0]) / _LUT_SPEED_STEP) + 1
+        self.speeds: npt.NDArray[np.float64] = np.linspace(*VELOCITY_UNIVERSE, n)
+        """[m/s] table nodes."""
+        self.table: npt.NDArray[np.float64] = mamdani_radius(self.speeds, self.params)
+        """[m] radius at each node."""
+        self.speeds.setflags(write=False)
+        self.table.setflags(write=False)
+        self._table_list: list[float] = self.table.tolist()
+        self._inv_step = (n - 1) / (VELOCITY_UNIVERSE[1] - VELOCITY_UNIVERSE[0])
+        self._last = n - 1
+
+    def scalar(self, speed: float) -> float:
+        """Radius [m] for one speed [m/s], in pure Python (no numpy dispatch)."""
+        s = abs(speed)
+        if not s < VELOCITY_UNIVERSE[1]:  # also catches NaN
+            return self._table_list[self._last]
+        x = (s - VELOCITY_UNIVERSE[0]) * self._inv_step
+        i = int(x)
+        if i >= self._last:
+            return self._table_list[self._last]
+        t = self._table_list
+        return t[i] + (x - i) * (t[i + 1] - t[i])
+
+    def __call__(self, speed: npt.ArrayLike) -> Any:
+        """Radius [m] for ``speed`` [m/s]: ``float`` for a scalar, an array for an array."""
+        if isinstance(speed, float | int) and not isinstance(speed, bool):
+            return self.scalar(float(speed))
+        arr = np.asarray(speed, dtype=np.float64)
+        if arr.ndim == 0:
+            return self.scalar(float(arr))
+        return np.interp(_clamp_speed(arr), self.speeds, self.table)
+
+    def __repr__(self) -> str:
+        return f"FuzzyRadius({self.params!r})"
+
+
+@functools.lru_cache(maxsize=32)
+def _skfuzzy_simulation(params: SupervisorParams, speed_step: float, radius_step: float) -> Any:
+    import skfuzzy as fuzz
+    from skfuzzy import control as ctrl
+
+    n_v = round((VELOCITY_UNIVERSE[1] - VELOCITY_UNIVERSE[0]) / speed_step) + 1
+    n_r = round((RADIUS_UNIVERSE[1] - RADIUS_UNIVERSE[0]) / radius_step) + 1
+    velocity = ctrl.Antecedent(np.linspace(*VELOCITY_UNIVERSE, n_v), "velocity")
+    radius = ctrl.Consequent(np.linspace(*RADIUS_UNIVERSE, n_r), "radius", "centroid")
+    velocity["low"] = fuzz.gaussmf(velocity.universe, VELOCITY_LOW_CENTRE, params.sigma_v_low)
+    velocity["high"] = fuzz.gaussmf(velocity.universe, VELOCITY_HIGH_CENTRE, params.sigma_v_high)
+    radius["small"] = fuzz.gaussmf(radius.universe, RADIUS_SMALL_CENTRE, params.sigma_r_small)
+    radius["big"] = fuzz.gaussmf(radius.universe, RADIUS_BIG_CENTRE, params.sigma_r_big)
+    rules = [
+        ctrl.Rule(velocity["high"], radius["big"]),
+        ctrl.Rule(velocity["low"], radius["small"]),
+    ]
+    # cache=False: skfuzzy would otherwise memoise by input and time a dictionary look-up.
+    return ctrl.ControlSystemSimulation(ctrl.ControlSystem(rules), clip_to_bounds=True, cache=False)
+
+
+def radius_skfuzzy(
+    speed: float,
+    params: SupervisorParams | None = None,
+    *,
+    speed_step: float = _SKFUZZY_SPEED_STEP,
+    radius_step: float = _SKFUZZY_RADIUS_STEP,
+) -> float:
+    """Reference supervisor radius [m] for one speed [m/s], computed by skfuzzy.control.
+
+    Antecedent "velocity" and Consequent "radius" with gaussmf terms, the two rules, a
+    ``ControlSystemSimulation`` and centroid defuzzification, on universes sampled every
+    ``speed_step`` [m/s] and ``radius_step`` [m]. Slow (~2 ms per call): use :class:`FuzzyRadius`.
+    """
+    params = params if params is not None else SupervisorParams()
+    s = abs(float(speed))
+    if math.isnan(s):
+        s = VELOCITY_UNIVERSE[1]
+    sim = _skfuzzy_simulation(params, float(speed_step), float(radius_step))
+    sim.input["velocity"] = min(s, VELOCITY_UNIVERSE[1])
+    with warnings.catch_warnings():
+        # scikit-fuzzy 0.5 calls np.maximum(a, b, out) positionally, deprecated in numpy 2.4.
+        warnings.filterwarnings(
+            "ignore",
+            message="Passing more than 2 positional arguments",
+            category=DeprecationWarning,
+        )
+        sim.compute()
+    return float(sim.output["radius"])
+
+
+# --------------------------------------------------------------------------------------------
+# Switching
+# --------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class SupervisorStats:
+    """Per-world counters since the last reset, each an ``int64`` array of shape ``(N,)``."""
+
+    switch_events: npt.NDArray[np.int64]
+    """POLICY -> SAFE and POLICY -> BACKOFF transitions (events, not active steps)."""
+    policy_steps: npt.NDArray[np.int64]
+    """Steps that executed the policy's action."""
+    safe_steps: npt.NDArray[np.int64]
+    """Steps that executed the safe action."""
+    backoff_steps: npt.NDArray[np.int64]
+    """Steps that executed the back-off action."""
+    critical_steps: npt.NDArray[np.int64]
+    """Steps in a critical situation (distance < 0.3 m, :data:`CRITICAL_SITUATION_DISTANCE`)."""
+
+    @property
+    def steps(self) -> npt.NDArray[np.int64]:
+        """All steps per world."""
+        return self.policy_steps + self.safe_steps + self.backoff_steps
+
+
+class Supervisor:
+    """Chooses policy, safe or back-off action per step, for one or ``num_worlds`` worlds.
+
+    Per world it keeps the previous mode (for the hysteresis latch and to count switch events;
+    after a reset the previous mode is POLICY, so starting an episode inside the radius counts
+    as one switch) and counters, see :attr:`stats`.
+
+    Decision, with ``d`` the footprint distance [m] and ``r = radius(|v|)`` [m]:
+    ``d < critical_distance`` -> BACKOFF; elif ``d < r`` -> SAFE; elif hysteresis > 0 and the
+    previous mode was SAFE or BACKOFF and ``d <= r + hysteresis`` -> SAFE; else POLICY.
+    """
+
+    def __init__(self, params: SupervisorParams | None = None, num_worlds: int = 1) -> None:
+        if isinstance(num_worlds, bool) or not isinstance(num_worlds, int | np.integer):
+            raise ConfigError(f"num_worlds must be an int >= 1, got {num_worlds!r}")
+        if num_worlds < 1:
+            raise ConfigError(f"num_worlds must be an int >= 1, got {num_worlds}")
+        self.params = params if params is not None else SupervisorParams()
+        self.radius = FuzzyRadius(self.params)
+        self.num_worlds = int(num_worlds)
+        n = self.num_worlds
+        self._prev = np.zeros(n, dtype=np.int8)  # Mode of the previous step
+        self._counts = np.zeros((n, 3), dtype=np.int64)  # steps per Mode
+        self._switches = np.zeros(n, dtype=np.int64)
+        self._critical = np.zeros(n, dtype=np.int64)
+        self._rows = np.arange(n)
+
+    # ---- state ----------------------------------------------------------------------------
+
+    def reset(self, world_mask: npt.ArrayLike | None = None) -> None:
+        """Clear latch state and counters of the worlds in ``world_mask`` (bool (N,); all if None).
+
+        Read :attr:`stats` first if the counts are needed (e.g. at the end of an episode).
+        """
+        if world_mask is None:
+            sel: Any = slice(None)
+        else:
+            sel = np.asarray(world_mask)
+            if sel.dtype != np.bool_ or sel.shape != (self.num_worlds,):
+                raise ConfigError(
+                    f"world_mask must be a bool array of shape ({self.num_worlds},), "
+                    f"got dtype {sel.dtype} shape {sel.shape}"
+                )
+        self._prev[sel] = Mode.POLICY
+        self._counts[sel] = 0
+        self._switches[sel] = 0
+        self._critical[sel] = 0
+
+    @property
+    def modes(self) -> npt.NDArray[np.int8]:
+        """The mode each world executed on its last step (POLICY after a reset), copy."""
+        return self._prev.copy()
+
+    @property
+    def stats(self) -> SupervisorStats:
+        """Copies of the per-world counters since the last reset."""
+        return SupervisorStats(
+            switch_events=self._switches.copy(),
+            policy_steps=self._counts[:, Mode.POLICY].copy(),
+            safe_steps=self._counts[:, Mode.SAFE].copy(),
+            backoff_steps=self._counts[:, Mode.BACKOFF].copy(),
+            critical_steps=self._critical.copy(),
+        )
+
+    # ---- one world ------------------------------------------------------------------------
+
+    def decide(
+        self,
+        policy_action: Any,
+        safe_action: Any,
+        backoff_action: Any,
+        min_distance: float,
+        speed: float,
+        *,
+        world: int = 0,
+    ) -> tuple[Any, Mode]:
+        """Pick the action for one world; returns ``(the chosen action object, its Mode)``.
+
+        ``min_distance`` [m] is the footprint distance to the nearest obstacle (NaN counts as
+        0), ``speed`` [m/s] the linear velocity (its magnitude is used).
+        """
+        d = float(min_distance)
+        if d != d:
+            d = 0.0
+        p = self.params
+        prev = int(self._prev[world])
+        if d < p.critical_distance:
+            mode = Mode.BACKOFF
+        else:
+            r = self.radius.scalar(float(speed))
+            if d < r or (p.hysteresis > 0.0 and prev != Mode.POLICY and d <= r + p.hysteresis):
+                mode = Mode.SAFE
+            else:
+                mode = Mode.POLICY
+        if prev == Mode.POLICY and mode != Mode.POLICY:
+            self._switches[world] += 1
+        if d < CRITICAL_SITUATION_DISTANCE:
+            self._critical[world] += 1
+        self._counts[world, mode] += 1
+        self._prev[world] = mode
+        if mode == Mode.POLICY:
+            return policy_action, mode
+        if mode == Mode.SAFE:
+            return safe_action, mode
+        return backoff_action, mode
+
+    # ---- N worlds -------------------------------------------------------------------------
+
+    def _per_world(self, name: str, value: npt.ArrayLike) -> npt.NDArray[np.float64]:
+        arr = np.asarray(value, dtype=np.float64)
+        if arr.shape != (self.num_worlds,):
+            raise ConfigError(
+                f"{name} must have shape ({self.num_worlds},) (one per world), got {arr.shape}"
+            )
+        return arr
+
+    def decide_modes(
+        self, min_distance: npt.ArrayLike, speed: npt.ArrayLike
+    ) -> npt.NDArray[np.int8]:
+        """Advance all worlds one step and return their modes (``int8 (N,)``, Mode values)."""
+        d = self._per_world("min_distance", min_distance)
+        d = np.where(np.isnan(d), 0.0, d)
+        r = self.radius(self._per_world("speed", speed))
+        p = self.params
+        safe = d < r
+        if p.hysteresis > 0.0:
+            safe |= (self._prev != Mode.POLICY) & (d <= r + p.hysteresis)
+        mode = np.where(
+            d < p.critical_distance, np.int8(Mode.BACKOFF), np.where(safe, np.int8(Mode.SAFE), 0)
+        ).astype(np.int8)
+        self._switches += (self._prev == Mode.POLICY) & (mode != Mode.POLICY)
+        self._critical += d < CRITICAL_SITUATION_DISTANCE
+        self._counts[self._rows, mode] += 1
+        self._prev[:] = mode
+        return mode
+
+    def decide_batch(
+        self,
+        policy_action: npt.ArrayLike,
+        safe_action: npt.ArrayLike,
+        backoff_action: npt.ArrayLike,
+        min_distance: npt.ArrayLike,
+        speed: npt.ArrayLike,
+    ) -> tuple[npt.NDArray[Any], npt.NDArray[np.int8]]:
+        """Pick the actions of all N worlds at once (no Python loop over worlds).
+
+        Actions have a leading world axis ``(N, ...)`` (normally ``(N, 2)`` of ``(v, w)``);
+        ``min_distance`` [m] and ``speed`` [m/s] are ``(N,)``. Returns the chosen actions
+        ``(N, ...)`` and the modes ``int8 (N,)``.
+        """
+        pa, sa, ba = (np.asarray(a) for a in (policy_action, safe_action, backoff_action))
+        for name, a in (("policy_action", pa), ("safe_action", sa), ("backoff_action", ba)):
+            if a.ndim < 1 or a.shape[0] != self.num_worlds:
+                raise ConfigError(
+                    f"{name} must have a leading world axis of length {self.num_worlds}, "
+                    f"got shape {a.shape}"
+                )
+        mode = self.decide_modes(min_distance, speed)
+        sel = mode.reshape((-1,) + (1,) * (pa.ndim - 1))
+        action = np.where(sel == Mode.POLICY, pa, np.where(sel == Mode.SAFE, sa, ba))
+        return action, mode
+
+    def __repr__(self) -> str:
+        return f"Supervisor({self.params!r}, num_worlds={self.num_worlds})"
+
+
+# --------------------------------------------------------------------------------------------
+# Any policy, supervised
+# --------------------------------------------------------------------------------------------
+
+INFO_SAFE_ACTION = "safe_action"
+INFO_BACKOFF_ACTION = "backoff_action"
+INFO_MIN_DISTANCE = "min_obstacle_distance"
+
+
+class SupervisedPolicy:
+    """Wraps any ``policy(obs) -> action`` with a :class:`Supervisor`.
+
+    Contract with the env (single and vector): ``obs`` is a dict with ``"costmap"`` (uint8),
+    ``"velocity"`` ``(v, w)`` float32 and ``"waypoint"`` float32; ``info`` carries
+    ``"safe_action"`` ``(v, w)``, ``"backoff_action"`` ``(v, w)`` and
+    ``"min_obstacle_distance"`` [m]. Batched (a vector env's dict of arrays), every entry has a
+    leading world axis N and the supervisor must have ``num_worlds == N``; single, entries are
+    scalars / ``(2,)`` arrays and world 0 is used. Mode of the last call: :attr:`last_mode`.
+    """
+
+    def __init__(self, policy: Callable[[Any], Any], supervisor: Supervisor) -> None:
+        self.policy = policy
+        self.supervisor = supervisor
+        self.last_mode: Mode | npt.NDArray[np.int8] | None = None
+
+    @staticmethod
+    def _get(info: Mapping[str, Any], key: str) -> Any:
+        try:
+            return info[key]
+        except (KeyError, TypeError):
+            raise ConfigError(
+                f"info has no {key!r}; SupervisedPolicy needs the env to put "
+                f"{INFO_SAFE_ACTION!r}, {INFO_BACKOFF_ACTION!r} and {INFO_MIN_DISTANCE!r} "
+                f"in info (the nav_core envs do)"
+            ) from None
+
+    def act(self, obs: Mapping[str, Any], info: Mapping[str, Any]) -> tuple[Any, Any]:
+        """Return ``(action, mode)``: single ``((2,), Mode)``, batched ``((N, 2), int8 (N,))``."""
+        try:
+            velocity = np.asarray(obs["velocity"])
+        except (KeyError, TypeError):
+            raise ConfigError(
+                "obs must be a dict with a 'velocity' entry (v, w) [m/s, rad/s]"
+            ) from None
+        safe = self._get(info, INFO_SAFE_ACTION)
+        backoff = self._get(info, INFO_BACKOFF_ACTION)
+        distance = self._get(info, INFO_MIN_DISTANCE)
+        policy_action = self.policy(obs)
+        if velocity.ndim == 1:
+            action, mode = self.supervisor.decide(
+                np.asarray(policy_action),
+                np.asarray(safe),
+                np.asarray(backoff),
+                float(distance),
+                float(velocity[0]),
+            )
+            self.last_mode = mode
+            return action, mode
+        if velocity.ndim == 2:
+            actions, modes = self.supervisor.decide_batch(
+                policy_action, safe, backoff, distance, velocity[:, 0]
+            )
+            self.last_mode = modes
+            return actions, modes
+        raise ConfigError(f"obs['velocity'] must have shape (2,) or (N, 2), got {velocity.shape}")
+
+    def __call__(self, obs: Mapping[str, Any], info: Mapping[str, Any]) -> Any:
+        """The supervised action only (see :meth:`act`)."""
+        return self.act(obs, info)[0]
