@@ -1,0 +1,691 @@
+//! Dynamic Window Approach, as ROS `dwa_local_planner` (base_local_planner's
+//! `SimpleTrajectoryGenerator` with `use_dwa = true`, scored by its obstacle, path and goal
+//! critics).
+//!
+//! One decision:
+//! 1. **Dynamic window**: `[v - acc_v * T_c, v + acc_v * T_c] ∩ [v_min, v_max]` and
+//!    `[w - acc_w * T_c, w + acc_w * T_c] ∩ [-w_max, w_max]`, `T_c` the control period. A current
+//!    velocity outside the limits collapses its window onto the nearest limit.
+//! 2. **Samples**: `v_samples` x `w_samples` evenly spaced values including both window ends, plus
+//!    zero when the window straddles it (as ROS' `VelocityIterator`) and the current velocity, so
+//!    that "stop" and "keep going" are always candidates when reachable.
+//! 3. **Simulation**: each `(v, w)` is held constant for `sim_time` (as ROS with `use_dwa`), on the
+//!    exact unicycle arc. Points are spaced at most `sim_dt` in time, `sim_granularity` in
+//!    distance and `angular_sim_granularity` in heading. The start pose is not scored (it cannot be
+//!    changed); points `1..=n` are.
+//! 4. **Scoring** (ROS `DWAPlanner::reconfigure` scales, which keep ROS' numbers meaningful):
+//!    `cost = 0.5 * path_distance_bias * d_path + 0.5 * goal_distance_bias * d_goal
+//!    + resolution * occdist_scale * max_cost`. ROS measures `d_path`/`d_goal` in cells and
+//!    multiplies the biases by `0.5 * resolution`; we measure in metres, which is the same number
+//!    without the grid's quantisation. `d_path` is the Euclidean distance of the trajectory end
+//!    to the local path polyline, `d_goal` the distance of the end to the local goal (ROS uses
+//!    4-connected grid distances that go around obstacles; ours is straight-line). `max_cost` is
+//!    the largest cell value along the trajectory.
+//! 5. **Legality**: a point on a lethal (254) or inscribed (253) cell makes the trajectory
+//!    illegal (the robot centre in an inscribed cell means the footprint touches an obstacle).
+//!    Points off the costmap are ignored (unknown space), unless `off_map_illegal` is set (ROS
+//!    itself rejects them; with the default 6 m map and limits every trajectory stays on it).
+//! 6. **Choice**: the legal trajectory with the least cost; ties go to the larger `v`, then the
+//!    smaller `|w|`, then the smaller `w` (deterministic). With none legal: rotate in place toward
+//!    the path if the robot's own cell is legal, else stop.
+//!
+//! Speed: the end-point terms do not need the simulation, so they are computed for all samples
+//! first (vectorised), and only samples whose end-point cost can still beat the best legal total
+//! (it can add at most `resolution * occdist_scale * 252`) are simulated. This returns exactly the
+//! trajectory that exhaustive scoring picks ([`DwaPlanner::plan_with_trajectories`] scores all).
+
+use std::cell::RefCell;
+
+use crate::costmap::{CostmapView, INSCRIBED};
+use crate::error::{check_positive, check_range, PlannerError};
+
+/// Largest legal cell value (252): everything above it is inscribed or lethal.
+const MAX_LEGAL_COST: f32 = (INSCRIBED - 1) as f32;
+
+/// Parameters of the DWA planner. Defaults are the project's (DESIGN.md) and ROS
+/// dwa_local_planner's.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DwaConfig {
+    /// Smallest sampled linear velocity [m/s]. Default 0.0: like ROS (`min_vel_x = 0`), DWA does
+    /// not plan reversing even though the robot may reverse to -0.5 m/s (back-off does that).
+    pub v_min: f32,
+    /// Largest linear velocity [m/s]. Default 1.5.
+    pub v_max: f32,
+    /// Largest angular speed [rad/s]; `w` is sampled in `[-w_max, w_max]`. Default 1.5.
+    pub w_max: f32,
+    /// Linear acceleration limit [m/s²]. Default 2.5.
+    pub acc_v: f32,
+    /// Angular acceleration limit [rad/s²]. Default 3.2.
+    pub acc_w: f32,
+    /// Forward-simulation horizon [s]. Default 1.7.
+    pub sim_time: f32,
+    /// Largest time between simulated points [s]. Default 0.1.
+    pub sim_dt: f32,
+    /// Largest distance between simulated points [m] (ROS `sim_granularity`, 0.025 there).
+    /// Default 0.05 = half a default cell.
+    pub sim_granularity: f32,
+    /// Largest heading change between simulated points [rad] (ROS `angular_sim_granularity`).
+    /// Default 0.1.
+    pub angular_sim_granularity: f32,
+    /// Control period [s] that sizes the dynamic window (ROS `sim_period`). Default 0.1.
+    pub control_period: f32,
+    /// Number of linear velocity samples across the window (>= 2). Default 20.
+    pub v_samples: usize,
+    /// Number of angular velocity samples across the window (>= 2). Default 40.
+    pub w_samples: usize,
+    /// Weight of the end point's distance to the path (ROS `path_distance_bias`). Default 32.
+    pub path_distance_bias: f32,
+    /// Weight of the end point's distance to the local goal (ROS `goal_distance_bias`).
+    /// Default 24.
+    pub goal_distance_bias: f32,
+    /// Weight of the largest cell cost along the trajectory (ROS `occdist_scale`). Default 0.01.
+    pub occdist_scale: f32,
+    /// Treat trajectory points off the costmap as illegal (ROS) instead of ignoring them.
+    /// Default false.
+    pub off_map_illegal: bool,
+}
+
+impl Default for DwaConfig {
+    fn default() -> Self {
+        Self {
+            v_min: 0.0,
+            v_max: 1.5,
+            w_max: 1.5,
+            acc_v: 2.5,
+            acc_w: 3.2,
+            sim_time: 1.7,
+            sim_dt: 0.1,
+            sim_granularity: 0.05,
+            angular_sim_granularity: 0.1,
+            control_period: 0.1,
+            v_samples: 20,
+            w_samples: 40,
+            path_distance_bias: 32.0,
+            goal_distance_bias: 24.0,
+            occdist_scale: 0.01,
+            off_map_illegal: false,
+        }
+    }
+}
+
+impl DwaConfig {
+    /// Checks every field; the error names the field and its valid range.
+    pub fn validate(&self) -> Result<(), PlannerError> {
+        check_range("v_max", self.v_max, f32::MIN_POSITIVE, 20.0, "in (0, 20] [m/s]")?;
+        check_range("v_min", self.v_min, -20.0, self.v_max, "finite and in [-20, v_max] [m/s]")?;
+        check_range("w_max", self.w_max, f32::MIN_POSITIVE, 20.0, "in (0, 20] [rad/s]")?;
+        check_positive("acc_v", self.acc_v, "finite and > 0 [m/s^2]")?;
+        check_positive("acc_w", self.acc_w, "finite and > 0 [rad/s^2]")?;
+        check_range("sim_time", self.sim_time, f32::MIN_POSITIVE, 10.0, "in (0, 10] [s]")?;
+        check_range(
+            "sim_dt",
+            self.sim_dt,
+            f32::MIN_POSITIVE,
+            self.sim_time,
+            "in (0, sim_time] [s]",
+        )?;
+        check_range(
+            "sim_granularity",
+            self.sim_granularity,
+            1e-3,
+            f32::MAX,
+            "finite and >= 0.001 [m]",
+        )?;
+        check_range(
+            "angular_sim_granularity",
+            self.angular_sim_granularity,
+            1e-3,
+            0.5,
+            "in [0.001, 0.5] [rad]",
+        )?;
+        check_range("control_period", self.control_period, f32::MIN_POSITIVE, 10.0, "in (0, 10] [s]")?;
+        for (field, n) in [("v_samples", self.v_samples), ("w_samples", self.w_samples)] {
+            if !(2..=1000).contains(&n) {
+                return Err(PlannerError::InvalidConfig {
+                    field,
+                    value: n as f64,
+                    expected: "an integer in [2, 1000]",
+                });
+            }
+        }
+        check_range("path_distance_bias", self.path_distance_bias, 0.0, f32::MAX, "finite and >= 0")?;
+        check_range("goal_distance_bias", self.goal_distance_bias, 0.0, f32::MAX, "finite and >= 0")?;
+        check_range("occdist_scale", self.occdist_scale, 0.0, f32::MAX, "finite and >= 0")?;
+        Ok(())
+    }
+
+    /// The dynamic window `([v_lo, v_hi], [w_lo, w_hi])` reachable from `velocity = [v, w]`
+    /// within one control period, clipped to the limits.
+    pub fn dynamic_window(&self, velocity: [f32; 2]) -> ([f32; 2], [f32; 2]) {
+        let v = window(velocity[0], self.acc_v * self.control_period, self.v_min, self.v_max);
+        let w = window(velocity[1], self.acc_w * self.control_period, -self.w_max, self.w_max);
+        (v, w)
+    }
+}
+
+/// `[x - dx, x + dx] ∩ [lo, hi]`, collapsed onto the nearest limit when empty.
+fn window(x: f32, dx: f32, lo: f32, hi: f32) -> [f32; 2] {
+    let a = (x - dx).max(lo);
+    let b = (x + dx).min(hi);
+    if a <= b {
+        [a, b]
+    } else {
+        let c = x.clamp(lo, hi);
+        [c, c]
+    }
+}
+
+/// The command DWA chose.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DwaResult {
+    /// Linear velocity [m/s].
+    pub v: f32,
+    /// Angular velocity [rad/s], counter-clockwise positive.
+    pub w: f32,
+    /// Whether `(v, w)` is a legal scored trajectory. False means the escape behaviour answered:
+    /// rotate in place toward the path (`v = 0`, `w` the window end in that direction) or stop
+    /// (`v = 0, w = 0`); `v = 0` may then lie outside the dynamic window.
+    pub legal: bool,
+    /// Cost of the chosen trajectory (ROS units); `f32::INFINITY` when `legal` is false.
+    pub best_cost: f32,
+}
+
+/// One sampled trajectory with its score, for pictures and debugging.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ScoredTrajectory {
+    /// Linear velocity [m/s].
+    pub v: f32,
+    /// Angular velocity [rad/s].
+    pub w: f32,
+    /// Robot-frame points [m]: `points[0]` is the start `(0, 0)`, then the scored points.
+    pub points: Vec<[f32; 2]>,
+    /// Total cost (ROS units); `f32::INFINITY` when illegal.
+    pub cost: f32,
+    /// False when a point lies on a lethal or inscribed cell (or off the map with
+    /// `off_map_illegal`).
+    pub legal: bool,
+}
+
+/// Reusable DWA planner: a validated config plus scratch buffers, so that
+/// [`DwaPlanner::plan`] does not allocate after its first call.
+#[derive(Debug, Clone)]
+pub struct DwaPlanner {
+    cfg: DwaConfig,
+    scratch: Scratch,
+}
+
+impl DwaPlanner {
+    /// A planner for `cfg` (validated).
+    pub fn new(cfg: DwaConfig) -> Result<Self, PlannerError> {
+        cfg.validate()?;
+        Ok(Self {
+            cfg,
+            scratch: Scratch::default(),
+        })
+    }
+
+    /// The planner's configuration.
+    pub fn config(&self) -> &DwaConfig {
+        &self.cfg
+    }
+
+    /// One DWA decision; see [`dwa_plan`].
+    pub fn plan(
+        &mut self,
+        costmap: &CostmapView,
+        path: &[[f32; 2]],
+        goal: [f32; 2],
+        velocity: [f32; 2],
+    ) -> Result<DwaResult, PlannerError> {
+        plan_impl(&self.cfg, &mut self.scratch, costmap, path, goal, velocity, None)
+    }
+
+    /// One DWA decision that also returns every sampled trajectory, fully simulated and scored;
+    /// see [`dwa_plan_with_trajectories`].
+    pub fn plan_with_trajectories(
+        &mut self,
+        costmap: &CostmapView,
+        path: &[[f32; 2]],
+        goal: [f32; 2],
+        velocity: [f32; 2],
+    ) -> Result<(DwaResult, Vec<ScoredTrajectory>), PlannerError> {
+        let mut all = Vec::new();
+        let result = plan_impl(
+            &self.cfg,
+            &mut self.scratch,
+            costmap,
+            path,
+            goal,
+            velocity,
+            Some(&mut all),
+        )?;
+        Ok((result, all))
+    }
+}
+
+thread_local! {
+    static SCRATCH: RefCell<Scratch> = RefCell::new(Scratch::default());
+}
+
+/// One DWA decision.
+///
+/// * `costmap`: the robot-frame costmap image (`docs/conventions.md`).
+/// * `path`: the path in the robot frame [m], from near the robot to the goal. Its prefix that
+///   lies on the costmap is the local path (all of it if its first point is off the map; the goal
+///   alone if it is empty).
+/// * `goal`: the waypoint in the robot frame [m]. The local goal is `goal` when it lies on the
+///   costmap, else the last point of the local path.
+/// * `velocity`: the current `[v, w]` [m/s, rad/s].
+///
+/// Uses a per-thread scratch buffer, so it does not allocate after the first call on a thread.
+pub fn dwa_plan(
+    costmap: &CostmapView,
+    path: &[[f32; 2]],
+    goal: [f32; 2],
+    velocity: [f32; 2],
+    cfg: &DwaConfig,
+) -> Result<DwaResult, PlannerError> {
+    cfg.validate()?;
+    SCRATCH.with(|s| plan_impl(cfg, &mut s.borrow_mut(), costmap, path, goal, velocity, None))
+}
+
+/// [`dwa_plan`], also returning every sampled trajectory (fully simulated, no early exit, in the
+/// tie-breaking order: `v` descending, then `|w|` ascending, then `w` ascending).
+pub fn dwa_plan_with_trajectories(
+    costmap: &CostmapView,
+    path: &[[f32; 2]],
+    goal: [f32; 2],
+    velocity: [f32; 2],
+    cfg: &DwaConfig,
+) -> Result<(DwaResult, Vec<ScoredTrajectory>), PlannerError> {
+    DwaPlanner::new(cfg.clone())?.plan_with_trajectories(costmap, path, goal, velocity)
+}
+
+/// Buffers reused across decisions.
+#[derive(Debug, Clone, Default)]
+struct Scratch {
+    vs: Vec<f32>,
+    ws: Vec<f32>,
+    /// Per-w: (cos, sin, sinc) of half the end heading `w * sim_time / 2`.
+    w_half: Vec<[f32; 3]>,
+    /// Local path, decimated.
+    path: Vec<[f32; 2]>,
+    /// Polyline segments, structure of arrays: start x, start y, dx, dy, 1/len² (0 if a point).
+    seg: [Vec<f32>; 5],
+    /// Per sample (index iv * nw + iw): end x, end y, then end-point cost.
+    end_x: Vec<f32>,
+    end_y: Vec<f32>,
+    end_cost: Vec<f32>,
+}
+
+/// Sorted, de-duplicated samples of `[lo, hi]`: `n` evenly spaced values, zero if inside, and
+/// `current` if inside.
+fn samples(out: &mut Vec<f32>, [lo, hi]: [f32; 2], n: usize, current: f32) {
+    out.clear();
+    if hi - lo <= 1e-6 {
+        out.push(lo);
+        return;
+    }
+    let step = (hi - lo) / (n - 1) as f32;
+    out.extend((0..n - 1).map(|i| lo + step * i as f32));
+    out.push(hi);
+    if lo < 0.0 && hi > 0.0 {
+        out.push(0.0);
+    }
+    if current > lo && current < hi {
+        out.push(current);
+    }
+}
+
+fn dedup_close(v: &mut Vec<f32>) {
+    v.dedup_by(|a, b| (*a - *b).abs() <= 1e-6);
+}
+
+/// `(cos a, sin a)` by Taylor series, accurate to f32 rounding for `|a| <= 0.5`.
+#[inline]
+fn small_sin_cos(a: f32) -> (f32, f32) {
+    let a2 = a * a;
+    let s = a * (1.0 - a2 / 6.0 * (1.0 - a2 / 20.0 * (1.0 - a2 / 42.0 * (1.0 - a2 / 72.0))));
+    let c = 1.0 - a2 / 2.0 * (1.0 - a2 / 12.0 * (1.0 - a2 / 30.0 * (1.0 - a2 / 56.0)));
+    (c, s)
+}
+
+/// `sin(a) / a`, stable near 0.
+#[inline]
+fn sinc(a: f32, sin_a: f32) -> f32 {
+    if a.abs() < 1e-3 {
+        1.0 - a * a / 6.0
+    } else {
+        sin_a / a
+    }
+}
+
+/// Result of simulating one trajectory: `None` if illegal, else the largest cell cost.
+#[inline]
+fn simulate(
+    cfg: &DwaConfig,
+    map: &CostmapView,
+    v: f32,
+    w: f32,
+    mut on_point: impl FnMut([f32; 2]),
+    early_exit: bool,
+) -> Option<f32> {
+    let t = cfg.sim_time;
+    let n = (t / cfg.sim_dt)
+        .ceil()
+        .max((v.abs() * t / cfg.sim_granularity).ceil())
+        .max((w.abs() * t / cfg.angular_sim_granularity).ceil())
+        .max(1.0) as usize;
+    let dt = t / n as f32;
+    // Exact unicycle arc by chords: the chord of step k has length `v dt sinc(w dt / 2)` and the
+    // mid-step heading `w (k + 1/2) dt`; the chord direction is rotated by `w dt` each step.
+    let phi = 0.5 * w * dt; // |phi| <= angular_sim_granularity / 2 <= 0.25
+    let (c, s) = small_sin_cos(phi);
+    let chord = v * dt * sinc(phi, s);
+    let (c2, s2) = (c * c - s * s, 2.0 * s * c);
+    let (mut ux, mut uy) = (c, s);
+    let (mut px, mut py) = (0.0f32, 0.0f32);
+    let size = map.size;
+    let sf = size as f32;
+    let half = 0.5 * sf;
+    let inv_res = 1.0 / map.resolution;
+    let mut max_cost = 0u8;
+    let mut legal = true;
+    let steps = if chord == 0.0 && early_exit { 1 } else { n };
+    for _ in 0..steps {
+        px += chord * ux;
+        py += chord * uy;
+        let nx = ux * c2 - uy * s2;
+        uy = ux * s2 + uy * c2;
+        ux = nx;
+        on_point([px, py]);
+        let r = half - px * inv_res;
+        let col = half - py * inv_res;
+        if r >= 0.0 && r < sf && col >= 0.0 && col < sf {
+            let idx = (r as usize).min(size - 1) * size + (col as usize).min(size - 1);
+            let cost = map.data[idx];
+            if cost >= INSCRIBED {
+                legal = false;
+                if early_exit {
+                    return None;
+                }
+            }
+            max_cost = max_cost.max(cost);
+        } else if cfg.off_map_illegal {
+            legal = false;
+            if early_exit {
+                return None;
+            }
+        }
+    }
+    legal.then_some(f32::from(max_cost))
+}
+
+fn plan_impl(
+    cfg: &DwaConfig,
+    s: &mut Scratch,
+    map: &CostmapView,
+    path: &[[f32; 2]],
+    goal: [f32; 2],
+    velocity: [f32; 2],
+    mut all: Option<&mut Vec<ScoredTrajectory>>,
+) -> Result<DwaResult, PlannerError> {
+    map.validate()?;
+    crate::error::check_point("goal", goal)?;
+    crate::error::check_point("velocity", velocity)?;
+    for (i, p) in path.iter().enumerate() {
+        if !(p[0].is_finite() && p[1].is_finite()) {
+            crate::error::check_point(&format!("path[{i}]"), *p)?;
+        }
+    }
+
+    // Local path (decimated to points >= one cell apart) and local goal.
+    s.path.clear();
+    let inside = path.iter().take_while(|p| map.contains(**p)).count();
+    let local: &[[f32; 2]] = match (path.len(), inside) {
+        (0, _) => std::slice::from_ref(&goal),
+        (_, 0) => path,
+        (_, k) => &path[..k],
+    };
+    let min_gap2 = map.resolution * map.resolution;
+    for (i, &p) in local.iter().enumerate() {
+        let keep = match s.path.last() {
+            None => true,
+            Some(q) => i + 1 == local.len() || dist2(p, *q) >= min_gap2,
+        };
+        if keep {
+            s.path.push(p);
+        }
+    }
+    let local_goal = if map.contains(goal) || path.is_empty() {
+        goal
+    } else {
+        *s.path.last().expect("local path is never empty")
+    };
+    for v in s.seg.iter_mut() {
+        v.clear();
+    }
+    let single = [s.path[0]; 2];
+    let pts: &[[f32; 2]] = if s.path.len() == 1 { &single } else { &s.path };
+    for ab in pts.windows(2) {
+        let (dx, dy) = (ab[1][0] - ab[0][0], ab[1][1] - ab[0][1]);
+        let l2 = dx * dx + dy * dy;
+        s.seg[0].push(ab[0][0]);
+        s.seg[1].push(ab[0][1]);
+        s.seg[2].push(dx);
+        s.seg[3].push(dy);
+        s.seg[4].push(if l2 > 0.0 { 1.0 / l2 } else { 0.0 });
+    }
+
+    // Samples, in tie-breaking order.
+    let (v_win, w_win) = cfg.dynamic_window(velocity);
+    samples(&mut s.vs, v_win, cfg.v_samples, velocity[0]);
+    s.vs.sort_unstable_by(|a, b| b.total_cmp(a));
+    dedup_close(&mut s.vs);
+    samples(&mut s.ws, w_win, cfg.w_samples, velocity[1]);
+    s.ws.sort_unstable_by(|a, b| a.abs().total_cmp(&b.abs()).then(a.total_cmp(b)));
+    dedup_close(&mut s.ws);
+    let (nv, nw) = (s.vs.len(), s.ws.len());
+
+    // End points: v * T * sinc(wT/2) * (cos(wT/2), sin(wT/2)).
+    let t = cfg.sim_time;
+    s.w_half.clear();
+    s.w_half.extend(s.ws.iter().map(|&w| {
+        let a = 0.5 * w * t;
+        let (sa, ca) = a.sin_cos();
+        [ca, sa, sinc(a, sa)]
+    }));
+    s.end_x.clear();
+    s.end_y.clear();
+    for &v in &s.vs {
+        for h in &s.w_half {
+            let r = v * t * h[2];
+            s.end_x.push(r * h[0]);
+            s.end_y.push(r * h[1]);
+        }
+    }
+
+    // End-point costs: squared distance to the polyline, vectorised over end points.
+    let n = nv * nw;
+    s.end_cost.clear();
+    s.end_cost.resize(n, f32::INFINITY);
+    {
+        let (ex, ey, d2) = (&s.end_x[..n], &s.end_y[..n], &mut s.end_cost[..n]);
+        let [ax, ay, sx, sy, il] = &s.seg;
+        for j in 0..ax.len() {
+            let (ax, ay, sx, sy, il) = (ax[j], ay[j], sx[j], sy[j], il[j]);
+            for i in 0..n {
+                let (qx, qy) = (ex[i] - ax, ey[i] - ay);
+                let u = ((qx * sx + qy * sy) * il).clamp(0.0, 1.0);
+                let (rx, ry) = (qx - u * sx, qy - u * sy);
+                let d = rx * rx + ry * ry;
+                d2[i] = if d < d2[i] { d } else { d2[i] };
+            }
+        }
+        let kp = 0.5 * cfg.path_distance_bias;
+        let kg = 0.5 * cfg.goal_distance_bias;
+        for i in 0..n {
+            let (gx, gy) = (ex[i] - local_goal[0], ey[i] - local_goal[1]);
+            d2[i] = kp * d2[i].sqrt() + kg * (gx * gx + gy * gy).sqrt();
+        }
+    }
+
+    let occ_k = map.resolution * cfg.occdist_scale;
+    let mut best: Option<(f32, usize)> = None;
+    if let Some(all) = all.as_deref_mut() {
+        // Exhaustive scoring, every point kept.
+        all.clear();
+        for i in 0..n {
+            let (v, w) = (s.vs[i / nw], s.ws[i % nw]);
+            let mut points = vec![[0.0f32, 0.0]];
+            let occ = simulate(cfg, map, v, w, |p| points.push(p), false);
+            let cost = occ.map_or(f32::INFINITY, |m| s.end_cost[i] + occ_k * m);
+            if occ.is_some() {
+                consider(&mut best, cost, i);
+            }
+            all.push(ScoredTrajectory {
+                v,
+                w,
+                points,
+                cost,
+                legal: occ.is_some(),
+            });
+        }
+    } else {
+        // Simulate in bands of end-point cost; stop once no remaining sample can beat the best.
+        let (mut g_min, mut g_max) = (f32::INFINITY, f32::NEG_INFINITY);
+        for &g in &s.end_cost {
+            g_min = g_min.min(g);
+            g_max = g_max.max(g);
+        }
+        let band = (occ_k * MAX_LEGAL_COST).max((g_max - g_min) / 16.0).max(1e-6);
+        let mut lo = f32::NEG_INFINITY;
+        let mut hi = g_min + occ_k * MAX_LEGAL_COST;
+        loop {
+            for i in 0..n {
+                let g = s.end_cost[i];
+                if g > lo && g <= hi && best.is_none_or(|(c, _)| g <= c) {
+                    let (v, w) = (s.vs[i / nw], s.ws[i % nw]);
+                    if let Some(m) = simulate(cfg, map, v, w, |_| {}, true) {
+                        consider(&mut best, g + occ_k * m, i);
+                    }
+                }
+            }
+            if best.is_some_and(|(c, _)| c <= hi) || hi >= g_max {
+                break;
+            }
+            lo = hi;
+            hi += band;
+        }
+    }
+
+    if let Some((cost, i)) = best {
+        return Ok(DwaResult {
+            v: s.vs[i / nw],
+            w: s.ws[i % nw],
+            legal: true,
+            best_cost: cost,
+        });
+    }
+
+    // Escape: rotate in place toward the path if the robot's own cell is legal, else stop.
+    let own_legal = map.cost_at([0.0, 0.0]).is_none_or(|c| c < INSCRIBED);
+    let target = s
+        .path
+        .iter()
+        .find(|p| dist2(**p, [0.0, 0.0]) >= 0.25)
+        .copied()
+        .unwrap_or(local_goal);
+    let bearing = target[1].atan2(target[0]);
+    let w = if own_legal && bearing.abs() > 1e-3 {
+        (bearing.signum() * cfg.w_max).clamp(w_win[0], w_win[1])
+    } else {
+        0.0
+    };
+    Ok(DwaResult {
+        v: 0.0,
+        w,
+        legal: false,
+        best_cost: f32::INFINITY,
+    })
+}
+
+/// Keeps the better of `best` and `(total, i)`: lower cost wins; equal costs go to the earlier
+/// sample (the tie-breaking order), whatever order the samples were scored in.
+#[inline]
+fn consider(best: &mut Option<(f32, usize)>, total: f32, i: usize) {
+    if best.is_none_or(|(c, j)| total < c || (total == c && i < j)) {
+        *best = Some((total, i));
+    }
+}
+
+#[inline]
+fn dist2(a: [f32; 2], b: [f32; 2]) -> f32 {
+    let (dx, dy) = (a[0] - b[0], a[1] - b[1]);
+    dx * dx + dy * dy
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn small_sin_cos_matches_libm() {
+        for i in -50..=50 {
+            let a = i as f32 * 0.01;
+            let (c, s) = small_sin_cos(a);
+            assert!((c - a.cos()).abs() < 1e-6 && (s - a.sin()).abs() < 1e-6, "a = {a}");
+        }
+    }
+
+    #[test]
+    fn simulated_arc_ends_on_the_exact_unicycle_arc() {
+        let cfg = DwaConfig::default();
+        let data = vec![0u8; 100 * 100];
+        let map = CostmapView::new(&data, 100, 0.1).unwrap();
+        for (v, w) in [(1.0f32, 0.0f32), (1.2, 1.5), (0.5, -0.7), (0.0, 1.0)] {
+            let mut last = [0.0, 0.0];
+            simulate(&cfg, &map, v, w, |p| last = p, false).unwrap();
+            let t = cfg.sim_time;
+            let exact = if w == 0.0 {
+                [v * t, 0.0]
+            } else {
+                [v / w * (w * t).sin(), v / w * (1.0 - (w * t).cos())]
+            };
+            assert!(dist2(last, exact) < 1e-8, "v {v} w {w}: {last:?} vs {exact:?}");
+        }
+    }
+
+    #[test]
+    fn window_collapses_onto_the_nearest_limit() {
+        assert_eq!(window(2.0, 0.25, 0.0, 1.5), [1.5, 1.5]);
+        assert_eq!(window(-0.4, 0.25, 0.0, 1.5), [0.0, 0.0]);
+        assert_eq!(window(0.1, 0.25, 0.0, 1.5), [0.0, 0.35]);
+    }
+
+    #[test]
+    fn samples_include_window_ends_zero_and_current() {
+        let mut out = Vec::new();
+        samples(&mut out, [-0.3, 0.34], 4, 0.02);
+        assert!(out.contains(&-0.3) && out.contains(&0.34));
+        assert!(out.contains(&0.0) && out.contains(&0.02));
+        assert_eq!(out.len(), 6);
+    }
+
+    #[test]
+    fn config_errors_name_the_field_and_range() {
+        let cfg = DwaConfig {
+            sim_time: -1.0,
+            ..DwaConfig::default()
+        };
+        let msg = cfg.validate().unwrap_err().to_string();
+        assert!(msg.contains("`sim_time`") && msg.contains("(0, 10]"), "{msg}");
+        let cfg = DwaConfig {
+            w_samples: 1,
+            ..DwaConfig::default()
+        };
+        let msg = cfg.validate().unwrap_err().to_string();
+        assert!(msg.contains("`w_samples`") && msg.contains("[2, 1000]"), "{msg}");
+        assert!(DwaConfig::default().validate().is_ok());
+    }
+}

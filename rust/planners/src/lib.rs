@@ -1,0 +1,24 @@
+//! Local planners of nav_core, in plain Rust over slices (no Python in here):
+//!
+//! * [`dwa_plan`]: the Dynamic Window Approach as ROS `dwa_local_planner`, the expert.
+//! * [`pure_pursuit`]: the supervisor's safe policy.
+//! * [`backoff`]: reversing out of a critical situation after checking the rear.
+//!
+//! Frames and layouts follow `docs/conventions.md`: the costmap is the robot-centred,
+//! heading-up image ([`CostmapView`]); paths are `[x, y]` points in the robot frame (x forward,
+//! y left) [m], ordered from near the robot to the goal; commands are `[v, w]` [m/s, rad/s].
+#![warn(missing_docs)]
+
+mod backoff;
+mod costmap;
+mod dwa;
+mod error;
+mod pure_pursuit;
+
+pub use backoff::{backoff, BackoffConfig};
+pub use costmap::{CostmapView, INSCRIBED, LETHAL};
+pub use dwa::{
+    dwa_plan, dwa_plan_with_trajectories, DwaConfig, DwaPlanner, DwaResult, ScoredTrajectory,
+};
+pub use error::PlannerError;
+pub use pure_pursuit::{pure_pursuit, PurePursuitConfig};
