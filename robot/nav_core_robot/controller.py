@@ -1,0 +1,274 @@
+"""One control step of the navigation chain, free of ROS (the navigator node wires it up).
+
+The chain is the paper's (DESIGN.md, "One step of the system"): costmap from the scan,
+waypoint ``waypoint_lookahead`` metres ahead on the global path, the policy's action, the safe
+policy (pure pursuit), the back-off action, and the fuzzy supervisor's choice. All the maths
+is nav_core's; this module only moves arrays between frames and calls it.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+from nav_core.errors import ConfigError
+
+from .convert import ScanData
+
+__all__ = [
+    "ControlResult",
+    "ControllerConfig",
+    "NavigationController",
+    "load_policy",
+    "load_supervisor",
+    "world_to_robot",
+]
+
+PolicyFn = Callable[[Mapping[str, np.ndarray]], Any]
+
+
+@dataclass(frozen=True)
+class ControllerConfig:
+    """Parameters of the control chain (defaults from DESIGN.md)."""
+
+    robot_radius: float = 0.25  # [m] footprint circle
+    costmap_size: float = 6.0  # [m] side of the robot-centred costmap
+    costmap_resolution: float = 0.1  # [m/px]
+    inflation_radius: float = 0.5  # [m]
+    waypoint_lookahead: float = 2.0  # [m] waypoint distance ahead on the path
+    safe_lookahead: float = 0.3  # [m] pure-pursuit lookahead of the safe policy
+    safe_speed: float = 0.5  # [m/s] speed of the safe policy
+    goal_tolerance: float = 0.5  # [m] final goal reached within this distance
+    v_min: float = -0.5  # [m/s]
+    v_max: float = 1.5  # [m/s]
+    w_max: float = 1.5  # [rad/s]
+
+    def __post_init__(self) -> None:
+        positive = (
+            "robot_radius",
+            "costmap_size",
+            "costmap_resolution",
+            "waypoint_lookahead",
+            "safe_lookahead",
+            "goal_tolerance",
+            "w_max",
+        )
+        for name in positive:
+            value = getattr(self, name)
+            if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
+                raise ConfigError(f"{name} must be a finite number > 0, got {value!r}")
+        if not self.v_min <= 0.0 < self.v_max:
+            raise ConfigError(
+                f"velocity limits need v_min <= 0 < v_max, got [{self.v_min}, {self.v_max}] m/s"
+            )
+        if self.inflation_radius < self.robot_radius:
+            raise ConfigError(
+                f"inflation_radius ({self.inflation_radius} m) must be >= robot_radius "
+                f"({self.robot_radius} m)"
+            )
+
+
+@dataclass(frozen=True)
+class ControlResult:
+    """What one control step decided (everything the status topic and the logger need)."""
+
+    action: tuple[float, float]
+    """Executed (v [m/s], w [rad/s]), clipped to the limits."""
+    mode: int
+    """Supervisor mode: 0 policy, 1 safe, 2 back-off (``nav_core.supervisor.Mode``)."""
+    mode_name: str
+    min_distance: float
+    """Footprint distance to the nearest scan return [m] (``inf`` if none)."""
+    radius: float
+    """Supervisor radius r(|v|) [m]."""
+    distance_to_goal: float
+    """Straight-line distance to the final goal [m]."""
+    goal_reached: bool
+    waypoint_robot: tuple[float, float]
+    """Waypoint in the robot frame (x forward, y left) [m]."""
+    policy_action: tuple[float, float]
+    safe_action: tuple[float, float]
+    backoff_action: tuple[float, float]
+
+
+def world_to_robot(
+    points_xy: npt.ArrayLike, pose: tuple[float, float, float]
+) -> npt.NDArray[np.float32]:
+    """Points ``(N, 2)`` in the world frame -> the robot frame (x forward, y left) [m]."""
+    pts = np.asarray(points_xy, dtype=np.float64).reshape(-1, 2)
+    x, y, yaw = pose
+    c, s = math.cos(yaw), math.sin(yaw)
+    dx, dy = pts[:, 0] - x, pts[:, 1] - y
+    out = np.empty_like(pts)
+    out[:, 0] = c * dx + s * dy
+    out[:, 1] = -s * dx + c * dy
+    return out.astype(np.float32)
+
+
+def load_policy(spec: str) -> PolicyFn | None:
+    """``"dwa"`` -> None (the controller runs nav_core.dwa_plan); else a TorchScript actor path.
+
+    The actor is loaded with ``nav_core.policy.load_policy`` (needs torch).
+    """
+    if spec.strip().lower() == "dwa":
+        return None
+    if not spec:
+        raise ConfigError("policy must be 'dwa' or the path of an exported TorchScript actor")
+    from nav_core.policy import load_policy as _load
+
+    fn: PolicyFn = _load(spec)
+    return fn
+
+
+def load_supervisor(path: str) -> Any:
+    """``nav_core.supervisor.Supervisor`` from a params file (``""`` = the default params)."""
+    from nav_core.supervisor import Supervisor, SupervisorParams
+
+    params = SupervisorParams.load(path) if path else SupervisorParams()
+    return Supervisor(params)
+
+
+def _pair(value: Any, what: str) -> tuple[float, float]:
+    arr = np.asarray(value, dtype=np.float64).reshape(-1)
+    if arr.shape != (2,) or not np.all(np.isfinite(arr)):
+        raise ValueError(f"{what} must be two finite numbers (v, w), got {value!r}")
+    return float(arr[0]), float(arr[1])
+
+
+class NavigationController:
+    """Runs the control chain for one robot; keeps the path and the progress along it.
+
+    ``policy`` is a callable from :func:`load_policy` or None for DWA; ``supervisor`` an object
+    with ``decide(policy_action, safe_action, backoff_action, min_distance, speed)`` returning
+    ``(action, mode)`` and a ``radius(speed)`` callable (``nav_core.supervisor.Supervisor``).
+    """
+
+    def __init__(self, config: ControllerConfig, policy: PolicyFn | None, supervisor: Any) -> None:
+        import nav_core
+
+        self._nc = nav_core
+        self.config = config
+        self.policy = policy
+        self.supervisor = supervisor
+        self.path: npt.NDArray[np.float32] | None = None
+        self._progress = 0
+
+    @property
+    def goal(self) -> tuple[float, float] | None:
+        """Final goal (x, y) [m] in the map frame, the path's last point; None without a path."""
+        if self.path is None:
+            return None
+        return float(self.path[-1, 0]), float(self.path[-1, 1])
+
+    def set_path(self, path_xy: npt.ArrayLike) -> None:
+        """Follow a new global path ``(N >= 1, 2)`` [m], map frame; resets the supervisor."""
+        path = np.asarray(path_xy, dtype=np.float32).reshape(-1, 2)
+        if path.shape[0] == 0:
+            raise ValueError("a path needs at least one point")
+        if not np.all(np.isfinite(path)):
+            raise ValueError("path points must be finite")
+        self.path = path
+        self._progress = 0
+        reset = getattr(self.supervisor, "reset", None)
+        if callable(reset):
+            reset()
+
+    def clear_path(self) -> None:
+        """Stop following any path."""
+        self.path = None
+        self._progress = 0
+
+    def _remaining_path(self, pose: tuple[float, float, float]) -> npt.NDArray[np.float32]:
+        """The path from the point nearest to the robot onward.
+
+        Progress never goes back, and the search looks at most ``2 * waypoint_lookahead`` metres
+        of path ahead, so a path that passes near itself does not make the robot skip a loop.
+        """
+        assert self.path is not None
+        rest = self.path[self._progress :]
+        seg = np.hypot(*np.diff(rest, axis=0).T) if len(rest) > 1 else np.zeros(0)
+        arc = np.concatenate(([0.0], np.cumsum(seg)))
+        window = rest[: max(int(np.searchsorted(arc, 2.0 * self.config.waypoint_lookahead)), 1)]
+        d = np.hypot(window[:, 0] - pose[0], window[:, 1] - pose[1])
+        self._progress += int(np.argmin(d))
+        return self.path[self._progress :]
+
+    def step(
+        self, scan: ScanData, pose: tuple[float, float, float], velocity: tuple[float, float]
+    ) -> ControlResult:
+        """Decide the command for one control period.
+
+        ``scan`` ranges [m] in the robot frame (``inf`` = no return), ``pose`` (x, y, yaw) in
+        the path's frame, ``velocity`` (v, w). Raises whatever nav_core or the policy raises;
+        the caller turns that into a zero command.
+        """
+        if self.path is None:
+            raise RuntimeError("no path to follow; send a goal or a path first")
+        cfg, nc = self.config, self._nc
+        gx, gy = self.path[-1]
+        dist_goal = math.hypot(float(gx) - pose[0], float(gy) - pose[1])
+        min_distance = max(scan.min_range() - cfg.robot_radius, 0.0)
+        speed = abs(velocity[0])
+        radius = float(self.supervisor.radius(speed))
+        if dist_goal < cfg.goal_tolerance:
+            zero = (0.0, 0.0)
+            return ControlResult(
+                zero, 0, "POLICY", min_distance, radius, dist_goal, True, zero, zero, zero, zero
+            )
+        ranges = scan.ranges
+        costmap = nc.costmap_from_scan(
+            ranges,
+            scan.angle_min,
+            scan.angle_increment,
+            size_m=cfg.costmap_size,
+            resolution=cfg.costmap_resolution,
+            robot_radius=cfg.robot_radius,
+            inflation_radius=cfg.inflation_radius,
+        )
+        remaining = self._remaining_path(pose)
+        wx, wy = nc.waypoint_ahead(remaining, pose, lookahead=cfg.waypoint_lookahead)
+        waypoint_robot = world_to_robot([[wx, wy]], pose)[0]
+        path_robot = world_to_robot(remaining, pose)
+        vel = np.asarray(velocity, dtype=np.float32)
+        if self.policy is None:
+            policy_action = _pair(
+                nc.dwa_plan(costmap, path_robot, tuple(waypoint_robot.tolist()), tuple(velocity)),
+                "dwa_plan action",
+            )
+        else:
+            obs = {"costmap": costmap, "velocity": vel, "waypoint": waypoint_robot}
+            policy_action = _pair(self.policy(obs), "policy action")
+        safe_action = _pair(
+            nc.pure_pursuit(path_robot, lookahead=cfg.safe_lookahead, speed=cfg.safe_speed),
+            "pure_pursuit action",
+        )
+        backoff_action = _pair(
+            nc.backoff(ranges, scan.angle_min, scan.angle_increment, robot_radius=cfg.robot_radius),
+            "backoff action",
+        )
+        chosen, mode = self.supervisor.decide(
+            policy_action, safe_action, backoff_action, min_distance, speed
+        )
+        v, w = _pair(chosen, "supervisor action")
+        action = (
+            min(max(v, cfg.v_min), cfg.v_max),
+            min(max(w, -cfg.w_max), cfg.w_max),
+        )
+        return ControlResult(
+            action=action,
+            mode=int(mode),
+            mode_name=getattr(mode, "name", str(mode)),
+            min_distance=min_distance,
+            radius=radius,
+            distance_to_goal=dist_goal,
+            goal_reached=False,
+            waypoint_robot=(float(waypoint_robot[0]), float(waypoint_robot[1])),
+            policy_action=policy_action,
+            safe_action=safe_action,
+            backoff_action=backoff_action,
+        )

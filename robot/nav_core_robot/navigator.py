@@ -1,0 +1,423 @@
+"""navigator: the paper's supervised controller as a ROS 2 node.
+
+Subscribes the scan, odometry, a global path (``/plan``) or a goal (``/goal_pose``, planned on
+``/map`` with ``nav_core.plan``), optionally an expert's Twist; every control period it runs
+:class:`~nav_core_robot.controller.NavigationController` and publishes ``/cmd_vel`` (Twist or
+TwistStamped) and a JSON status on ``/nav_status``. Any stale/missing/invalid input or
+controller error gives a zero command and a throttled log line, never a crash. Ctrl-C and
+SIGTERM publish a final zero command before the process exits.
+
+Run: ``ros2 run nav_core_robot navigator --ros-args --params-file config/navigator.yaml`` or
+``python -m nav_core_robot.navigator --ros-args ...``. Parameters: ``docs/robot.md``.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+import time
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped, Twist, TwistStamped
+from nav_msgs.msg import OccupancyGrid, Odometry, Path
+from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.duration import Duration
+from rclpy.node import Node
+from rclpy.qos import (
+    DurabilityPolicy,
+    QoSProfile,
+    ReliabilityPolicy,
+    qos_profile_sensor_data,
+)
+from sensor_msgs.msg import LaserScan
+from std_msgs.msg import String
+
+from nav_core.errors import ConfigError, NavCoreError
+
+from . import convert
+from ._runtime import run_node
+from .controller import ControllerConfig, NavigationController, load_policy, load_supervisor
+
+__all__ = ["NavigatorNode", "main"]
+
+#: name -> (default, description); every parameter the node reads, declared in ``__init__``.
+PARAMETERS: dict[str, tuple[Any, str]] = {
+    "scan_topic": ("/scan", "sensor_msgs/LaserScan input"),
+    "odom_topic": ("/odom", "nav_msgs/Odometry input: velocity, and pose unless pose_topic"),
+    "pose_topic": ("", "PoseWithCovarianceStamped pose in map_frame (e.g. /amcl_pose); '' = odom"),
+    "plan_topic": ("/plan", "nav_msgs/Path global path input (map_frame)"),
+    "goal_topic": ("/goal_pose", "geometry_msgs/PoseStamped goal, planned with nav_core.plan"),
+    "map_topic": ("/map", "nav_msgs/OccupancyGrid (transient local) used to plan to a goal"),
+    "expert_topic": ("", "expert Twist (e.g. Nav2 DWB remapped) reported in status; '' = off"),
+    "cmd_vel_topic": ("/cmd_vel", "velocity command output"),
+    "status_topic": ("/nav_status", "std_msgs/String JSON status output"),
+    "map_frame": ("map", "frame of goals, paths and the pose [frame id]"),
+    "base_frame": ("base_link", "frame of TwistStamped commands [frame id]"),
+    "use_twist_stamped": (False, "publish TwistStamped instead of Twist"),
+    "policy": ("dwa", "'dwa' or the path of a TorchScript actor exported by the trainer"),
+    "supervisor_params": ("", "SupervisorParams file (yaml/json); '' = nav_core defaults"),
+    "control_rate": (10.0, "[Hz] control (and watchdog) timer rate"),
+    "trigger": ("timer", "'timer': act at control_rate; 'scan': act on every new scan"),
+    "scan_timeout": (0.5, "[s] scan older than this -> zero command"),
+    "odom_timeout": (0.5, "[s] odometry/pose older than this -> zero command"),
+    "min_valid_beam_fraction": (0.5, "scan with a smaller share of usable beams -> zero"),
+    "scan_angle_offset": (0.0, "[rad] yaw of the lidar in the base frame, added to angle_min"),
+    "robot_radius": (0.25, "[m] footprint radius"),
+    "inflation_radius": (0.5, "[m] costmap inflation radius"),
+    "costmap_size": (6.0, "[m] side of the egocentric costmap"),
+    "costmap_resolution": (0.1, "[m/px] costmap resolution (policy expects 60x60)"),
+    "waypoint_lookahead": (2.0, "[m] waypoint distance ahead on the path"),
+    "safe_lookahead": (0.3, "[m] pure-pursuit lookahead of the safe policy"),
+    "safe_speed": (0.5, "[m/s] pure-pursuit speed of the safe policy"),
+    "goal_tolerance": (0.5, "[m] goal reached within this distance"),
+    "v_min": (-0.5, "[m/s] lowest linear command"),
+    "v_max": (1.5, "[m/s] highest linear command"),
+    "w_max": (1.5, "[rad/s] largest |angular| command"),
+    "stop_duration": (1.0, "[s] keep publishing zero this long after goal reached/cancelled"),
+    "log_throttle": (2.0, "[s] shortest interval between two log lines of the same kind"),
+}
+
+
+class NavigatorNode(Node):
+    """The supervised navigation controller (see the module docstring)."""
+
+    def __init__(self, **kwargs: Any) -> None:
+        super().__init__("navigator", **kwargs)
+        for name, (default, description) in PARAMETERS.items():
+            self.declare_parameter(name, default, ParameterDescriptor(description=description))
+        p = {name: self.get_parameter(name).value for name in PARAMETERS}
+        self.p = p
+        if p["trigger"] not in ("timer", "scan"):
+            raise ConfigError(f"trigger must be 'timer' or 'scan', got {p['trigger']!r}")
+        if not float(p["control_rate"]) > 0.0:
+            raise ConfigError(f"control_rate must be > 0 Hz, got {p['control_rate']}")
+        config = ControllerConfig(
+            robot_radius=float(p["robot_radius"]),
+            costmap_size=float(p["costmap_size"]),
+            costmap_resolution=float(p["costmap_resolution"]),
+            inflation_radius=float(p["inflation_radius"]),
+            waypoint_lookahead=float(p["waypoint_lookahead"]),
+            safe_lookahead=float(p["safe_lookahead"]),
+            safe_speed=float(p["safe_speed"]),
+            goal_tolerance=float(p["goal_tolerance"]),
+            v_min=float(p["v_min"]),
+            v_max=float(p["v_max"]),
+            w_max=float(p["w_max"]),
+        )
+        self.controller = NavigationController(
+            config, load_policy(str(p["policy"])), load_supervisor(str(p["supervisor_params"]))
+        )
+        self._period = 1.0 / float(p["control_rate"])
+
+        # Latest inputs and the time (node clock, seconds) they arrived.
+        self._scan: convert.ScanData | None = None
+        self._scan_rx = -math.inf
+        self._pose: tuple[float, float, float] | None = None
+        self._pose_rx = -math.inf
+        self._velocity: tuple[float, float] | None = None
+        self._odom_rx = -math.inf
+        self._expert: tuple[float, float] | None = None
+        self._expert_rx = -math.inf
+        self._grid_map: Any = None
+        self._pending_goal: tuple[float, float] | None = None
+        self._stop_until = -math.inf
+        self._last_log: dict[str, float] = {}
+        self.ticks = 0
+
+        cmd_type = TwistStamped if p["use_twist_stamped"] else Twist
+        self._cmd_pub = self.create_publisher(cmd_type, p["cmd_vel_topic"], 10)
+        self._status_pub = self.create_publisher(String, p["status_topic"], 10)
+        sensor_qos = qos_profile_sensor_data
+        latched = QoSProfile(
+            depth=1,
+            durability=DurabilityPolicy.TRANSIENT_LOCAL,
+            reliability=ReliabilityPolicy.RELIABLE,
+        )
+        self.create_subscription(LaserScan, p["scan_topic"], self._on_scan, sensor_qos)
+        self.create_subscription(Odometry, p["odom_topic"], self._on_odom, sensor_qos)
+        if p["pose_topic"]:
+            self.create_subscription(PoseWithCovarianceStamped, p["pose_topic"], self._on_pose, 10)
+        self.create_subscription(Path, p["plan_topic"], self._on_plan, 1)
+        self.create_subscription(PoseStamped, p["goal_topic"], self._on_goal, 10)
+        self.create_subscription(OccupancyGrid, p["map_topic"], self._on_map, latched)
+        if p["expert_topic"]:
+            self.create_subscription(Twist, p["expert_topic"], self._on_expert, 10)
+        self._timer = self.create_timer(self._period, self._on_timer)
+        self.get_logger().info(
+            f"navigator ready: policy={p['policy']}, trigger={p['trigger']}, "
+            f"{p['control_rate']} Hz, cmd on {p['cmd_vel_topic']} "
+            f"({'TwistStamped' if p['use_twist_stamped'] else 'Twist'})"
+        )
+
+    # ---- helpers ---------------------------------------------------------------------------
+
+    def _now(self) -> float:
+        return self.get_clock().now().nanoseconds * 1e-9
+
+    def _log(self, level: str, key: str, message: str) -> None:
+        """Log ``message`` at most once per ``log_throttle`` seconds (wall) per ``key``."""
+        wall = time.monotonic()
+        if wall - self._last_log.get(key, -math.inf) < float(self.p["log_throttle"]):
+            return
+        self._last_log[key] = wall
+        getattr(self.get_logger(), level)(message)
+
+    def publish_command(self, v: float, w: float) -> None:
+        """Publish ``(v [m/s], w [rad/s])`` as Twist or TwistStamped."""
+        if self.p["use_twist_stamped"]:
+            msg: Twist | TwistStamped = convert.action_to_twist_stamped(
+                v, w, frame_id=self.p["base_frame"], stamp=self.get_clock().now().to_msg()
+            )
+        else:
+            msg = convert.action_to_twist(v, w)
+        self._cmd_pub.publish(msg)
+
+    def publish_zero_and_flush(self, timeout: float = 0.5) -> None:
+        """Publish a zero command and wait (up to ``timeout`` s) until subscribers have it."""
+        self.publish_command(0.0, 0.0)
+        self._cmd_pub.wait_for_all_acked(Duration(seconds=timeout))
+
+    def _publish_status(self, now: float, state: str, **fields: Any) -> None:
+        goal = self.controller.goal
+        status = {"stamp": now, "state": state, "goal": list(goal) if goal else None}
+        expert_fresh = now - self._expert_rx <= float(self.p["scan_timeout"])
+        status["expert_action"] = list(self._expert) if self._expert and expert_fresh else None
+        status.update(fields)
+        self._status_pub.publish(String(data=json.dumps(_finite_or_none(status))))
+
+    # ---- callbacks -------------------------------------------------------------------------
+
+    def _on_scan(self, msg: LaserScan) -> None:
+        scan = convert.scan_to_numpy(msg)
+        offset = float(self.p["scan_angle_offset"])
+        if offset:
+            scan = convert.ScanData(
+                scan.ranges,
+                scan.angle_min + offset,
+                scan.angle_increment,
+                scan.range_max,
+                scan.n_invalid,
+                scan.stamp,
+            )
+        self._scan = scan
+        self._scan_rx = self._now()
+        if self.p["trigger"] == "scan":
+            self._tick(act=True)
+
+    def _on_odom(self, msg: Odometry) -> None:
+        if not self.p["pose_topic"]:
+            self._pose = convert.odometry_to_pose(msg)
+            self._pose_rx = self._now()
+        self._velocity = convert.odometry_to_velocity(msg)
+        self._odom_rx = self._now()
+
+    def _on_pose(self, msg: PoseWithCovarianceStamped) -> None:
+        p = msg.pose.pose
+        self._pose = (
+            float(p.position.x),
+            float(p.position.y),
+            convert.yaw_from_quaternion(p.orientation),
+        )
+        self._pose_rx = self._now()
+
+    def _on_expert(self, msg: Twist) -> None:
+        self._expert = convert.twist_to_action(msg)
+        self._expert_rx = self._now()
+
+    def _frame_ok(self, frame_id: str, what: str) -> bool:
+        if frame_id and frame_id != self.p["map_frame"]:
+            self._log(
+                "error",
+                f"frame-{what}",
+                f"ignoring {what} in frame '{frame_id}': this node has no tf, so {what}s must "
+                f"be in map_frame '{self.p['map_frame']}' (or set map_frame)",
+            )
+            return False
+        return True
+
+    def _on_plan(self, msg: Path) -> None:
+        if not self._frame_ok(msg.header.frame_id, "path"):
+            return
+        path = convert.path_to_numpy(msg)
+        if path.shape[0] == 0:
+            self.get_logger().info("empty path received: stopping")
+            self._cancel()
+            return
+        try:
+            self.controller.set_path(path)
+        except ValueError as exc:
+            self._log("error", "plan", f"ignoring path: {exc}")
+            return
+        self._pending_goal = None
+        self.get_logger().info(f"following a path of {path.shape[0]} points")
+
+    def _on_goal(self, msg: PoseStamped) -> None:
+        if not self._frame_ok(msg.header.frame_id, "goal"):
+            return
+        x, y, _ = convert.pose_stamped_to_pose(msg)
+        if not (math.isfinite(x) and math.isfinite(y)):
+            self._log("error", "goal", f"ignoring a goal that is not finite: ({x}, {y})")
+            return
+        current = self.controller.goal
+        if current is not None and math.hypot(current[0] - x, current[1] - y) < 0.01:
+            return  # the same goal again (e.g. republished): keep the current path
+        self._pending_goal = (x, y)
+        self._try_plan()
+
+    def _on_map(self, msg: OccupancyGrid) -> None:
+        try:
+            self._grid_map = convert.occupancy_grid_to_gridmap(msg)
+        except (NavCoreError, AttributeError, TypeError, ValueError) as exc:
+            self._log("error", "map", f"cannot use the map on {self.p['map_topic']}: {exc}")
+            return
+        self.get_logger().info(
+            f"map received: {msg.info.width} x {msg.info.height} cells at {msg.info.resolution} m"
+        )
+        self._try_plan()
+
+    def _try_plan(self) -> None:
+        """Plan to the pending goal once a map and a pose are known."""
+        if self._pending_goal is None or self._grid_map is None or self._pose is None:
+            return
+        goal, self._pending_goal = self._pending_goal, None
+        start = (self._pose[0], self._pose[1])
+        try:
+            import nav_core
+
+            path = np.asarray(nav_core.plan(self._grid_map, start, goal), dtype=np.float32)
+            self.controller.set_path(path)
+        except (NavCoreError, AttributeError, TypeError, ValueError) as exc:
+            self._log("error", "planning", f"cannot plan from {start} to {goal}: {exc}")
+            self._cancel()
+            return
+        self.get_logger().info(f"planned {path.shape[0]} points from {start} to {goal}")
+
+    def _cancel(self) -> None:
+        self.controller.clear_path()
+        self._stop_until = self._now() + float(self.p["stop_duration"])
+
+    def _on_timer(self) -> None:
+        self._tick(act=self.p["trigger"] == "timer")
+
+    # ---- control ---------------------------------------------------------------------------
+
+    def _fault(self, now: float) -> str | None:
+        """Why the inputs cannot be trusted right now, or None if they can."""
+        p = self.p
+        scan = self._scan
+        if scan is None:
+            return "no scan received yet"
+        age = now - self._scan_rx
+        if age > float(p["scan_timeout"]):
+            return f"scan is stale ({age:.2f} s old > scan_timeout {p['scan_timeout']} s)"
+        if scan.n_beams == 0:
+            return "empty scan (0 beams)"
+        if scan.valid_fraction < float(p["min_valid_beam_fraction"]):
+            return (
+                f"scan unusable: {scan.n_invalid} of {scan.n_beams} beams NaN or out of range "
+                f"(need >= {p['min_valid_beam_fraction']:.0%} valid)"
+            )
+        if self._velocity is None or self._pose is None:
+            return "no odometry received yet"
+        age = now - min(self._odom_rx, self._pose_rx)
+        if age > float(p["odom_timeout"]):
+            return f"odometry is stale ({age:.2f} s old > odom_timeout {p['odom_timeout']} s)"
+        if not all(math.isfinite(a) for a in (*self._pose, *self._velocity)):
+            return f"odometry is not finite: pose {self._pose}, velocity {self._velocity}"
+        return None
+
+    def _tick(self, *, act: bool) -> None:
+        """One control/watchdog step; never raises."""
+        try:
+            self._tick_unguarded(act=act)
+        except Exception as exc:  # the last line of defence: stop, tell, keep running
+            self.publish_command(0.0, 0.0)
+            self._log("error", "tick", f"navigator error, commanding zero: {exc!r}")
+
+    def _tick_unguarded(self, *, act: bool) -> None:
+        now = self._now()
+        self.ticks += 1
+        if self._pending_goal is not None:
+            self._try_plan()
+        fault = self._fault(now)
+        if self.controller.path is None:
+            if now <= self._stop_until:
+                self.publish_command(0.0, 0.0)
+            if act:
+                self._publish_status(now, "idle", reason=fault)
+            return
+        if fault is not None:
+            self.publish_command(0.0, 0.0)
+            self._publish_status(now, "stopped", reason=fault)
+            self._log("warning", "fault", f"commanding zero: {fault}")
+            return
+        if not act:
+            return
+        assert self._scan is not None
+        assert self._pose is not None
+        assert self._velocity is not None
+        try:
+            result = self.controller.step(self._scan, self._pose, self._velocity)
+        except Exception as exc:
+            self.publish_command(0.0, 0.0)
+            reason = f"controller error: {type(exc).__name__}: {exc}"
+            self._publish_status(now, "stopped", reason=reason)
+            self._log("error", "controller", f"commanding zero: {reason}")
+            return
+        fields = {
+            "mode": result.mode_name,
+            "mode_id": result.mode,
+            "radius": result.radius,
+            "min_distance": result.min_distance,
+            "distance_to_goal": result.distance_to_goal,
+            "action": list(result.action),
+            "pose": list(self._pose),
+            "velocity": list(self._velocity),
+        }
+        if result.goal_reached:
+            self.publish_command(0.0, 0.0)
+            self._publish_status(now, "goal_reached", **fields)
+            self.get_logger().info(
+                f"goal reached ({result.distance_to_goal:.2f} m from {self.controller.goal})"
+            )
+            self._cancel()
+            return
+        self.publish_command(*result.action)
+        fields.update(
+            waypoint=list(result.waypoint_robot),
+            policy_action=list(result.policy_action),
+            safe_action=list(result.safe_action),
+            backoff_action=list(result.backoff_action),
+        )
+        self._publish_status(now, "driving", **fields)
+
+
+def _finite_or_none(value: Any) -> Any:
+    """JSON-ready copy: numpy scalars to Python, NaN/inf to None (strict JSON has neither)."""
+    if isinstance(value, dict):
+        return {k: _finite_or_none(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_finite_or_none(v) for v in value]
+    if isinstance(value, np.generic):
+        value = value.item()
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
+
+
+def _shutdown(node: Node) -> None:
+    assert isinstance(node, NavigatorNode)
+    node.publish_zero_and_flush()
+    node.get_logger().info("navigator stopped: zero command sent")
+
+
+def main(args: Sequence[str] | None = None) -> int:
+    """Entry point of ``navigator`` (console script and ``python -m``)."""
+    return run_node(NavigatorNode, args if args is not None else sys.argv, _shutdown)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

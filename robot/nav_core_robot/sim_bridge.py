@@ -1,0 +1,248 @@
+"""sim_bridge: a nav_core.World behind ROS topics, so the navigator can drive in simulation.
+
+Publishes ``/scan`` (LaserScan), ``/odom`` (Odometry, ground-truth pose in ``map_frame``; no
+tf), ``/clock`` (sim time), ``/map`` (OccupancyGrid, transient local), ``/pedestrians``
+(MarkerArray) and ``/sim_state`` (String JSON: time, contacts, min obstacle distance);
+subscribes ``/cmd_vel``. Steps the world by 0.1 s per step, either at ``step_rate`` steps per
+wall second or, with ``lockstep``, as soon as the navigator answered the last observation.
+Optionally publishes a goal (``publish_goal``) for tests and demos.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+import time
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import rclpy
+from geometry_msgs.msg import PoseStamped, Twist, TwistStamped
+from nav_msgs.msg import OccupancyGrid, Odometry
+from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import LaserScan
+from std_msgs.msg import String
+from visualization_msgs.msg import MarkerArray
+
+from nav_core.errors import ConfigError
+
+from . import convert
+from ._runtime import run_node
+
+__all__ = ["SimBridgeNode", "main"]
+
+STEP_DT = 0.1  # [s] nav_core.World.step period
+
+PARAMETERS: dict[str, tuple[Any, str]] = {
+    "map": ("hospital", "'hospital' (built-in) or the path of a map yaml (nav_core.load_map)"),
+    "n_pedestrians": (12, "pedestrians in the world"),
+    "seed": (0, "world seed"),
+    "start_pose": ([0.0, 0.0, 0.0], "[m, m, rad] robot start (x, y, yaw), unless start_place"),
+    "start_place": ("", "name of a map place to start at ('' = use start_pose)"),
+    "start_yaw": (0.0, "[rad] heading at start_place"),
+    "goal": ([0.0, 0.0], "[m] goal (x, y) given to World.reset, unless goal_place"),
+    "goal_place": ("", "name of a map place as goal ('' = use goal)"),
+    "publish_goal": (False, "publish the goal as PoseStamped on goal_topic once per second"),
+    "step_rate": (10.0, "[Hz wall] steps per wall second; 10 = real time, 0 = no wait"),
+    "lockstep": (False, "after each observation wait for a cmd_vel (or lockstep_timeout)"),
+    "lockstep_timeout": (0.2, "[s wall] longest wait for the cmd_vel of a step in lockstep"),
+    "cmd_timeout": (0.5, "[s sim] no cmd_vel for this long -> the base stops (like a real one)"),
+    "max_steps": (0, "stop stepping after this many steps (0 = never)"),
+    "scan_topic": ("/scan", "LaserScan output"),
+    "odom_topic": ("/odom", "Odometry output"),
+    "cmd_vel_topic": ("/cmd_vel", "velocity command input"),
+    "use_twist_stamped": (False, "cmd_vel input is TwistStamped instead of Twist"),
+    "map_topic": ("/map", "OccupancyGrid output (transient local)"),
+    "markers_topic": ("/pedestrians", "MarkerArray of the pedestrians"),
+    "goal_topic": ("/goal_pose", "PoseStamped goal output when publish_goal"),
+    "state_topic": ("/sim_state", "String JSON of the world state per step"),
+    "map_frame": ("map", "world frame id"),
+    "base_frame": ("base_link", "robot frame id (Odometry child frame)"),
+    "scan_frame": ("base_scan", "lidar frame id (at the robot centre)"),
+}
+
+
+class SimBridgeNode(Node):
+    """Owns a ``nav_core.World`` and exchanges its state over ROS (module docstring)."""
+
+    def __init__(self, **kwargs: Any) -> None:
+        super().__init__("sim_bridge", **kwargs)
+        for name, (default, description) in PARAMETERS.items():
+            self.declare_parameter(name, default, ParameterDescriptor(description=description))
+        p = {name: self.get_parameter(name).value for name in PARAMETERS}
+        self.p = p
+        import nav_core
+
+        map_spec = str(p["map"])
+        self.grid_map = (
+            nav_core.hospital_map() if map_spec == "hospital" else nav_core.load_map(map_spec)
+        )
+        self.map_name = "hospital" if map_spec == "hospital" else Path(map_spec).stem
+        start = self._place_or(p["start_place"], p["start_pose"], 3, "start_pose")
+        if p["start_place"]:
+            start = (start[0], start[1], float(p["start_yaw"]))
+        goal = self._place_or(p["goal_place"], p["goal"], 2, "goal")
+        self.goal = (goal[0], goal[1])
+        self.world = nav_core.World(
+            self.grid_map, n_pedestrians=int(p["n_pedestrians"]), seed=int(p["seed"])
+        )
+        self.world.reset(robot_pose=tuple(start), goal=self.goal)
+        self.angle_min, self.angle_increment, self.range_max = self.world.scan_angles()
+
+        self._cmd = (0.0, 0.0)
+        self._cmd_time = -math.inf  # sim time of the last cmd_vel
+        self._cmd_count = 0
+        self.steps = 0
+
+        latched = QoSProfile(
+            depth=1,
+            durability=DurabilityPolicy.TRANSIENT_LOCAL,
+            reliability=ReliabilityPolicy.RELIABLE,
+        )
+        self._scan_pub = self.create_publisher(LaserScan, p["scan_topic"], 10)
+        self._odom_pub = self.create_publisher(Odometry, p["odom_topic"], 10)
+        self._clock_pub = self.create_publisher(Clock, "/clock", 10)
+        self._map_pub = self.create_publisher(OccupancyGrid, p["map_topic"], latched)
+        self._marker_pub = self.create_publisher(MarkerArray, p["markers_topic"], 10)
+        self._state_pub = self.create_publisher(String, p["state_topic"], 10)
+        self._goal_pub = self.create_publisher(PoseStamped, p["goal_topic"], 10)
+        cmd_type = TwistStamped if p["use_twist_stamped"] else Twist
+        self.create_subscription(cmd_type, p["cmd_vel_topic"], self._on_cmd, 10)
+        self._map_pub.publish(
+            convert.gridmap_to_occupancy_grid(
+                self.grid_map, frame_id=p["map_frame"], stamp=self._stamp()
+            )
+        )
+        self._last_goal_wall = -math.inf
+        self.get_logger().info(
+            f"sim_bridge ready: map={self.map_name}, start={tuple(round(a, 2) for a in start)}, "
+            f"goal={self.goal}, {p['n_pedestrians']} pedestrians, "
+            f"{'lockstep' if p['lockstep'] else str(p['step_rate']) + ' Hz'}"
+        )
+
+    def _place_or(self, place: str, value: Sequence[float], n: int, name: str) -> tuple[float, ...]:
+        if place:
+            places = dict(getattr(self.grid_map, "places", {}) or {})
+            if place not in places:
+                raise ConfigError(f"unknown place {place!r}; the map has {sorted(places)}")
+            x, y = places[place][:2]
+            return (float(x), float(y), 0.0)[:n]
+        vals = [float(v) for v in value]
+        if len(vals) != n or not all(math.isfinite(v) for v in vals):
+            raise ConfigError(f"{name} must be {n} finite numbers, got {list(value)}")
+        return tuple(vals)
+
+    def _stamp(self) -> Any:
+        return convert.seconds_to_stamp(float(self.world.time))
+
+    def _on_cmd(self, msg: Twist | TwistStamped) -> None:
+        v, w = convert.twist_to_action(msg)
+        if not (math.isfinite(v) and math.isfinite(w)):
+            self.get_logger().warning(f"ignoring a non-finite cmd_vel ({v}, {w})")
+            return
+        self._cmd = (v, w)
+        self._cmd_time = float(self.world.time)
+        self._cmd_count += 1
+
+    def publish_observation(self) -> None:
+        """Publish scan, odometry, pedestrians, state and clock for the current world time."""
+        p, world = self.p, self.world
+        stamp = self._stamp()
+        self._scan_pub.publish(
+            convert.scan_from_numpy(
+                world.scan(),
+                self.angle_min,
+                self.angle_increment,
+                self.range_max,
+                frame_id=p["scan_frame"],
+                stamp=stamp,
+                scan_time=STEP_DT,
+            )
+        )
+        pose = tuple(float(a) for a in world.robot_pose())
+        self._odom_pub.publish(
+            convert.odometry_from_state(
+                pose,
+                tuple(float(a) for a in world.robot_velocity()),
+                frame_id=p["map_frame"],
+                child_frame_id=p["base_frame"],
+                stamp=stamp,
+            )
+        )
+        peds = np.asarray(world.pedestrians(), dtype=np.float64).reshape(-1, 4)
+        self._marker_pub.publish(
+            convert.pedestrians_to_markers(peds, frame_id=p["map_frame"], stamp=stamp)
+        )
+        state = {
+            "time": float(world.time),
+            "step": self.steps,
+            "pose": list(pose),
+            "goal": list(self.goal),
+            "min_obstacle_distance": float(world.min_obstacle_distance()),
+            "contact_wall": bool(world.contact_wall),
+            "contact_person": bool(world.contact_person),
+            "command": list(self._cmd),
+        }
+        self._state_pub.publish(String(data=json.dumps(state)))
+        if p["publish_goal"] and time.monotonic() - self._last_goal_wall >= 1.0:
+            self._last_goal_wall = time.monotonic()
+            self._goal_pub.publish(
+                convert.pose_stamped_from_xy(*self.goal, frame_id=p["map_frame"], stamp=stamp)
+            )
+        self._clock_pub.publish(Clock(clock=stamp))
+
+    def step_world(self) -> None:
+        """Advance the world one step with the latest command (zero if it is too old)."""
+        if float(self.world.time) - self._cmd_time > float(self.p["cmd_timeout"]):
+            self._cmd = (0.0, 0.0)
+        self.world.step(*self._cmd)
+        self.steps += 1
+
+    def run(self) -> None:
+        """Publish, wait (wall rate or lockstep), step; until shutdown or ``max_steps``."""
+        executor = SingleThreadedExecutor(context=self.context)
+        executor.add_node(self)
+        rate = float(self.p["step_rate"])
+        lockstep = bool(self.p["lockstep"])
+        lock_timeout = float(self.p["lockstep_timeout"])
+        max_steps = int(self.p["max_steps"])
+        next_wall = time.monotonic()
+        while rclpy.ok(context=self.context):
+            if max_steps and self.steps >= max_steps:
+                executor.spin_once(timeout_sec=0.1)
+                continue
+            count_before = self._cmd_count
+            self.publish_observation()
+            if lockstep:
+                deadline = time.monotonic() + lock_timeout
+                while self._cmd_count == count_before and time.monotonic() < deadline:
+                    executor.spin_once(timeout_sec=max(deadline - time.monotonic(), 0.0))
+            if rate > 0.0:
+                next_wall += 1.0 / rate
+                while time.monotonic() < next_wall:
+                    executor.spin_once(timeout_sec=max(next_wall - time.monotonic(), 0.0))
+                next_wall = max(next_wall, time.monotonic() - 1.0 / rate)  # no catch-up bursts
+            else:
+                executor.spin_once(timeout_sec=0.0)
+            self.step_world()
+
+
+def _run(node: Node) -> None:
+    assert isinstance(node, SimBridgeNode)
+    node.run()
+
+
+def main(args: Sequence[str] | None = None) -> int:
+    """Entry point of ``sim_bridge`` (console script and ``python -m``)."""
+    return run_node(SimBridgeNode, args if args is not None else sys.argv, spin=_run)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
