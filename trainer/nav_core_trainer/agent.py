@@ -1,0 +1,283 @@
+"""TD3 and E2TD3 (paper Algorithm 1) in one agent.
+
+E2TD3 changes TD3 in two places: the replay buffer is pre-filled with the expert's noisy
+actions (done by the trainer), and the actor loss gets a regulariser towards the expert:
+
+    actor_loss = -Q1(s, pi(s)).mean() + lam * MSE(pi(s), a_e)
+
+with both actions in normalised ``[-1, 1]`` units. ``lam = 0`` is plain TD3.
+
+Everything that depends on the action's scale is done in normalised units (``[-1, 1]`` per
+dimension, the affine image of ``[low, high]``): exploration noise, target policy smoothing
+(noise ``0.2``, clip ``0.5`` = TD3's ``0.2 * max`` and ``0.5 * max`` applied per dimension to the
+half-range), the critic's action input and the MSE. Actions that leave or enter the agent
+(``act``, the replay buffer) are in env units.
+
+Train/eval mode (BatchNorm): all four networks stay in eval mode, except that ``update`` puts
+the critic in train mode for its regression step and the actor in train mode for its policy
+step. Targets and action selection always run in eval mode. Target networks are updated by
+Polyak averaging of parameters AND BatchNorm running statistics.
+"""
+
+from __future__ import annotations
+
+import copy
+from collections.abc import Mapping, Sequence
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+import torch.nn.functional as F
+from torch import nn
+
+from nav_core_trainer.networks import Actor, Critic, unscale_action
+from nav_core_trainer.replay import Batch
+
+__all__ = ["AgentConfig", "E2TD3Agent", "resolve_device"]
+
+
+def resolve_device(device: str) -> torch.device:
+    """``"auto"`` -> ``cuda`` when available, else ``cpu``; anything else is passed to torch."""
+    if device == "auto":
+        return torch.device("cuda" if torch.cuda.is_available() else "cpu")
+    return torch.device(device)
+
+
+@dataclass
+class AgentConfig:
+    """Hyper-parameters of :class:`E2TD3Agent` (defaults: TD3 paper / DESIGN.md)."""
+
+    action_low: Sequence[float] = (-0.5, -1.5)
+    """Lower action bounds ``(v [m/s], w [rad/s])``."""
+    action_high: Sequence[float] = (1.5, 1.5)
+    """Upper action bounds ``(v [m/s], w [rad/s])``."""
+    image_size: int = 60
+    """Costmap side [pixels]."""
+    waypoint_scale: float = 3.0
+    """Divisor of the waypoint coordinates inside the networks [m]."""
+    gamma: float = 0.99
+    """Discount factor."""
+    tau: float = 0.005
+    """Polyak rate of the target networks."""
+    actor_lr: float = 3e-4
+    """Adam learning rate of the actor."""
+    critic_lr: float = 3e-4
+    """Adam learning rate of the critic."""
+    policy_noise: float = 0.2
+    """Target policy smoothing noise std, normalised action units (= 0.2 * half-range)."""
+    noise_clip: float = 0.5
+    """Clip of the smoothing noise, normalised action units."""
+    policy_delay: int = 2
+    """Actor and target updates happen every ``policy_delay`` critic updates."""
+    lam: float = 1.0
+    """Weight of the expert MSE in the actor loss; 0 gives plain TD3."""
+    normalize_lambda: bool = False
+    """TD3+BC-style scaling: divide the Q term by mean |Q| (detached), so ``lam`` is relative."""
+    device: str = "auto"
+    """Torch device: ``"auto"`` (cuda if available, else cpu), ``"cpu"``, ``"cuda"``, ..."""
+    seed: int = 0
+    """Seeds the exploration-noise and smoothing-noise generators (weights: see trainer)."""
+    net_kwargs: dict[str, Any] = field(default_factory=dict)
+    """Extra keyword arguments for :class:`Actor` / :class:`Critic` (channels, hidden, ...)."""
+
+
+def _soft_update(target: nn.Module, source: nn.Module, tau: float) -> None:
+    """``target <- tau * source + (1 - tau) * target`` for parameters and float buffers."""
+    with torch.no_grad():
+        for tp, sp in zip(target.parameters(), source.parameters(), strict=True):
+            tp.lerp_(sp, tau)
+        for tb, sb in zip(target.buffers(), source.buffers(), strict=True):
+            if tb.dtype.is_floating_point:
+                tb.lerp_(sb, tau)
+            else:
+                tb.copy_(sb)  # BatchNorm's num_batches_tracked
+
+
+class E2TD3Agent:
+    """Actor, twin critic, targets and optimisers: ``act``, ``update``, ``save``, ``load``."""
+
+    def __init__(self, config: AgentConfig) -> None:
+        self.config = config
+        self.device = resolve_device(config.device)
+        kw = dict(
+            action_low=config.action_low,
+            action_high=config.action_high,
+            image_size=config.image_size,
+            waypoint_scale=config.waypoint_scale,
+            **config.net_kwargs,
+        )
+        self.actor = Actor(**kw).to(self.device)
+        self.critic = Critic(**kw).to(self.device)
+        self.actor_target = copy.deepcopy(self.actor)
+        self.critic_target = copy.deepcopy(self.critic)
+        for net in (self.actor, self.critic, self.actor_target, self.critic_target):
+            net.eval()
+        for net in (self.actor_target, self.critic_target):
+            net.requires_grad_(False)
+        self.actor_opt = torch.optim.Adam(self.actor.parameters(), lr=config.actor_lr)
+        self.critic_opt = torch.optim.Adam(self.critic.parameters(), lr=config.critic_lr)
+        self.low = self.actor.action_low
+        self.high = self.actor.action_high
+        self.total_updates = 0
+        seeds = np.random.SeedSequence([int(config.seed), 0xE2DD3]).generate_state(2)
+        self.np_rng = np.random.default_rng(int(seeds[0]))
+        self.torch_gen = torch.Generator(device=self.device)
+        self.torch_gen.manual_seed(int(seeds[1]))
+
+    # ------------------------------------------------------------------ acting
+    def _obs_to_torch(self, obs: Mapping[str, Any]) -> tuple[dict[str, torch.Tensor], bool]:
+        costmap = np.asarray(obs["costmap"])
+        single = costmap.ndim == 2
+        out = {}
+        for key in ("costmap", "velocity", "waypoint"):
+            x = np.asarray(obs[key])
+            if single:
+                x = x[None]
+            out[key] = torch.as_tensor(x, device=self.device)
+        return out, single
+
+    @torch.no_grad()
+    def act(self, obs: Mapping[str, Any], noise_std: float = 0.0) -> np.ndarray:
+        """Policy action(s) in env units, ``float32 (N, 2)`` (or ``(2,)`` for one unbatched obs).
+
+        Args:
+            obs: observation dict, batched (leading ``N``) or single.
+            noise_std: Gaussian exploration noise std in normalised units (fraction of each
+                dimension's half-range; DESIGN.md: 0.1). The noisy action is clipped to bounds.
+        """
+        o, single = self._obs_to_torch(obs)
+        self.actor.eval()
+        a = self.actor.normalized(o["costmap"], o["velocity"], o["waypoint"]).cpu().numpy()
+        if noise_std > 0.0:
+            a = a + self.np_rng.normal(0.0, noise_std, size=a.shape)
+        a = np.clip(a, -1.0, 1.0)
+        low = self.low.cpu().numpy()
+        high = self.high.cpu().numpy()
+        env_a = (low + (a + 1.0) * 0.5 * (high - low)).astype(np.float32)
+        return env_a[0] if single else env_a
+
+    # ------------------------------------------------------------------ learning
+    def normalize(self, action: torch.Tensor) -> torch.Tensor:
+        """Env-unit actions -> normalised ``[-1, 1]`` units."""
+        return unscale_action(action, self.low, self.high)
+
+    @torch.no_grad()
+    def critic_target_value(self, batch: Batch) -> torch.Tensor:
+        """TD target ``y = r + gamma * (1 - terminated) * min(Q1', Q2')(s', a~)``, ``(B, 1)``.
+
+        ``a~ = clip(pi'(s') + clip(N(0, policy_noise), -c, c), -1, 1)``. Truncation is not
+        termination: a truncated transition bootstraps from ``s'``.
+        """
+        cfg = self.config
+        self.actor_target.eval()
+        self.critic_target.eval()
+        nxt = batch.next_obs
+        a_next = self.actor_target.normalized(nxt["costmap"], nxt["velocity"], nxt["waypoint"])
+        if cfg.policy_noise > 0.0:
+            noise = (
+                torch.randn(a_next.shape, generator=self.torch_gen, device=self.device)
+                * cfg.policy_noise
+            )
+            a_next = a_next + noise.clamp(-cfg.noise_clip, cfg.noise_clip)
+        a_next = a_next.clamp(-1.0, 1.0)
+        q1, q2 = self.critic_target(nxt["costmap"], nxt["velocity"], nxt["waypoint"], a_next)
+        return batch.reward + cfg.gamma * (1.0 - batch.terminated) * torch.min(q1, q2)
+
+    def actor_loss(self, batch: Batch) -> tuple[torch.Tensor, dict[str, float]]:
+        """E2TD3 actor loss on ``batch`` with the networks in their current modes.
+
+        ``-Q1(s, pi(s)).mean() + lam * MSE(pi(s), a_e)`` (normalised actions); with
+        ``normalize_lambda`` the Q term is divided by ``mean |Q1|`` (detached).
+        """
+        cfg = self.config
+        o = batch.obs
+        pi = self.actor.normalized(o["costmap"], o["velocity"], o["waypoint"])
+        q = self.critic.q1(o["costmap"], o["velocity"], o["waypoint"], pi)
+        q_term = -q.mean()
+        if cfg.normalize_lambda:
+            q_term = q_term / q.abs().mean().detach().clamp_min(1e-6)
+        # --- E2TD3: the expert regulariser (lam = 0 is TD3) -------------------------------
+        bc_mse = F.mse_loss(pi, self.normalize(batch.expert_action))
+        loss = q_term + cfg.lam * bc_mse
+        # -----------------------------------------------------------------------------------
+        return loss, {
+            "actor_loss": loss.item(),
+            "q_pi": q.mean().item(),
+            "bc_mse": bc_mse.item(),
+        }
+
+    def update(self, batch: Batch) -> dict[str, float]:
+        """One TD3 iteration: a critic step, and every ``policy_delay`` an actor + target step."""
+        cfg = self.config
+        self.total_updates += 1
+        y = self.critic_target_value(batch)
+
+        self.critic.train()
+        o = batch.obs
+        a = self.normalize(batch.action)
+        q1, q2 = self.critic(o["costmap"], o["velocity"], o["waypoint"], a)
+        critic_loss = F.mse_loss(q1, y) + F.mse_loss(q2, y)
+        self.critic_opt.zero_grad(set_to_none=True)
+        critic_loss.backward()
+        self.critic_opt.step()
+        self.critic.eval()
+        metrics = {
+            "critic_loss": critic_loss.item(),
+            "q1": q1.mean().item(),
+            "target_q": y.mean().item(),
+        }
+
+        if self.total_updates % cfg.policy_delay == 0:
+            self.actor.train()  # critic stays in eval mode: it only scores pi(s)
+            loss, actor_metrics = self.actor_loss(batch)
+            self.actor_opt.zero_grad(set_to_none=True)
+            loss.backward()
+            self.actor_opt.step()
+            self.actor.eval()
+            _soft_update(self.critic_target, self.critic, cfg.tau)
+            _soft_update(self.actor_target, self.actor, cfg.tau)
+            metrics.update(actor_metrics)
+        return metrics
+
+    # ------------------------------------------------------------------ checkpoints
+    def state_dict(self) -> dict[str, Any]:
+        """Networks, optimisers, update counter and RNG states (all restorable exactly)."""
+        return {
+            "config": {
+                k: (list(v) if isinstance(v, tuple) else v) for k, v in asdict(self.config).items()
+            },
+            "actor": self.actor.state_dict(),
+            "critic": self.critic.state_dict(),
+            "actor_target": self.actor_target.state_dict(),
+            "critic_target": self.critic_target.state_dict(),
+            "actor_opt": self.actor_opt.state_dict(),
+            "critic_opt": self.critic_opt.state_dict(),
+            "total_updates": self.total_updates,
+            "np_rng": self.np_rng.bit_generator.state,
+            "torch_gen": self.torch_gen.get_state(),
+        }
+
+    def load_state_dict(self, state: Mapping[str, Any]) -> None:
+        """Restore from :meth:`state_dict` output."""
+        self.actor.load_state_dict(state["actor"])
+        self.critic.load_state_dict(state["critic"])
+        self.actor_target.load_state_dict(state["actor_target"])
+        self.critic_target.load_state_dict(state["critic_target"])
+        self.actor_opt.load_state_dict(state["actor_opt"])
+        self.critic_opt.load_state_dict(state["critic_opt"])
+        self.total_updates = int(state["total_updates"])
+        self.np_rng.bit_generator.state = state["np_rng"]
+        self.torch_gen.set_state(state["torch_gen"].cpu())
+        for net in (self.actor, self.critic, self.actor_target, self.critic_target):
+            net.eval()
+
+    def save(self, path: str | Path) -> None:
+        """Write :meth:`state_dict` to ``path`` with ``torch.save``."""
+        torch.save(self.state_dict(), Path(path))
+
+    def load(self, path: str | Path) -> None:
+        """Read a file written by :meth:`save` (``weights_only``: no code is unpickled)."""
+        state = torch.load(Path(path), map_location=self.device, weights_only=True)
+        self.load_state_dict(state)

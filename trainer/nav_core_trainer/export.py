@@ -1,0 +1,71 @@
+"""Export the trained actor for deployment: ``actor.pt2`` (``torch.export``) + ``policy.json``.
+
+The exported program is the actor in eval mode (BatchNorm uses its running statistics) with
+the input scaling and the action scaling inside, for any batch size >= 1. Load it with
+:func:`nav_core_trainer.policy.load_policy`, which needs only torch and numpy.
+"""
+
+from __future__ import annotations
+
+import copy
+import json
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+import torch
+
+from nav_core_trainer.networks import Actor
+from nav_core_trainer.policy import METADATA_FILE, POLICY_FILE
+
+__all__ = ["export_actor"]
+
+MAX_BATCH = 65_536
+
+
+def export_actor(actor: Actor, out_dir: str | Path, extra: Mapping[str, Any] | None = None) -> Path:
+    """Write ``out_dir/actor.pt2`` and ``out_dir/policy.json``; returns the folder.
+
+    Args:
+        actor: the trained actor (copied; the original is left untouched, on its device).
+        out_dir: destination folder (created).
+        extra: additional JSON-serialisable metadata (algo, step, seed, ...).
+    """
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    model = copy.deepcopy(actor).cpu().eval()
+    size = model.encoder.costmap.image_size
+    example = (
+        torch.zeros(2, size, size, dtype=torch.uint8),
+        torch.zeros(2, 2, dtype=torch.float32),
+        torch.zeros(2, 2, dtype=torch.float32),
+    )
+    batch = torch.export.Dim("batch", min=1, max=MAX_BATCH)
+    program = torch.export.export(
+        model, example, dynamic_shapes=({0: batch}, {0: batch}, {0: batch})
+    )
+    torch.export.save(program, str(out / POLICY_FILE))
+    metadata = {
+        "format": "nav_core.policy/1",
+        "program": POLICY_FILE,
+        "observation": {
+            "costmap": {"shape": [size, size], "dtype": "uint8"},
+            "velocity": {"shape": [2], "dtype": "float32", "units": ["m/s", "rad/s"]},
+            "waypoint": {
+                "shape": [2],
+                "dtype": "float32",
+                "units": ["m", "m"],
+                "frame": "robot (x forward, y left)",
+            },
+        },
+        "action": {
+            "names": ["v", "w"],
+            "units": ["m/s", "rad/s"],
+            "low": [float(x) for x in model.action_low],
+            "high": [float(x) for x in model.action_high],
+        },
+        "torch_version": torch.__version__,
+        **dict(extra or {}),
+    }
+    (out / METADATA_FILE).write_text(json.dumps(metadata, indent=2))
+    return out

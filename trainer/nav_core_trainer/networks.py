@@ -1,0 +1,240 @@
+"""Actor and twin-Q critic for E2TD3 (paper Fig. 3; DESIGN.md "networks").
+
+Both networks read the raw observation exactly as the environment returns it:
+
+* ``costmap``  ``uint8 (B, S, S)``, robot-centred, heading up (``docs/conventions.md``),
+* ``velocity`` ``float32 (B, 2)``, measured ``(v [m/s], w [rad/s])``,
+* ``waypoint`` ``float32 (B, 2)``, next waypoint ``(x, y)`` in the robot frame [m].
+
+Input scaling lives inside the modules (``uint8 / 255``, velocity divided by the action
+bounds, waypoint divided by ``waypoint_scale``), so an exported actor needs no preprocessing.
+
+The image goes through two conv layers with BatchNorm, ReLU and max-pool; velocity and
+waypoint (and the action, in the critic) each go through a small MLP branch; everything is
+concatenated and passed through FC 128 -> 64 -> output. Each critic head returns ONE Q value
+(the authors' critic returned two). BatchNorm makes train/eval mode matter: the agent keeps
+every network in eval mode except the one being trained inside ``update``.
+
+Actions: the actor ends in ``tanh``; :meth:`Actor.normalized` returns that ``[-1, 1]`` value
+and :meth:`Actor.forward` maps it affinely onto ``[low, high]`` in env units. The critic takes
+actions in the normalised ``[-1, 1]`` space.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import torch
+from torch import nn
+
+__all__ = ["Actor", "CostmapEncoder", "Critic", "scale_action", "unscale_action"]
+
+
+def scale_action(a_norm: torch.Tensor, low: torch.Tensor, high: torch.Tensor) -> torch.Tensor:
+    """Map a normalised action in ``[-1, 1]`` affinely onto ``[low, high]`` (env units)."""
+    return low + (a_norm + 1.0) * 0.5 * (high - low)
+
+
+def unscale_action(a: torch.Tensor, low: torch.Tensor, high: torch.Tensor) -> torch.Tensor:
+    """Inverse of :func:`scale_action`: env units ``[low, high]`` -> ``[-1, 1]``."""
+    return 2.0 * (a - low) / (high - low) - 1.0
+
+
+class CostmapEncoder(nn.Module):
+    """Two conv + max-pool + BatchNorm + ReLU stages over a ``uint8 (B, S, S)`` costmap.
+
+    Output: a flat feature vector of :attr:`out_dim` floats per sample.
+    """
+
+    def __init__(self, image_size: int = 60, channels: Sequence[int] = (16, 32)) -> None:
+        super().__init__()
+        c1, c2 = int(channels[0]), int(channels[1])
+        # Max-pool comes right after each conv, before BatchNorm and ReLU: the result is the
+        # same kind of layer, and normalising the pooled map is about 3x cheaper on a CPU.
+        self.net = nn.Sequential(
+            # 60x60 -> 30x30 (stride 2) -> 15x15 (pool)
+            nn.Conv2d(1, c1, kernel_size=5, stride=2, padding=2),
+            nn.MaxPool2d(2),
+            nn.BatchNorm2d(c1),
+            nn.ReLU(),
+            # 15x15 -> 15x15 -> 7x7 (pool)
+            nn.Conv2d(c1, c2, kernel_size=3, stride=1, padding=1),
+            nn.MaxPool2d(2),
+            nn.BatchNorm2d(c2),
+            nn.ReLU(),
+            nn.Flatten(),
+        )
+        with torch.no_grad():
+            was_training = self.net.training
+            self.net.eval()
+            probe = self.net(torch.zeros(1, 1, image_size, image_size))
+            self.net.train(was_training)
+        self.out_dim = int(probe.shape[1])
+        self.image_size = int(image_size)
+
+    def forward(self, costmap: torch.Tensor) -> torch.Tensor:
+        """``uint8 (B, S, S)`` (any dtype accepted) -> ``float32 (B, out_dim)``."""
+        x = costmap.to(torch.float32).unsqueeze(1) / 255.0
+        return self.net(x)
+
+
+def _branch(in_dim: int, out_dim: int) -> nn.Sequential:
+    return nn.Sequential(nn.Linear(in_dim, out_dim), nn.ReLU())
+
+
+def _head(in_dim: int, hidden: Sequence[int], out_dim: int) -> nn.Sequential:
+    h1, h2 = int(hidden[0]), int(hidden[1])
+    return nn.Sequential(
+        nn.Linear(in_dim, h1), nn.ReLU(), nn.Linear(h1, h2), nn.ReLU(), nn.Linear(h2, out_dim)
+    )
+
+
+class _ObsEncoder(nn.Module):
+    """Costmap CNN + velocity branch + waypoint branch, concatenated."""
+
+    def __init__(
+        self,
+        image_size: int,
+        velocity_scale: torch.Tensor,
+        waypoint_scale: float,
+        channels: Sequence[int],
+        branch_dim: int,
+    ) -> None:
+        super().__init__()
+        self.costmap = CostmapEncoder(image_size, channels)
+        self.velocity = _branch(2, branch_dim)
+        self.waypoint = _branch(2, branch_dim)
+        self.register_buffer("velocity_scale", velocity_scale.clone().to(torch.float32))
+        self.register_buffer("waypoint_scale", torch.tensor(float(waypoint_scale)))
+        self.out_dim = self.costmap.out_dim + 2 * branch_dim
+
+    def forward(
+        self, costmap: torch.Tensor, velocity: torch.Tensor, waypoint: torch.Tensor
+    ) -> torch.Tensor:
+        img = self.costmap(costmap)
+        vel = self.velocity(velocity.to(torch.float32) / self.velocity_scale)
+        wp = self.waypoint(waypoint.to(torch.float32) / self.waypoint_scale)
+        return torch.cat([img, vel, wp], dim=1)
+
+
+def _bounds(
+    action_low: Sequence[float], action_high: Sequence[float]
+) -> tuple[torch.Tensor, torch.Tensor]:
+    low = torch.as_tensor(list(action_low), dtype=torch.float32)
+    high = torch.as_tensor(list(action_high), dtype=torch.float32)
+    if low.shape != (2,) or high.shape != (2,):
+        raise ValueError(
+            f"action bounds must be (v, w) pairs, got low={list(action_low)}, "
+            f"high={list(action_high)}"
+        )
+    if not bool(torch.all(high > low)):
+        raise ValueError(f"action bounds need high > low per dim, got low={low}, high={high}")
+    return low, high
+
+
+class Actor(nn.Module):
+    """Deterministic policy ``pi(s)``: raw observation -> ``(v [m/s], w [rad/s])``.
+
+    Args:
+        action_low, action_high: env action bounds ``(v, w)``, e.g. ``(-0.5, -1.5)``,
+            ``(1.5, 1.5)``.
+        image_size: costmap side ``S`` [pixels].
+        waypoint_scale: divisor for the waypoint coordinates [m] (about the waypoint distance).
+        channels: conv channels of the two image stages.
+        branch_dim: width of the velocity / waypoint MLP branches.
+        hidden: widths of the two FC layers after concatenation.
+    """
+
+    def __init__(
+        self,
+        action_low: Sequence[float],
+        action_high: Sequence[float],
+        image_size: int = 60,
+        waypoint_scale: float = 3.0,
+        channels: Sequence[int] = (16, 32),
+        branch_dim: int = 32,
+        hidden: Sequence[int] = (128, 64),
+    ) -> None:
+        super().__init__()
+        low, high = _bounds(action_low, action_high)
+        self.register_buffer("action_low", low)
+        self.register_buffer("action_high", high)
+        vel_scale = torch.maximum(low.abs(), high.abs())
+        self.encoder = _ObsEncoder(image_size, vel_scale, waypoint_scale, channels, branch_dim)
+        self.head = _head(self.encoder.out_dim, hidden, 2)
+
+    def normalized(
+        self, costmap: torch.Tensor, velocity: torch.Tensor, waypoint: torch.Tensor
+    ) -> torch.Tensor:
+        """The action in normalised units, ``tanh`` output in ``[-1, 1]``, shape ``(B, 2)``."""
+        return torch.tanh(self.head(self.encoder(costmap, velocity, waypoint)))
+
+    def forward(
+        self, costmap: torch.Tensor, velocity: torch.Tensor, waypoint: torch.Tensor
+    ) -> torch.Tensor:
+        """The action in env units ``[low, high]``, shape ``(B, 2)``."""
+        a = self.normalized(costmap, velocity, waypoint)
+        return scale_action(a, self.action_low, self.action_high)
+
+
+class Critic(nn.Module):
+    """Twin Q networks ``Q1(s, a)``, ``Q2(s, a)``; ``a`` in normalised ``[-1, 1]`` units.
+
+    Each head has its own image encoder and returns ONE value per sample, shape ``(B, 1)``.
+    Constructor arguments as in :class:`Actor`.
+    """
+
+    def __init__(
+        self,
+        action_low: Sequence[float],
+        action_high: Sequence[float],
+        image_size: int = 60,
+        waypoint_scale: float = 3.0,
+        channels: Sequence[int] = (16, 32),
+        branch_dim: int = 32,
+        hidden: Sequence[int] = (128, 64),
+    ) -> None:
+        super().__init__()
+        low, high = _bounds(action_low, action_high)
+        vel_scale = torch.maximum(low.abs(), high.abs())
+        self.enc1 = _ObsEncoder(image_size, vel_scale, waypoint_scale, channels, branch_dim)
+        self.act1 = _branch(2, branch_dim)
+        self.head1 = _head(self.enc1.out_dim + branch_dim, hidden, 1)
+        self.enc2 = _ObsEncoder(image_size, vel_scale, waypoint_scale, channels, branch_dim)
+        self.act2 = _branch(2, branch_dim)
+        self.head2 = _head(self.enc2.out_dim + branch_dim, hidden, 1)
+
+    def q1(
+        self,
+        costmap: torch.Tensor,
+        velocity: torch.Tensor,
+        waypoint: torch.Tensor,
+        action_norm: torch.Tensor,
+    ) -> torch.Tensor:
+        """First Q head only (used by the actor loss), shape ``(B, 1)``."""
+        z = torch.cat([self.enc1(costmap, velocity, waypoint), self.act1(action_norm)], dim=1)
+        return self.head1(z)
+
+    def q2(
+        self,
+        costmap: torch.Tensor,
+        velocity: torch.Tensor,
+        waypoint: torch.Tensor,
+        action_norm: torch.Tensor,
+    ) -> torch.Tensor:
+        """Second Q head, shape ``(B, 1)``."""
+        z = torch.cat([self.enc2(costmap, velocity, waypoint), self.act2(action_norm)], dim=1)
+        return self.head2(z)
+
+    def forward(
+        self,
+        costmap: torch.Tensor,
+        velocity: torch.Tensor,
+        waypoint: torch.Tensor,
+        action_norm: torch.Tensor,
+    ) -> tuple[torch.Tensor, torch.Tensor]:
+        """Both heads: ``(Q1, Q2)``, each ``(B, 1)``."""
+        return (
+            self.q1(costmap, velocity, waypoint, action_norm),
+            self.q2(costmap, velocity, waypoint, action_norm),
+        )

@@ -1,0 +1,761 @@
+"""Training loop for TD3 / E2TD3 on nav_core's vector env (paper Algorithm 1).
+
+``train(cfg, env_factory=None) -> TrainResult`` runs one training job; ``cli_train(argv)`` is
+the command-line entry point (tyro). A run directory ``{out}/{env}__{algo}__{seed}__{time}``
+receives: ``config.json``, ``episodes.csv`` (one row per finished episode), ``evals.csv``,
+``tb/`` (TensorBoard), ``checkpoint/`` (the latest checkpoint) and ``export/`` (TorchScript actor).
+
+Exactness on resume. The env's internal state cannot be saved, so at every periodic
+checkpoint step the trainer ends all open episodes (stored as truncations, which bootstrap)
+and resets all envs with a seed derived from ``(seed, step)``; an uninterrupted run does the
+same reset at the same step. A run killed at any point and resumed (``--resume``) from its
+last periodic checkpoint therefore ends bit-identical to the uninterrupted run (same device,
+same torch thread count). A Ctrl-C (or the end of training) also writes a checkpoint, but
+resuming from that one starts fresh episodes at that step, so the run continues correctly but
+is no longer bit-identical to an uninterrupted one.
+
+Episodes cut by these resets are logged with ``cut = 1`` (their returns are partial).
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import shutil
+import signal
+import threading
+import time
+from collections import deque
+from collections.abc import Callable, Iterator, Mapping, Sequence
+from contextlib import ExitStack, contextmanager
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any, Literal
+
+import numpy as np
+import torch
+
+from nav_core.errors import ConfigError, NavCoreError
+from nav_core_trainer.agent import AgentConfig, E2TD3Agent, resolve_device
+from nav_core_trainer.export import export_actor
+from nav_core_trainer.replay import ReplayBuffer
+
+__all__ = ["TrainConfig", "TrainResult", "cli_train", "env_reset_seed", "train"]
+
+EnvFactory = Callable[..., Any]
+"""``factory(num_envs, *, reward, split, map, n_pedestrians, seed) -> gymnasium VectorEnv``."""
+
+EPISODE_FIELDS = ("global_step", "env", "return", "length", "success", "cut", "phase")
+EVAL_FIELDS = (
+    "global_step", "episodes", "mean_return", "std_return", "success_rate", "mean_length",
+    "mse_expert_pct", "critical_pct",
+)  # fmt: skip
+
+
+@dataclass
+class TrainConfig:
+    """Configuration of one TD3 / E2TD3 training run."""
+
+    algo: Literal["td3", "e2td3"] = "e2td3"
+    """``e2td3``: expert-noise pre-fill + ``lam`` * MSE to the expert; ``td3``: plain TD3."""
+    reward: Literal["sparse", "dense"] = "sparse"
+    """Reward function of the env: (2) sparse waypoint bonus or (1) dense progress."""
+    total_steps: int = 500_000
+    """Env steps to train for, summed over all vector envs."""
+    seed: int = 0
+    """Master seed: network init, noise, replay sampling and env resets all derive from it."""
+    num_envs: int = 8
+    """Number of envs stepped together (one replay stream each)."""
+    out: Path = Path("runs")
+    """Parent folder of run directories."""
+    run_dir: Path | None = None
+    """Exact run directory to resume (default: the newest matching run in ``out``)."""
+    resume: bool = False
+    """Continue a run from its latest checkpoint (same config, ``total_steps`` may grow)."""
+    prefill_steps: int = 8_000
+    """Env steps before learning starts: expert + noise (e2td3) or uniform actions (td3)."""
+    expert_noise_std: float = 0.2
+    """Std of the Gaussian noise added to the expert during the e2td3 pre-fill (normalised)."""
+    lam: float = 1.0
+    """E2TD3 regulariser weight (paper: 1); ignored (forced to 0) for ``algo=td3``."""
+    normalize_lambda: bool = False
+    """Divide the actor's Q term by mean |Q| (TD3+BC style) so ``lam`` is a relative weight."""
+    exploration_noise: float = 0.1
+    """Std of the exploration noise, normalised units (0.1 = 0.1 * half-range per dim)."""
+    policy_noise: float = 0.2
+    """Target policy smoothing noise std, normalised units."""
+    noise_clip: float = 0.5
+    """Clip of the target smoothing noise, normalised units."""
+    policy_delay: int = 2
+    """Critic updates per actor / target update."""
+    gamma: float = 0.99
+    """Discount factor."""
+    tau: float = 0.005
+    """Polyak rate of the target networks."""
+    lr: float = 3e-4
+    """Adam learning rate of actor and critic."""
+    batch_size: int = 256
+    """Mini-batch size."""
+    buffer_size: int = 200_000
+    """Replay capacity [rows]; 60x60 costmaps take 3639 bytes per row."""
+    utd: float = 1.0
+    """Gradient updates per env step (update-to-data ratio)."""
+    eval_every: int = 20_000
+    """Env steps between evaluations on the held-out ``test`` split (0 = only at the end)."""
+    eval_episodes: int = 10
+    """Episodes per evaluation (one per eval env, deterministic policy)."""
+    checkpoint_every: int = 50_000
+    """Env steps between periodic checkpoints (each also resets all envs, see module doc)."""
+    device: str = "auto"
+    """Torch device: ``auto`` (cuda if available, else cpu), ``cpu``, ``cuda``, ``cuda:1``."""
+    torch_threads: int = 0
+    """CPU threads for torch (0 = torch's default)."""
+    map: str | None = None
+    """Env map: None (built-in hospital), ``empty_room``, a map file path, or a layout seed."""
+    n_pedestrians: int = 12
+    """Pedestrians in each env."""
+    net_channels: tuple[int, int] = (16, 32)
+    """Conv channels of the two image stages (actor and critic)."""
+    net_hidden: tuple[int, int] = (128, 64)
+    """Widths of the two FC layers after concatenation."""
+    log_every: int = 1_000
+    """Env steps between TensorBoard writes of the training losses."""
+    progress: bool = True
+    """Show a tqdm progress bar."""
+
+
+@dataclass
+class TrainResult:
+    """What :func:`train` produced (paths inside the run directory and final numbers)."""
+
+    run_dir: Path
+    checkpoint: Path
+    export: Path
+    episodes_csv: Path
+    evals_csv: Path
+    tensorboard: Path
+    global_step: int
+    episodes: int
+    updates: int
+    interrupted: bool
+    final_eval: dict[str, float] = field(default_factory=dict)
+    last_losses: dict[str, float] = field(default_factory=dict)
+
+
+# ---------------------------------------------------------------------------- seeding
+def env_reset_seed(seed: int, step: int) -> int:
+    """Seed of the all-env reset done at env step ``step`` (start and checkpoint steps)."""
+    return int(np.random.SeedSequence([int(seed), int(step), 0x5EED]).generate_state(1)[0])
+
+
+def eval_seed(seed: int) -> int:
+    """Seed of every evaluation reset (the same held-out episodes each time)."""
+    return int(np.random.SeedSequence([int(seed), 0xE7A1]).generate_state(1)[0])
+
+
+def seed_everything(seed: int) -> dict[str, int]:
+    """Seed torch's global RNG (network initialisation) and derive every other seed."""
+    torch.manual_seed(seed)
+    s = np.random.SeedSequence([int(seed), 0x7A1]).generate_state(3)
+    return {"trainer": int(s[0]), "buffer": int(s[1]), "agent": int(s[2])}
+
+
+# ---------------------------------------------------------------------------- env helpers
+def _env_name(cfg: TrainConfig) -> str:
+    base = "hospital" if cfg.map is None else (Path(str(cfg.map)).stem or str(cfg.map))
+    return f"{base}-{cfg.reward}"
+
+
+def default_env_factory(num_envs: int, **kwargs: Any) -> Any:
+    """``nav_core.make_vector_env`` (imported on first use)."""
+    import nav_core
+
+    return nav_core.make_vector_env(num_envs, **kwargs)
+
+
+def _rows(x: Any, idx: np.ndarray) -> Any:
+    return np.asarray(x)[idx]
+
+
+def final_observations(
+    info: Mapping[str, Any], next_obs: Mapping[str, np.ndarray], done: np.ndarray
+) -> dict[str, np.ndarray]:
+    """Batched true last observations: ``info["final_obs"]`` where ``done``, else ``next_obs``.
+
+    Accepts both layouts of ``final_obs``: a dict of batched arrays (nav_core) or gymnasium's
+    object array holding one obs dict per env (``SyncVectorEnv``).
+    """
+    out = {k: np.array(v, copy=True) for k, v in next_obs.items()}
+    idx = np.flatnonzero(done)
+    if idx.size == 0:
+        return out
+    if "final_obs" not in info:
+        raise NavCoreError(
+            "an episode ended but info has no 'final_obs': the vector env must use "
+            "gymnasium's SAME_STEP autoreset and report the true last observation"
+        )
+    fo = info["final_obs"]
+    for i in idx:
+        for k in out:
+            out[k][i] = fo[k][i] if isinstance(fo, Mapping) else fo[i][k]
+    return out
+
+
+def step_info(info: Mapping[str, Any], key: str, done: np.ndarray, default: Any = 0) -> np.ndarray:
+    """Per-env value of ``key`` for the step just taken (``final_info`` where ``done``)."""
+    n = done.shape[0]
+    val = np.asarray(info[key]).copy() if key in info else np.full(n, default)
+    idx = np.flatnonzero(done)
+    if idx.size and "final_info" in info:
+        fi = info["final_info"]
+        for i in idx:
+            if isinstance(fi, Mapping):
+                if key in fi:
+                    val[i] = np.asarray(fi[key])[i]
+            elif fi[i] is not None and key in fi[i]:
+                val[i] = fi[i][key]
+    return val
+
+
+def expert_actions(info: Mapping[str, Any], num_envs: int) -> np.ndarray:
+    """``info["expert_action"]`` as ``float32 (N, 2)``, with a clear error if it is missing."""
+    if "expert_action" not in info:
+        raise NavCoreError(
+            "info has no 'expert_action': the env must report DWA's action for the state the "
+            "observation shows, after reset() and after every step()"
+        )
+    return np.asarray(info["expert_action"], dtype=np.float32).reshape(num_envs, 2)
+
+
+def _check_spaces(env: Any, num_envs: int) -> tuple[np.ndarray, np.ndarray, int]:
+    if getattr(env, "num_envs", None) != num_envs:
+        raise ConfigError(
+            f"env factory returned num_envs={getattr(env, 'num_envs', None)}, asked for {num_envs}"
+        )
+    space = env.single_observation_space
+    missing = {"costmap", "velocity", "waypoint"} - set(getattr(space, "spaces", {}))
+    if missing:
+        raise ConfigError(
+            f"observation space lacks {sorted(missing)}: expected Dict(costmap, velocity, waypoint)"
+        )
+    shape = space["costmap"].shape
+    if len(shape) != 2 or shape[0] != shape[1]:
+        raise ConfigError(f"costmap must be a square (S, S) image, got shape {shape}")
+    low = np.asarray(env.single_action_space.low, dtype=np.float32)
+    high = np.asarray(env.single_action_space.high, dtype=np.float32)
+    if low.shape != (2,):
+        raise ConfigError(f"action space must be (v, w), got shape {low.shape}")
+    return low, high, int(shape[0])
+
+
+# ---------------------------------------------------------------------------- run dir, CSV
+def _validate(cfg: TrainConfig) -> None:
+    problems = []
+    if cfg.algo not in ("td3", "e2td3"):
+        problems.append(f"algo must be 'td3' or 'e2td3', got {cfg.algo!r}")
+    if cfg.reward not in ("sparse", "dense"):
+        problems.append(f"reward must be 'sparse' or 'dense', got {cfg.reward!r}")
+    for name in (
+        "total_steps",
+        "num_envs",
+        "batch_size",
+        "buffer_size",
+        "eval_episodes",
+        "checkpoint_every",
+        "policy_delay",
+        "log_every",
+    ):
+        if getattr(cfg, name) < 1:
+            problems.append(f"{name} must be >= 1, got {getattr(cfg, name)}")
+    for name in (
+        "prefill_steps",
+        "eval_every",
+        "torch_threads",
+        "utd",
+        "expert_noise_std",
+        "exploration_noise",
+        "policy_noise",
+        "noise_clip",
+        "lam",
+    ):
+        if getattr(cfg, name) < 0:
+            problems.append(f"{name} must be >= 0, got {getattr(cfg, name)}")
+    if not 0.0 < cfg.tau <= 1.0:
+        problems.append(f"tau must be in (0, 1], got {cfg.tau}")
+    if not 0.0 <= cfg.gamma <= 1.0:
+        problems.append(f"gamma must be in [0, 1], got {cfg.gamma}")
+    if problems:
+        raise ConfigError("invalid TrainConfig: " + "; ".join(problems))
+
+
+def _config_json(cfg: TrainConfig) -> dict[str, Any]:
+    d = asdict(cfg)
+    for k, v in d.items():
+        if isinstance(v, Path):
+            d[k] = str(v)
+        elif isinstance(v, tuple):
+            d[k] = list(v)
+    return d
+
+
+# Fields that may differ between a run and its resumption.
+_RESUME_FREE = {"total_steps", "resume", "run_dir", "out", "progress", "device", "torch_threads"}
+
+
+def _find_run_dir(cfg: TrainConfig) -> Path:
+    if cfg.run_dir is not None:
+        run = Path(cfg.run_dir)
+        if not (run / "config.json").is_file():
+            raise ConfigError(f"cannot resume {run}: it has no config.json (not a run directory)")
+        return run
+    prefix = f"{_env_name(cfg)}__{cfg.algo}__{cfg.seed}__"
+    runs = sorted(
+        (p for p in Path(cfg.out).glob(prefix + "*") if (p / "checkpoint").is_dir()),
+        key=lambda p: p.stat().st_mtime,
+    )
+    if not runs:
+        raise ConfigError(
+            f"--resume found no run '{prefix}*' with a checkpoint in {cfg.out}; "
+            "pass run_dir=... or start without --resume"
+        )
+    return runs[-1]
+
+
+def _new_run_dir(cfg: TrainConfig) -> Path:
+    stamp = time.strftime("%Y%m%d-%H%M%S")
+    base = Path(cfg.out) / f"{_env_name(cfg)}__{cfg.algo}__{cfg.seed}__{stamp}"
+    run, k = base, 1
+    while run.exists():
+        run = base.with_name(f"{base.name}-{k}")
+        k += 1
+    run.mkdir(parents=True)
+    return run
+
+
+class _CsvLog:
+    """Append-only CSV that can be cut back to a row count (on resume)."""
+
+    def __init__(self, path: Path, fields: Sequence[str], keep_rows: int | None) -> None:
+        self.path = path
+        self.fields = list(fields)
+        if keep_rows is None or not path.exists():
+            with path.open("w", newline="") as f:
+                csv.writer(f).writerow(self.fields)
+            self.rows = 0
+        else:
+            lines = path.read_text().splitlines(keepends=True)
+            path.write_text("".join(lines[: 1 + keep_rows]))
+            self.rows = min(keep_rows, len(lines) - 1)
+        self._f = path.open("a", newline="")
+        self._w = csv.writer(self._f)
+
+    def write(self, row: Mapping[str, Any]) -> None:
+        self._w.writerow([row[k] for k in self.fields])
+        self.rows += 1
+
+    def flush(self) -> None:
+        self._f.flush()
+
+    def close(self) -> None:
+        self._f.close()
+
+
+# ---------------------------------------------------------------------------- loop state
+@dataclass
+class _LoopState:
+    global_step: int = 0
+    episodes: int = 0
+    updates: int = 0
+    next_eval: int = 0
+    next_checkpoint: int = 0
+    next_log: int = 0
+    episode_rows: int = 0
+    eval_rows: int = 0
+    final_eval: dict[str, float] = field(default_factory=dict)
+
+
+@contextmanager
+def _defer_sigint() -> Iterator[threading.Event]:
+    """Turn the first Ctrl-C into a flag the loop checks between steps (second one raises)."""
+    flag = threading.Event()
+    if threading.current_thread() is not threading.main_thread():
+        yield flag
+        return
+
+    def handler(signum: int, frame: Any) -> None:
+        if flag.is_set():
+            raise KeyboardInterrupt
+        flag.set()
+
+    previous = signal.signal(signal.SIGINT, handler)
+    try:
+        yield flag
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
+# ---------------------------------------------------------------------------- checkpoints
+def _save_checkpoint(
+    run: Path,
+    agent: E2TD3Agent,
+    buffer: ReplayBuffer,
+    state: _LoopState,
+    rng: np.random.Generator,
+    kind: str,
+) -> Path:
+    """Write ``run/checkpoint`` atomically (``checkpoint.tmp`` then rename)."""
+    final = run / "checkpoint"
+    tmp = run / "checkpoint.tmp"
+    old = run / "checkpoint.old"
+    if tmp.exists():
+        shutil.rmtree(tmp)
+    tmp.mkdir()
+    agent.save(tmp / "agent.pt")
+    buffer.save(str(tmp / "buffer.npz"))
+    torch.save(
+        {
+            "kind": kind,
+            "loop": asdict(state),
+            "rng": rng.bit_generator.state,
+            "torch_rng": torch.get_rng_state(),
+        },
+        tmp / "trainer.pt",
+    )
+    if final.exists():
+        final.rename(old)
+    tmp.rename(final)
+    if old.exists():
+        shutil.rmtree(old)
+    return final
+
+
+def _load_checkpoint(
+    run: Path, agent: E2TD3Agent, buffer: ReplayBuffer, rng: np.random.Generator
+) -> tuple[_LoopState, str]:
+    ckpt = run / "checkpoint"
+    if not ckpt.is_dir() and (run / "checkpoint.old").is_dir():
+        ckpt = run / "checkpoint.old"  # a crash between the two renames
+    if not (ckpt / "trainer.pt").is_file():
+        raise ConfigError(f"cannot resume {run}: no complete checkpoint in it")
+    agent.load(ckpt / "agent.pt")
+    buffer.load(str(ckpt / "buffer.npz"))
+    tr = torch.load(ckpt / "trainer.pt", weights_only=True)
+    rng.bit_generator.state = tr["rng"]
+    torch.set_rng_state(tr["torch_rng"])
+    loop = dict(tr["loop"])
+    return _LoopState(**loop), str(tr["kind"])
+
+
+# ---------------------------------------------------------------------------- evaluation
+def evaluate(agent: E2TD3Agent, env: Any, seed: int) -> dict[str, float]:
+    """One deterministic episode per env of ``env`` (reset with ``seed``); summary metrics.
+
+    ``mse_expert_pct``: mean over steps of the squared policy-minus-DWA action difference,
+    each component first normalised to [0, 1] by the action bounds, in % (nav_core's
+    definition; the paper does not give one). ``critical_pct``: share of steps in a critical
+    situation, in %.
+    """
+    n = env.num_envs
+    low = np.asarray(env.single_action_space.low, dtype=np.float64)
+    high = np.asarray(env.single_action_space.high, dtype=np.float64)
+    obs, info = env.reset(seed=seed)
+    finished = np.zeros(n, dtype=bool)
+    returns = np.zeros(n)
+    lengths = np.zeros(n, dtype=np.int64)
+    success = np.zeros(n, dtype=bool)
+    sq_err, critical, steps = 0.0, 0, 0
+    while not finished.all():
+        action = agent.act(obs, noise_std=0.0)
+        active = ~finished
+        diff = (action - expert_actions(info, n)) / (high - low)
+        sq_err += float((diff[active] ** 2).mean(axis=1).sum())
+        obs, reward, term, trunc, info = env.step(action)
+        done = np.asarray(term) | np.asarray(trunc)
+        crit = step_info(info, "critical", done, False).astype(bool)
+        returns[active] += np.asarray(reward)[active]
+        lengths[active] += 1
+        critical += int(crit[active].sum())
+        steps += int(active.sum())
+        ended = active & done
+        success[ended] = step_info(info, "is_success", done, False).astype(bool)[ended]
+        finished |= done
+    return {
+        "episodes": float(n),
+        "mean_return": float(returns.mean()),
+        "std_return": float(returns.std()),
+        "success_rate": float(success.mean()),
+        "mean_length": float(lengths.mean()),
+        "mse_expert_pct": 100.0 * sq_err / max(steps, 1),
+        "critical_pct": 100.0 * critical / max(steps, 1),
+    }
+
+
+# ---------------------------------------------------------------------------- training
+def train(cfg: TrainConfig, env_factory: EnvFactory | None = None) -> TrainResult:
+    """Train TD3 / E2TD3 as configured; returns paths and final numbers.
+
+    Args:
+        cfg: the run's configuration.
+        env_factory: ``factory(num_envs, *, reward, split, map, n_pedestrians, seed)``
+            returning a gymnasium VectorEnv with SAME_STEP autoreset (default:
+            ``nav_core.make_vector_env``).
+    """
+    from torch.utils.tensorboard import SummaryWriter
+    from tqdm.auto import tqdm
+
+    _validate(cfg)
+    factory = env_factory or default_env_factory
+    if cfg.torch_threads:
+        torch.set_num_threads(cfg.torch_threads)
+
+    # ---- run directory (new or resumed)
+    if cfg.resume:
+        run = _find_run_dir(cfg)
+        saved = json.loads((run / "config.json").read_text())
+        now = _config_json(cfg)
+        diff = sorted(k for k in now if k not in _RESUME_FREE and saved.get(k) != now[k])
+        if diff:
+            pairs = ", ".join(f"{k}: run has {saved.get(k)!r}, given {now[k]!r}" for k in diff)
+            raise ConfigError(f"cannot resume {run} with a different config ({pairs})")
+    else:
+        run = _new_run_dir(cfg)
+    (run / "config.json").write_text(json.dumps(_config_json(cfg), indent=2))
+
+    with ExitStack() as stack:
+        # ---- seeds, envs, agent, buffer (everything seeded here)
+        seeds = seed_everything(cfg.seed)
+        rng = np.random.default_rng(seeds["trainer"])
+        env_kw = dict(reward=cfg.reward, map=cfg.map, n_pedestrians=cfg.n_pedestrians)
+        envs = factory(cfg.num_envs, split="train", seed=cfg.seed, **env_kw)
+        stack.callback(envs.close)
+        eval_envs = factory(cfg.eval_episodes, split="test", seed=eval_seed(cfg.seed), **env_kw)
+        stack.callback(eval_envs.close)
+        low, high, image_size = _check_spaces(envs, cfg.num_envs)
+        lam = cfg.lam if cfg.algo == "e2td3" else 0.0
+        agent = E2TD3Agent(
+            AgentConfig(
+                action_low=tuple(float(x) for x in low),
+                action_high=tuple(float(x) for x in high),
+                image_size=image_size,
+                gamma=cfg.gamma,
+                tau=cfg.tau,
+                actor_lr=cfg.lr,
+                critic_lr=cfg.lr,
+                policy_noise=cfg.policy_noise,
+                noise_clip=cfg.noise_clip,
+                policy_delay=cfg.policy_delay,
+                lam=lam,
+                normalize_lambda=cfg.normalize_lambda,
+                device=str(resolve_device(cfg.device)),
+                seed=seeds["agent"],
+                net_kwargs={"channels": tuple(cfg.net_channels), "hidden": tuple(cfg.net_hidden)},
+            )
+        )
+        buffer = ReplayBuffer(cfg.buffer_size, cfg.num_envs, image_size, seed=seeds["buffer"])
+        n = cfg.num_envs
+        learning_starts = max(cfg.prefill_steps, cfg.batch_size, 2 * n)
+
+        state = _LoopState(next_eval=cfg.eval_every, next_checkpoint=cfg.checkpoint_every)
+        resumed_kind = None
+        if cfg.resume:
+            state, resumed_kind = _load_checkpoint(run, agent, buffer, rng)
+        episodes_csv = _CsvLog(
+            run / "episodes.csv", EPISODE_FIELDS, state.episode_rows if cfg.resume else None
+        )
+        stack.callback(episodes_csv.close)
+        evals_csv = _CsvLog(run / "evals.csv", EVAL_FIELDS, state.eval_rows if cfg.resume else None)
+        stack.callback(evals_csv.close)
+        writer = SummaryWriter(
+            log_dir=str(run / "tb"), purge_step=state.global_step if cfg.resume else None
+        )
+        stack.callback(writer.close)
+        if resumed_kind is not None and resumed_kind != "periodic":
+            print(
+                f"resuming {run} from a {resumed_kind} checkpoint at step {state.global_step}: "
+                "episodes restart fresh here (not bit-identical to an uninterrupted run)"
+            )
+
+        ep_return = np.zeros(n)
+        ep_length = np.zeros(n, dtype=np.int64)
+        recent_returns: deque[float] = deque(maxlen=20)
+        recent_success: deque[float] = deque(maxlen=20)
+        last_losses: dict[str, float] = {}
+
+        def log_episode(i: int, success: bool, cut: bool) -> None:
+            phase = "prefill" if state.global_step <= cfg.prefill_steps else "train"
+            episodes_csv.write(
+                {
+                    "global_step": state.global_step,
+                    "env": i,
+                    "return": float(ep_return[i]),
+                    "length": int(ep_length[i]),
+                    "success": int(success),
+                    "cut": int(cut),
+                    "phase": phase,
+                }
+            )
+            state.episodes += 1
+            if not cut:
+                recent_returns.append(float(ep_return[i]))
+                recent_success.append(float(success))
+                writer.add_scalar("charts/episodic_return", ep_return[i], state.global_step)
+                writer.add_scalar("charts/episodic_length", ep_length[i], state.global_step)
+                writer.add_scalar("charts/success", float(success), state.global_step)
+            ep_return[i] = 0.0
+            ep_length[i] = 0
+
+        def cut_open_episodes(obs: dict[str, np.ndarray]) -> None:
+            for i in buffer.close_episodes(obs):
+                log_episode(int(i), False, True)
+
+        def run_eval() -> None:
+            metrics = evaluate(agent, eval_envs, eval_seed(cfg.seed))
+            state.final_eval = metrics
+            evals_csv.write({"global_step": state.global_step, **metrics})
+            evals_csv.flush()
+            for k, v in metrics.items():
+                writer.add_scalar(f"eval/{k}", v, state.global_step)
+
+        def checkpoint(kind: str) -> Path:
+            episodes_csv.flush()
+            evals_csv.flush()
+            writer.flush()
+            state.episode_rows, state.eval_rows = episodes_csv.rows, evals_csv.rows
+            return _save_checkpoint(run, agent, buffer, state, rng, kind)
+
+        def prefill_action(expert: np.ndarray) -> np.ndarray:
+            if cfg.algo == "e2td3":  # E2TD3: expert (DWA) + Gaussian noise
+                half = 0.5 * (high - low)
+                a = expert + rng.normal(0.0, cfg.expert_noise_std, size=(n, 2)) * half
+            else:  # TD3: uniform random actions
+                a = rng.uniform(low, high, size=(n, 2))
+            return np.clip(a, low, high).astype(np.float32)
+
+        obs, info = envs.reset(seed=env_reset_seed(cfg.seed, state.global_step))
+        expert = expert_actions(info, n)
+        bar = tqdm(
+            total=cfg.total_steps,
+            initial=state.global_step,
+            disable=not cfg.progress,
+            desc=f"{cfg.algo} {cfg.reward}",
+            unit="step",
+            dynamic_ncols=True,
+        )
+        interrupted = False
+        t_start, step_start = time.perf_counter(), state.global_step
+        ckpt_path = run / "checkpoint"
+        try:
+            with _defer_sigint() as stop:
+                while state.global_step < cfg.total_steps:
+                    if state.global_step < cfg.prefill_steps:
+                        action = prefill_action(expert)
+                    else:
+                        action = agent.act(obs, noise_std=cfg.exploration_noise)
+                    next_obs, reward, term, trunc, info = envs.step(action)
+                    term, trunc = np.asarray(term, dtype=bool), np.asarray(trunc, dtype=bool)
+                    done = term | trunc
+                    final = final_observations(info, next_obs, done)
+                    buffer.add(obs, action, expert, reward, term, trunc, final)
+                    obs, expert = next_obs, expert_actions(info, n)
+                    state.global_step += n
+                    ep_return += np.asarray(reward, dtype=np.float64)
+                    ep_length += 1
+                    if done.any():
+                        succ = step_info(info, "is_success", done, False).astype(bool)
+                        for i in np.flatnonzero(done):
+                            log_episode(int(i), bool(succ[i]), False)
+
+                    # learning: keep updates at utd * (steps since learning started)
+                    if state.global_step >= learning_starts:
+                        target = int(cfg.utd * (state.global_step - learning_starts + n))
+                        while state.updates < target:
+                            last_losses = agent.update(buffer.sample(cfg.batch_size, agent.device))
+                            state.updates += 1
+                        if state.global_step >= state.next_log and last_losses:
+                            for k, v in last_losses.items():
+                                writer.add_scalar(f"losses/{k}", v, state.global_step)
+                            sps = (state.global_step - step_start) / (time.perf_counter() - t_start)
+                            writer.add_scalar("charts/SPS", sps, state.global_step)
+                            state.next_log = state.global_step + cfg.log_every
+
+                    if cfg.eval_every and state.global_step >= state.next_eval:
+                        run_eval()
+                        while state.next_eval <= state.global_step:
+                            state.next_eval += cfg.eval_every
+
+                    if state.global_step >= state.next_checkpoint:
+                        # exactness scheme: end open episodes, reset with (seed, step), save
+                        cut_open_episodes(obs)
+                        obs, info = envs.reset(seed=env_reset_seed(cfg.seed, state.global_step))
+                        expert = expert_actions(info, n)
+                        while state.next_checkpoint <= state.global_step:
+                            state.next_checkpoint += cfg.checkpoint_every
+                        ckpt_path = checkpoint("periodic")
+
+                    bar.update(n)
+                    if recent_returns:
+                        bar.set_postfix(
+                            ret=f"{np.mean(recent_returns):.1f}",
+                            succ=f"{np.mean(recent_success):.2f}",
+                            refresh=False,
+                        )
+                    if stop.is_set():
+                        raise KeyboardInterrupt
+        except KeyboardInterrupt:
+            interrupted = True
+            cut_open_episodes(obs)
+            ckpt_path = checkpoint("interrupt")
+            print(
+                f"\ninterrupted at step {state.global_step}: checkpoint in {ckpt_path} "
+                f"(resume with --resume; episodes restart fresh)"
+            )
+        finally:
+            bar.close()
+
+        if not interrupted:
+            if not state.final_eval or state.next_eval - cfg.eval_every != state.global_step:
+                run_eval()
+            if state.next_checkpoint - cfg.checkpoint_every != state.global_step:
+                cut_open_episodes(obs)
+                ckpt_path = checkpoint("final")
+        export_path = export_actor(
+            agent.actor,
+            run / "export",
+            extra={
+                "algo": cfg.algo,
+                "reward": cfg.reward,
+                "global_step": state.global_step,
+                "seed": cfg.seed,
+            },
+        )
+        return TrainResult(
+            run_dir=run,
+            checkpoint=ckpt_path,
+            export=export_path,
+            episodes_csv=run / "episodes.csv",
+            evals_csv=run / "evals.csv",
+            tensorboard=run / "tb",
+            global_step=state.global_step,
+            episodes=state.episodes,
+            updates=state.updates,
+            interrupted=interrupted,
+            final_eval=dict(state.final_eval),
+            last_losses=dict(last_losses),
+        )
+
+
+def cli_train(argv: Sequence[str] | None = None) -> int:
+    """``nav-core train`` entry point: parse a :class:`TrainConfig` with tyro and train."""
+    import tyro
+
+    cfg = tyro.cli(TrainConfig, args=None if argv is None else list(argv))
+    try:
+        result = train(cfg)
+    except NavCoreError as err:
+        print(f"error: {err}")
+        return 2
+    print(f"run: {result.run_dir}")
+    print(f"policy: {result.export}")
+    if result.final_eval:
+        print("final eval: " + ", ".join(f"{k}={v:.3g}" for k, v in result.final_eval.items()))
+    return 130 if result.interrupted else 0
