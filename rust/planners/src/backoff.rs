@@ -34,8 +34,20 @@ impl BackoffConfig {
     /// Checks every field; the error names the field and its valid range.
     pub fn validate(&self) -> Result<(), PlannerError> {
         check_positive("speed", self.speed, "finite and > 0 [m/s]")?;
-        check_range("rear_clearance", self.rear_clearance, 0.0, f32::MAX, "finite and >= 0 [m]")?;
-        check_range("rear_half_angle", self.rear_half_angle, 0.0, PI, "in [0, pi] [rad]")?;
+        check_range(
+            "rear_clearance",
+            self.rear_clearance,
+            0.0,
+            f32::MAX,
+            "finite and >= 0 [m]",
+        )?;
+        check_range(
+            "rear_half_angle",
+            self.rear_half_angle,
+            0.0,
+            PI,
+            "in [0, pi] [rad]",
+        )?;
         check_positive("turn_rate", self.turn_rate, "finite and > 0 [rad/s]")
     }
 }
@@ -60,7 +72,10 @@ pub fn backoff(
     cfg: &BackoffConfig,
 ) -> Result<[f32; 2], PlannerError> {
     cfg.validate()?;
-    for (what, v) in [("angle_min", angle_min), ("angle_increment", angle_increment)] {
+    for (what, v) in [
+        ("angle_min", angle_min),
+        ("angle_increment", angle_increment),
+    ] {
         if !v.is_finite() {
             return Err(PlannerError::NonFinite {
                 what: what.into(),
@@ -86,7 +101,8 @@ pub fn backoff(
         let from_back = (a - PI).sin().atan2((a - PI).cos());
         let in_sector = from_back.abs() <= cfg.rear_half_angle && range < sector_range;
         let (px, py) = (range * ca, range * sa);
-        let in_strip = px < 0.0 && py.abs() < r && -px - (r * r - py * py).sqrt() < cfg.rear_clearance;
+        let in_strip =
+            px < 0.0 && py.abs() < r && -px - (r * r - py * py).sqrt() < cfg.rear_clearance;
         rear_blocked |= in_sector || in_strip;
     }
     match nearest {
@@ -94,7 +110,14 @@ pub fn backoff(
         Some((d, _)) if d <= r => Ok([0.0, 0.0]),
         Some((_, a)) => {
             let side = a.sin();
-            Ok([0.0, if side > 0.0 { -cfg.turn_rate } else { cfg.turn_rate }])
+            Ok([
+                0.0,
+                if side > 0.0 {
+                    -cfg.turn_rate
+                } else {
+                    cfg.turn_rate
+                },
+            ])
         }
         None => Ok([-cfg.speed, 0.0]),
     }

@@ -39,7 +39,7 @@ impl<'a> CostmapView<'a> {
         if self.size == 0 {
             return Err(PlannerError::CostmapEmpty);
         }
-        let expected = self.size.checked_mul(self.size).unwrap_or(usize::MAX);
+        let expected = self.size.saturating_mul(self.size);
         if self.data.len() != expected {
             return Err(PlannerError::CostmapShape {
                 len: self.data.len(),
@@ -73,7 +73,10 @@ impl<'a> CostmapView<'a> {
         // `r >= 0.0` is false for NaN, so NaN points are off the map.
         let s = self.size as f32;
         if r >= 0.0 && r < s && c >= 0.0 && c < s {
-            let (r, c) = ((r as usize).min(self.size - 1), (c as usize).min(self.size - 1));
+            let (r, c) = (
+                (r as usize).min(self.size - 1),
+                (c as usize).min(self.size - 1),
+            );
             Some(r * self.size + c)
         } else {
             None
@@ -105,7 +108,10 @@ mod tests {
         let data = vec![0u8; 60 * 60];
         let map = CostmapView::new(&data, 60, 0.1).unwrap();
         for (row, col) in [(0, 0), (29, 30), (59, 59), (10, 47)] {
-            assert_eq!(map.cell_index(map.cell_center(row, col)), Some(row * 60 + col));
+            assert_eq!(
+                map.cell_index(map.cell_center(row, col)),
+                Some(row * 60 + col)
+            );
         }
         // Far front-left corner is row 0, col 0; the robot's right-behind is the last cell.
         assert_eq!(map.cell_index([2.95, 2.95]), Some(0));
@@ -126,7 +132,10 @@ mod tests {
             CostmapView::new(&data[..9], 3, 0.0),
             Err(PlannerError::CostmapResolution(_))
         ));
-        assert!(matches!(CostmapView::new(&[], 0, 0.1), Err(PlannerError::CostmapEmpty)));
+        assert!(matches!(
+            CostmapView::new(&[], 0, 0.1),
+            Err(PlannerError::CostmapEmpty)
+        ));
         let msg = CostmapView::new(&data, 3, 0.1).unwrap_err().to_string();
         assert!(msg.contains("size * size = 9"), "{msg}");
     }

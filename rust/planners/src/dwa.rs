@@ -14,8 +14,8 @@
 //!    distance and `angular_sim_granularity` in heading. The start pose is not scored (it cannot be
 //!    changed); points `1..=n` are.
 //! 4. **Scoring** (ROS `DWAPlanner::reconfigure` scales, which keep ROS' numbers meaningful):
-//!    `cost = 0.5 * path_distance_bias * d_path + 0.5 * goal_distance_bias * d_goal
-//!    + resolution * occdist_scale * max_cost`. ROS measures `d_path`/`d_goal` in cells and
+//!    `cost = 0.5 * path_distance_bias * d_path + 0.5 * goal_distance_bias * d_goal +
+//!    resolution * occdist_scale * max_cost`. ROS measures `d_path`/`d_goal` in cells and
 //!    multiplies the biases by `0.5 * resolution`; we measure in metres, which is the same number
 //!    without the grid's quantisation. `d_path` is the Euclidean distance of the trajectory end
 //!    to the local path polyline, `d_goal` the distance of the end to the local goal (ROS uses
@@ -111,12 +111,36 @@ impl Default for DwaConfig {
 impl DwaConfig {
     /// Checks every field; the error names the field and its valid range.
     pub fn validate(&self) -> Result<(), PlannerError> {
-        check_range("v_max", self.v_max, f32::MIN_POSITIVE, 20.0, "in (0, 20] [m/s]")?;
-        check_range("v_min", self.v_min, -20.0, self.v_max, "finite and in [-20, v_max] [m/s]")?;
-        check_range("w_max", self.w_max, f32::MIN_POSITIVE, 20.0, "in (0, 20] [rad/s]")?;
+        check_range(
+            "v_max",
+            self.v_max,
+            f32::MIN_POSITIVE,
+            20.0,
+            "in (0, 20] [m/s]",
+        )?;
+        check_range(
+            "v_min",
+            self.v_min,
+            -20.0,
+            self.v_max,
+            "finite and in [-20, v_max] [m/s]",
+        )?;
+        check_range(
+            "w_max",
+            self.w_max,
+            f32::MIN_POSITIVE,
+            20.0,
+            "in (0, 20] [rad/s]",
+        )?;
         check_positive("acc_v", self.acc_v, "finite and > 0 [m/s^2]")?;
         check_positive("acc_w", self.acc_w, "finite and > 0 [rad/s^2]")?;
-        check_range("sim_time", self.sim_time, f32::MIN_POSITIVE, 10.0, "in (0, 10] [s]")?;
+        check_range(
+            "sim_time",
+            self.sim_time,
+            f32::MIN_POSITIVE,
+            10.0,
+            "in (0, 10] [s]",
+        )?;
         check_range(
             "sim_dt",
             self.sim_dt,
@@ -138,7 +162,13 @@ impl DwaConfig {
             0.5,
             "in [0.001, 0.5] [rad]",
         )?;
-        check_range("control_period", self.control_period, f32::MIN_POSITIVE, 10.0, "in (0, 10] [s]")?;
+        check_range(
+            "control_period",
+            self.control_period,
+            f32::MIN_POSITIVE,
+            10.0,
+            "in (0, 10] [s]",
+        )?;
         for (field, n) in [("v_samples", self.v_samples), ("w_samples", self.w_samples)] {
             if !(2..=1000).contains(&n) {
                 return Err(PlannerError::InvalidConfig {
@@ -148,17 +178,45 @@ impl DwaConfig {
                 });
             }
         }
-        check_range("path_distance_bias", self.path_distance_bias, 0.0, f32::MAX, "finite and >= 0")?;
-        check_range("goal_distance_bias", self.goal_distance_bias, 0.0, f32::MAX, "finite and >= 0")?;
-        check_range("occdist_scale", self.occdist_scale, 0.0, f32::MAX, "finite and >= 0")?;
+        check_range(
+            "path_distance_bias",
+            self.path_distance_bias,
+            0.0,
+            f32::MAX,
+            "finite and >= 0",
+        )?;
+        check_range(
+            "goal_distance_bias",
+            self.goal_distance_bias,
+            0.0,
+            f32::MAX,
+            "finite and >= 0",
+        )?;
+        check_range(
+            "occdist_scale",
+            self.occdist_scale,
+            0.0,
+            f32::MAX,
+            "finite and >= 0",
+        )?;
         Ok(())
     }
 
     /// The dynamic window `([v_lo, v_hi], [w_lo, w_hi])` reachable from `velocity = [v, w]`
     /// within one control period, clipped to the limits.
     pub fn dynamic_window(&self, velocity: [f32; 2]) -> ([f32; 2], [f32; 2]) {
-        let v = window(velocity[0], self.acc_v * self.control_period, self.v_min, self.v_max);
-        let w = window(velocity[1], self.acc_w * self.control_period, -self.w_max, self.w_max);
+        let v = window(
+            velocity[0],
+            self.acc_v * self.control_period,
+            self.v_min,
+            self.v_max,
+        );
+        let w = window(
+            velocity[1],
+            self.acc_w * self.control_period,
+            -self.w_max,
+            self.w_max,
+        );
         (v, w)
     }
 }
@@ -237,7 +295,15 @@ impl DwaPlanner {
         goal: [f32; 2],
         velocity: [f32; 2],
     ) -> Result<DwaResult, PlannerError> {
-        plan_impl(&self.cfg, &mut self.scratch, costmap, path, goal, velocity, None)
+        plan_impl(
+            &self.cfg,
+            &mut self.scratch,
+            costmap,
+            path,
+            goal,
+            velocity,
+            None,
+        )
     }
 
     /// One DWA decision that also returns every sampled trajectory, fully simulated and scored;
@@ -273,8 +339,12 @@ thread_local! {
 /// * `path`: the path in the robot frame [m], from near the robot to the goal. Its prefix that
 ///   lies on the costmap is the local path (all of it if its first point is off the map; the goal
 ///   alone if it is empty).
-/// * `goal`: the waypoint in the robot frame [m]. The local goal is `goal` when it lies on the
-///   costmap, else the last point of the local path.
+/// * `goal`: the waypoint in the robot frame [m], used as the local path (and local goal) when
+///   `path` is empty. Otherwise the local goal is the last point of the local path, as in ROS
+///   (`transformGlobalPlan`): with a path that runs off the 6 m map, the local goal sits near the
+///   map's edge, beyond the 2.55 m a trajectory reaches, so DWA cruises at full speed instead of
+///   slowing to end its trajectories on a waypoint 2 m ahead. Pass a path that ends at the goal
+///   to stop there.
 /// * `velocity`: the current `[v, w]` [m/s, rad/s].
 ///
 /// Uses a per-thread scratch buffer, so it does not allocate after the first call on a thread.
@@ -286,7 +356,17 @@ pub fn dwa_plan(
     cfg: &DwaConfig,
 ) -> Result<DwaResult, PlannerError> {
     cfg.validate()?;
-    SCRATCH.with(|s| plan_impl(cfg, &mut s.borrow_mut(), costmap, path, goal, velocity, None))
+    SCRATCH.with(|s| {
+        plan_impl(
+            cfg,
+            &mut s.borrow_mut(),
+            costmap,
+            path,
+            goal,
+            velocity,
+            None,
+        )
+    })
 }
 
 /// [`dwa_plan`], also returning every sampled trajectory (fully simulated, no early exit, in the
@@ -428,7 +508,7 @@ fn plan_impl(
     path: &[[f32; 2]],
     goal: [f32; 2],
     velocity: [f32; 2],
-    mut all: Option<&mut Vec<ScoredTrajectory>>,
+    all: Option<&mut Vec<ScoredTrajectory>>,
 ) -> Result<DwaResult, PlannerError> {
     map.validate()?;
     crate::error::check_point("goal", goal)?;
@@ -457,11 +537,7 @@ fn plan_impl(
             s.path.push(p);
         }
     }
-    let local_goal = if map.contains(goal) || path.is_empty() {
-        goal
-    } else {
-        *s.path.last().expect("local path is never empty")
-    };
+    let local_goal = *s.path.last().expect("local path is never empty");
     for v in s.seg.iter_mut() {
         v.clear();
     }
@@ -532,7 +608,7 @@ fn plan_impl(
 
     let occ_k = map.resolution * cfg.occdist_scale;
     let mut best: Option<(f32, usize)> = None;
-    if let Some(all) = all.as_deref_mut() {
+    if let Some(all) = all {
         // Exhaustive scoring, every point kept.
         all.clear();
         for i in 0..n {
@@ -558,7 +634,9 @@ fn plan_impl(
             g_min = g_min.min(g);
             g_max = g_max.max(g);
         }
-        let band = (occ_k * MAX_LEGAL_COST).max((g_max - g_min) / 16.0).max(1e-6);
+        let band = (occ_k * MAX_LEGAL_COST)
+            .max((g_max - g_min) / 16.0)
+            .max(1e-6);
         let mut lo = f32::NEG_INFINITY;
         let mut hi = g_min + occ_k * MAX_LEGAL_COST;
         loop {
@@ -634,7 +712,10 @@ mod tests {
         for i in -50..=50 {
             let a = i as f32 * 0.01;
             let (c, s) = small_sin_cos(a);
-            assert!((c - a.cos()).abs() < 1e-6 && (s - a.sin()).abs() < 1e-6, "a = {a}");
+            assert!(
+                (c - a.cos()).abs() < 1e-6 && (s - a.sin()).abs() < 1e-6,
+                "a = {a}"
+            );
         }
     }
 
@@ -652,7 +733,10 @@ mod tests {
             } else {
                 [v / w * (w * t).sin(), v / w * (1.0 - (w * t).cos())]
             };
-            assert!(dist2(last, exact) < 1e-8, "v {v} w {w}: {last:?} vs {exact:?}");
+            assert!(
+                dist2(last, exact) < 1e-8,
+                "v {v} w {w}: {last:?} vs {exact:?}"
+            );
         }
     }
 
@@ -679,13 +763,19 @@ mod tests {
             ..DwaConfig::default()
         };
         let msg = cfg.validate().unwrap_err().to_string();
-        assert!(msg.contains("`sim_time`") && msg.contains("(0, 10]"), "{msg}");
+        assert!(
+            msg.contains("`sim_time`") && msg.contains("(0, 10]"),
+            "{msg}"
+        );
         let cfg = DwaConfig {
             w_samples: 1,
             ..DwaConfig::default()
         };
         let msg = cfg.validate().unwrap_err().to_string();
-        assert!(msg.contains("`w_samples`") && msg.contains("[2, 1000]"), "{msg}");
+        assert!(
+            msg.contains("`w_samples`") && msg.contains("[2, 1000]"),
+            "{msg}"
+        );
         assert!(DwaConfig::default().validate().is_ok());
     }
 }

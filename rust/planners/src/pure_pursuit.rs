@@ -169,7 +169,10 @@ mod tests {
         let [v, w] = pure_pursuit(&[p], &cfg).unwrap();
         let expected: f32 = 0.5 * 2.0 * 0.15 / (0.2 * 0.2 + 0.15 * 0.15);
         assert_eq!(v, 0.5);
-        assert!((w - expected.min(1.5)).abs() < 1e-6, "w {w} expected {expected}");
+        assert!(
+            (w - expected.min(1.5)).abs() < 1e-6,
+            "w {w} expected {expected}"
+        );
         // A point needing less than w_max: exact, unclipped.
         let [v, w] = pure_pursuit(&[[0.3, 0.02]], &cfg).unwrap();
         let expected = 0.5 * 2.0 * 0.02 / (0.09 + 0.0004);
@@ -182,8 +185,14 @@ mod tests {
         let cfg = PurePursuitConfig::default();
         assert_eq!(pure_pursuit(&[[-0.5, -0.1]], &cfg).unwrap(), [0.0, -1.5]);
         assert_eq!(pure_pursuit(&[[-0.5, 0.1]], &cfg).unwrap(), [0.0, 1.5]);
-        assert_eq!(pure_pursuit(&[[0.3, 0.0], [0.03, 0.0]], &cfg).unwrap(), [0.0, 0.0]);
-        assert!(matches!(pure_pursuit(&[], &cfg), Err(PlannerError::EmptyPath(_))));
+        assert_eq!(
+            pure_pursuit(&[[0.3, 0.0], [0.03, 0.0]], &cfg).unwrap(),
+            [0.0, 0.0]
+        );
+        assert!(matches!(
+            pure_pursuit(&[], &cfg),
+            Err(PlannerError::EmptyPath(_))
+        ));
         assert!(pure_pursuit(&[[f32::NAN, 0.0]], &cfg).is_err());
     }
 }

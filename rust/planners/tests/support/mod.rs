@@ -10,6 +10,7 @@ pub const ROBOT_RADIUS: f32 = 0.25;
 pub const INFLATION_RADIUS: f32 = 0.5;
 
 /// A square robot-frame grid of lethal cells.
+#[derive(Debug, Clone)]
 pub struct Grid {
     pub size: usize,
     pub res: f32,
@@ -28,7 +29,10 @@ impl Grid {
     /// Robot-frame centre of cell (row, col), from docs/conventions.md.
     pub fn centre(&self, row: usize, col: usize) -> [f32; 2] {
         let h = self.size as f32 / 2.0;
-        [(h - row as f32 - 0.5) * self.res, (h - col as f32 - 0.5) * self.res]
+        [
+            (h - row as f32 - 0.5) * self.res,
+            (h - col as f32 - 0.5) * self.res,
+        ]
     }
 
     /// (row, col) holding robot-frame point p, if on the map.
@@ -37,7 +41,7 @@ impl Grid {
         let row = (h - p[0] / self.res).floor();
         let col = (h - p[1] / self.res).floor();
         let s = self.size as f32;
-        (row >= 0.0 && row < s && col >= 0.0 && col < s).then(|| (row as usize, col as usize))
+        (row >= 0.0 && row < s && col >= 0.0 && col < s).then_some((row as usize, col as usize))
     }
 
     /// Marks the cell holding p lethal.

@@ -1,0 +1,101 @@
+//! Back-off decisions on synthetic 720-beam scans.
+use nav_core_planners::{backoff, BackoffConfig};
+use std::f32::consts::PI;
+
+const N: usize = 720;
+const INC: f32 = 2.0 * PI / N as f32;
+const R: f32 = 0.25;
+
+fn empty() -> Vec<f32> {
+    vec![f32::INFINITY; N]
+}
+
+/// Beam index closest to `angle` (angle_min = -pi).
+fn beam(angle: f32) -> usize {
+    (((angle + PI) / INC).round() as usize) % N
+}
+
+/// Sets every beam within `half` of `angle` to `range`.
+fn set(scan: &mut [f32], angle: f32, half: f32, range: f32) {
+    let k = (half / INC).round() as isize;
+    let b = beam(angle) as isize;
+    for i in -k..=k {
+        scan[(b + i).rem_euclid(N as isize) as usize] = range;
+    }
+}
+
+fn decide(scan: &[f32]) -> [f32; 2] {
+    backoff(scan, -PI, INC, R, &BackoffConfig::default()).unwrap()
+}
+
+#[test]
+fn reverses_when_the_rear_is_clear() {
+    let mut scan = empty();
+    set(&mut scan, 0.0, 0.3, 0.3); // the obstacle that made the situation critical, in front
+    set(&mut scan, PI, 0.6, 1.0); // a wall 1 m behind: beyond 0.25 + 0.3
+    assert_eq!(decide(&scan), [-0.15, 0.0]);
+    assert_eq!(decide(&empty()), [-0.15, 0.0]);
+}
+
+#[test]
+fn does_not_reverse_into_an_obstacle_behind() {
+    let mut scan = empty();
+    set(&mut scan, 0.3, 0.1, 0.35); // nearest return: front-left
+    set(&mut scan, PI, 0.2, 0.45); // wall behind, within 0.55 m
+    let [v, w] = decide(&scan);
+    assert_eq!(v, 0.0);
+    assert!(
+        w < 0.0,
+        "front should swing right, away from the left obstacle: w = {w}"
+    );
+    // Mirror: nearest on the right turns left.
+    let mut scan = empty();
+    set(&mut scan, -0.3, 0.1, 0.35);
+    set(&mut scan, PI, 0.2, 0.45);
+    assert!(decide(&scan)[1] > 0.0);
+}
+
+#[test]
+fn a_close_return_beside_the_rear_blocks_even_outside_the_sector() {
+    let mut scan = empty();
+    // 120° (behind-left, outside the ±30° rear sector) at 0.28 m: inside the swept strip.
+    scan[beam(120f32.to_radians())] = 0.28;
+    assert_eq!(decide(&scan)[0], 0.0);
+    // Far enough to the side: not in the strip, reversing is fine.
+    let mut scan = empty();
+    scan[beam(90f32.to_radians())] = 0.3;
+    assert_eq!(decide(&scan), [-0.15, 0.0]);
+}
+
+#[test]
+fn stops_when_already_touching_and_the_rear_is_blocked() {
+    let mut scan = empty();
+    set(&mut scan, PI, 0.3, 0.4);
+    set(&mut scan, 0.5, 0.05, 0.2);
+    assert_eq!(decide(&scan), [0.0, 0.0]);
+}
+
+#[test]
+fn nan_inf_and_zero_ranges_are_no_returns() {
+    let mut scan = empty();
+    set(&mut scan, PI, 0.6, f32::NAN);
+    set(&mut scan, PI / 2.0, 0.2, 0.0);
+    set(&mut scan, -PI / 2.0, 0.2, -1.0);
+    assert_eq!(decide(&scan), [-0.15, 0.0]);
+    // But a real return among the NaNs still counts.
+    scan[beam(PI)] = 0.4;
+    assert_eq!(decide(&scan)[0], 0.0);
+}
+
+#[test]
+fn bad_parameters_are_errors() {
+    let scan = empty();
+    assert!(backoff(&scan, f32::NAN, INC, R, &BackoffConfig::default()).is_err());
+    assert!(backoff(&scan, -PI, INC, 0.0, &BackoffConfig::default()).is_err());
+    let cfg = BackoffConfig {
+        speed: -0.1,
+        ..BackoffConfig::default()
+    };
+    let msg = backoff(&scan, -PI, INC, R, &cfg).unwrap_err().to_string();
+    assert!(msg.contains("`speed`"), "{msg}");
+}
