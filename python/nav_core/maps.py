@@ -161,9 +161,11 @@ class GridMap:
         """``(row, col)`` of the cell containing world point ``(x, y)`` [m].
 
         No bounds check: use :meth:`contains` first (indices may be negative or too large).
+        A point on a cell edge belongs to the cell above/right of it; the 1e-9-cell tolerance
+        makes decimal edges such as ``origin + 7 * 0.1`` land there despite rounding.
         """
-        col = math.floor((x - self.origin[0]) / self.resolution)
-        row = math.floor((y - self.origin[1]) / self.resolution)
+        col = math.floor((x - self.origin[0]) / self.resolution + 1e-9)
+        row = math.floor((y - self.origin[1]) / self.resolution + 1e-9)
         return row, col
 
     def cell_to_world(self, row: int, col: int) -> tuple[float, float]:
