@@ -35,8 +35,11 @@ Two implementations compute the same radius:
 * :class:`FuzzyRadius` -- the fast path: a lookup table over ``|v|`` in [0, 1.5] m/s every
   1 mm/s, filled once by :func:`mamdani_radius` (vectorised numpy Mamdani + centroid), then
   linearly interpolated (well under a microsecond per scalar call). It matches the reference to
-  better than 1e-3 m over the whole velocity range for every sigma in :data:`SIGMA_RANGE`
-  (``tests/test_supervisor.py``).
+  better than 1e-3 m (measured: 1e-7 m with the defaults, < 5e-5 m at the corners of
+  :data:`SIGMA_RANGE`) over the whole velocity range, wherever a rule fires with a strength
+  above ~1e-9. Below that -- only when both velocity sigmas are under ~0.1 m/s, at mid speed --
+  skfuzzy's centroid divides by ``max(area, machine eps)`` and returns ~0 m, while the fast
+  path keeps the true centroid of the (tiny) aggregate (``tests/test_supervisor.py`` pins both).
 
 The switching itself is :class:`Supervisor` (one or N worlds, vectorised over worlds, with
 per-world hysteresis latch and counters of switch events, mode steps and critical steps), and
@@ -118,6 +121,9 @@ _MAMDANI_CHUNK = 128  # speeds per vectorised block (bounds the temporary to ~2.
 # memberships sit within ~1e-5 m of the Gaussians, and the cost per call is the familiar ~2 ms).
 _SKFUZZY_SPEED_STEP = 0.001  # [m/s]
 _SKFUZZY_RADIUS_STEP = 0.001  # [m]
+
+_MODE_VALUES = np.arange(3, dtype=np.int8)  # POLICY, SAFE, BACKOFF: one-hot counting
+_POLICY = 0  # Mode.POLICY as a plain int: numpy compares IntEnum members ~3x slower
 
 
 class Mode(enum.IntEnum):
@@ -361,7 +367,12 @@ class FuzzyRadius:
         arr = np.asarray(speed, dtype=np.float64)
         if arr.ndim == 0:
             return self.scalar(float(arr))
-        return np.interp(_clamp_speed(arr), self.speeds, self.table)
+        return self.array(arr)
+
+    def array(self, speed: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
+        """Radius [m] for a float64 array of speeds [m/s] (no argument conversion)."""
+        # fmin (not minimum) maps NaN to the top speed; np.interp holds the ends beyond.
+        return np.interp(np.fmin(np.abs(speed), VELOCITY_UNIVERSE[1]), self.speeds, self.table)
 
     def __repr__(self) -> str:
         return f"FuzzyRadius({self.params!r})"
@@ -469,7 +480,6 @@ class Supervisor:
         self._counts = np.zeros((n, 3), dtype=np.int64)  # steps per Mode
         self._switches = np.zeros(n, dtype=np.int64)
         self._critical = np.zeros(n, dtype=np.int64)
-        self._rows = np.arange(n)
 
     # ---- state ----------------------------------------------------------------------------
 
@@ -565,19 +575,20 @@ class Supervisor:
     ) -> npt.NDArray[np.int8]:
         """Advance all worlds one step and return their modes (``int8 (N,)``, Mode values)."""
         d = self._per_world("min_distance", min_distance)
-        d = np.where(np.isnan(d), 0.0, d)
-        r = self.radius(self._per_world("speed", speed))
+        r = self.radius.array(self._per_world("speed", speed))
         p = self.params
+        prev = self._prev
+        # Written as negated >= so that a NaN distance backs off and counts as critical.
+        backoff = ~(d >= p.critical_distance)
         safe = d < r
         if p.hysteresis > 0.0:
-            safe |= (self._prev != Mode.POLICY) & (d <= r + p.hysteresis)
-        mode = np.where(
-            d < p.critical_distance, np.int8(Mode.BACKOFF), np.where(safe, np.int8(Mode.SAFE), 0)
-        ).astype(np.int8)
-        self._switches += (self._prev == Mode.POLICY) & (mode != Mode.POLICY)
-        self._critical += d < CRITICAL_SITUATION_DISTANCE
-        self._counts[self._rows, mode] += 1
-        self._prev[:] = mode
+            safe |= (prev != _POLICY) & (d <= r + p.hysteresis)
+        # BACKOFF (2) wins over SAFE (1) wins over POLICY (0).
+        mode = np.maximum(safe.view(np.int8), backoff.view(np.int8) << 1)
+        self._switches += (prev == _POLICY) & (mode != _POLICY)
+        self._critical += ~(d >= CRITICAL_SITUATION_DISTANCE)
+        self._counts += mode[:, None] == _MODE_VALUES
+        prev[:] = mode
         return mode
 
     def decide_batch(
@@ -603,8 +614,7 @@ class Supervisor:
                 )
         mode = self.decide_modes(min_distance, speed)
         sel = mode.reshape((-1,) + (1,) * (pa.ndim - 1))
-        action = np.where(sel == Mode.POLICY, pa, np.where(sel == Mode.SAFE, sa, ba))
-        return action, mode
+        return np.choose(sel, (pa, sa, ba)), mode
 
     def __repr__(self) -> str:
         return f"Supervisor({self.params!r}, num_worlds={self.num_worlds})"
@@ -628,6 +638,8 @@ class SupervisedPolicy:
     ``"min_obstacle_distance"`` [m]. Batched (a vector env's dict of arrays), every entry has a
     leading world axis N and the supervisor must have ``num_worlds == N``; single, entries are
     scalars / ``(2,)`` arrays and world 0 is used. Mode of the last call: :attr:`last_mode`.
+    The policy is called every step, whichever action is executed, so a stateful policy sees
+    every observation.
     """
 
     def __init__(self, policy: Callable[[Any], Any], supervisor: Supervisor) -> None:
