@@ -409,8 +409,11 @@ def generate_layout(
         places["corridor_east"] = (snap(x0 + length - 1.0), snap(cy))
     else:
         if plan == "T":
-            lo = x0 + depth + t + 1.0
-            xb0 = snap(float(rng.uniform(lo, max(lo, x0 + length - cw - 1.0))))
+            # The cross corridor leaves the main one >= 1 m before its end, and far enough
+            # from the start for a row of rooms west of it when the corridor is long enough.
+            hi = x0 + length - cw - 1.0
+            lo = min(x0 + depth + t + 1.0, hi)
+            xb0 = snap(float(rng.uniform(lo, hi)))
         else:
             xb0 = snap(x0 + length)
         xb1 = snap(xb0 + cw)
@@ -431,7 +434,9 @@ def generate_layout(
         corridors.append(Rect(xb0, yc0 if plan == "L" else yc1, xb1, top))
         spans.append(_Span(Rect(x0, ys0, south_end, ys1), "N"))
         spans.extend(_Span(r, "S") for r in north)
-        spans.append(_Span(Rect(snap(xb0 - t - depth), side_start, snap(xb0 - t), top), "E"))
+        west_x0 = max(x0, snap(xb0 - t - depth))  # a short L has less room west of it
+        if xb0 - t - west_x0 >= MIN_ROOM_WIDTH:
+            spans.append(_Span(Rect(west_x0, side_start, snap(xb0 - t), top), "E"))
         spans.append(_Span(Rect(snap(xb1 + t), east_start, snap(xb1 + t + depth), top), "W"))
         bx = snap(0.5 * (xb0 + xb1))
         places["junction"] = (bx, snap(cy))
