@@ -163,8 +163,9 @@ def render(grid: GridMap, path: Path) -> None:
     ax.imshow(shade, origin="lower", cmap="gray", vmin=0, vmax=1, extent=(0, w, 0, h))
     for name, (x, y) in sorted(grid.places.items()):
         ax.plot(x, y, "o", color="tab:red", markersize=4)
-        ax.annotate(name, (x, y), xytext=(3, 3), textcoords="offset points", fontsize=7,
-                    color="tab:blue")
+        ax.annotate(
+            name, (x, y), xytext=(3, 3), textcoords="offset points", fontsize=7, color="tab:blue"
+        )
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
     ax.set_title(
