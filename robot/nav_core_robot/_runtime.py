@@ -5,17 +5,19 @@ from __future__ import annotations
 import contextlib
 import signal
 import sys
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from types import FrameType
+from typing import Any
 
 import rclpy
-from rclpy.executors import ExternalShutdownException
+from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
-from nav_core.errors import NavCoreError
+from nav_core.errors import ConfigError, NavCoreError
 
-__all__ = ["ros_session", "run_node"]
+__all__ = ["declare_parameters", "ros_session", "run_node", "spin_with_wakeups"]
 
 
 def _sigterm_as_keyboard_interrupt(signum: int, frame: FrameType | None) -> None:
@@ -52,6 +54,22 @@ def ros_session(args: Sequence[str] | None = None) -> Iterator[None]:
         signal.signal(signal.SIGTERM, previous)
 
 
+def spin_with_wakeups(node: Node, wakeup: float = 0.1) -> None:
+    """Spin ``node`` until shutdown, returning to Python every ``wakeup`` s (wall).
+
+    ``rclpy.spin`` can block in the middleware indefinitely when nothing is due -- e.g. a
+    node on sim time before any ``/clock`` -- and a Python signal handler only runs once it
+    returns; the short waits keep Ctrl-C and SIGTERM prompt.
+    """
+    executor = SingleThreadedExecutor(context=node.context)
+    executor.add_node(node)
+    try:
+        while rclpy.ok(context=node.context):
+            executor.spin_once(timeout_sec=wakeup)
+    finally:
+        executor.remove_node(node)
+
+
 def run_node(
     make_node: Callable[[], Node],
     args: Sequence[str] | None = None,
@@ -76,7 +94,7 @@ def run_node(
             return 2
         try:
             if spin is None:
-                rclpy.spin(node)
+                spin_with_wakeups(node)
             else:
                 spin(node)
         except (KeyboardInterrupt, ExternalShutdownException):
@@ -87,3 +105,40 @@ def run_node(
                     on_shutdown(node)
             node.destroy_node()
     return 0
+
+
+def _is_number(v: Any) -> bool:
+    return isinstance(v, int | float) and not isinstance(v, bool)
+
+
+def _coerce(name: str, value: Any, default: Any) -> Any:
+    """``value`` as the type of ``default`` (an int where a float is expected is fine)."""
+    kind = type(default)
+    if kind is float and _is_number(value):
+        return float(value)
+    if kind is list and not isinstance(value, str | bytes):
+        try:
+            items = list(value)
+        except TypeError:
+            items = None
+        if items is not None and all(_is_number(v) for v in items):
+            return [float(v) for v in items]
+    if kind in (bool, int, str) and type(value) is kind:
+        return value
+    raise ConfigError(
+        f"parameter {name!r} must be a {kind.__name__} like {default!r}, got {value!r}"
+    )
+
+
+def declare_parameters(node: Node, table: Mapping[str, tuple[Any, str]]) -> dict[str, Any]:
+    """Declare every ``name -> (default, description)`` on ``node``; return the values.
+
+    Parameters are declared with dynamic typing and then checked here, so a YAML ``10`` for a
+    ``10.0`` parameter works, and a wrong type gives a :class:`ConfigError` naming it.
+    """
+    values: dict[str, Any] = {}
+    for name, (default, description) in table.items():
+        descriptor = ParameterDescriptor(description=description, dynamic_typing=True)
+        node.declare_parameter(name, default, descriptor)
+        values[name] = _coerce(name, node.get_parameter(name).value, default)
+    return values

@@ -23,7 +23,6 @@ from typing import Any
 import numpy as np
 from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped, Twist, TwistStamped
 from nav_msgs.msg import OccupancyGrid, Odometry, Path
-from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.duration import Duration
 from rclpy.node import Node
 from rclpy.qos import (
@@ -38,7 +37,7 @@ from std_msgs.msg import String
 from nav_core.errors import ConfigError, NavCoreError
 
 from . import convert
-from ._runtime import run_node
+from ._runtime import declare_parameters, run_node
 from .controller import ControllerConfig, NavigationController, load_policy, load_supervisor
 
 __all__ = ["NavigatorNode", "main"]
@@ -86,9 +85,7 @@ class NavigatorNode(Node):
 
     def __init__(self, **kwargs: Any) -> None:
         super().__init__("navigator", **kwargs)
-        for name, (default, description) in PARAMETERS.items():
-            self.declare_parameter(name, default, ParameterDescriptor(description=description))
-        p = {name: self.get_parameter(name).value for name in PARAMETERS}
+        p = declare_parameters(self, PARAMETERS)
         self.p = p
         if p["trigger"] not in ("timer", "scan"):
             raise ConfigError(f"trigger must be 'timer' or 'scan', got {p['trigger']!r}")

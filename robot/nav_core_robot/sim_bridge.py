@@ -22,7 +22,6 @@ import numpy as np
 import rclpy
 from geometry_msgs.msg import PoseStamped, Twist, TwistStamped
 from nav_msgs.msg import OccupancyGrid, Odometry
-from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
@@ -34,7 +33,7 @@ from visualization_msgs.msg import MarkerArray
 from nav_core.errors import ConfigError
 
 from . import convert
-from ._runtime import run_node
+from ._runtime import declare_parameters, run_node
 
 __all__ = ["SimBridgeNode", "main"]
 
@@ -74,9 +73,7 @@ class SimBridgeNode(Node):
 
     def __init__(self, **kwargs: Any) -> None:
         super().__init__("sim_bridge", **kwargs)
-        for name, (default, description) in PARAMETERS.items():
-            self.declare_parameter(name, default, ParameterDescriptor(description=description))
-        p = {name: self.get_parameter(name).value for name in PARAMETERS}
+        p = declare_parameters(self, PARAMETERS)
         self.p = p
         import nav_core
 

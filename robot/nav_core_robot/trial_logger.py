@@ -30,7 +30,6 @@ from typing import Any
 
 from geometry_msgs.msg import Twist
 from nav_msgs.msg import Odometry
-from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
 from sensor_msgs.msg import Joy
@@ -40,7 +39,7 @@ from nav_core.errors import ConfigError
 from nav_core.recording import EpisodeRecorder
 
 from . import convert
-from ._runtime import run_node
+from ._runtime import declare_parameters, run_node
 from .trials import (
     TrialResult,
     count_bursts,
@@ -104,9 +103,7 @@ class TrialLoggerNode(Node):
 
     def __init__(self, **kwargs: Any) -> None:
         super().__init__("trial_logger", **kwargs)
-        for name, (default, description) in PARAMETERS.items():
-            self.declare_parameter(name, default, ParameterDescriptor(description=description))
-        p = {name: self.get_parameter(name).value for name in PARAMETERS}
+        p = declare_parameters(self, PARAMETERS)
         self.p = p
         if int(p["dissatisfied_button"]) < 0:
             raise ConfigError(f"dissatisfied_button must be >= 0, got {p['dissatisfied_button']}")
