@@ -394,7 +394,8 @@ def _shade_channels(img: Image.Image, mode: str) -> tuple[np.ndarray, np.ndarray
         colour = [arr[..., 0], arr[..., 1], arr[..., 2]]
         alpha = arr[..., 3]
     channels = [*colour, alpha] if mode == "trinary" else colour
-    return (sum(channels) / len(channels)) / 255.0, alpha / 255.0
+    shade = np.mean(np.stack(channels), axis=0) / 255.0
+    return shade, alpha / 255.0
 
 
 def _decode_pixels(
