@@ -350,12 +350,15 @@ class GridMap:
 
 
 def _check_thresholds(occupied: object, free: object) -> None:
+    checked: list[float] = []
     for name, value in (("occupied_thresh", occupied), ("free_thresh", free)):
-        if not _is_number(value) or not math.isfinite(value):  # type: ignore[arg-type]
+        if not _is_number(value):
             raise MapError(f"{name} must be a number in [0, 1], got {value!r}")
-        if not 0.0 <= value <= 1.0:  # type: ignore[operator]
+        number = float(value)  # type: ignore[arg-type]  # _is_number checked it
+        if not 0.0 <= number <= 1.0:  # also rejects nan
             raise MapError(f"{name} must be in [0, 1], got {value!r}")
-    if free >= occupied:  # type: ignore[operator]
+        checked.append(number)
+    if checked[1] >= checked[0]:
         raise MapError(
             f"free_thresh must be smaller than occupied_thresh, got free_thresh={free!r} "
             f">= occupied_thresh={occupied!r}"
@@ -578,9 +581,8 @@ def load_map(
                 places_text = places_path.read_text()
             except (OSError, UnicodeDecodeError) as exc:
                 raise MapError(f"places file {str(places_path)!r} unreadable: {exc}") from None
-            places = _read_yaml(places_text, str(places_path), "the places file")  # type: ignore[assignment]
-            if places is None:
-                places = {}
+            from_file = _read_yaml(places_text, str(places_path), "the places file")
+            return _build(meta, img, {} if from_file is None else from_file, source)
     return _build(meta, img, places, source)
 
 
