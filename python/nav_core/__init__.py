@@ -1,0 +1,1 @@
+"""nav_core: learning-based robot navigation that stays safe."""

@@ -1,0 +1,371 @@
+//! `nav_core._core`: the thin PyO3 layer over the engine. It converts arguments, releases the
+//! GIL around long calls and maps engine errors onto `nav_core.errors`. No logic lives here.
+
+use std::sync::Arc;
+
+use numpy::ndarray::{Array1, Array2, Array3};
+use numpy::{IntoPyArray, PyArray1, PyArray2, PyArray3, PyReadonlyArray1, PyReadonlyArray2};
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyType};
+
+use nav_core_engine as engine;
+use engine::{BatchWorld as EBatch, CostmapBuilder, CostmapConfig, EngineError, Grid, StaticMap as EStatic, World as EWorld, WorldConfig};
+
+/// Raises the `nav_core.errors` class matching an engine error.
+fn to_py(err: EngineError) -> PyErr {
+    let (name, msg) = match &err {
+        EngineError::Map(m) => ("MapError", m.clone()),
+        EngineError::Planning(m) => ("PlanningError", m.clone()),
+        EngineError::Config { field, message } => ("ConfigError", format!("{field}: {message}")),
+    };
+    Python::attach(|py| {
+        let cls = py
+            .import("nav_core.errors")
+            .and_then(|m| m.getattr(name))
+            .and_then(|c| c.cast_into::<PyType>().map_err(PyErr::from));
+        match cls {
+            Ok(cls) => PyErr::from_type(cls, msg),
+            Err(_) => PyValueError::new_err(format!("{name}: {msg}")),
+        }
+    })
+}
+
+trait IntoPyResult<T> {
+    fn py(self) -> PyResult<T>;
+}
+
+impl<T> IntoPyResult<T> for Result<T, EngineError> {
+    fn py(self) -> PyResult<T> {
+        self.map_err(to_py)
+    }
+}
+
+fn config_error(field: &str, message: String) -> PyErr {
+    to_py(EngineError::Config { field: field.into(), message })
+}
+
+/// Reads `{dotted.name: number}` overrides into a validated config.
+fn parse_config(overrides: Option<&Bound<'_, PyDict>>) -> PyResult<WorldConfig> {
+    let mut pairs = Vec::new();
+    if let Some(d) = overrides {
+        for (k, v) in d.iter() {
+            let key: String = k.extract().map_err(|_| config_error("config", format!("keys must be strings, got {k}")))?;
+            let value: f64 = v.extract().map_err(|_| config_error(&key, format!("expected a number, got {v}")))?;
+            pairs.push((key, value));
+        }
+    }
+    WorldConfig::default().with_overrides(&pairs).py()
+}
+
+/// Every config field and its default, as `{dotted.name: value}`.
+#[pyfunction]
+fn default_config(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
+    let d = PyDict::new(py);
+    let cfg = WorldConfig::default().with_overrides(&[]).py()?;
+    for (k, v) in cfg.fields() {
+        d.set_item(k, v)?;
+    }
+    Ok(d)
+}
+
+/// The static map shared by worlds: grid, colliders, planning costs, places.
+#[pyclass(frozen, module = "nav_core._core")]
+struct StaticMap {
+    inner: Arc<EStatic>,
+}
+
+#[pymethods]
+impl StaticMap {
+    #[new]
+    #[pyo3(signature = (obstacle, resolution, origin, places, config=None))]
+    fn new(
+        py: Python<'_>,
+        obstacle: PyReadonlyArray2<'_, bool>,
+        resolution: f32,
+        origin: (f32, f32),
+        places: Vec<(f32, f32)>,
+        config: Option<&Bound<'_, PyDict>>,
+    ) -> PyResult<Self> {
+        let cfg = parse_config(config)?;
+        let shape = obstacle.as_array().shape().to_vec();
+        let mask: Vec<bool> = obstacle.as_array().iter().copied().collect();
+        let places: Vec<[f32; 2]> = places.into_iter().map(|(x, y)| [x, y]).collect();
+        let inner = py
+            .detach(|| Grid::new(shape[1], shape[0], resolution, [origin.0, origin.1], mask).and_then(|g| EStatic::new(g, places, &cfg)))
+            .py()?;
+        Ok(Self { inner: Arc::new(inner) })
+    }
+
+    /// Number of merged wall rectangles (static colliders).
+    #[getter]
+    fn n_colliders(&self) -> usize {
+        self.inner.rects.len()
+    }
+
+    /// Merged wall rectangles as rows (x0, y0, x1, y1) [m].
+    fn rectangles<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f32>> {
+        let r = &self.inner.rects;
+        let v: Vec<f32> = r.iter().flat_map(|q| [q.x0, q.y0, q.x1, q.y1]).collect();
+        Array2::from_shape_vec((r.len(), 4), v).expect("shape").into_pyarray(py)
+    }
+
+    /// A* path from `start` to `goal` (world [m]) as an (N, 2) array, and its cost.
+    fn plan<'py>(&self, py: Python<'py>, start: (f32, f32), goal: (f32, f32)) -> PyResult<(Bound<'py, PyArray2<f32>>, f32, usize)> {
+        let inner = self.inner.clone();
+        let path = py
+            .detach(|| engine::AStar::new().plan(&inner.robot_costs, [start.0, start.1], [goal.0, goal.1], 0.6))
+            .py()?;
+        Ok((points_to_py(py, &path.points), path.cost, path.expansions))
+    }
+
+    /// Distance [m] from a point to the nearest static obstacle.
+    fn obstacle_distance(&self, x: f32, y: f32) -> f32 {
+        self.inner.grid.obstacle_distance([x, y])
+    }
+
+    /// The robot planner's per-cell penalty (inf = impassable), (H, W).
+    fn robot_costs<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f32>> {
+        let c = &self.inner.robot_costs;
+        Array2::from_shape_vec((c.height, c.width), c.penalty.clone()).expect("shape").into_pyarray(py)
+    }
+}
+
+fn points_to_py<'py>(py: Python<'py>, pts: &[[f32; 2]]) -> Bound<'py, PyArray2<f32>> {
+    let v: Vec<f32> = pts.iter().flat_map(|p| [p[0], p[1]]).collect();
+    Array2::from_shape_vec((pts.len(), 2), v).expect("shape").into_pyarray(py)
+}
+
+fn finite_pair(field: &str, p: (f32, f32)) -> PyResult<[f32; 2]> {
+    if p.0.is_finite() && p.1.is_finite() {
+        Ok([p.0, p.1])
+    } else {
+        Err(config_error(field, format!("got {p:?}, expected finite numbers")))
+    }
+}
+
+/// One simulated hospital world.
+#[pyclass(module = "nav_core._core")]
+struct World {
+    inner: EWorld,
+}
+
+#[pymethods]
+impl World {
+    #[new]
+    #[pyo3(signature = (static_map, config=None, seed=0))]
+    fn new(py: Python<'_>, static_map: &StaticMap, config: Option<&Bound<'_, PyDict>>, seed: u64) -> PyResult<Self> {
+        let cfg = parse_config(config)?;
+        let map = static_map.inner.clone();
+        let inner = py.detach(|| EWorld::new(map, cfg, seed)).py()?;
+        Ok(Self { inner })
+    }
+
+    #[pyo3(signature = (robot_pose, goal, seed=None))]
+    fn reset(&mut self, py: Python<'_>, robot_pose: (f32, f32, f32), goal: (f32, f32), seed: Option<u64>) -> PyResult<()> {
+        let w = &mut self.inner;
+        py.detach(|| w.reset([robot_pose.0, robot_pose.1, robot_pose.2], [goal.0, goal.1], seed)).py()
+    }
+
+    fn step(&mut self, py: Python<'_>, v: f32, w: f32) -> PyResult<()> {
+        let world = &mut self.inner;
+        py.detach(|| world.step(v, w)).py()
+    }
+
+    fn scan<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f32>> {
+        PyArray1::from_slice(py, self.inner.scan())
+    }
+
+    fn costmap<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<u8>> {
+        let s = self.inner.costmap_size();
+        Array2::from_shape_vec((s, s), self.inner.costmap().to_vec()).expect("shape").into_pyarray(py)
+    }
+
+    fn robot_pose(&self) -> (f32, f32, f32) {
+        let p = self.inner.robot_pose();
+        (p[0], p[1], p[2])
+    }
+
+    fn robot_velocity(&self) -> (f32, f32) {
+        let v = self.inner.robot_velocity();
+        (v[0], v[1])
+    }
+
+    fn pedestrians<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f32>> {
+        let p = self.inner.pedestrians();
+        let v: Vec<f32> = p.iter().flatten().copied().collect();
+        Array2::from_shape_vec((p.len(), 4), v).expect("shape").into_pyarray(py)
+    }
+
+    fn min_obstacle_distance(&self) -> f32 {
+        self.inner.min_obstacle_distance()
+    }
+
+    fn min_person_distance(&self) -> f32 {
+        self.inner.min_person_distance()
+    }
+
+    #[getter]
+    fn contact_wall(&self) -> bool {
+        self.inner.contacts().wall
+    }
+
+    #[getter]
+    fn contact_person(&self) -> bool {
+        self.inner.contacts().person
+    }
+
+    #[getter]
+    fn time(&self) -> f32 {
+        self.inner.time()
+    }
+
+    #[getter]
+    fn steps(&self) -> u64 {
+        self.inner.steps()
+    }
+
+    #[getter]
+    fn goal(&self) -> (f32, f32) {
+        let g = self.inner.goal();
+        (g[0], g[1])
+    }
+
+    /// (angle_min, angle_increment, range_max) of the lidar.
+    fn scan_angles(&self) -> (f32, f32, f32) {
+        let l = self.inner.config().lidar;
+        (l.angle_min, l.angle_increment, l.range_max)
+    }
+
+    fn plan<'py>(&mut self, py: Python<'py>, start: (f32, f32), goal: (f32, f32)) -> PyResult<Bound<'py, PyArray2<f32>>> {
+        let (s, g) = (finite_pair("start", start)?, finite_pair("goal", goal)?);
+        let w = &mut self.inner;
+        let path = py.detach(|| w.plan(s, g)).py()?;
+        Ok(points_to_py(py, &path.points))
+    }
+
+    #[pyo3(signature = (index, position, velocity, goal=None, desired_speed=None))]
+    fn set_pedestrian(&mut self, index: usize, position: (f32, f32), velocity: (f32, f32), goal: Option<(f32, f32)>, desired_speed: Option<f32>) -> PyResult<()> {
+        self.inner
+            .set_pedestrian(index, [position.0, position.1], [velocity.0, velocity.1], goal.map(|g| [g.0, g.1]), desired_speed)
+            .py()
+    }
+
+    fn desired_speeds<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f32>> {
+        PyArray1::from_vec(py, self.inner.desired_speeds())
+    }
+}
+
+/// N worlds stepped together in one call, in parallel, with the GIL released.
+#[pyclass(module = "nav_core._core")]
+struct BatchWorld {
+    inner: EBatch,
+}
+
+#[pymethods]
+impl BatchWorld {
+    #[new]
+    #[pyo3(signature = (static_map, seeds, config=None))]
+    fn new(py: Python<'_>, static_map: &StaticMap, seeds: Vec<u64>, config: Option<&Bound<'_, PyDict>>) -> PyResult<Self> {
+        let cfg = parse_config(config)?;
+        let map = static_map.inner.clone();
+        let worlds = py
+            .detach(|| seeds.iter().map(|&s| EWorld::new(map.clone(), cfg, s)).collect::<Result<Vec<_>, _>>())
+            .py()?;
+        Ok(Self { inner: EBatch::new(worlds) })
+    }
+
+    fn __len__(&self) -> usize {
+        self.inner.len()
+    }
+
+    #[pyo3(signature = (index, robot_pose, goal, seed=None))]
+    fn reset(&mut self, index: usize, robot_pose: (f32, f32, f32), goal: (f32, f32), seed: Option<u64>) -> PyResult<()> {
+        let n = self.inner.len();
+        let w = self.inner.worlds.get_mut(index).ok_or_else(|| config_error("index", format!("{index} out of range 0..{n}")))?;
+        w.reset([robot_pose.0, robot_pose.1, robot_pose.2], [goal.0, goal.1], seed).py()
+    }
+
+    /// Steps every world; `actions` is (N, 2) float32 of (v, w).
+    fn step(&mut self, py: Python<'_>, actions: PyReadonlyArray2<'_, f32>) -> PyResult<()> {
+        let a = actions.as_array();
+        if a.shape() != [self.inner.len(), 2] {
+            return Err(config_error("actions", format!("shape {:?}, expected ({}, 2)", a.shape(), self.inner.len())));
+        }
+        let acts: Vec<[f32; 2]> = a.rows().into_iter().map(|r| [r[0], r[1]]).collect();
+        let b = &mut self.inner;
+        py.detach(|| b.step(&acts)).py()
+    }
+
+    fn scans<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f32>> {
+        let n = self.inner.len();
+        let beams = self.inner.worlds.first().map_or(0, |w| w.scan().len());
+        let v: Vec<f32> = self.inner.worlds.iter().flat_map(|w| w.scan().iter().copied()).collect();
+        Array2::from_shape_vec((n, beams), v).expect("shape").into_pyarray(py)
+    }
+
+    fn costmaps<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray3<u8>> {
+        let n = self.inner.len();
+        let s = self.inner.worlds.first().map_or(0, |w| w.costmap_size());
+        let v: Vec<u8> = self.inner.worlds.iter().flat_map(|w| w.costmap().iter().copied()).collect();
+        Array3::from_shape_vec((n, s, s), v).expect("shape").into_pyarray(py)
+    }
+
+    fn robot_poses<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f32>> {
+        let v: Vec<f32> = self.inner.worlds.iter().flat_map(|w| w.robot_pose()).collect();
+        Array2::from_shape_vec((self.inner.len(), 3), v).expect("shape").into_pyarray(py)
+    }
+
+    fn min_obstacle_distances<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f32>> {
+        let v: Vec<f32> = self.inner.worlds.iter().map(|w| w.min_obstacle_distance()).collect();
+        Array1::from_vec(v).into_pyarray(py)
+    }
+}
+
+/// The egocentric costmap image (uint8, S x S, row 0 = front, col 0 = left) of a scan.
+#[pyfunction]
+#[pyo3(signature = (ranges, angle_min, angle_increment, *, size_m=6.0, resolution=0.1, robot_radius=0.25, inflation_radius=0.5, cost_scaling=10.0))]
+#[allow(clippy::too_many_arguments)]
+fn costmap_from_scan<'py>(
+    py: Python<'py>,
+    ranges: PyReadonlyArray1<'_, f32>,
+    angle_min: f32,
+    angle_increment: f32,
+    size_m: f32,
+    resolution: f32,
+    robot_radius: f32,
+    inflation_radius: f32,
+    cost_scaling: f32,
+) -> PyResult<Bound<'py, PyArray2<u8>>> {
+    let cfg = CostmapConfig { size_m, resolution, inscribed_radius: robot_radius, inflation_radius, cost_scaling };
+    let mut b = CostmapBuilder::new(cfg).py()?;
+    let s = b.size();
+    let mut out = vec![0u8; s * s];
+    let r = ranges.as_slice()?;
+    b.build(r, angle_min, angle_increment, &mut out);
+    Ok(Array2::from_shape_vec((s, s), out).expect("shape").into_pyarray(py))
+}
+
+/// Index and point of the first path point >= `lookahead` m ahead of the point nearest `position`.
+#[pyfunction]
+#[pyo3(signature = (path, position, lookahead=2.0, from_index=0))]
+fn waypoint_ahead(path: PyReadonlyArray2<'_, f32>, position: (f32, f32), lookahead: f32, from_index: usize) -> PyResult<(usize, (f32, f32))> {
+    let a = path.as_array();
+    if a.ncols() != 2 {
+        return Err(config_error("path", format!("shape {:?}, expected (N, 2)", a.shape())));
+    }
+    let pts: Vec<[f32; 2]> = a.rows().into_iter().map(|r| [r[0], r[1]]).collect();
+    let (k, p) = engine::waypoint_ahead(&pts, [position.0, position.1], lookahead, from_index);
+    Ok((k, (p[0], p[1])))
+}
+
+#[pymodule]
+fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<StaticMap>()?;
+    m.add_class::<World>()?;
+    m.add_class::<BatchWorld>()?;
+    m.add_function(wrap_pyfunction!(default_config, m)?)?;
+    m.add_function(wrap_pyfunction!(costmap_from_scan, m)?)?;
+    m.add_function(wrap_pyfunction!(waypoint_ahead, m)?)?;
+    Ok(())
+}

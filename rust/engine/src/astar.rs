@@ -1,0 +1,448 @@
+//! Global planning: A* on the inflated static map (8-connected, octile costs, no corner
+//! cutting, cost-aware near walls), and the waypoint taken 2 m ahead along the path.
+
+use std::cmp::Reverse;
+use std::collections::{BinaryHeap, VecDeque};
+
+use crate::error::{check_range, EngineError, Result};
+use crate::grid::Grid;
+
+/// How the planner turns the obstacle grid into traversal costs.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PlannerConfig {
+    /// Cells whose centre is closer than this to an obstacle are impassable [m] (robot radius + margin).
+    pub lethal_radius: f32,
+    /// Beyond `lethal_radius`, cells closer than this to an obstacle cost extra [m].
+    pub cost_radius: f32,
+    /// Extra cost per metre at the lethal radius, decaying exponentially [dimensionless].
+    pub cost_weight: f32,
+    /// Exponential decay rate of the extra cost [1/m].
+    pub cost_decay: f32,
+    /// A start or goal inside the lethal zone is moved to the nearest passable cell within this [m].
+    pub snap_radius: f32,
+}
+
+impl Default for PlannerConfig {
+    fn default() -> Self {
+        Self {
+            lethal_radius: 0.3,
+            cost_radius: 1.0,
+            cost_weight: 2.0,
+            cost_decay: 4.0,
+            snap_radius: 0.6,
+        }
+    }
+}
+
+impl PlannerConfig {
+    /// Checks every field's range.
+    pub fn validate(&self) -> Result<()> {
+        check_range("planner.lethal_radius", self.lethal_radius, 0.0, 5.0)?;
+        check_range("planner.cost_radius", self.cost_radius, 0.0, 10.0)?;
+        check_range("planner.cost_weight", self.cost_weight, 0.0, 1e4)?;
+        check_range("planner.cost_decay", self.cost_decay, 0.0, 1e3)?;
+        check_range("planner.snap_radius", self.snap_radius, 0.0, 10.0)
+    }
+}
+
+/// Per-cell traversal cost: moving into a cell costs `length * (1 + penalty)`; `INFINITY` = impassable.
+#[derive(Debug, Clone)]
+pub struct CostGrid {
+    /// Columns.
+    pub width: usize,
+    /// Rows.
+    pub height: usize,
+    /// Cell size [m].
+    pub resolution: f32,
+    /// Lower-left corner of cell (0, 0) [m].
+    pub origin: [f32; 2],
+    /// Penalty per cell (row-major), `f32::INFINITY` where impassable.
+    pub penalty: Vec<f32>,
+}
+
+impl CostGrid {
+    /// Inflates the obstacles of `grid` as described by `cfg`.
+    pub fn from_grid(grid: &Grid, cfg: &PlannerConfig) -> Result<Self> {
+        cfg.validate()?;
+        let mut penalty = vec![0.0; grid.width * grid.height];
+        for row in 0..grid.height {
+            for col in 0..grid.width {
+                let i = row * grid.width + col;
+                if grid.obstacle[i] {
+                    penalty[i] = f32::INFINITY;
+                    continue;
+                }
+                let d = grid.obstacle_distance(grid.cell_center(row, col));
+                penalty[i] = if d < cfg.lethal_radius {
+                    f32::INFINITY
+                } else if d < cfg.cost_radius {
+                    cfg.cost_weight * (-cfg.cost_decay * (d - cfg.lethal_radius)).exp()
+                } else {
+                    0.0
+                };
+            }
+        }
+        Ok(Self {
+            width: grid.width,
+            height: grid.height,
+            resolution: grid.resolution,
+            origin: grid.origin,
+            penalty,
+        })
+    }
+
+    /// Builds a cost grid directly from penalties (tests, custom maps).
+    pub fn from_penalties(
+        width: usize,
+        height: usize,
+        resolution: f32,
+        origin: [f32; 2],
+        penalty: Vec<f32>,
+    ) -> Result<Self> {
+        if penalty.len() != width * height || width == 0 || height == 0 {
+            return Err(EngineError::Map(format!(
+                "cost grid has {} cells; expected {width} x {height} > 0",
+                penalty.len()
+            )));
+        }
+        Ok(Self { width, height, resolution, origin, penalty })
+    }
+
+    fn cell_of(&self, p: [f32; 2]) -> Option<usize> {
+        let c = ((p[0] - self.origin[0]) / self.resolution).floor();
+        let r = ((p[1] - self.origin[1]) / self.resolution).floor();
+        if !(c >= 0.0 && r >= 0.0 && c < self.width as f32 && r < self.height as f32) {
+            return None;
+        }
+        Some(r as usize * self.width + c as usize)
+    }
+
+    fn center(&self, idx: usize) -> [f32; 2] {
+        [
+            self.origin[0] + ((idx % self.width) as f32 + 0.5) * self.resolution,
+            self.origin[1] + ((idx / self.width) as f32 + 0.5) * self.resolution,
+        ]
+    }
+
+    #[inline]
+    fn passable(&self, idx: usize) -> bool {
+        self.penalty[idx].is_finite()
+    }
+
+    /// The 8 neighbours of `idx` reachable in one move (no corner cutting), with move lengths
+    /// in cells (1 or sqrt 2).
+    #[inline]
+    fn for_each_neighbour(&self, idx: usize, mut f: impl FnMut(usize, f32)) {
+        let (r, c) = ((idx / self.width) as isize, (idx % self.width) as isize);
+        let (h, w) = (self.height as isize, self.width as isize);
+        let ok = |rr: isize, cc: isize| -> bool {
+            rr >= 0 && cc >= 0 && rr < h && cc < w && self.passable(rr as usize * self.width + cc as usize)
+        };
+        for (dr, dc) in [(0isize, 1isize), (0, -1), (1, 0), (-1, 0)] {
+            if ok(r + dr, c + dc) {
+                f(((r + dr) * w + c + dc) as usize, 1.0);
+            }
+        }
+        for (dr, dc) in [(1isize, 1isize), (1, -1), (-1, 1), (-1, -1)] {
+            if ok(r + dr, c + dc) && ok(r + dr, c) && ok(r, c + dc) {
+                f(((r + dr) * w + c + dc) as usize, std::f32::consts::SQRT_2);
+            }
+        }
+    }
+
+    /// Cost [m-equivalent] of moving into cell `to` over `len` cells.
+    #[inline]
+    fn move_cost(&self, to: usize, len: f32) -> f32 {
+        len * self.resolution * (1.0 + self.penalty[to])
+    }
+
+    /// Nearest passable cell to `idx` (through non-impassable-by-obstacle cells) within `radius`.
+    fn snap(&self, idx: usize, radius: f32) -> Option<usize> {
+        if self.passable(idx) {
+            return Some(idx);
+        }
+        let max = (radius / self.resolution).ceil() as isize;
+        let (r0, c0) = ((idx / self.width) as isize, (idx % self.width) as isize);
+        let mut seen = vec![idx];
+        let mut queue = VecDeque::from([idx]);
+        let mut best: Option<(f32, usize)> = None;
+        while let Some(i) = queue.pop_front() {
+            let (r, c) = ((i / self.width) as isize, (i % self.width) as isize);
+            for (dr, dc) in [(0isize, 1isize), (0, -1), (1, 0), (-1, 0)] {
+                let (rr, cc) = (r + dr, c + dc);
+                if rr < 0 || cc < 0 || rr >= self.height as isize || cc >= self.width as isize {
+                    continue;
+                }
+                if (rr - r0).abs() > max || (cc - c0).abs() > max {
+                    continue;
+                }
+                let j = rr as usize * self.width + cc as usize;
+                if seen.contains(&j) {
+                    continue;
+                }
+                seen.push(j);
+                let d = (((rr - r0).pow(2) + (cc - c0).pow(2)) as f32).sqrt();
+                if self.passable(j) {
+                    if best.is_none_or(|(bd, _)| d < bd) {
+                        best = Some((d, j));
+                    }
+                } else {
+                    queue.push_back(j);
+                }
+            }
+        }
+        best.filter(|(d, _)| *d * self.resolution <= radius).map(|(_, j)| j)
+    }
+}
+
+/// A planned path and its cost.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Path {
+    /// World points [m], from the start to the goal (cell centres in between).
+    pub points: Vec<[f32; 2]>,
+    /// Sum of move costs between the cell centres [m-equivalent].
+    pub cost: f32,
+    /// Cells expanded by the search.
+    pub expansions: usize,
+}
+
+/// A* planner with reusable scratch buffers (allocation-free after the first call per map size).
+#[derive(Debug, Default, Clone)]
+pub struct AStar {
+    g: Vec<f32>,
+    parent: Vec<u32>,
+    stamp: Vec<u32>,
+    generation: u32,
+    heap: BinaryHeap<Reverse<(u32, u32)>>,
+}
+
+impl AStar {
+    /// Creates an empty planner.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Plans from `start` to `goal` (world [m]) on `grid`. Start and goal inside the lethal zone
+    /// are snapped to the nearest passable cell within `snap_radius`.
+    pub fn plan(&mut self, grid: &CostGrid, start: [f32; 2], goal: [f32; 2], snap_radius: f32) -> Result<Path> {
+        let s0 = grid.cell_of(start).ok_or_else(|| {
+            EngineError::Planning(format!("start {start:?} is outside the map"))
+        })?;
+        let g0 = grid.cell_of(goal).ok_or_else(|| {
+            EngineError::Planning(format!("goal {goal:?} is outside the map"))
+        })?;
+        let s = grid.snap(s0, snap_radius).ok_or_else(|| {
+            EngineError::Planning(format!(
+                "start {start:?} is inside an obstacle or its inflation, with no free cell within {snap_radius} m"
+            ))
+        })?;
+        let g = grid.snap(g0, snap_radius).ok_or_else(|| {
+            EngineError::Planning(format!(
+                "goal {goal:?} is inside an obstacle or its inflation, with no free cell within {snap_radius} m"
+            ))
+        })?;
+        let (cells, cost, expansions) = self.search(grid, s, g, true).ok_or_else(|| {
+            EngineError::Planning(format!("no collision-free path from {start:?} to {goal:?}"))
+        })?;
+        let mut points = Vec::with_capacity(cells.len() + 2);
+        points.push(start);
+        points.extend(cells.iter().map(|&i| grid.center(i)));
+        points.push(goal);
+        Ok(Path { points, cost, expansions })
+    }
+
+    /// Core search between two passable cells; returns the cell sequence, cost, expansions.
+    /// With `use_heuristic = false` this is Dijkstra (the exact reference used in tests).
+    pub fn search(
+        &mut self,
+        grid: &CostGrid,
+        start: usize,
+        goal: usize,
+        use_heuristic: bool,
+    ) -> Option<(Vec<usize>, f32, usize)> {
+        let n = grid.width * grid.height;
+        if self.g.len() != n {
+            self.g = vec![f32::INFINITY; n];
+            self.parent = vec![u32::MAX; n];
+            self.stamp = vec![0; n];
+            self.generation = 0;
+        }
+        self.generation = self.generation.wrapping_add(1);
+        if self.generation == 0 {
+            self.stamp.fill(0);
+            self.generation = 1;
+        }
+        let gen = self.generation;
+        let (gr, gc) = ((goal / grid.width) as f32, (goal % grid.width) as f32);
+        let res = grid.resolution;
+        // Octile distance in metres: admissible, since every move costs at least its length.
+        let h = |i: usize| -> f32 {
+            if !use_heuristic {
+                return 0.0;
+            }
+            let dr = ((i / grid.width) as f32 - gr).abs();
+            let dc = ((i % grid.width) as f32 - gc).abs();
+            let (lo, hi) = if dr < dc { (dr, dc) } else { (dc, dr) };
+            (hi + (std::f32::consts::SQRT_2 - 1.0) * lo) * res
+        };
+        self.heap.clear();
+        self.stamp[start] = gen;
+        self.g[start] = 0.0;
+        self.parent[start] = u32::MAX;
+        self.heap.push(Reverse((h(start).to_bits(), start as u32)));
+        let mut expansions = 0;
+        // `stamp == gen` means "g valid this search"; closed cells get gen | CLOSED via a second
+        // array would cost memory, so we skip stale heap entries by comparing f instead.
+        while let Some(Reverse((fbits, i))) = self.heap.pop() {
+            let i = i as usize;
+            let gi = self.g[i];
+            if f32::from_bits(fbits) > gi + h(i) {
+                continue; // stale entry
+            }
+            expansions += 1;
+            if i == goal {
+                let mut cells = vec![goal];
+                let mut cur = goal;
+                while self.parent[cur] != u32::MAX {
+                    cur = self.parent[cur] as usize;
+                    cells.push(cur);
+                }
+                cells.reverse();
+                return Some((cells, gi, expansions));
+            }
+            let (g_vec, parent, stamp, heap) = (&mut self.g, &mut self.parent, &mut self.stamp, &mut self.heap);
+            grid.for_each_neighbour(i, |j, len| {
+                let cand = gi + grid.move_cost(j, len);
+                if stamp[j] != gen || cand < g_vec[j] {
+                    stamp[j] = gen;
+                    g_vec[j] = cand;
+                    parent[j] = i as u32;
+                    heap.push(Reverse(((cand + h(j)).to_bits(), j as u32)));
+                }
+            });
+        }
+        None
+    }
+}
+
+/// Index and point of the first path point at least `lookahead` [m] ahead along the path of
+/// the path point nearest to `position`, searching from `from_index` on (progress is
+/// monotone). Returns the last point when the path ends sooner.
+pub fn waypoint_ahead(path: &[[f32; 2]], position: [f32; 2], lookahead: f32, from_index: usize) -> (usize, [f32; 2]) {
+    if path.is_empty() {
+        return (0, position);
+    }
+    let from = from_index.min(path.len() - 1);
+    let dist2 = |p: [f32; 2]| (p[0] - position[0]).powi(2) + (p[1] - position[1]).powi(2);
+    let nearest = (from..path.len())
+        .min_by(|&a, &b| dist2(path[a]).total_cmp(&dist2(path[b])))
+        .unwrap_or(from);
+    let mut along = 0.0;
+    for k in nearest + 1..path.len() {
+        along += ((path[k][0] - path[k - 1][0]).powi(2) + (path[k][1] - path[k - 1][1]).powi(2)).sqrt();
+        if along >= lookahead {
+            return (k, path[k]);
+        }
+    }
+    (path.len() - 1, path[path.len() - 1])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    fn random_grid(w: usize, h: usize, seed: u64, density: u64) -> CostGrid {
+        let mut state = seed.wrapping_mul(2862933555777941757).wrapping_add(3037000493);
+        let penalty = (0..w * h)
+            .map(|_| {
+                state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+                let r = (state >> 33) % 100;
+                if r < density {
+                    f32::INFINITY
+                } else {
+                    (r % 7) as f32 * 0.5
+                }
+            })
+            .collect();
+        CostGrid::from_penalties(w, h, 0.1, [0.0, 0.0], penalty).unwrap()
+    }
+
+    proptest! {
+        #[test]
+        fn astar_cost_equals_dijkstra(seed in 0u64..10_000, density in 0u64..35) {
+            let grid = random_grid(40, 30, seed, density);
+            let mut astar = AStar::new();
+            let free: Vec<usize> = (0..grid.penalty.len()).filter(|&i| grid.passable(i)).collect();
+            prop_assume!(free.len() > 2);
+            let s = free[(seed as usize) % free.len()];
+            let g = free[(seed as usize * 7 + 13) % free.len()];
+            let a = astar.search(&grid, s, g, true);
+            let d = astar.search(&grid, s, g, false);
+            match (a, d) {
+                (Some((pa, ca, ea)), Some((_, cd, ed))) => {
+                    prop_assert!((ca - cd).abs() <= 1e-4 * cd.max(1.0), "A* {} vs Dijkstra {}", ca, cd);
+                    prop_assert!(ea <= ed);
+                    // The path is made of legal moves whose costs add up to the reported cost.
+                    let mut sum = 0.0;
+                    for w in pa.windows(2) {
+                        let (r0, c0) = ((w[0] / 40) as isize, (w[0] % 40) as isize);
+                        let (r1, c1) = ((w[1] / 40) as isize, (w[1] % 40) as isize);
+                        prop_assert!((r1 - r0).abs() <= 1 && (c1 - c0).abs() <= 1);
+                        if r1 != r0 && c1 != c0 {
+                            prop_assert!(grid.passable((r1 * 40 + c0) as usize));
+                            prop_assert!(grid.passable((r0 * 40 + c1) as usize));
+                        }
+                        let len = if r1 != r0 && c1 != c0 { std::f32::consts::SQRT_2 } else { 1.0 };
+                        sum += grid.move_cost(w[1], len);
+                    }
+                    prop_assert!((sum - ca).abs() < 1e-3);
+                }
+                (None, None) => {}
+                (a, d) => prop_assert!(false, "A* and Dijkstra disagree on reachability: {:?} {:?}", a.is_some(), d.is_some()),
+            }
+        }
+    }
+
+    #[test]
+    fn octile_cost_on_empty_grid() {
+        let grid = CostGrid::from_penalties(20, 20, 1.0, [0.0, 0.0], vec![0.0; 400]).unwrap();
+        let mut astar = AStar::new();
+        let (_, cost, _) = astar.search(&grid, 0, 5 * 20 + 10, true).unwrap();
+        // 5 diagonal + 5 straight moves.
+        assert!((cost - (5.0 * std::f32::consts::SQRT_2 + 5.0)).abs() < 1e-4);
+    }
+
+    #[test]
+    fn no_corner_cutting() {
+        // Two blocked cells touching at a corner: the diagonal between them is illegal.
+        let mut p = vec![0.0; 9];
+        p[1] = f32::INFINITY; // (0, 1)
+        p[3] = f32::INFINITY; // (1, 0)
+        let grid = CostGrid::from_penalties(3, 3, 1.0, [0.0, 0.0], p).unwrap();
+        assert!(AStar::new().search(&grid, 0, 4, true).is_none());
+    }
+
+    #[test]
+    fn walled_off_goal_is_a_planning_error() {
+        let mut p = vec![0.0; 100];
+        for r in 0..10 {
+            p[r * 10 + 5] = f32::INFINITY;
+        }
+        let grid = CostGrid::from_penalties(10, 10, 1.0, [0.0, 0.0], p).unwrap();
+        let err = AStar::new().plan(&grid, [1.5, 1.5], [8.5, 8.5], 0.5).unwrap_err();
+        assert!(matches!(err, EngineError::Planning(_)));
+        let err = AStar::new().plan(&grid, [-1.0, 1.5], [8.5, 8.5], 0.5).unwrap_err();
+        assert!(matches!(err, EngineError::Planning(_)));
+    }
+
+    #[test]
+    fn waypoint_is_two_metres_ahead() {
+        let path: Vec<[f32; 2]> = (0..50).map(|i| [i as f32 * 0.1, 0.0]).collect();
+        let (k, p) = waypoint_ahead(&path, [0.52, 0.1], 2.0, 0);
+        assert_eq!(k, 25);
+        assert!((p[0] - 2.5).abs() < 1e-5);
+        let (k, _) = waypoint_ahead(&path, [4.8, 0.0], 2.0, 0);
+        assert_eq!(k, 49);
+    }
+}

@@ -1,0 +1,26 @@
+//! nav_core's engine: the simulated hospital and its hot paths, in plain Rust.
+//!
+//! - [`grid`]: the static occupancy grid, its feature transform and merged wall rectangles.
+//! - [`astar`]: the global planner and waypoint extraction.
+//! - [`sensing`]: the lidar and the egocentric costmap image.
+//! - [`social_force`]: the pedestrians' force model.
+//! - [`world`]: one rapier2d world (walls, robot, crowd) and [`batch`]: many worlds stepped in parallel.
+//!
+//! Python bindings live in a separate crate; nothing here knows about Python.
+#![warn(missing_docs)]
+
+pub mod astar;
+pub mod batch;
+pub mod error;
+pub mod grid;
+pub mod sensing;
+pub mod social_force;
+pub mod world;
+
+pub use astar::{waypoint_ahead, AStar, CostGrid, Path, PlannerConfig};
+pub use batch::BatchWorld;
+pub use error::{EngineError, Result};
+pub use grid::{Grid, Rect};
+pub use sensing::{CostmapBuilder, CostmapConfig, LidarConfig};
+pub use social_force::SocialForceConfig;
+pub use world::{Contacts, CrowdConfig, RobotConfig, StaticMap, Timing, World, WorldConfig};

@@ -1,0 +1,333 @@
+//! Sensing: the 2D lidar (walls from the grid, people as discs) and the egocentric costmap
+//! image built from a scan, with costmap_2d's inflation.
+
+use rand::Rng;
+use rand_distr::{Distribution, Normal};
+
+use crate::error::{check_range, config_error, Result};
+use crate::grid::Grid;
+
+/// A 360-degree (or narrower) planar lidar at the robot centre.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LidarConfig {
+    /// Number of beams.
+    pub n_beams: usize,
+    /// Angle of the first beam relative to the heading [rad].
+    pub angle_min: f32,
+    /// Angle between consecutive beams [rad].
+    pub angle_increment: f32,
+    /// Maximum range [m]; beyond it a beam reports `inf` (no return).
+    pub range_max: f32,
+    /// Standard deviation of additive Gaussian range noise [m] (0 = exact).
+    pub noise_std: f32,
+}
+
+impl Default for LidarConfig {
+    fn default() -> Self {
+        Self {
+            n_beams: 720,
+            angle_min: -std::f32::consts::PI,
+            angle_increment: 2.0 * std::f32::consts::PI / 720.0,
+            range_max: 10.0,
+            noise_std: 0.0,
+        }
+    }
+}
+
+impl LidarConfig {
+    /// Checks every field's range.
+    pub fn validate(&self) -> Result<()> {
+        if self.n_beams == 0 || self.n_beams > 10_000 {
+            return Err(config_error("lidar.n_beams", format!("got {}, expected 1..=10000", self.n_beams)));
+        }
+        check_range("lidar.angle_min", self.angle_min, -7.0, 7.0)?;
+        check_range("lidar.angle_increment", self.angle_increment, 1e-5, 1.0)?;
+        check_range("lidar.range_max", self.range_max, 0.1, 100.0)?;
+        check_range("lidar.noise_std", self.noise_std, 0.0, 1.0)
+    }
+}
+
+/// A disc that the lidar sees (a person), in world coordinates.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Disc {
+    /// Centre [m].
+    pub center: [f32; 2],
+    /// Radius [m].
+    pub radius: f32,
+}
+
+/// Distance along a unit ray from `p` to a disc, if it hits within `max`.
+#[inline]
+fn ray_disc(p: [f32; 2], dir: [f32; 2], disc: &Disc, max: f32) -> Option<f32> {
+    let (ox, oy) = (p[0] - disc.center[0], p[1] - disc.center[1]);
+    let b = ox * dir[0] + oy * dir[1];
+    let c = ox * ox + oy * oy - disc.radius * disc.radius;
+    let disc2 = b * b - c;
+    if disc2 < 0.0 {
+        return None;
+    }
+    let t = -b - disc2.sqrt();
+    let t = if t >= 0.0 { t } else if c <= 0.0 { 0.0 } else { return None };
+    (t <= max).then_some(t)
+}
+
+/// Casts every beam from `pose = (x, y, theta)` and writes ranges [m] (`inf` = no return).
+pub fn scan_into<R: Rng>(
+    cfg: &LidarConfig,
+    grid: &Grid,
+    discs: &[Disc],
+    pose: [f32; 3],
+    rng: &mut R,
+    out: &mut [f32],
+) {
+    debug_assert_eq!(out.len(), cfg.n_beams);
+    let p = [pose[0], pose[1]];
+    for (k, r) in out.iter_mut().enumerate() {
+        let a = pose[2] + cfg.angle_min + k as f32 * cfg.angle_increment;
+        let dir = [a.cos(), a.sin()];
+        *r = grid.raycast(p, dir, cfg.range_max).unwrap_or(f32::INFINITY);
+    }
+    // People: only beams inside each disc's angular extent can hit it.
+    let two_pi = 2.0 * std::f32::consts::PI;
+    for disc in discs {
+        let (dx, dy) = (disc.center[0] - p[0], disc.center[1] - p[1]);
+        let dist = (dx * dx + dy * dy).sqrt();
+        if dist - disc.radius > cfg.range_max {
+            continue;
+        }
+        let half = if dist <= disc.radius { std::f32::consts::PI } else { (disc.radius / dist).asin() };
+        let bearing = dy.atan2(dx) - pose[2] - cfg.angle_min;
+        let k_lo = ((bearing - half) / cfg.angle_increment).floor() as i64;
+        let k_hi = ((bearing + half) / cfg.angle_increment).ceil() as i64;
+        let n = cfg.n_beams as i64;
+        let span = (two_pi / cfg.angle_increment).round() as i64;
+        for k in k_lo..=k_hi {
+            let idx = k.rem_euclid(span.max(1));
+            if idx >= n {
+                continue;
+            }
+            let a = pose[2] + cfg.angle_min + idx as f32 * cfg.angle_increment;
+            let dir = [a.cos(), a.sin()];
+            let slot = &mut out[idx as usize];
+            let max = if slot.is_finite() { *slot } else { cfg.range_max };
+            if let Some(t) = ray_disc(p, dir, disc, max) {
+                *slot = t;
+            }
+        }
+    }
+    if cfg.noise_std > 0.0 {
+        let normal = Normal::new(0.0f32, cfg.noise_std).expect("validated noise_std");
+        for r in out.iter_mut().filter(|r| r.is_finite()) {
+            *r = (*r + normal.sample(rng)).max(0.0);
+        }
+    }
+}
+
+/// The egocentric costmap image: size, resolution and costmap_2d inflation parameters.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CostmapConfig {
+    /// Side length of the square window [m] (default 6 m).
+    pub size_m: f32,
+    /// Cell size [m] (default 0.1 m -> 60 x 60 px).
+    pub resolution: f32,
+    /// Robot radius: cells this close to a hit are "inscribed" (253) [m].
+    pub inscribed_radius: f32,
+    /// Cells farther than this from every hit cost 0 [m].
+    pub inflation_radius: f32,
+    /// costmap_2d's cost_scaling_factor [1/m].
+    pub cost_scaling: f32,
+}
+
+impl Default for CostmapConfig {
+    fn default() -> Self {
+        Self { size_m: 6.0, resolution: 0.1, inscribed_radius: 0.25, inflation_radius: 0.5, cost_scaling: 10.0 }
+    }
+}
+
+/// costmap_2d's lethal value.
+pub const LETHAL: u8 = 254;
+/// costmap_2d's inscribed value.
+pub const INSCRIBED: u8 = 253;
+
+impl CostmapConfig {
+    /// Pixels per side.
+    pub fn pixels(&self) -> usize {
+        (self.size_m / self.resolution).round() as usize
+    }
+
+    /// Checks every field's range.
+    pub fn validate(&self) -> Result<()> {
+        check_range("costmap.size_m", self.size_m, 0.5, 50.0)?;
+        check_range("costmap.resolution", self.resolution, 0.005, 1.0)?;
+        if self.pixels() < 4 || self.pixels() > 1024 {
+            return Err(config_error("costmap.resolution", format!("size_m / resolution = {} px; expected 4..=1024", self.pixels())));
+        }
+        check_range("costmap.inscribed_radius", self.inscribed_radius, 0.0, 5.0)?;
+        check_range("costmap.inflation_radius", self.inflation_radius, self.inscribed_radius, 10.0)?;
+        check_range("costmap.cost_scaling", self.cost_scaling, 0.0, 1e3)
+    }
+
+    /// costmap_2d's cost for a cell at distance `d` [m] from the nearest lethal cell.
+    pub fn cost_at(&self, d: f32) -> u8 {
+        if d <= 0.0 {
+            LETHAL
+        } else if d <= self.inscribed_radius {
+            INSCRIBED
+        } else if d <= self.inflation_radius {
+            ((INSCRIBED as f32 - 1.0) * (-self.cost_scaling * (d - self.inscribed_radius)).exp()) as u8
+        } else {
+            0
+        }
+    }
+}
+
+/// Builds costmap images from scans; holds the precomputed inflation stamp.
+#[derive(Debug, Clone)]
+pub struct CostmapBuilder {
+    cfg: CostmapConfig,
+    size: usize,
+    /// (d_row, d_col, cost) of every cell within the inflation radius of a lethal cell.
+    stamp: Vec<(i32, i32, u8)>,
+    marked: Vec<u32>,
+}
+
+impl CostmapBuilder {
+    /// Precomputes the inflation stamp.
+    pub fn new(cfg: CostmapConfig) -> Result<Self> {
+        cfg.validate()?;
+        let size = cfg.pixels();
+        let reach = (cfg.inflation_radius / cfg.resolution).ceil() as i32;
+        let mut stamp = Vec::new();
+        for dr in -reach..=reach {
+            for dc in -reach..=reach {
+                let d = ((dr * dr + dc * dc) as f32).sqrt() * cfg.resolution;
+                let cost = cfg.cost_at(d);
+                if cost > 0 {
+                    stamp.push((dr, dc, cost));
+                }
+            }
+        }
+        // Highest costs first so that the max-stamp can stop early on saturated cells.
+        stamp.sort_by_key(|&(_, _, c)| std::cmp::Reverse(c));
+        Ok(Self { cfg, size, stamp, marked: Vec::new() })
+    }
+
+    /// The configuration in use.
+    pub fn config(&self) -> &CostmapConfig {
+        &self.cfg
+    }
+
+    /// Pixels per side.
+    pub fn size(&self) -> usize {
+        self.size
+    }
+
+    /// Writes the costmap (row 0 = front, col 0 = left; see docs/conventions.md) of a scan taken
+    /// at the robot centre. Non-finite and negative ranges are ignored.
+    pub fn build(&mut self, ranges: &[f32], angle_min: f32, angle_increment: f32, out: &mut [u8]) {
+        let s = self.size;
+        debug_assert_eq!(out.len(), s * s);
+        out.fill(0);
+        let half = s as f32 / 2.0;
+        let inv = 1.0 / self.cfg.resolution;
+        self.marked.clear();
+        for (k, &r) in ranges.iter().enumerate() {
+            if !(r.is_finite() && r >= 0.0) {
+                continue;
+            }
+            let a = angle_min + k as f32 * angle_increment;
+            let (x, y) = (r * a.cos(), r * a.sin());
+            let row = (half - x * inv).floor();
+            let col = (half - y * inv).floor();
+            if row < 0.0 || col < 0.0 || row >= s as f32 || col >= s as f32 {
+                continue;
+            }
+            let idx = row as usize * s + col as usize;
+            if out[idx] != LETHAL {
+                out[idx] = LETHAL;
+                self.marked.push(idx as u32);
+            }
+        }
+        for &idx in &self.marked {
+            let (r0, c0) = ((idx as usize / s) as i32, (idx as usize % s) as i32);
+            for &(dr, dc, cost) in &self.stamp {
+                let (r, c) = (r0 + dr, c0 + dc);
+                if r < 0 || c < 0 || r >= s as i32 || c >= s as i32 {
+                    continue;
+                }
+                let cell = &mut out[r as usize * s + c as usize];
+                if *cell < cost {
+                    *cell = cost;
+                }
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+
+    fn box_room(w: usize, h: usize, res: f32) -> Grid {
+        let mut obs = vec![false; w * h];
+        for r in 0..h {
+            for c in 0..w {
+                if r == 0 || c == 0 || r == h - 1 || c == w - 1 {
+                    obs[r * w + c] = true;
+                }
+            }
+        }
+        Grid::new(w, h, res, [0.0, 0.0], obs).unwrap()
+    }
+
+    #[test]
+    fn ranges_in_a_box_room_match_geometry() {
+        // Inner walls at x = 0.05 and x = 4.95, y = 0.05 and y = 2.95.
+        let grid = box_room(100, 60, 0.05);
+        let cfg = LidarConfig::default();
+        let mut out = vec![0.0; cfg.n_beams];
+        let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(0);
+        let pose = [1.7, 1.1, 0.3];
+        scan_into(&cfg, &grid, &[], pose, &mut rng, &mut out);
+        for (k, &r) in out.iter().enumerate() {
+            let a = pose[2] + cfg.angle_min + k as f32 * cfg.angle_increment;
+            let (c, s) = (a.cos(), a.sin());
+            let tx = if c > 1e-6 { (4.95 - pose[0]) / c } else if c < -1e-6 { (0.05 - pose[0]) / c } else { f32::INFINITY };
+            let ty = if s > 1e-6 { (2.95 - pose[1]) / s } else if s < -1e-6 { (0.05 - pose[1]) / s } else { f32::INFINITY };
+            let exact = tx.min(ty);
+            assert!((r - exact).abs() < 1e-3, "beam {k}: {r} vs {exact}");
+        }
+    }
+
+    #[test]
+    fn person_disc_is_seen() {
+        let grid = box_room(200, 200, 0.05);
+        let cfg = LidarConfig::default();
+        let mut out = vec![0.0; cfg.n_beams];
+        let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(0);
+        let disc = Disc { center: [7.0, 5.0], radius: 0.25 };
+        scan_into(&cfg, &grid, &[disc], [5.0, 5.0, 0.0], &mut rng, &mut out);
+        // Beam straight ahead is index 360 (angle_min = -pi).
+        assert!((out[360] - 1.75).abs() < 1e-4, "{}", out[360]);
+    }
+
+    #[test]
+    fn costmap_marks_hits_and_inflates() {
+        let cfg = CostmapConfig::default();
+        let mut b = CostmapBuilder::new(cfg).unwrap();
+        let n = 720;
+        let inc = 2.0 * std::f32::consts::PI / n as f32;
+        let mut ranges = vec![f32::INFINITY; n];
+        ranges[360] = 1.55; // straight ahead, 1.55 m
+        ranges[0] = f32::NAN;
+        let mut img = vec![0u8; 3600];
+        b.build(&ranges, -std::f32::consts::PI, inc, &mut img);
+        // x = 1.55 -> row floor(30 - 15.5) = 14; y = 0 -> col 30.
+        assert_eq!(img[14 * 60 + 30], LETHAL);
+        assert_eq!(img[14 * 60 + 32], INSCRIBED); // 0.2 m to the side
+        assert_eq!(img[14 * 60 + 40], 0); // 1.0 m away
+        assert!(img[14 * 60 + 34] > 0 && img[14 * 60 + 34] < INSCRIBED);
+        assert_eq!(img.iter().filter(|&&v| v == LETHAL).count(), 1);
+    }
+}
