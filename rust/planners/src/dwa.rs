@@ -302,7 +302,27 @@ impl DwaPlanner {
             path,
             goal,
             velocity,
-            None,
+            Mode::Pruned,
+        )
+    }
+
+    /// [`DwaPlanner::plan`] without the pruning: every sample is simulated (each stops at its
+    /// first illegal point). Same answer, bit for bit; for cross-checks and fair benchmarks.
+    pub fn plan_exhaustive(
+        &mut self,
+        costmap: &CostmapView,
+        path: &[[f32; 2]],
+        goal: [f32; 2],
+        velocity: [f32; 2],
+    ) -> Result<DwaResult, PlannerError> {
+        plan_impl(
+            &self.cfg,
+            &mut self.scratch,
+            costmap,
+            path,
+            goal,
+            velocity,
+            Mode::Exhaustive,
         )
     }
 
@@ -323,7 +343,7 @@ impl DwaPlanner {
             path,
             goal,
             velocity,
-            Some(&mut all),
+            Mode::Pictures(&mut all),
         )?;
         Ok((result, all))
     }
@@ -364,7 +384,7 @@ pub fn dwa_plan(
             path,
             goal,
             velocity,
-            None,
+            Mode::Pruned,
         )
     })
 }
@@ -379,6 +399,16 @@ pub fn dwa_plan_with_trajectories(
     cfg: &DwaConfig,
 ) -> Result<(DwaResult, Vec<ScoredTrajectory>), PlannerError> {
     DwaPlanner::new(cfg.clone())?.plan_with_trajectories(costmap, path, goal, velocity)
+}
+
+/// How much of the sample grid to simulate.
+enum Mode<'a> {
+    /// Only samples whose end-point cost can still win.
+    Pruned,
+    /// Every sample, stopping each at its first illegal point.
+    Exhaustive,
+    /// Every sample, every point, collected.
+    Pictures(&'a mut Vec<ScoredTrajectory>),
 }
 
 /// Buffers reused across decisions.
@@ -508,7 +538,7 @@ fn plan_impl(
     path: &[[f32; 2]],
     goal: [f32; 2],
     velocity: [f32; 2],
-    all: Option<&mut Vec<ScoredTrajectory>>,
+    mode: Mode,
 ) -> Result<DwaResult, PlannerError> {
     map.validate()?;
     crate::error::check_point("goal", goal)?;
@@ -608,7 +638,7 @@ fn plan_impl(
 
     let occ_k = map.resolution * cfg.occdist_scale;
     let mut best: Option<(f32, usize)> = None;
-    if let Some(all) = all {
+    if let Mode::Pictures(all) = mode {
         // Exhaustive scoring, every point kept.
         all.clear();
         for i in 0..n {
@@ -626,6 +656,13 @@ fn plan_impl(
                 cost,
                 legal: occ.is_some(),
             });
+        }
+    } else if let Mode::Exhaustive = mode {
+        for i in 0..n {
+            let (v, w) = (s.vs[i / nw], s.ws[i % nw]);
+            if let Some(m) = simulate(cfg, map, v, w, |_| {}, true) {
+                consider(&mut best, s.end_cost[i] + occ_k * m, i);
+            }
         }
     } else {
         // Simulate in bands of end-point cost; stop once no remaining sample can beat the best.

@@ -241,6 +241,8 @@ proptest! {
         let r = dwa_plan(&map, &path, goal, vel, &cfg).unwrap();
         let (r_all, all) = dwa_plan_with_trajectories(&map, &path, goal, vel, &cfg).unwrap();
         prop_assert_eq!(r, r_all);
+        let r_ex = DwaPlanner::new(cfg.clone()).unwrap().plan_exhaustive(&map, &path, goal, vel);
+        prop_assert_eq!(r, r_ex.unwrap());
         let (vw, ww) = cfg.dynamic_window(vel);
         let stop = r.v == 0.0 && r.w == 0.0;
         prop_assert!(
