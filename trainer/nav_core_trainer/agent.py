@@ -164,16 +164,10 @@ class E2TD3Agent:
         return unscale_action(action, self.low, self.high)
 
     @torch.no_grad()
-    def critic_target_value(self, batch: Batch) -> torch.Tensor:
-        """TD target ``y = r + gamma * (1 - terminated) * min(Q1', Q2')(s', a~)``, ``(B, 1)``.
-
-        ``a~ = clip(pi'(s') + clip(N(0, policy_noise), -c, c), -1, 1)``. Truncation is not
-        termination: a truncated transition bootstraps from ``s'``.
-        """
+    def smoothed_target_action(self, nxt: Mapping[str, torch.Tensor]) -> torch.Tensor:
+        """TD3 target policy smoothing: ``clip(pi'(s') + clip(N(0, sigma~), -c, c), -1, 1)``."""
         cfg = self.config
         self.actor_target.eval()
-        self.critic_target.eval()
-        nxt = batch.next_obs
         a_next = self.actor_target.normalized(nxt["costmap"], nxt["velocity"], nxt["waypoint"])
         if cfg.policy_noise > 0.0:
             noise = (
@@ -181,7 +175,19 @@ class E2TD3Agent:
                 * cfg.policy_noise
             )
             a_next = a_next + noise.clamp(-cfg.noise_clip, cfg.noise_clip)
-        a_next = a_next.clamp(-1.0, 1.0)
+        return a_next.clamp(-1.0, 1.0)
+
+    @torch.no_grad()
+    def critic_target_value(self, batch: Batch) -> torch.Tensor:
+        """TD target ``y = r + gamma * (1 - terminated) * min(Q1', Q2')(s', a~)``, ``(B, 1)``.
+
+        ``a~`` from :meth:`smoothed_target_action`. Truncation is not termination: a truncated
+        transition bootstraps from ``s'``.
+        """
+        cfg = self.config
+        self.critic_target.eval()
+        nxt = batch.next_obs
+        a_next = self.smoothed_target_action(nxt)
         q1, q2 = self.critic_target(nxt["costmap"], nxt["velocity"], nxt["waypoint"], a_next)
         return batch.reward + cfg.gamma * (1.0 - batch.terminated) * torch.min(q1, q2)
 

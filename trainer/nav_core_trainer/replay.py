@@ -288,6 +288,14 @@ class ReplayBuffer:
         import ast
 
         with np.load(path, allow_pickle=False) as f:
+            shape = tuple(int(x) for x in f["shape"])
+            mine = (self.num_envs, self.stream_capacity, self.image_size)
+            if shape != mine:
+                raise ValueError(
+                    f"replay buffer shape mismatch: {path} has (envs, rows/env, image) = "
+                    f"{shape}, this buffer is {mine}; use the same num_envs, buffer_size and "
+                    "image size"
+                )
             rows = int(f["rows"])
             state: dict[str, Any] = {}
             for k in self._ARRAYS:

@@ -1,0 +1,239 @@
+"""Networks and the E2TD3 agent: losses, targets, train/eval modes, save/load, export."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+
+from nav_core_trainer.agent import AgentConfig, E2TD3Agent
+from nav_core_trainer.export import export_actor
+from nav_core_trainer.networks import Actor, Critic
+from nav_core_trainer.policy import load_policy
+from nav_core_trainer.replay import Batch
+
+LOW = np.array([-0.5, -1.5], dtype=np.float32)
+HIGH = np.array([1.5, 1.5], dtype=np.float32)
+SMALL = {"channels": (4, 8), "hidden": (32, 16)}
+
+
+def _agent(**kw: object) -> E2TD3Agent:
+    torch.manual_seed(0)
+    cfg = AgentConfig(device="cpu", net_kwargs=dict(SMALL), **kw)  # type: ignore[arg-type]
+    return E2TD3Agent(cfg)
+
+
+def _obs(n: int, seed: int) -> dict[str, np.ndarray]:
+    rng = np.random.default_rng(seed)
+    return {
+        "costmap": rng.integers(0, 256, size=(n, 60, 60), dtype=np.uint8),
+        "velocity": rng.uniform(LOW, HIGH, size=(n, 2)).astype(np.float32),
+        "waypoint": rng.uniform(-2, 2, size=(n, 2)).astype(np.float32),
+    }
+
+
+def _batch(n: int = 16, seed: int = 0) -> Batch:
+    rng = np.random.default_rng(seed + 100)
+    t = {k: torch.from_numpy(v) for k, v in _obs(n, seed).items()}
+    t2 = {k: torch.from_numpy(v) for k, v in _obs(n, seed + 1).items()}
+
+    def f(x: np.ndarray) -> torch.Tensor:
+        return torch.from_numpy(np.asarray(x, dtype=np.float32))
+
+    return Batch(
+        obs=t,
+        action=f(rng.uniform(LOW, HIGH, size=(n, 2))),
+        expert_action=f(rng.uniform(LOW, HIGH, size=(n, 2))),
+        reward=f(rng.normal(size=(n, 1))),
+        next_obs=t2,
+        terminated=f(np.zeros((n, 1))),
+        truncated=f(np.zeros((n, 1))),
+    )
+
+
+def _norm(a: torch.Tensor) -> torch.Tensor:
+    """Env units -> [-1, 1], written out by hand for the tests."""
+    low, high = torch.from_numpy(LOW), torch.from_numpy(HIGH)
+    return (a - low) / (high - low) * 2.0 - 1.0
+
+
+def test_critic_heads_return_one_value_each_and_actor_respects_bounds() -> None:
+    torch.manual_seed(0)
+    actor, critic = Actor(LOW, HIGH, **SMALL).eval(), Critic(LOW, HIGH, **SMALL).eval()
+    o = {k: torch.from_numpy(v) for k, v in _obs(5, 0).items()}
+    q1, q2 = critic(o["costmap"], o["velocity"], o["waypoint"], torch.zeros(5, 2))
+    assert q1.shape == (5, 1)
+    assert q2.shape == (5, 1)
+    assert torch.equal(critic.q1(o["costmap"], o["velocity"], o["waypoint"], torch.zeros(5, 2)), q1)
+    # push the pre-tanh output far out: the action must sit on the bounds, not beyond
+    with torch.no_grad():
+        actor.head[-1].bias.copy_(torch.tensor([50.0, -50.0]))
+    a = actor(o["costmap"], o["velocity"], o["waypoint"])
+    assert torch.allclose(a, torch.tensor([[1.5, -1.5]]).expand(5, 2))
+
+
+def test_act_uses_eval_mode_and_leaves_batchnorm_stats_alone() -> None:
+    agent = _agent()
+    bn = agent.actor.encoder.costmap.net[2]
+    before = bn.running_mean.clone(), bn.running_var.clone(), int(bn.num_batches_tracked)
+    obs = _obs(4, 1)
+    a1 = agent.act(obs)
+    a2 = agent.act(obs)
+    np.testing.assert_array_equal(a1, a2)
+    # a single observation gives the same action as its row in a batch (no batch statistics)
+    np.testing.assert_allclose(agent.act({k: v[2] for k, v in obs.items()}), a1[2], atol=1e-6)
+    assert torch.equal(bn.running_mean, before[0])
+    assert torch.equal(bn.running_var, before[1])
+    assert int(bn.num_batches_tracked) == before[2]
+    assert not agent.actor.training
+    assert a1.dtype == np.float32
+    assert np.all(a1 >= LOW)
+    assert np.all(a1 <= HIGH)
+
+
+def test_exploration_noise_is_added_and_clipped_to_bounds() -> None:
+    agent = _agent()
+    obs = _obs(256, 2)
+    clean = agent.act(obs)
+    noisy = agent.act(obs, noise_std=0.1)
+    assert not np.allclose(clean, noisy)
+    diff_norm = (noisy - clean) / ((HIGH - LOW) / 2)
+    assert 0.07 < diff_norm.std() < 0.13  # noise std is 0.1 of the half-range
+    wild = agent.act(obs, noise_std=100.0)
+    assert np.all(wild >= LOW)
+    assert np.all(wild <= HIGH)
+
+
+@pytest.mark.parametrize(("lam", "normalize"), [(0.0, False), (1.0, False), (2.5, True)])
+def test_actor_loss_is_minus_q1_plus_lambda_mse(lam: float, normalize: bool) -> None:
+    agent = _agent(lam=lam, normalize_lambda=normalize)
+    batch = _batch()
+    agent.actor.train()
+    agent.critic.eval()
+    loss, metrics = agent.actor_loss(batch)
+    # independent computation: env-unit action from forward(), normalised by hand
+    o = batch.obs
+    pi = _norm(agent.actor(o["costmap"], o["velocity"], o["waypoint"]))
+    q = agent.critic.q1(o["costmap"], o["velocity"], o["waypoint"], pi)
+    q_term = -q.mean()
+    if normalize:
+        q_term = q_term / q.abs().mean()
+    mse = ((pi - _norm(batch.expert_action)) ** 2).mean()
+    expected = q_term + lam * mse
+    assert loss.item() == pytest.approx(expected.item(), rel=1e-5, abs=1e-6)
+    assert metrics["bc_mse"] == pytest.approx(mse.item(), rel=1e-5)
+    if lam == 0.0:
+        assert loss.item() == pytest.approx(-q.mean().item(), rel=1e-5)
+
+
+def test_expert_term_pulls_the_policy_towards_the_expert() -> None:
+    agent = _agent(lam=1.0, normalize_lambda=True, actor_lr=3e-3, policy_delay=1)
+    batch = _batch(8)
+    batch.expert_action[:] = torch.tensor([1.2, 0.9])
+    agent.actor.train()
+    first = agent.actor_loss(batch)[1]["bc_mse"]
+    for _ in range(15):
+        agent.update(batch)
+    agent.actor.train()
+    assert agent.actor_loss(batch)[1]["bc_mse"] < 0.5 * first
+
+
+def test_target_bootstraps_on_truncation_and_not_on_termination() -> None:
+    agent = _agent(policy_noise=0.0, gamma=0.9)
+    batch = _batch(3)
+    batch.terminated[:] = torch.tensor([[0.0], [0.0], [1.0]])
+    batch.truncated[:] = torch.tensor([[0.0], [1.0], [0.0]])
+    y = agent.critic_target_value(batch)
+    nx = batch.next_obs
+    with torch.no_grad():
+        a_next = _norm(agent.actor_target(nx["costmap"], nx["velocity"], nx["waypoint"]))
+        q1, q2 = agent.critic_target(nx["costmap"], nx["velocity"], nx["waypoint"], a_next)
+        q_min = torch.minimum(q1, q2)
+    expected = batch.reward + 0.9 * torch.tensor([[1.0], [1.0], [0.0]]) * q_min
+    torch.testing.assert_close(y, expected, rtol=1e-5, atol=1e-6)
+    assert y[2, 0].item() == batch.reward[2, 0].item()  # terminal: no bootstrap
+    assert abs(y[1, 0].item() - batch.reward[1, 0].item()) > 1e-4  # truncated: bootstraps
+    assert not agent.actor_target.training
+    assert not agent.critic_target.training
+
+
+def test_target_smoothing_noise_is_clipped() -> None:
+    agent = _agent(policy_noise=5.0, noise_clip=0.5)
+    nx = _batch(64).next_obs
+    with torch.no_grad():
+        a0 = _norm(agent.actor_target(nx["costmap"], nx["velocity"], nx["waypoint"]))
+    a1 = agent.smoothed_target_action(nx)
+    a2 = agent.smoothed_target_action(nx)
+    assert not torch.equal(a1, a2)  # fresh noise each call
+    for a in (a1, a2):
+        assert torch.all((a - a0).abs() <= 0.5 + 1e-6)
+        assert torch.all(a.abs() <= 1.0)
+    # with sigma = 5 nearly every draw hits the clip: |a~ - a0| = 0.5 unless the bound cut it
+    inside = a0.abs() < 0.5
+    assert torch.allclose((a1 - a0).abs()[inside], torch.tensor(0.5), atol=1e-5)
+    quiet = _agent(policy_noise=0.0)
+    with torch.no_grad():
+        b0 = _norm(quiet.actor_target(nx["costmap"], nx["velocity"], nx["waypoint"]))
+    torch.testing.assert_close(quiet.smoothed_target_action(nx), b0, rtol=1e-5, atol=1e-6)
+
+
+def test_policy_delay_and_modes_after_update() -> None:
+    agent = _agent()
+    batch = _batch(8)
+    actor0 = [p.clone() for p in agent.actor.parameters()]
+    target0 = [p.clone() for p in agent.critic_target.parameters()]
+    m1 = agent.update(batch)
+    assert "actor_loss" not in m1
+    assert all(torch.equal(a, b) for a, b in zip(actor0, agent.actor.parameters(), strict=True))
+    assert all(
+        torch.equal(a, b) for a, b in zip(target0, agent.critic_target.parameters(), strict=True)
+    )
+    m2 = agent.update(batch)
+    assert "actor_loss" in m2
+    assert not all(torch.equal(a, b) for a, b in zip(actor0, agent.actor.parameters(), strict=True))
+    for net in (agent.actor, agent.critic, agent.actor_target, agent.critic_target):
+        assert not net.training
+    # BatchNorm running stats of the targets follow the online nets by Polyak averaging
+    bn_t = agent.critic_target.enc1.costmap.net[2]
+    bn = agent.critic.enc1.costmap.net[2]
+    assert not torch.equal(bn_t.running_mean, torch.zeros_like(bn_t.running_mean))
+    assert not torch.equal(bn_t.running_mean, bn.running_mean)
+
+
+def test_save_load_continues_identically(tmp_path: Path) -> None:
+    a = _agent()
+    batch = _batch(8)
+    for _ in range(3):
+        a.update(batch)
+    a.act(_obs(2, 3), noise_std=0.1)
+    a.save(tmp_path / "agent.pt")
+    b = _agent()
+    b.load(tmp_path / "agent.pt")
+    np.testing.assert_array_equal(a.act(_obs(4, 4), 0.1), b.act(_obs(4, 4), 0.1))
+    ma, mb = a.update(batch), b.update(batch)
+    assert ma == mb
+    for pa, pb in zip(a.critic.parameters(), b.critic.parameters(), strict=True):
+        assert torch.equal(pa, pb)
+
+
+def test_export_gives_the_training_actors_actions(tmp_path: Path) -> None:
+    agent = _agent()
+    for _ in range(4):
+        agent.update(_batch(8))  # move BatchNorm statistics off their initial values
+    folder = export_actor(agent.actor, tmp_path / "export", extra={"algo": "e2td3"})
+    policy = load_policy(folder)
+    assert policy.metadata["action"]["low"] == LOW.tolist()
+    assert policy.metadata["observation"]["costmap"]["shape"] == [60, 60]
+    assert policy.metadata["algo"] == "e2td3"
+    obs = _obs(7, 9)
+    np.testing.assert_allclose(policy(obs), agent.act(obs), rtol=1e-5, atol=1e-6)
+    single = {k: v[3] for k, v in obs.items()}
+    assert policy(single).shape == (2,)
+    np.testing.assert_allclose(policy(single), agent.act(single), rtol=1e-5, atol=1e-6)
+    assert load_policy(folder / "actor.pt2").metadata == policy.metadata
+    with pytest.raises(ValueError, match="costmap has shape"):
+        policy({**single, "costmap": np.zeros((30, 30), np.uint8)})
+    with pytest.raises(FileNotFoundError, match=r"actor\.pt2"):
+        load_policy(tmp_path)

@@ -1,0 +1,48 @@
+"""nav_core_trainer: E2TD3 (TD3 + DWA-seeded replay + lambda * MSE to DWA) for nav_core.
+
+Modules (imported lazily, so ``nav_core_trainer.plots`` works without loading torch):
+
+* :mod:`~nav_core_trainer.networks` - Actor, twin-Q Critic
+* :mod:`~nav_core_trainer.replay` - uint8 replay buffer, one stream per env
+* :mod:`~nav_core_trainer.agent` - :class:`E2TD3Agent` (``act``, ``update``, ``save``, ``load``)
+* :mod:`~nav_core_trainer.train` - :class:`TrainConfig`, :func:`train`, :func:`cli_train`
+* :mod:`~nav_core_trainer.export` / :mod:`~nav_core_trainer.policy` - deployable actor
+* :mod:`~nav_core_trainer.plots` - the paper's reward figure, :func:`cli_plot`
+"""
+
+from __future__ import annotations
+
+import importlib
+from typing import Any
+
+__all__ = [
+    "AgentConfig",
+    "E2TD3Agent",
+    "ReplayBuffer",
+    "TrainConfig",
+    "TrainResult",
+    "cli_plot",
+    "cli_train",
+    "export_actor",
+    "load_policy",
+    "train",
+]
+
+_WHERE = {
+    "AgentConfig": "agent",
+    "E2TD3Agent": "agent",
+    "ReplayBuffer": "replay",
+    "TrainConfig": "train",
+    "TrainResult": "train",
+    "cli_train": "train",
+    "train": "train",
+    "export_actor": "export",
+    "load_policy": "policy",
+    "cli_plot": "plots",
+}
+
+
+def __getattr__(name: str) -> Any:
+    if name in _WHERE:
+        return getattr(importlib.import_module(f"nav_core_trainer.{_WHERE[name]}"), name)
+    raise AttributeError(f"module 'nav_core_trainer' has no attribute {name!r}")
