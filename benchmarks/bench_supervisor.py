@@ -1,6 +1,7 @@
 """Cost per control step of the fuzzy supervisor, fast path beside skfuzzy.
 
-Measures (median of several repeats, inputs varied every call so nothing is served from a cache):
+Measures (best of several repeats, as timeit advises: on a shared machine the minimum is the
+code's cost and the rest is other load; inputs vary every call so nothing comes from a cache):
 
 * ``FuzzyRadius`` lookup, scalar and for 16 speeds;
 * ``Supervisor.decide`` (radius lookup + switching + counters), one world;
@@ -17,7 +18,6 @@ from __future__ import annotations
 
 import argparse
 import platform
-import statistics
 import time
 from collections.abc import Callable
 
@@ -27,14 +27,14 @@ from nav_core.supervisor import FuzzyRadius, Supervisor, SupervisorParams, radiu
 
 
 def _per_call_us(fn: Callable[[], object], calls: int, repeats: int) -> float:
-    """Median over ``repeats`` of the mean wall time of one ``fn()`` [us]."""
+    """Best over ``repeats`` of the mean wall time of one ``fn()`` [us]."""
     times = []
     for _ in range(repeats):
         t0 = time.perf_counter()
         for _ in range(calls):
             fn()
         times.append((time.perf_counter() - t0) / calls * 1e6)
-    return statistics.median(times)
+    return min(times)
 
 
 def _cycler(items: list[object]) -> Callable[[], object]:

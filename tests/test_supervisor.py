@@ -351,6 +351,20 @@ def test_reset_clears_only_masked_worlds() -> None:
     assert sup.stats.steps.tolist() == [0, 0, 0]
 
 
+def test_reset_keep_stats_opens_the_latch_but_keeps_counting() -> None:
+    sup = Supervisor(SupervisorParams(hysteresis=0.2), num_worlds=2)
+    r = sup.radius(SPEED)
+    sup.decide_modes([0.5 * (0.3 + r), 0.5 * (0.3 + r)], [SPEED, SPEED])  # both SAFE
+    sup.reset(np.array([True, False]), keep_stats=True)
+    # Inside the hysteresis band: world 0 starts a new episode (policy), world 1 stays latched.
+    modes = sup.decide_modes([r + 0.1, r + 0.1], [SPEED, SPEED])
+    assert modes.tolist() == [Mode.POLICY, Mode.SAFE]
+    stats = sup.stats
+    assert stats.switch_events.tolist() == [1, 1]
+    assert stats.safe_steps.tolist() == [1, 2]
+    assert stats.policy_steps.tolist() == [1, 0]
+
+
 def test_stats_are_copies() -> None:
     sup = Supervisor()
     stats = sup.stats

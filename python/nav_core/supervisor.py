@@ -483,10 +483,13 @@ class Supervisor:
 
     # ---- state ----------------------------------------------------------------------------
 
-    def reset(self, world_mask: npt.ArrayLike | None = None) -> None:
-        """Clear latch state and counters of the worlds in ``world_mask`` (bool (N,); all if None).
+    def reset(self, world_mask: npt.ArrayLike | None = None, *, keep_stats: bool = False) -> None:
+        """Start new episodes in the worlds of ``world_mask`` (bool (N,); all worlds if None).
 
-        Read :attr:`stats` first if the counts are needed (e.g. at the end of an episode).
+        Their previous mode becomes POLICY (the latch opens) and, unless ``keep_stats``, their
+        counters go to zero -- read :attr:`stats` first if the counts are needed. With
+        ``keep_stats=True`` counts accumulate over episodes (e.g. one NSGA-II fitness
+        evaluation over several auto-resetting episodes).
         """
         if world_mask is None:
             sel: Any = slice(None)
@@ -498,6 +501,8 @@ class Supervisor:
                     f"got dtype {sel.dtype} shape {sel.shape}"
                 )
         self._prev[sel] = Mode.POLICY
+        if keep_stats:
+            return
         self._counts[sel] = 0
         self._switches[sel] = 0
         self._critical[sel] = 0
@@ -639,7 +644,8 @@ class SupervisedPolicy:
     leading world axis N and the supervisor must have ``num_worlds == N``; single, entries are
     scalars / ``(2,)`` arrays and world 0 is used. Mode of the last call: :attr:`last_mode`.
     The policy is called every step, whichever action is executed, so a stateful policy sees
-    every observation.
+    every observation. When episodes end, call ``supervisor.reset(done_mask)`` (or
+    ``reset(done_mask, keep_stats=True)``) so that a new episode does not start latched.
     """
 
     def __init__(self, policy: Callable[[Any], Any], supervisor: Supervisor) -> None:
