@@ -98,8 +98,9 @@ RADIUS_SMALL_CENTRE = 0.0  # [m]
 RADIUS_BIG_CENTRE = 1.3  # [m]
 
 SIGMA_RANGE: tuple[float, float] = (0.05, 5.0)
-"""Accepted values of every sigma (inclusive). Below 0.05 a membership is narrower than the
-numerics resolve to 1e-3 m; above 5 it is flat over the universe and the rule means nothing."""
+"""Accepted values of every sigma (inclusive). 0.05 is the narrowest width at which the fast
+path's agreement with skfuzzy is tested (a membership then spans ~100 grid steps); above 5 a
+membership is flat over its universe and its rule carries no information."""
 
 SIGMA_TUNING_BOUNDS: tuple[float, float] = (0.05, 1.5)
 """Box bounds for NSGA-II over each sigma (velocity sigmas in m/s, radius sigmas in m): from a
@@ -118,7 +119,7 @@ _MAMDANI_RADIUS_STEP = 0.0005  # [m]
 _MAMDANI_CHUNK = 128  # speeds per vectorised block (bounds the temporary to ~2.7 MB per array)
 
 # The skfuzzy reference universes (1 mm/s and 1 mm: fine enough that skfuzzy's piecewise-linear
-# memberships sit within ~1e-5 m of the Gaussians, and the cost per call is the familiar ~2 ms).
+# memberships change the radius by < 1e-4 m, and the cost per call is the familiar ~2 ms).
 _SKFUZZY_SPEED_STEP = 0.001  # [m/s]
 _SKFUZZY_RADIUS_STEP = 0.001  # [m]
 
