@@ -1,0 +1,55 @@
+//! The DWA hot path does not allocate once its buffers have grown (a counting allocator).
+mod support;
+
+use nav_core_planners::{dwa_plan, CostmapView, DwaConfig, DwaPlanner};
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+struct Counting;
+
+static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+#[test]
+fn dwa_decisions_after_the_first_do_not_allocate() {
+    let (g, data, path) = support::corridor_scene();
+    let map = CostmapView::new(&data, g.size, g.res).unwrap();
+    let cfg = DwaConfig::default();
+    let mut planner = DwaPlanner::new(cfg.clone()).unwrap();
+    let velocities = [
+        [0.0f32, 0.0f32],
+        [0.8, 0.1],
+        [1.5, -0.5],
+        [0.3, 1.2],
+        [1.0, 0.0],
+    ];
+    // Warm up: the first decisions size the buffers (the largest sample grid is 22 x 42).
+    for vel in velocities {
+        planner.plan(&map, &path, path[20], vel).unwrap();
+        dwa_plan(&map, &path, path[20], vel, &cfg).unwrap();
+    }
+    let before = ALLOCATIONS.load(Ordering::SeqCst);
+    for _ in 0..10 {
+        for vel in velocities {
+            planner.plan(&map, &path, path[20], vel).unwrap();
+            dwa_plan(&map, &path, path[20], vel, &cfg).unwrap();
+        }
+    }
+    assert_eq!(ALLOCATIONS.load(Ordering::SeqCst) - before, 0);
+}
