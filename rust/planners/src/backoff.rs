@@ -9,13 +9,13 @@ use std::f32::consts::PI;
 /// Parameters of the back-off manoeuvre.
 #[derive(Debug, Clone, PartialEq)]
 pub struct BackoffConfig {
-    /// Reverse speed [m/s] (the command is `v = -speed`). Default 0.15.
+    /// Reverse speed \[m/s\] (the command is `v = -speed`). Default 0.15.
     pub speed: f32,
-    /// Free distance needed behind the footprint [m]. Default 0.3.
+    /// Free distance needed behind the footprint \[m\]. Default 0.3.
     pub rear_clearance: f32,
-    /// Half-width of the rear sector around the back [rad]. Default 30° (pi / 6).
+    /// Half-width of the rear sector around the back \[rad\]. Default 30° (pi / 6).
     pub rear_half_angle: f32,
-    /// Angular speed of the turn in place [rad/s]. Default 0.5.
+    /// Angular speed of the turn in place \[rad/s\]. Default 0.5.
     pub turn_rate: f32,
 }
 
@@ -52,12 +52,12 @@ impl BackoffConfig {
     }
 }
 
-/// The back-off command `[v, w]` [m/s, rad/s] from a LaserScan (lidar at the robot centre).
+/// The back-off command `[v, w]` \[m/s, rad/s\] from a LaserScan (lidar at the robot centre).
 ///
-/// * `ranges` [m]: `inf`, NaN, zero and negative values are "no return" and ignored.
-/// * `angle_min`, `angle_increment` [rad]: beam `i` points at `angle_min + i * angle_increment`
+/// * `ranges` \[m\]: `inf`, NaN, zero and negative values are "no return" and ignored.
+/// * `angle_min`, `angle_increment` \[rad\]: beam `i` points at `angle_min + i * angle_increment`
 ///   (0 = forward, counter-clockwise).
-/// * `robot_radius` [m]: the circular footprint.
+/// * `robot_radius` \[m\]: the circular footprint.
 ///
 /// The rear is blocked when a return lies in the rear sector (`±rear_half_angle` around the
 /// back) closer than `robot_radius + rear_clearance`, or when one lies in the strip the footprint

@@ -16,9 +16,9 @@ pub const INSCRIBED: u8 = 253;
 pub struct CostmapView<'a> {
     /// Row-major `size * size` cell values.
     pub data: &'a [u8],
-    /// Side length S [cells].
+    /// Side length S \[cells\].
     pub size: usize,
-    /// Cell side [m/cell].
+    /// Cell side \[m/cell\].
     pub resolution: f32,
 }
 
@@ -53,7 +53,7 @@ impl<'a> CostmapView<'a> {
         Ok(())
     }
 
-    /// Half the side length [m]: the map covers `|x|, |y| <= half_extent()`.
+    /// Half the side length \[m\]: the map covers `|x|, |y| <= half_extent()`.
     pub fn half_extent(&self) -> f32 {
         0.5 * self.size as f32 * self.resolution
     }
@@ -63,7 +63,7 @@ impl<'a> CostmapView<'a> {
         self.cell_index(p).is_some()
     }
 
-    /// Row-major index of the cell holding robot-frame point `p` [m], `None` off the map.
+    /// Row-major index of the cell holding robot-frame point `p` \[m\], `None` off the map.
     #[inline]
     pub fn cell_index(&self, p: [f32; 2]) -> Option<usize> {
         let half = 0.5 * self.size as f32;
@@ -83,13 +83,13 @@ impl<'a> CostmapView<'a> {
         }
     }
 
-    /// Cost of the cell holding robot-frame point `p` [m], `None` off the map.
+    /// Cost of the cell holding robot-frame point `p` \[m\], `None` off the map.
     #[inline]
     pub fn cost_at(&self, p: [f32; 2]) -> Option<u8> {
         self.cell_index(p).map(|i| self.data[i])
     }
 
-    /// Robot-frame centre [m] of cell `(row, col)`.
+    /// Robot-frame centre \[m\] of cell `(row, col)`.
     pub fn cell_center(&self, row: usize, col: usize) -> [f32; 2] {
         let half = 0.5 * self.size as f32;
         [

@@ -46,28 +46,28 @@ const MAX_LEGAL_COST: f32 = (INSCRIBED - 1) as f32;
 /// dwa_local_planner's.
 #[derive(Debug, Clone, PartialEq)]
 pub struct DwaConfig {
-    /// Smallest sampled linear velocity [m/s]. Default 0.0: like ROS (`min_vel_x = 0`), DWA does
+    /// Smallest sampled linear velocity \[m/s\]. Default 0.0: like ROS (`min_vel_x = 0`), DWA does
     /// not plan reversing even though the robot may reverse to -0.5 m/s (back-off does that).
     pub v_min: f32,
-    /// Largest linear velocity [m/s]. Default 1.5.
+    /// Largest linear velocity \[m/s\]. Default 1.5.
     pub v_max: f32,
-    /// Largest angular speed [rad/s]; `w` is sampled in `[-w_max, w_max]`. Default 1.5.
+    /// Largest angular speed \[rad/s\]; `w` is sampled in `[-w_max, w_max]`. Default 1.5.
     pub w_max: f32,
-    /// Linear acceleration limit [m/s²]. Default 2.5.
+    /// Linear acceleration limit \[m/s²\]. Default 2.5.
     pub acc_v: f32,
-    /// Angular acceleration limit [rad/s²]. Default 3.2.
+    /// Angular acceleration limit \[rad/s²\]. Default 3.2.
     pub acc_w: f32,
-    /// Forward-simulation horizon [s]. Default 1.7.
+    /// Forward-simulation horizon \[s\]. Default 1.7.
     pub sim_time: f32,
-    /// Largest time between simulated points [s]. Default 0.1.
+    /// Largest time between simulated points \[s\]. Default 0.1.
     pub sim_dt: f32,
-    /// Largest distance between simulated points [m] (ROS `sim_granularity`, 0.025 there).
+    /// Largest distance between simulated points \[m\] (ROS `sim_granularity`, 0.025 there).
     /// Default 0.05 = half a default cell.
     pub sim_granularity: f32,
-    /// Largest heading change between simulated points [rad] (ROS `angular_sim_granularity`).
+    /// Largest heading change between simulated points \[rad\] (ROS `angular_sim_granularity`).
     /// Default 0.1.
     pub angular_sim_granularity: f32,
-    /// Control period [s] that sizes the dynamic window (ROS `sim_period`). Default 0.1.
+    /// Control period \[s\] that sizes the dynamic window (ROS `sim_period`). Default 0.1.
     pub control_period: f32,
     /// Number of linear velocity samples across the window (>= 2). Default 20.
     pub v_samples: usize,
@@ -236,9 +236,9 @@ fn window(x: f32, dx: f32, lo: f32, hi: f32) -> [f32; 2] {
 /// The command DWA chose.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct DwaResult {
-    /// Linear velocity [m/s].
+    /// Linear velocity \[m/s\].
     pub v: f32,
-    /// Angular velocity [rad/s], counter-clockwise positive.
+    /// Angular velocity \[rad/s\], counter-clockwise positive.
     pub w: f32,
     /// Whether `(v, w)` is a legal scored trajectory. False means the escape behaviour answered:
     /// rotate in place toward the path (`v = 0`, `w` the window end in that direction) or stop
@@ -251,11 +251,11 @@ pub struct DwaResult {
 /// One sampled trajectory with its score, for pictures and debugging.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ScoredTrajectory {
-    /// Linear velocity [m/s].
+    /// Linear velocity \[m/s\].
     pub v: f32,
-    /// Angular velocity [rad/s].
+    /// Angular velocity \[rad/s\].
     pub w: f32,
-    /// Robot-frame points [m]: `points[0]` is the start `(0, 0)`, then the scored points.
+    /// Robot-frame points \[m\]: `points[0]` is the start `(0, 0)`, then the scored points.
     pub points: Vec<[f32; 2]>,
     /// Total cost (ROS units); `f32::INFINITY` when illegal.
     pub cost: f32,
@@ -356,16 +356,16 @@ thread_local! {
 /// One DWA decision.
 ///
 /// * `costmap`: the robot-frame costmap image (`docs/conventions.md`).
-/// * `path`: the path in the robot frame [m], from near the robot to the goal. Its prefix that
+/// * `path`: the path in the robot frame \[m\], from near the robot to the goal. Its prefix that
 ///   lies on the costmap is the local path (all of it if its first point is off the map; the goal
 ///   alone if it is empty).
-/// * `goal`: the waypoint in the robot frame [m], used as the local path (and local goal) when
+/// * `goal`: the waypoint in the robot frame \[m\], used as the local path (and local goal) when
 ///   `path` is empty. Otherwise the local goal is the last point of the local path, as in ROS
 ///   (`transformGlobalPlan`): with a path that runs off the 6 m map, the local goal sits near the
 ///   map's edge, beyond the 2.55 m a trajectory reaches, so DWA cruises at full speed instead of
 ///   slowing to end its trajectories on a waypoint 2 m ahead. Pass a path that ends at the goal
 ///   to stop there.
-/// * `velocity`: the current `[v, w]` [m/s, rad/s].
+/// * `velocity`: the current `[v, w]` \[m/s, rad/s\].
 ///
 /// Uses a per-thread scratch buffer, so it does not allocate after the first call on a thread.
 pub fn dwa_plan(

@@ -12,7 +12,7 @@ pub enum PlannerError {
         field: &'static str,
         /// The value that was given.
         value: f64,
-        /// The valid range, in words (e.g. "finite and > 0 [s]").
+        /// The valid range, in words (e.g. "finite and > 0 \[s\]").
         expected: &'static str,
     },
     /// The costmap view does not describe a square image.
@@ -40,7 +40,7 @@ pub enum PlannerError {
     /// An input value (path point, goal, velocity, scan parameter) is NaN or infinite.
     #[error("non-finite input: {what} = {value} but it must be a finite number")]
     NonFinite {
-        /// Which input, e.g. "path[3].x".
+        /// Which input, e.g. `"path[3].x"`.
         what: String,
         /// The value given.
         value: f32,

@@ -6,7 +6,7 @@
 //!
 //! Frames and layouts follow `docs/conventions.md`: the costmap is the robot-centred,
 //! heading-up image ([`CostmapView`]); paths are `[x, y]` points in the robot frame (x forward,
-//! y left) [m], ordered from near the robot to the goal; commands are `[v, w]` [m/s, rad/s].
+//! y left) \[m\], ordered from near the robot to the goal; commands are `[v, w]` \[m/s, rad/s\].
 #![warn(missing_docs)]
 
 mod backoff;

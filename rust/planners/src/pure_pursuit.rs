@@ -12,13 +12,13 @@ use crate::error::{check_point, check_positive, check_range, PlannerError};
 /// Parameters of pure pursuit. Defaults are the paper's safe policy.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PurePursuitConfig {
-    /// Lookahead distance [m]. Default 0.3.
+    /// Lookahead distance \[m\]. Default 0.3.
     pub lookahead: f32,
-    /// Forward speed [m/s]. Default 0.5.
+    /// Forward speed \[m/s\]. Default 0.5.
     pub speed: f32,
-    /// Largest angular speed [rad/s]. Default 1.5.
+    /// Largest angular speed \[rad/s\]. Default 1.5.
     pub w_max: f32,
-    /// Stop (`v = 0, w = 0`) when the path's end is closer than this [m]. Default 0.05.
+    /// Stop (`v = 0, w = 0`) when the path's end is closer than this \[m\]. Default 0.05.
     pub goal_tolerance: f32,
 }
 
@@ -49,9 +49,9 @@ impl PurePursuitConfig {
     }
 }
 
-/// The pure-pursuit command `[v, w]` [m/s, rad/s] that follows `path`.
+/// The pure-pursuit command `[v, w]` \[m/s, rad/s\] that follows `path`.
 ///
-/// `path`: robot-frame points [m] (x forward, y left), from near the robot to the goal.
+/// `path`: robot-frame points \[m\] (x forward, y left), from near the robot to the goal.
 /// * The path's end within `goal_tolerance`: stop, `[0, 0]`.
 /// * Target: where the path leaves the lookahead circle after the point closest to the robot;
 ///   the path's end if it never does; the closest point itself if the robot is farther than the
