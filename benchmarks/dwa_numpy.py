@@ -2,7 +2,8 @@
 
 A fair reference for the Rust planner: the same dynamic window, the same velocity samples
 (window ends, zero, the current velocity), the same point spacing (``sim_dt``,
-``sim_granularity``, ``angular_sim_granularity``), the same ROS-scaled cost
+``sim_granularity`` at the window's fastest ``|v|``, ``angular_sim_granularity``), the same
+ROS-scaled cost
 ``0.5 * path_distance_bias * d_path + 0.5 * goal_distance_bias * d_goal
 + resolution * occdist_scale * max_cost`` and the same legality rule (a point on a cell >= 253
 is illegal; points off the map are ignored). Every trajectory is simulated at once with
@@ -127,11 +128,13 @@ def dwa_numpy(
     w = np.tile(np.asarray(ws, dtype=F), len(vs))
     t_end = F(cfg.sim_time)
 
-    # Points k = 1..n per trajectory on the exact unicycle arc, padded to the longest.
+    # Points k = 1..n on the exact unicycle arc; all v of one w share the time grid (spacing set
+    # by the window's fastest |v|), padded to the longest.
+    v_abs_max = F(max(abs(v_lo), abs(v_hi)))
     n = np.maximum.reduce(
         [
-            np.full(v.shape, np.ceil(cfg.sim_time / cfg.sim_dt), dtype=F),
-            np.ceil(np.abs(v) * t_end / F(cfg.sim_granularity)),
+            np.full(v.shape, np.ceil(F(cfg.sim_time) / F(cfg.sim_dt)), dtype=F),
+            np.full(v.shape, np.ceil(v_abs_max * t_end / F(cfg.sim_granularity)), dtype=F),
             np.ceil(np.abs(w) * t_end / F(cfg.angular_sim_granularity)),
             np.ones(v.shape, dtype=F),
         ]

@@ -11,8 +11,9 @@
 //!    that "stop" and "keep going" are always candidates when reachable.
 //! 3. **Simulation**: each `(v, w)` is held constant for `sim_time` (as ROS with `use_dwa`), on the
 //!    exact unicycle arc. Points are spaced at most `sim_dt` in time, `sim_granularity` in
-//!    distance and `angular_sim_granularity` in heading. The start pose is not scored (it cannot be
-//!    changed); points `1..=n` are.
+//!    distance (at the window's fastest `|v|`: all samples of one `w` share one time grid, so a
+//!    trajectory is its `w`'s unit-speed arc scaled by `v`) and `angular_sim_granularity` in
+//!    heading. The start pose is not scored (it cannot be changed); points `1..=n` are.
 //! 4. **Scoring** (ROS `DWAPlanner::reconfigure` scales, which keep ROS' numbers meaningful):
 //!    `cost = 0.5 * path_distance_bias * d_path + 0.5 * goal_distance_bias * d_goal +
 //!    resolution * occdist_scale * max_cost`. ROS measures `d_path`/`d_goal` in cells and
@@ -41,6 +42,9 @@ use crate::error::{check_positive, check_range, PlannerError};
 
 /// Largest legal cell value (252): everything above it is inscribed or lethal.
 const MAX_LEGAL_COST: f32 = (INSCRIBED - 1) as f32;
+
+/// Most points one simulated trajectory may have (bounds the scratch memory).
+const MAX_STEPS: f32 = 10_000.0;
 
 /// Parameters of the DWA planner. Defaults are the project's (DESIGN.md) and ROS
 /// dwa_local_planner's.
@@ -199,6 +203,30 @@ impl DwaConfig {
             f32::MAX,
             "finite and >= 0",
         )?;
+        let v_abs = self.v_min.abs().max(self.v_max.abs());
+        for (field, value, steps) in [
+            ("sim_dt", self.sim_dt, self.sim_time / self.sim_dt),
+            (
+                "sim_granularity",
+                self.sim_granularity,
+                v_abs * self.sim_time / self.sim_granularity,
+            ),
+            (
+                "angular_sim_granularity",
+                self.angular_sim_granularity,
+                self.w_max * self.sim_time / self.angular_sim_granularity,
+            ),
+        ] {
+            if steps > MAX_STEPS {
+                return Err(PlannerError::InvalidConfig {
+                    field,
+                    value: f64::from(value),
+                    expected: "coarse enough for at most 10000 points per trajectory \
+                               (sim_time / sim_dt, max|v| * sim_time / sim_granularity, \
+                               w_max * sim_time / angular_sim_granularity)",
+                });
+            }
+        }
         Ok(())
     }
 
@@ -418,6 +446,12 @@ struct Scratch {
     ws: Vec<f32>,
     /// Per-w: (cos, sin, sinc) of half the end heading `w * sim_time / 2`.
     w_half: Vec<[f32; 3]>,
+    /// Per-w: offset of its unit arc in `arc_x`/`arc_y`, its length, and whether it is filled.
+    arc_off: Vec<usize>,
+    arc_len: Vec<usize>,
+    arc_ready: Vec<bool>,
+    arc_x: Vec<f32>,
+    arc_y: Vec<f32>,
     /// Local path, decimated.
     path: Vec<[f32; 2]>,
     /// Polyline segments, structure of arrays: start x, start y, dx, dy, 1/len² (0 if a point).
@@ -470,49 +504,71 @@ fn sinc(a: f32, sin_a: f32) -> f32 {
     }
 }
 
-/// Result of simulating one trajectory: `None` if illegal, else the largest cell cost.
+/// Number of points per trajectory of angular velocity `w` when the window's fastest `|v|` is
+/// `v_abs_max`: spacing at most `sim_dt` in time, `sim_granularity` in distance and
+/// `angular_sim_granularity` in heading.
+fn steps_for(cfg: &DwaConfig, v_abs_max: f32, w: f32) -> usize {
+    let t = cfg.sim_time;
+    (t / cfg.sim_dt)
+        .ceil()
+        .max((v_abs_max * t / cfg.sim_granularity).ceil())
+        .max((w.abs() * t / cfg.angular_sim_granularity).ceil())
+        .max(1.0) as usize
+}
+
+/// Fills `xs`, `ys` with the `n` points of the unit-speed (v = 1 m/s) arc of angular velocity
+/// `w` at times `k * sim_time / n`, `k = 1..=n`. A trajectory `(v, w)` is this arc scaled by `v`.
+///
+/// Exact unicycle arc by chords: the chord of step k has length `dt sinc(w dt / 2)` and the
+/// mid-step heading `w (k + 1/2) dt`; the chord direction turns by `w dt` each step.
+fn unit_arc(cfg: &DwaConfig, w: f32, xs: &mut [f32], ys: &mut [f32]) {
+    let dt = cfg.sim_time / xs.len() as f32;
+    let phi = 0.5 * w * dt; // |phi| <= angular_sim_granularity / 2 <= 0.25
+    let (c, s) = small_sin_cos(phi);
+    let chord = dt * sinc(phi, s);
+    let (c2, s2) = (c * c - s * s, 2.0 * s * c);
+    let (mut ux, mut uy) = (c, s);
+    let (mut px, mut py) = (0.0f32, 0.0f32);
+    for (x, y) in xs.iter_mut().zip(ys.iter_mut()) {
+        px += chord * ux;
+        py += chord * uy;
+        (ux, uy) = (ux * c2 - uy * s2, ux * s2 + uy * c2);
+        (*x, *y) = (px, py);
+    }
+}
+
+/// Scores trajectory `v * (arc_x, arc_y)`: `None` if illegal, else the largest cell cost.
+/// `on_point` sees every point; with `early_exit` the scan stops at the first illegal point.
 #[inline]
 fn simulate(
     cfg: &DwaConfig,
     map: &CostmapView,
     v: f32,
-    w: f32,
+    arc_x: &[f32],
+    arc_y: &[f32],
     mut on_point: impl FnMut([f32; 2]),
     early_exit: bool,
 ) -> Option<f32> {
-    let t = cfg.sim_time;
-    let n = (t / cfg.sim_dt)
-        .ceil()
-        .max((v.abs() * t / cfg.sim_granularity).ceil())
-        .max((w.abs() * t / cfg.angular_sim_granularity).ceil())
-        .max(1.0) as usize;
-    let dt = t / n as f32;
-    // Exact unicycle arc by chords: the chord of step k has length `v dt sinc(w dt / 2)` and the
-    // mid-step heading `w (k + 1/2) dt`; the chord direction is rotated by `w dt` each step.
-    let phi = 0.5 * w * dt; // |phi| <= angular_sim_granularity / 2 <= 0.25
-    let (c, s) = small_sin_cos(phi);
-    let chord = v * dt * sinc(phi, s);
-    let (c2, s2) = (c * c - s * s, 2.0 * s * c);
-    let (mut ux, mut uy) = (c, s);
-    let (mut px, mut py) = (0.0f32, 0.0f32);
     let size = map.size;
     let sf = size as f32;
     let half = 0.5 * sf;
     let inv_res = 1.0 / map.resolution;
     let mut max_cost = 0u8;
     let mut legal = true;
-    let steps = if chord == 0.0 && early_exit { 1 } else { n };
-    for _ in 0..steps {
-        px += chord * ux;
-        py += chord * uy;
-        let nx = ux * c2 - uy * s2;
-        uy = ux * s2 + uy * c2;
-        ux = nx;
+    // Standing still: every point is the start; one look suffices.
+    let steps = if v == 0.0 && early_exit {
+        1
+    } else {
+        arc_x.len()
+    };
+    for (&ux, &uy) in arc_x[..steps].iter().zip(&arc_y[..steps]) {
+        let (px, py) = (v * ux, v * uy);
         on_point([px, py]);
         let r = half - px * inv_res;
         let col = half - py * inv_res;
         if r >= 0.0 && r < sf && col >= 0.0 && col < sf {
-            let idx = (r as usize).min(size - 1) * size + (col as usize).min(size - 1);
+            // 0 <= r, col < size here, so the truncations are the cell's row and column.
+            let idx = (r as i32 as usize) * size + col as i32 as usize;
             let cost = map.data[idx];
             if cost >= INSCRIBED {
                 legal = false;
@@ -636,6 +692,29 @@ fn plan_impl(
         }
     }
 
+    // Unit arcs per w, filled on first use.
+    let v_abs_max = v_win[0].abs().max(v_win[1].abs());
+    s.arc_off.clear();
+    s.arc_len.clear();
+    let mut total = 0;
+    for &w in &s.ws {
+        let len = steps_for(cfg, v_abs_max, w);
+        s.arc_off.push(total);
+        s.arc_len.push(len);
+        total += len;
+    }
+    s.arc_x.resize(total, 0.0);
+    s.arc_y.resize(total, 0.0);
+    s.arc_ready.clear();
+    s.arc_ready.resize(nw, false);
+    let mut arcs = Arcs {
+        off: &s.arc_off,
+        len: &s.arc_len,
+        ready: &mut s.arc_ready,
+        x: &mut s.arc_x,
+        y: &mut s.arc_y,
+    };
+
     let occ_k = map.resolution * cfg.occdist_scale;
     let mut best: Option<(f32, usize)> = None;
     if let Mode::Pictures(all) = mode {
@@ -644,7 +723,8 @@ fn plan_impl(
         for i in 0..n {
             let (v, w) = (s.vs[i / nw], s.ws[i % nw]);
             let mut points = vec![[0.0f32, 0.0]];
-            let occ = simulate(cfg, map, v, w, |p| points.push(p), false);
+            let (ax, ay) = arcs.get(cfg, &s.ws, i % nw);
+            let occ = simulate(cfg, map, v, ax, ay, |p| points.push(p), false);
             let cost = occ.map_or(f32::INFINITY, |m| s.end_cost[i] + occ_k * m);
             if occ.is_some() {
                 consider(&mut best, cost, i);
@@ -659,38 +739,31 @@ fn plan_impl(
         }
     } else if let Mode::Exhaustive = mode {
         for i in 0..n {
-            let (v, w) = (s.vs[i / nw], s.ws[i % nw]);
-            if let Some(m) = simulate(cfg, map, v, w, |_| {}, true) {
+            let (ax, ay) = arcs.get(cfg, &s.ws, i % nw);
+            if let Some(m) = simulate(cfg, map, s.vs[i / nw], ax, ay, |_| {}, true) {
                 consider(&mut best, s.end_cost[i] + occ_k * m, i);
             }
         }
     } else {
-        // Simulate in bands of end-point cost; stop once no remaining sample can beat the best.
-        let (mut g_min, mut g_max) = (f32::INFINITY, f32::NEG_INFINITY);
-        for &g in &s.end_cost {
-            g_min = g_min.min(g);
-            g_max = g_max.max(g);
-        }
-        let band = (occ_k * MAX_LEGAL_COST)
-            .max((g_max - g_min) / 16.0)
-            .max(1e-6);
-        let mut lo = f32::NEG_INFINITY;
-        let mut hi = g_min + occ_k * MAX_LEGAL_COST;
-        loop {
+        // Pass 1: the samples whose end-point cost is within the largest obstacle term of the
+        // least one. If one of them is legal, its total bounds every other sample's from below.
+        // Pass 2 (only then needed): the rest, skipping those that can no longer win.
+        let g_min = s.end_cost.iter().fold(f32::INFINITY, |a, &g| a.min(g));
+        let hi = g_min + occ_k * MAX_LEGAL_COST;
+        for pass in 0..2 {
             for i in 0..n {
                 let g = s.end_cost[i];
-                if g > lo && g <= hi && best.is_none_or(|(c, _)| g <= c) {
-                    let (v, w) = (s.vs[i / nw], s.ws[i % nw]);
-                    if let Some(m) = simulate(cfg, map, v, w, |_| {}, true) {
+                let in_pass = if pass == 0 { g <= hi } else { g > hi };
+                if in_pass && best.is_none_or(|(c, _)| g <= c) {
+                    let (ax, ay) = arcs.get(cfg, &s.ws, i % nw);
+                    if let Some(m) = simulate(cfg, map, s.vs[i / nw], ax, ay, |_| {}, true) {
                         consider(&mut best, g + occ_k * m, i);
                     }
                 }
             }
-            if best.is_some_and(|(c, _)| c <= hi) || hi >= g_max {
+            if best.is_some_and(|(c, _)| c <= hi) {
                 break;
             }
-            lo = hi;
-            hi += band;
         }
     }
 
@@ -723,6 +796,32 @@ fn plan_impl(
         legal: false,
         best_cost: f32::INFINITY,
     })
+}
+
+/// The per-w unit arcs of one decision, filled on first use.
+struct Arcs<'a> {
+    off: &'a [usize],
+    len: &'a [usize],
+    ready: &'a mut [bool],
+    x: &'a mut [f32],
+    y: &'a mut [f32],
+}
+
+impl Arcs<'_> {
+    /// The unit arc of sample `ws[j]`.
+    fn get(&mut self, cfg: &DwaConfig, ws: &[f32], j: usize) -> (&[f32], &[f32]) {
+        let range = self.off[j]..self.off[j] + self.len[j];
+        if !self.ready[j] {
+            unit_arc(
+                cfg,
+                ws[j],
+                &mut self.x[range.clone()],
+                &mut self.y[range.clone()],
+            );
+            self.ready[j] = true;
+        }
+        (&self.x[range.clone()], &self.y[range])
+    }
 }
 
 /// Keeps the better of `best` and `(total, i)`: lower cost wins; equal costs go to the earlier
@@ -763,7 +862,10 @@ mod tests {
         let map = CostmapView::new(&data, 100, 0.1).unwrap();
         for (v, w) in [(1.0f32, 0.0f32), (1.2, 1.5), (0.5, -0.7), (0.0, 1.0)] {
             let mut last = [0.0, 0.0];
-            simulate(&cfg, &map, v, w, |p| last = p, false).unwrap();
+            let n = steps_for(&cfg, v, w);
+            let (mut ax, mut ay) = (vec![0.0; n], vec![0.0; n]);
+            unit_arc(&cfg, w, &mut ax, &mut ay);
+            simulate(&cfg, &map, v, &ax, &ay, |p| last = p, false).unwrap();
             let t = cfg.sim_time;
             let exact = if w == 0.0 {
                 [v * t, 0.0]
@@ -811,6 +913,16 @@ mod tests {
         let msg = cfg.validate().unwrap_err().to_string();
         assert!(
             msg.contains("`w_samples`") && msg.contains("[2, 1000]"),
+            "{msg}"
+        );
+        let cfg = DwaConfig {
+            sim_granularity: 1e-3,
+            v_max: 10.0,
+            ..DwaConfig::default()
+        };
+        let msg = cfg.validate().unwrap_err().to_string();
+        assert!(
+            msg.contains("`sim_granularity`") && msg.contains("10000 points"),
             "{msg}"
         );
         assert!(DwaConfig::default().validate().is_ok());
