@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -17,6 +18,15 @@ from nav_core_trainer.replay import Batch
 LOW = np.array([-0.5, -1.5], dtype=np.float32)
 HIGH = np.array([1.5, 1.5], dtype=np.float32)
 SMALL = {"channels": (4, 8), "hidden": (32, 16)}
+
+
+@pytest.fixture(autouse=True)
+def _one_torch_thread() -> Any:
+    """Tiny networks run fastest on one thread, and the CI machine is shared."""
+    before = torch.get_num_threads()
+    torch.set_num_threads(1)
+    yield
+    torch.set_num_threads(before)
 
 
 def _agent(**kw: object) -> E2TD3Agent:
@@ -170,9 +180,10 @@ def test_target_smoothing_noise_is_clipped() -> None:
     for a in (a1, a2):
         assert torch.all((a - a0).abs() <= 0.5 + 1e-6)
         assert torch.all(a.abs() <= 1.0)
-    # with sigma = 5 nearly every draw hits the clip: |a~ - a0| = 0.5 unless the bound cut it
+    # with sigma = 5, P(|noise| > 0.5) = 92 %: most draws sit exactly on the clip
     inside = a0.abs() < 0.5
-    assert torch.allclose((a1 - a0).abs()[inside], torch.tensor(0.5), atol=1e-5)
+    on_clip = ((a1 - a0).abs()[inside] - 0.5).abs() < 1e-5
+    assert on_clip.float().mean().item() > 0.75
     quiet = _agent(policy_noise=0.0)
     with torch.no_grad():
         b0 = _norm(quiet.actor_target(nx["costmap"], nx["velocity"], nx["waypoint"]))

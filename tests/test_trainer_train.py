@@ -1,0 +1,254 @@
+"""The training loop on the toy env: smoke run, exact resume, Ctrl-C, helpers, CLI parsing."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import os
+import signal
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+import torch
+import tyro
+
+from nav_core.errors import ConfigError, NavCoreError
+from nav_core_trainer.policy import load_policy
+from nav_core_trainer.train import (
+    TrainConfig,
+    final_observations,
+    step_info,
+    train,
+)
+from toy_nav_env import make_toy_vector_env
+
+
+@pytest.fixture(autouse=True)
+def _one_torch_thread() -> Any:
+    """Tiny networks run fastest on one thread, and the CI machine is shared."""
+    before = torch.get_num_threads()
+    torch.set_num_threads(1)
+    yield
+    torch.set_num_threads(before)
+
+
+def small_config(out: Path, **kw: Any) -> TrainConfig:
+    """A few hundred steps with tiny networks: seconds on one CPU core."""
+    base = dict(
+        algo="e2td3",
+        total_steps=320,
+        num_envs=4,
+        out=out,
+        map="empty_room",
+        prefill_steps=64,
+        batch_size=16,
+        buffer_size=2_000,
+        utd=0.25,
+        eval_every=128,
+        eval_episodes=3,
+        checkpoint_every=96,
+        net_channels=(4, 8),
+        net_hidden=(32, 16),
+        log_every=32,
+        device="cpu",
+        torch_threads=1,
+        progress=False,
+    )
+    base.update(kw)
+    return TrainConfig(**base)  # type: ignore[arg-type]
+
+
+class _Crash(RuntimeError):
+    """Stands in for the process being killed."""
+
+
+def _factory_failing_at(fail_step: int, exc: type[BaseException] | None = None) -> Any:
+    """Env factory whose train env fails (or sends SIGINT) once it has taken ``fail_step`` steps."""
+
+    def factory(num_envs: int, **kw: Any) -> Any:
+        env = make_toy_vector_env(num_envs, **kw)
+        if kw["split"] != "train":
+            return env
+        step = env.step
+        count = {"n": 0}
+
+        def failing_step(action: np.ndarray) -> Any:
+            count["n"] += num_envs
+            if count["n"] > fail_step:
+                if exc is None:
+                    os.kill(os.getpid(), signal.SIGINT)  # a real Ctrl-C, handled between steps
+                else:
+                    raise exc("killed")
+            return step(action)
+
+        env.step = failing_step
+        return env
+
+    return factory
+
+
+def _weights(run_dir: Path) -> dict[str, Any]:
+    return torch.load(run_dir / "checkpoint" / "agent.pt", weights_only=True)
+
+
+def _assert_same_state(a: Any, b: Any, where: str = "") -> None:
+    if isinstance(a, torch.Tensor):
+        assert torch.equal(a, b), where
+    elif isinstance(a, dict):
+        assert a.keys() == b.keys(), where
+        for k in a:
+            _assert_same_state(a[k], b[k], f"{where}/{k}")
+    elif isinstance(a, list | tuple):
+        assert len(a) == len(b), where
+        for i, (x, y) in enumerate(zip(a, b, strict=True)):
+            _assert_same_state(x, y, f"{where}[{i}]")
+    else:
+        assert a == b, where
+
+
+def test_smoke_run_writes_checkpoint_tensorboard_csv_and_export(tmp_path: Path) -> None:
+    cfg = small_config(tmp_path, total_steps=200, checkpoint_every=1_000)
+    res = train(cfg, make_toy_vector_env)
+    assert res.run_dir.name.startswith("empty_room-sparse__e2td3__0__")
+    assert res.global_step == 200
+    assert res.updates == int(0.25 * (200 - 64 + 4))
+    for name in ("agent.pt", "buffer.npz", "trainer.pt"):
+        assert (res.checkpoint / name).is_file()
+    assert list(res.tensorboard.glob("events.out.tfevents.*"))
+    assert json.loads((res.run_dir / "config.json").read_text())["algo"] == "e2td3"
+    rows = res.episodes_csv.read_text().splitlines()
+    assert rows[0] == "global_step,env,return,length,success,cut,phase"
+    assert len(rows) - 1 == res.episodes
+    assert res.episodes > 4
+    assert len(res.evals_csv.read_text().splitlines()) == 1 + 2  # step 128 and the end
+    assert set(res.final_eval) >= {"mean_return", "success_rate", "mse_expert_pct"}
+    assert 0.0 <= res.final_eval["success_rate"] <= 1.0
+    assert "critic_loss" in res.last_losses
+    # the export is the trained actor (checkpoint weights, eval mode)
+    from nav_core_trainer.agent import AgentConfig, E2TD3Agent
+
+    agent = E2TD3Agent(
+        AgentConfig(device="cpu", net_kwargs={"channels": (4, 8), "hidden": (32, 16)})
+    )
+    agent.load(res.checkpoint / "agent.pt")
+    policy = load_policy(res.export)
+    obs, _ = make_toy_vector_env(5, seed=7).reset(seed=7)
+    np.testing.assert_allclose(policy(obs), agent.act(obs), rtol=1e-5, atol=1e-6)
+    assert policy.metadata["global_step"] == 200
+
+
+@pytest.mark.parametrize("algo", ["e2td3", "td3"])
+def test_killed_and_resumed_run_equals_uninterrupted_run(tmp_path: Path, algo: str) -> None:
+    full = train(small_config(tmp_path / "full", algo=algo), make_toy_vector_env)
+    # the "killed" run dies at step 260, after the periodic checkpoints at 96 and 192
+    cfg = small_config(tmp_path / "killed", algo=algo)
+    with pytest.raises(_Crash):
+        train(cfg, _factory_failing_at(260, _Crash))
+    (run,) = (tmp_path / "killed").iterdir()
+    assert (
+        torch.load(run / "checkpoint" / "trainer.pt", weights_only=True)["loop"]["global_step"]
+        == 192
+    )
+    resumed = train(dataclasses.replace(cfg, resume=True), make_toy_vector_env)
+    assert resumed.run_dir == run
+    assert resumed.global_step == full.global_step == 320
+    assert resumed.updates == full.updates
+    _assert_same_state(_weights(full.run_dir), _weights(resumed.run_dir))
+    assert resumed.episodes_csv.read_text() == full.episodes_csv.read_text()
+    assert resumed.evals_csv.read_text() == full.evals_csv.read_text()
+    assert resumed.final_eval == full.final_eval
+
+
+def test_ctrl_c_checkpoints_and_resume_finishes(tmp_path: Path) -> None:
+    cfg = small_config(tmp_path, total_steps=240, checkpoint_every=1_000)
+    res = train(cfg, _factory_failing_at(150))  # SIGINT during the step after 148
+    assert res.interrupted
+    tr = torch.load(res.checkpoint / "trainer.pt", weights_only=True)
+    assert tr["kind"] == "interrupt"
+    assert tr["loop"]["global_step"] == res.global_step == 152
+    cut = [r.split(",") for r in res.episodes_csv.read_text().splitlines()[1:]]
+    assert sum(int(r[5]) for r in cut) >= 1  # open episodes were closed as cut
+    done = train(dataclasses.replace(cfg, resume=True), make_toy_vector_env)
+    assert not done.interrupted
+    assert done.global_step == 240
+    assert done.updates == int(0.25 * (240 - 64 + 4))
+
+
+def test_keyboard_interrupt_exception_also_checkpoints(tmp_path: Path) -> None:
+    cfg = small_config(tmp_path, total_steps=200, checkpoint_every=1_000)
+    res = train(cfg, _factory_failing_at(100, KeyboardInterrupt))
+    assert res.interrupted
+    assert res.global_step == 100
+    assert (res.export / "actor.pt2").is_file()
+
+
+def test_resume_refuses_a_different_config(tmp_path: Path) -> None:
+    cfg = small_config(tmp_path, total_steps=96)
+    train(cfg, make_toy_vector_env)
+    with pytest.raises(ConfigError, match=r"lam: run has 1\.0, given 0\.5"):
+        train(dataclasses.replace(cfg, resume=True, lam=0.5), make_toy_vector_env)
+    with pytest.raises(ConfigError, match="found no run"):
+        train(dataclasses.replace(cfg, resume=True, seed=3), make_toy_vector_env)
+
+
+def test_invalid_config_is_reported_with_the_field(tmp_path: Path) -> None:
+    with pytest.raises(ConfigError, match="num_envs must be >= 1, got 0"):
+        train(small_config(tmp_path, num_envs=0), make_toy_vector_env)
+
+
+def test_final_observations_reads_both_final_obs_layouts() -> None:
+    nxt = {"velocity": np.array([[1.0, 1.0], [2.0, 2.0]], np.float32)}
+    done = np.array([False, True])
+    dict_layout = {"final_obs": {"velocity": np.array([[0.0, 0.0], [9.0, 9.0]], np.float32)}}
+    obj = np.full(2, None, dtype=object)
+    obj[1] = {"velocity": np.array([9.0, 9.0], np.float32)}
+    for info in (dict_layout, {"final_obs": obj}):
+        out = final_observations(info, nxt, done)
+        np.testing.assert_array_equal(out["velocity"], [[1.0, 1.0], [9.0, 9.0]])
+    with pytest.raises(NavCoreError, match="SAME_STEP"):
+        final_observations({}, nxt, done)
+    info = {"is_success": np.array([False, False]), "final_info": {"is_success": [False, True]}}
+    np.testing.assert_array_equal(step_info(info, "is_success", done), [False, True])
+
+
+def test_tyro_parses_the_train_config() -> None:
+    args = [
+        "--algo",
+        "td3",
+        "--num-envs",
+        "2",
+        "--map",
+        "empty_room",
+        "--resume",
+        "--net-channels",
+        "8",
+        "16",
+    ]
+    cfg = tyro.cli(TrainConfig, args=args)
+    assert (cfg.algo, cfg.num_envs, cfg.map, cfg.resume) == ("td3", 2, "empty_room", True)
+    assert cfg.net_channels == (8, 16)
+    assert cfg.prefill_steps == 8_000
+    assert cfg.batch_size == 256
+
+
+@pytest.mark.slow
+def test_e2td3_learns_the_toy_task(tmp_path: Path) -> None:
+    """E2TD3 beats a random policy by far and succeeds on most held-out episodes."""
+    cfg = small_config(
+        tmp_path,
+        total_steps=2_400,
+        num_envs=8,
+        prefill_steps=800,
+        batch_size=64,
+        buffer_size=20_000,
+        utd=0.125,
+        eval_every=0,
+        eval_episodes=16,
+        checkpoint_every=10_000,
+    )
+    res = train(cfg, make_toy_vector_env)
+    # random actions: mean return about -49 and 10 % success; the expert: +1 and 100 %
+    assert res.final_eval["success_rate"] >= 0.75
+    assert res.final_eval["mean_return"] > -15.0
