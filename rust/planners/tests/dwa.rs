@@ -229,7 +229,10 @@ fn scene() -> impl Strategy<Value = (Grid, Vec<[f32; 2]>, [f32; 2], [f32; 2], f3
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(96))]
+    // 96 cases by default (light on shared machines); PROPTEST_CASES=N for a longer search.
+    #![proptest_config(ProptestConfig::with_cases(
+        std::env::var("PROPTEST_CASES").ok().and_then(|n| n.parse().ok()).unwrap_or(96)
+    ))]
 
     #[test]
     fn chosen_trajectory_never_touches_lethal_or_inscribed_cells_and_stays_in_the_window(
