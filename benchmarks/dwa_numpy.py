@@ -276,7 +276,7 @@ def main() -> None:
     goal = path[20]
     cfg = DwaConfig()
     print(f"numpy {np.__version__}, scene 60x60 @ 0.1 m, {cfg.v_samples}x{cfg.w_samples} samples")
-    for name, vel in [("cruise", (0.8, 0.1)), ("start", (0.0, 0.0))]:
+    for name, vel in [("corridor_cruise", (0.8, 0.1)), ("corridor_start", (0.0, 0.0))]:
         result = dwa_numpy(costmap, 0.1, path, goal, vel, cfg)
         times = []
         for _ in range(args.repeats):
@@ -285,7 +285,7 @@ def main() -> None:
             times.append(time.perf_counter() - t0)
         ms = 1e3 * float(np.median(times))
         print(
-            f"{name:7s} v0={vel}: (v, w, legal, cost) = "
+            f"{name} v0={vel}: (v, w, legal, cost) = "
             f"({result[0]:.4f}, {result[1]:.4f}, {result[2]}, {result[3]:.4f}); "
             f"numpy median {ms:.3f} ms/decision (min {1e3 * min(times):.3f})"
         )
@@ -297,7 +297,7 @@ def main() -> None:
                 source = f"criterion dwa_{kind}_{name}"
             if rust is not None:
                 ratio = ms * 1e3 / rust
-                print(f"         Rust {rust:.2f} us ({source}): numpy / Rust = {ratio:.0f}x")
+                print(f"    Rust {rust:.2f} us ({source}): numpy / Rust = {ratio:.0f}x")
             if args.rust_us is not None:
                 break
 

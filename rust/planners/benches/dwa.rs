@@ -1,5 +1,11 @@
-//! DWA decision time on a realistic scene: a bending corridor with two people, a curved path,
-//! the default 20 x 40 samples over 1.7 s.
+//! DWA decision time, default 20 x 40 samples over 1.7 s on the 60 x 60 costmap at 0.1 m:
+//! * `corridor_*`: a corridor bending left with two people and a curved path (the typical case);
+//! * `boxed_in`: a ring of obstacles 0.9 m around the robot at 0.8 m/s, where every trajectory
+//!   is illegal and all of them must be simulated (the worst case).
+//!
+//! `dwa_decision_*` is the production path (`DwaPlanner::plan`), `dwa_exhaustive_*` scores every
+//! sample (`plan_exhaustive`, the work a vectorised numpy DWA does), `dwa_pictures_*` also keeps
+//! every point of every trajectory (`plan_with_trajectories`).
 use criterion::{criterion_group, criterion_main, Criterion};
 use nav_core_planners::{CostmapView, DwaConfig, DwaPlanner};
 use std::hint::black_box;
@@ -8,11 +14,19 @@ use std::hint::black_box;
 mod support;
 
 fn bench_dwa(c: &mut Criterion) {
-    let (g, data, path) = support::corridor_scene();
-    let map = CostmapView::new(&data, g.size, g.res).unwrap();
-    let goal = path[20];
+    let (g, corridor, path) = support::corridor_scene();
+    let mut ring = support::Grid::new(60, 0.1);
+    ring.ring([0.0, 0.0], 0.9);
+    let boxed_in = ring.inflate();
     let mut planner = DwaPlanner::new(DwaConfig::default()).unwrap();
-    for (name, vel) in [("cruise", [0.8f32, 0.1f32]), ("start", [0.0, 0.0])] {
+    let goal = path[20];
+    let cases = [
+        ("corridor_cruise", &corridor, [0.8f32, 0.1f32]),
+        ("corridor_start", &corridor, [0.0, 0.0]),
+        ("boxed_in", &boxed_in, [0.8, 0.1]),
+    ];
+    for (name, data, vel) in cases {
+        let map = CostmapView::new(data, g.size, g.res).unwrap();
         c.bench_function(&format!("dwa_decision_{name}"), |b| {
             b.iter(|| {
                 planner
@@ -23,10 +37,24 @@ fn bench_dwa(c: &mut Criterion) {
         c.bench_function(&format!("dwa_exhaustive_{name}"), |b| {
             b.iter(|| {
                 planner
-                    .plan_with_trajectories(&map, black_box(&path), black_box(goal), black_box(vel))
+                    .plan_exhaustive(&map, black_box(&path), black_box(goal), black_box(vel))
                     .unwrap()
             })
         });
+        if name == "corridor_cruise" {
+            c.bench_function(&format!("dwa_pictures_{name}"), |b| {
+                b.iter(|| {
+                    planner
+                        .plan_with_trajectories(
+                            &map,
+                            black_box(&path),
+                            black_box(goal),
+                            black_box(vel),
+                        )
+                        .unwrap()
+                })
+            });
+        }
     }
 }
 
