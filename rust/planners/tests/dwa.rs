@@ -84,6 +84,28 @@ fn obstacle_on_the_path_is_avoided_by_slowing_or_turning() {
 }
 
 #[test]
+fn wall_across_the_path_is_not_driven_into() {
+    // A wall 1.5 m ahead across the path, open on the left beyond y = 0.4.
+    let mut g = Grid::new(60, 0.1);
+    g.wall([1.5, -3.0], [1.5, 0.4]);
+    let data = g.inflate();
+    let map = CostmapView::new(&data, 60, 0.1).unwrap();
+    let path = straight_path(3.0);
+    let cfg = DwaConfig::default();
+    for vel in [[0.5f32, 0.0f32], [0.8, 0.3], [0.2, -0.5]] {
+        let (r, all) = dwa_plan_with_trajectories(&map, &path, [2.5, 0.0], vel, &cfg).unwrap();
+        assert!(r.legal, "{vel:?}: {r:?}");
+        let t = chosen(&all, &r);
+        assert_points_avoid_obstacles(&g, &data, t);
+        // The chosen trajectory stops short of the wall's inscribed zone or passes left of it.
+        let end = *t.points.last().unwrap();
+        assert!(end[0] < 1.25 || end[1] > 0.6, "{vel:?}: ends at {end:?}");
+        // Straight on at the top of the window would have hit it.
+        assert!(r.w != 0.0 || r.v * cfg.sim_time < 1.25, "{vel:?}: {r:?}");
+    }
+}
+
+#[test]
 fn boxed_in_at_speed_rotates_in_place_toward_the_path() {
     let mut g = Grid::new(60, 0.1);
     g.ring([0.0, 0.0], 0.9);
