@@ -30,10 +30,15 @@
 //!    smaller `|w|`, then the smaller `w` (deterministic). With none legal: rotate in place toward
 //!    the path if the robot's own cell is legal, else stop.
 //!
+//! Not taken from ROS: its `min_trans_vel`/`min_rot_vel` filter (which drops near-standstill
+//! samples, so stopping is never a legal choice there), the oscillation and alignment critics,
+//! and recovery behaviours beyond the rotate-or-stop escape.
+//!
 //! Speed: the end-point terms do not need the simulation, so they are computed for all samples
 //! first (vectorised), and only samples whose end-point cost can still beat the best legal total
-//! (it can add at most `resolution * occdist_scale * 252`) are simulated. This returns exactly the
-//! trajectory that exhaustive scoring picks ([`DwaPlanner::plan_with_trajectories`] scores all).
+//! (the obstacle term adds at most `resolution * occdist_scale * 252`) are simulated, nearest
+//! candidates first. This returns exactly the trajectory that exhaustive scoring picks
+//! ([`DwaPlanner::plan_exhaustive`] and [`DwaPlanner::plan_with_trajectories`] score all).
 
 use std::cell::RefCell;
 
