@@ -125,6 +125,22 @@ def test_occupancy_grid_errors() -> None:
         convert.occupancy_grid_to_numpy(bad)
 
 
+def test_occupancy_grid_and_gridmap_round_trip() -> None:
+    import nav_core
+
+    occ = np.zeros((4, 6), np.int8)
+    occ[0, :] = 100
+    occ[3, 5] = -1
+    grid = nav_core.GridMap(occ, 0.1, (2.0, -1.0, 0.0))
+    msg = convert.gridmap_to_occupancy_grid(grid, frame_id="map")
+    assert msg.header.frame_id == "map"
+    assert (msg.info.width, msg.info.height) == (6, 4)
+    back = convert.occupancy_grid_to_gridmap(msg)
+    np.testing.assert_array_equal(back.occupancy, occ)
+    assert back.resolution == pytest.approx(0.1)
+    assert tuple(back.origin) == pytest.approx((2.0, -1.0, 0.0))
+
+
 def test_twists() -> None:
     t = convert.action_to_twist(0.4, -1.2)
     assert isinstance(t, Twist)

@@ -282,9 +282,16 @@ def test_sim_bridge_and_navigator_reach_a_goal(tmp_path: Path) -> None:
         def reached() -> bool:
             return bool(statuses) and statuses[-1]["state"] == "goal_reached"
 
+        def broken() -> bool:  # the controller keeps failing: no point waiting for the goal
+            last = statuses[-20:]
+            return len(last) == 20 and all(
+                "controller error" in (s.get("reason") or "") for s in last
+            )
+
         def finished() -> bool:
             return (
                 reached()
+                or broken()
                 or not (nav.alive() and bridge.alive())
                 or (bool(states) and states[-1]["step"] >= bridge_params["max_steps"])
             )

@@ -1,0 +1,119 @@
+"""The ROS-free control chain of the navigator (nav_core_robot.controller)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+pytest.importorskip("rclpy", reason="ROS 2 Jazzy wheels (ros-jazzy-*) are not installed")
+
+from nav_core.supervisor import Mode, Supervisor
+from nav_core_robot import convert
+from nav_core_robot.controller import ControllerConfig, NavigationController
+
+N = 720
+ANGLE_MIN = -math.pi
+ANGLE_INC = 2 * math.pi / N
+
+
+def _scan(ranges: np.ndarray) -> convert.ScanData:
+    return convert.scan_to_numpy(convert.scan_from_numpy(ranges, ANGLE_MIN, ANGLE_INC, 10.0))
+
+
+def _open_scan() -> convert.ScanData:
+    return _scan(np.full(N, np.inf, np.float32))
+
+
+def _wall_ahead(distance: float) -> convert.ScanData:
+    """A wall perpendicular to the heading, ``distance`` [m] ahead of the lidar."""
+    a = ANGLE_MIN + ANGLE_INC * np.arange(N)
+    with np.errstate(divide="ignore"):
+        r = np.where(np.cos(a) > 1e-3, distance / np.cos(a), np.inf)
+    r[r > 10.0] = np.inf
+    return _scan(r.astype(np.float32))
+
+
+PATH = np.stack([np.linspace(0.0, 6.0, 61), np.zeros(61)], axis=1)
+
+
+def _controller() -> NavigationController:
+    return NavigationController(ControllerConfig(), None, Supervisor())
+
+
+def test_goal_reached_gives_zero() -> None:
+    ctrl = _controller()
+    ctrl.set_path(PATH)
+    res = ctrl.step(_open_scan(), (5.8, 0.1, 0.0), (0.4, 0.0))
+    assert res.goal_reached
+    assert res.action == (0.0, 0.0)
+    assert res.distance_to_goal == pytest.approx(math.hypot(0.2, 0.1))
+
+
+def test_path_is_validated_and_required() -> None:
+    ctrl = _controller()
+    with pytest.raises(RuntimeError, match="no path"):
+        ctrl.step(_open_scan(), (0.0, 0.0, 0.0), (0.0, 0.0))
+    with pytest.raises(ValueError, match="at least one point"):
+        ctrl.set_path(np.zeros((0, 2)))
+    with pytest.raises(ValueError, match="finite"):
+        ctrl.set_path([[0.0, 0.0], [np.nan, 1.0]])
+    ctrl.set_path(PATH)
+    assert ctrl.goal == (6.0, 0.0)
+    ctrl.clear_path()
+    assert ctrl.goal is None
+
+
+def test_progress_along_the_path_never_goes_back() -> None:
+    ctrl = _controller()
+    ctrl.set_path(PATH)
+    rest = ctrl._remaining_path((2.0, 0.0, 0.0))
+    assert rest[0, 0] == pytest.approx(2.0)
+    rest = ctrl._remaining_path((0.5, 0.0, 0.0))  # the robot was pushed back
+    assert rest[0, 0] == pytest.approx(2.0)
+
+
+# --- the full chain: needs nav_core.costmap_from_scan, waypoint_ahead, dwa_plan,
+# --- pure_pursuit and backoff from the lead's extension
+
+
+def test_open_space_runs_the_policy_within_limits() -> None:
+    ctrl = _controller()
+    ctrl.set_path(PATH)
+    res = ctrl.step(_open_scan(), (0.0, 0.0, 0.0), (0.0, 0.0))
+    assert not res.goal_reached
+    assert res.mode == Mode.POLICY
+    assert res.mode_name == "POLICY"
+    assert res.min_distance == math.inf
+    assert res.waypoint_robot[0] == pytest.approx(2.0, abs=0.11)  # 2 m ahead on the path
+    assert res.waypoint_robot[1] == pytest.approx(0.0, abs=1e-6)
+    assert res.action == res.policy_action
+    v, w = res.action
+    assert -0.5 <= v <= 1.5
+    assert -1.5 <= w <= 1.5
+    assert v > 0.0  # the way ahead is open
+
+
+def test_obstacle_inside_the_critical_distance_backs_off() -> None:
+    ctrl = _controller()
+    ctrl.set_path(PATH)
+    res = ctrl.step(_wall_ahead(0.45), (0.0, 0.0, 0.0), (0.3, 0.0))
+    assert res.min_distance == pytest.approx(0.2, abs=1e-3)  # 0.45 m minus the 0.25 m radius
+    assert res.mode == Mode.BACKOFF
+    assert res.action == res.backoff_action
+    assert res.action[0] <= 0.0  # never towards the wall
+
+
+def test_obstacle_inside_the_radius_uses_the_safe_policy() -> None:
+    ctrl = _controller()
+    ctrl.set_path(PATH)
+    sup = ctrl.supervisor
+    # between the critical distance (0.3 m) and the fuzzy radius at 1.5 m/s
+    r = sup.radius(1.5)
+    d = 0.5 * (0.3 + r)
+    res = ctrl.step(_wall_ahead(d + 0.25), (0.0, 0.0, 0.0), (1.5, 0.0))
+    assert res.radius == pytest.approx(r)
+    assert res.mode == Mode.SAFE
+    assert res.action == res.safe_action
+    assert res.safe_action[0] == pytest.approx(0.5)  # pure pursuit at 0.5 m/s
