@@ -32,9 +32,9 @@ pub struct Grid {
     pub origin: [f32; 2],
     /// `true` where the cell is an obstacle (occupied or unknown), row-major.
     pub obstacle: Vec<bool>,
-    /// For each cell, the index of the nearest obstacle cell (by centre distance), or `usize::MAX`
-    /// when the map has no obstacle at all.
-    nearest: Vec<usize>,
+    /// For each cell, (row, col) of the nearest obstacle cell by centre distance, or
+    /// `[u32::MAX; 2]` when the map has no obstacle at all.
+    nearest: Vec<[u32; 2]>,
 }
 
 impl Grid {
@@ -68,7 +68,10 @@ impl Grid {
                 "origin is {origin:?}; expected finite numbers [m]"
             )));
         }
-        let nearest = feature_transform(width, height, &obstacle);
+        let nearest = feature_transform(width, height, &obstacle)
+            .into_iter()
+            .map(|f| if f == usize::MAX { [u32::MAX; 2] } else { [(f / width) as u32, (f % width) as u32] })
+            .collect();
         Ok(Self {
             width,
             height,
@@ -121,8 +124,8 @@ impl Grid {
 
     /// Distance from a point to the box of obstacle cell `idx` (0 inside it).
     #[inline]
-    fn box_distance(&self, idx: usize, p: [f32; 2]) -> (f32, [f32; 2]) {
-        let (row, col) = (idx / self.width, idx % self.width);
+    fn box_distance(&self, rc: [u32; 2], p: [f32; 2]) -> (f32, [f32; 2]) {
+        let (row, col) = (rc[0], rc[1]);
         let x0 = self.origin[0] + col as f32 * self.resolution;
         let y0 = self.origin[1] + row as f32 * self.resolution;
         let qx = p[0].clamp(x0, x0 + self.resolution);
@@ -143,7 +146,7 @@ impl Grid {
                     continue;
                 }
                 let f = self.nearest[r as usize * self.width + c as usize];
-                if f == usize::MAX {
+                if f[0] == u32::MAX {
                     continue;
                 }
                 let cand = self.box_distance(f, p);
@@ -153,6 +156,15 @@ impl Grid {
             }
         }
         best
+    }
+
+    /// Nearest obstacle point using only the feature of the cell containing `p`: within about
+    /// one cell of exact, at a ninth of the cost (social forces call it every substep).
+    #[inline]
+    pub fn nearest_obstacle_fast(&self, p: [f32; 2]) -> Option<(f32, [f32; 2])> {
+        let (row, col) = self.cell_of(p[0], p[1])?;
+        let f = self.nearest[row * self.width + col];
+        (f[0] != u32::MAX).then(|| self.box_distance(f, p))
     }
 
     /// Distance [m] from `p` to the nearest obstacle (0 outside the map, `f32::INFINITY` for a
@@ -169,11 +181,11 @@ impl Grid {
         (0..self.width * self.height)
             .map(|i| {
                 let f = self.nearest[i];
-                if f == usize::MAX {
+                if f[0] == u32::MAX {
                     return f32::INFINITY;
                 }
-                let dr = (i / self.width) as f32 - (f / self.width) as f32;
-                let dc = (i % self.width) as f32 - (f % self.width) as f32;
+                let dr = (i / self.width) as f32 - f[0] as f32;
+                let dc = (i % self.width) as f32 - f[1] as f32;
                 (dr * dr + dc * dc).sqrt() * self.resolution
             })
             .collect()
@@ -227,72 +239,46 @@ impl Grid {
             .collect()
     }
 
-    /// Distance along a ray to the first obstacle cell boundary, up to `max_range` [m].
-    /// `dir` must be a unit vector. Free space is skipped using the feature transform's
-    /// guaranteed clearance; near obstacles an exact Amanatides-Woo cell walk takes over.
+    /// Distance along a ray to the first obstacle cell boundary, up to `max_range` [m]: an
+    /// exact Amanatides-Woo walk over every cell (the reference for the fast lidar in
+    /// `raycast`). `dir` must be a unit vector; outside the map counts as an obstacle.
     pub fn raycast(&self, p: [f32; 2], dir: [f32; 2], max_range: f32) -> Option<f32> {
         let res = self.resolution;
         let gx = (p[0] - self.origin[0]) / res;
         let gy = (p[1] - self.origin[1]) / res;
-        let max_cells = max_range / res;
+        let mut col = gx.floor() as isize;
+        let mut row = gy.floor() as isize;
+        if self.blocked_cell(row, col) {
+            return Some(0.0);
+        }
         let step_c: isize = if dir[0] >= 0.0 { 1 } else { -1 };
         let step_r: isize = if dir[1] >= 0.0 { 1 } else { -1 };
         let inv_x = if dir[0] != 0.0 { 1.0 / dir[0].abs() } else { f32::INFINITY };
         let inv_y = if dir[1] != 0.0 { 1.0 / dir[1].abs() } else { f32::INFINITY };
-        let mut t = 0.0f32; // distance travelled [cells]
+        let fx = gx - col as f32;
+        let fy = gy - row as f32;
+        let mut t_max_x = if step_c > 0 { (1.0 - fx) * inv_x } else { fx * inv_x };
+        let mut t_max_y = if step_r > 0 { (1.0 - fy) * inv_y } else { fy * inv_y };
+        let max_cells = max_range / res;
         loop {
-            let (px, py) = (gx + dir[0] * t, gy + dir[1] * t);
-            let mut col = px.floor() as isize;
-            let mut row = py.floor() as isize;
+            let t = if t_max_x < t_max_y {
+                col += step_c;
+                let t = t_max_x;
+                t_max_x += inv_x;
+                t
+            } else {
+                row += step_r;
+                let t = t_max_y;
+                t_max_y += inv_y;
+                t
+            };
+            if t > max_cells {
+                return None;
+            }
             if self.blocked_cell(row, col) {
                 return Some(t * res);
             }
-            let clear = self.clearance_cells(row as usize * self.width + col as usize);
-            if clear > 1.0 {
-                t += clear;
-                if t > max_cells {
-                    return None;
-                }
-                continue;
-            }
-            // Exact walk across a few cells, then try skipping again.
-            let fx = px - col as f32;
-            let fy = py - row as f32;
-            let mut t_max_x = t + if step_c > 0 { (1.0 - fx) * inv_x } else { fx * inv_x };
-            let mut t_max_y = t + if step_r > 0 { (1.0 - fy) * inv_y } else { fy * inv_y };
-            for _ in 0..4 {
-                if t_max_x < t_max_y {
-                    col += step_c;
-                    t = t_max_x;
-                    t_max_x += inv_x;
-                } else {
-                    row += step_r;
-                    t = t_max_y;
-                    t_max_y += inv_y;
-                }
-                if t > max_cells {
-                    return None;
-                }
-                if self.blocked_cell(row, col) {
-                    return Some(t * res);
-                }
-            }
-            // Resume from just inside the current cell to avoid boundary ambiguity.
-            t += 1e-4;
         }
-    }
-
-    /// Clearance (in cells) that a ray starting in cell `idx` can safely skip.
-    #[inline]
-    pub(crate) fn clearance_cells(&self, idx: usize) -> f32 {
-        let f = self.nearest[idx];
-        if f == usize::MAX {
-            return f32::INFINITY;
-        }
-        let dr = (idx / self.width) as f32 - (f / self.width) as f32;
-        let dc = (idx % self.width) as f32 - (f % self.width) as f32;
-        // Centre-to-centre distance minus the half-diagonals of both cells.
-        (dr * dr + dc * dc).sqrt() - std::f32::consts::SQRT_2
     }
 }
 

@@ -13,8 +13,10 @@ pub mod astar;
 pub mod batch;
 pub mod error;
 pub mod grid;
+pub mod raycast;
 pub mod sensing;
 pub mod social_force;
+pub mod testmaps;
 pub mod world;
 
 pub use astar::{waypoint_ahead, AStar, CostGrid, Path, PlannerConfig};

@@ -5,7 +5,7 @@ use rand::Rng;
 use rand_distr::{Distribution, Normal};
 
 use crate::error::{check_range, config_error, Result};
-use crate::grid::Grid;
+use crate::raycast::RectIndex;
 
 /// A 360-degree (or narrower) planar lidar at the robot centre.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -74,7 +74,7 @@ fn ray_disc(p: [f32; 2], dir: [f32; 2], disc: &Disc, max: f32) -> Option<f32> {
 /// Casts every beam from `pose = (x, y, theta)` and writes ranges [m] (`inf` = no return).
 pub fn scan_into<R: Rng>(
     cfg: &LidarConfig,
-    grid: &Grid,
+    walls: &RectIndex,
     discs: &[Disc],
     pose: [f32; 3],
     rng: &mut R,
@@ -82,10 +82,18 @@ pub fn scan_into<R: Rng>(
 ) {
     debug_assert_eq!(out.len(), cfg.n_beams);
     let p = [pose[0], pose[1]];
+    // Beam directions by rotating (cos, sin) by one increment: one sin_cos per scan, not per beam.
+    let (s0, c0) = (pose[2] + cfg.angle_min).sin_cos();
+    let (si, ci) = cfg.angle_increment.sin_cos();
+    let mut dir = [c0, s0];
     for (k, r) in out.iter_mut().enumerate() {
-        let a = pose[2] + cfg.angle_min + k as f32 * cfg.angle_increment;
-        let dir = [a.cos(), a.sin()];
-        *r = grid.raycast(p, dir, cfg.range_max).unwrap_or(f32::INFINITY);
+        if k % 64 == 0 {
+            // Re-anchor periodically so rounding never accumulates.
+            let (s, c) = (pose[2] + cfg.angle_min + k as f32 * cfg.angle_increment).sin_cos();
+            dir = [c, s];
+        }
+        *r = walls.cast(p, dir, cfg.range_max).unwrap_or(f32::INFINITY);
+        dir = [dir[0] * ci - dir[1] * si, dir[0] * si + dir[1] * ci];
     }
     // People: only beams inside each disc's angular extent can hit it.
     let two_pi = 2.0 * std::f32::consts::PI;
@@ -267,7 +275,13 @@ impl CostmapBuilder {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::grid::Grid;
     use rand::SeedableRng;
+
+    fn index(g: &Grid) -> RectIndex {
+        let ext = [g.width as f32 * g.resolution, g.height as f32 * g.resolution];
+        RectIndex::new(g.merged_rectangles(), g.origin, ext, 1.0)
+    }
 
     fn box_room(w: usize, h: usize, res: f32) -> Grid {
         let mut obs = vec![false; w * h];
@@ -289,7 +303,7 @@ mod tests {
         let mut out = vec![0.0; cfg.n_beams];
         let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(0);
         let pose = [1.7, 1.1, 0.3];
-        scan_into(&cfg, &grid, &[], pose, &mut rng, &mut out);
+        scan_into(&cfg, &index(&grid), &[], pose, &mut rng, &mut out);
         for (k, &r) in out.iter().enumerate() {
             let a = pose[2] + cfg.angle_min + k as f32 * cfg.angle_increment;
             let (c, s) = (a.cos(), a.sin());
@@ -307,7 +321,7 @@ mod tests {
         let mut out = vec![0.0; cfg.n_beams];
         let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(0);
         let disc = Disc { center: [7.0, 5.0], radius: 0.25 };
-        scan_into(&cfg, &grid, &[disc], [5.0, 5.0, 0.0], &mut rng, &mut out);
+        scan_into(&cfg, &index(&grid), &[disc], [5.0, 5.0, 0.0], &mut rng, &mut out);
         // Beam straight ahead is index 360 (angle_min = -pi).
         assert!((out[360] - 1.75).abs() < 1e-4, "{}", out[360]);
     }

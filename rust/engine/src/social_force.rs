@@ -109,7 +109,7 @@ pub fn view_weight(cfg: &SocialForceConfig, e: [f32; 2], pos: [f32; 2], other: [
 /// Wall repulsion [m/s^2]: U0/R exp(-d/R) along the direction away from the nearest wall point.
 #[inline]
 pub fn wall_repulsion(cfg: &SocialForceConfig, grid: &Grid, pos: [f32; 2]) -> [f32; 2] {
-    let Some((d, q)) = grid.nearest_obstacle(pos) else {
+    let Some((d, q)) = grid.nearest_obstacle_fast(pos) else {
         return [0.0, 0.0];
     };
     if d > cfg.cutoff || d < 1e-6 {

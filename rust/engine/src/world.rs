@@ -11,6 +11,7 @@ use rapier2d::prelude::*;
 use crate::astar::{AStar, CostGrid, PlannerConfig};
 use crate::error::{check_range, config_error, EngineError, Result};
 use crate::grid::{Grid, Rect};
+use crate::raycast::RectIndex;
 use crate::sensing::{scan_into, CostmapBuilder, CostmapConfig, Disc, LidarConfig};
 use crate::social_force::{agent_repulsion, integrate_velocity, view_weight, wall_repulsion, Agent, SocialForceConfig};
 
@@ -154,6 +155,8 @@ pub struct StaticMap {
     pub grid: Grid,
     /// Obstacle cells merged into rectangles (the static colliders).
     pub rects: Vec<Rect>,
+    /// The same rectangles binned for the lidar.
+    pub walls: RectIndex,
     /// The robot's planning costs.
     pub robot_costs: CostGrid,
     /// The pedestrians' coarse planning costs.
@@ -173,10 +176,12 @@ impl StaticMap {
             }
         }
         let rects = grid.merged_rectangles();
+        let extent = [grid.width as f32 * grid.resolution, grid.height as f32 * grid.resolution];
+        let walls = RectIndex::new(rects.clone(), grid.origin, extent, 1.0);
         let robot_costs = CostGrid::from_grid(&grid, &cfg.planner)?;
         let crowd_cfg = PlannerConfig { lethal_radius: cfg.crowd.radius + 0.05, ..cfg.planner };
         let crowd_costs = coarse_costs(&grid, &crowd_cfg, cfg.crowd.planning_resolution)?;
-        Ok(Self { grid, rects, robot_costs, crowd_costs, places })
+        Ok(Self { grid, rects, walls, robot_costs, crowd_costs, places })
     }
 }
 
@@ -577,6 +582,16 @@ impl World {
         Ok(())
     }
 
+    /// The crowd's share of a control step without physics: goal updates and the social
+    /// forces for every substep (what the crowd benchmarks time).
+    pub fn crowd_only_step(&mut self) {
+        self.update_crowd_goals();
+        let dt = self.cfg.timing.control_period / self.cfg.timing.substeps as f32;
+        for _ in 0..self.cfg.timing.substeps {
+            self.apply_social_forces(dt);
+        }
+    }
+
     /// Re-plans for pedestrians that arrived or are stuck.
     fn update_crowd_goals(&mut self) {
         let tol = self.cfg.crowd.goal_tolerance;
@@ -641,7 +656,7 @@ impl World {
         let r = self.cfg.crowd.radius;
         let discs: Vec<Disc> = self.peds.iter().map(|p| Disc { center: self.physics.position(p.body), radius: r }).collect();
         let pose = self.robot_pose();
-        scan_into(&self.cfg.lidar, &self.map.grid, &discs, pose, &mut self.rng, &mut self.scan);
+        scan_into(&self.cfg.lidar, &self.map.walls, &discs, pose, &mut self.rng, &mut self.scan);
         let l = self.cfg.lidar;
         self.costmap_builder.build(&self.scan, l.angle_min, l.angle_increment, &mut self.costmap);
     }
