@@ -23,6 +23,7 @@ from .convert import ScanData
 __all__ = [
     "ControlResult",
     "ControllerConfig",
+    "ControllerError",
     "NavigationController",
     "load_policy",
     "load_supervisor",
@@ -30,6 +31,10 @@ __all__ = [
 ]
 
 PolicyFn = Callable[[Mapping[str, np.ndarray]], Any]
+
+
+class ControllerError(RuntimeError):
+    """A nav_core function or the policy failed inside one control step."""
 
 
 @dataclass(frozen=True)
@@ -183,6 +188,19 @@ class NavigationController:
         self.path = None
         self._progress = 0
 
+    def _call(self, name: str, *args: Any, **kwargs: Any) -> Any:
+        """Call ``nav_core.<name>``; any failure becomes a :class:`ControllerError` naming it."""
+        fn = getattr(self._nc, name, None)
+        if fn is None:
+            raise ControllerError(
+                f"nav_core has no {name}(): this nav_core build is older than nav_core_robot "
+                "(reinstall nav_core)"
+            )
+        try:
+            return fn(*args, **kwargs)
+        except Exception as exc:
+            raise ControllerError(f"nav_core.{name} failed: {type(exc).__name__}: {exc}") from exc
+
     def _remaining_path(self, pose: tuple[float, float, float]) -> npt.NDArray[np.float32]:
         """The path from the point nearest to the robot onward.
 
@@ -204,12 +222,13 @@ class NavigationController:
         """Decide the command for one control period.
 
         ``scan`` ranges [m] in the robot frame (``inf`` = no return), ``pose`` (x, y, yaw) in
-        the path's frame, ``velocity`` (v, w). Raises whatever nav_core or the policy raises;
-        the caller turns that into a zero command.
+        the path's frame, ``velocity`` (v, w). Raises :class:`ControllerError` (naming the
+        nav_core function or the policy that failed) or ValueError for a non-finite action;
+        the caller turns either into a zero command.
         """
         if self.path is None:
             raise RuntimeError("no path to follow; send a goal or a path first")
-        cfg, nc = self.config, self._nc
+        cfg = self.config
         gx, gy = self.path[-1]
         dist_goal = math.hypot(float(gx) - pose[0], float(gy) - pose[1])
         min_distance = max(scan.min_range() - cfg.robot_radius, 0.0)
@@ -221,7 +240,8 @@ class NavigationController:
                 zero, 0, "POLICY", min_distance, radius, dist_goal, True, zero, zero, zero, zero
             )
         ranges = scan.ranges
-        costmap = nc.costmap_from_scan(
+        costmap = self._call(
+            "costmap_from_scan",
             ranges,
             scan.angle_min,
             scan.angle_increment,
@@ -231,24 +251,37 @@ class NavigationController:
             inflation_radius=cfg.inflation_radius,
         )
         remaining = self._remaining_path(pose)
-        wx, wy = nc.waypoint_ahead(remaining, pose, lookahead=cfg.waypoint_lookahead)
+        wx, wy = self._call("waypoint_ahead", remaining, pose, lookahead=cfg.waypoint_lookahead)
         waypoint_robot = world_to_robot([[wx, wy]], pose)[0]
         path_robot = world_to_robot(remaining, pose)
         vel = np.asarray(velocity, dtype=np.float32)
         if self.policy is None:
+            goal_robot = (float(waypoint_robot[0]), float(waypoint_robot[1]))
             policy_action = _pair(
-                nc.dwa_plan(costmap, path_robot, tuple(waypoint_robot.tolist()), tuple(velocity)),
+                self._call("dwa_plan", costmap, path_robot, goal_robot, tuple(velocity)),
                 "dwa_plan action",
             )
         else:
             obs = {"costmap": costmap, "velocity": vel, "waypoint": waypoint_robot}
-            policy_action = _pair(self.policy(obs), "policy action")
+            try:
+                raw = self.policy(obs)
+            except Exception as exc:
+                raise ControllerError(f"policy failed: {type(exc).__name__}: {exc}") from exc
+            policy_action = _pair(raw, "policy action")
         safe_action = _pair(
-            nc.pure_pursuit(path_robot, lookahead=cfg.safe_lookahead, speed=cfg.safe_speed),
+            self._call(
+                "pure_pursuit", path_robot, lookahead=cfg.safe_lookahead, speed=cfg.safe_speed
+            ),
             "pure_pursuit action",
         )
         backoff_action = _pair(
-            nc.backoff(ranges, scan.angle_min, scan.angle_increment, robot_radius=cfg.robot_radius),
+            self._call(
+                "backoff",
+                ranges,
+                scan.angle_min,
+                scan.angle_increment,
+                robot_radius=cfg.robot_radius,
+            ),
             "backoff action",
         )
         chosen, mode = self.supervisor.decide(

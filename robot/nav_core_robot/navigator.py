@@ -38,7 +38,13 @@ from nav_core.errors import ConfigError, NavCoreError
 
 from . import convert
 from ._runtime import declare_parameters, run_node
-from .controller import ControllerConfig, NavigationController, load_policy, load_supervisor
+from .controller import (
+    ControllerConfig,
+    ControllerError,
+    NavigationController,
+    load_policy,
+    load_supervisor,
+)
 
 __all__ = ["NavigatorNode", "main"]
 
@@ -360,7 +366,11 @@ class NavigatorNode(Node):
             result = self.controller.step(self._scan, self._pose, self._velocity)
         except Exception as exc:
             self.publish_command(0.0, 0.0)
-            reason = f"controller error: {type(exc).__name__}: {exc}"
+            reason = (
+                f"controller error: {exc}"
+                if isinstance(exc, ControllerError)
+                else f"controller error: {type(exc).__name__}: {exc}"
+            )
             self._publish_status(now, "stopped", reason=reason)
             self._log("error", "controller", f"commanding zero: {reason}")
             return
