@@ -13,6 +13,7 @@ Prints median / p99 / max in milliseconds and writes them as JSON with ``--out``
 
 from __future__ import annotations
 
+import functools
 import json
 import math
 import platform
@@ -80,6 +81,10 @@ def _stats_ms(samples_s: list[float]) -> dict[str, float]:
     }
 
 
+def _more_than(items: list[float], n: int) -> bool:
+    return len(items) > n
+
+
 def bench_in_process(cfg: Config, scan: np.ndarray, path: np.ndarray) -> dict[str, float]:
     """Time ``NavigationController.step`` alone (no ROS)."""
     ctrl = NavigationController(ControllerConfig(), load_policy(cfg.policy), load_supervisor(""))
@@ -145,7 +150,7 @@ def bench_over_ros(cfg: Config, scan: np.ndarray, path: np.ndarray) -> dict[str,
                 msg = convert.scan_from_numpy(scan, ANGLE_MIN, ANGLE_INC, 10.0, stamp=stamp)
                 t0 = time.perf_counter()
                 scan_pub.publish(msg)
-                if not peer.spin_until(lambda n=n: len(arrivals) > n, timeout=2.0):
+                if not peer.spin_until(functools.partial(_more_than, arrivals, n), timeout=2.0):
                     lost += 1
                     continue
                 if i >= cfg.warmup:

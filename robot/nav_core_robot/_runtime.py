@@ -38,7 +38,8 @@ def ros_session(args: Sequence[str] | None = None) -> Iterator[None]:
     """
     previous = signal.signal(signal.SIGTERM, _sigterm_as_keyboard_interrupt)
     try:
-        ctx = rclpy.init(
+        init: Any = rclpy.init  # typed "-> None" in older rclpy, a context manager in newer
+        ctx = init(
             args=list(args) if args is not None else None,
             signal_handler_options=SignalHandlerOptions.NO,
         )
