@@ -10,6 +10,9 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyType};
 
 use nav_core_engine as engine;
+use engine::task::{reset_some, step_all};
+use engine::{NavTask, RewardKind, TaskConfig};
+use nav_core_planners as planners;
 use engine::{BatchWorld as EBatch, CostmapBuilder, CostmapConfig, EngineError, Grid, StaticMap as EStatic, World as EWorld, WorldConfig};
 
 /// Raises the `nav_core.errors` class matching an engine error.
@@ -359,11 +362,274 @@ fn waypoint_ahead(path: PyReadonlyArray2<'_, f32>, position: (f32, f32), lookahe
     Ok((k, (p[0], p[1])))
 }
 
+/// Reads task overrides: `reward` ("dense" | "sparse") and numeric `task.*`, `dwa.*`,
+/// `pure_pursuit.*`, `backoff.*` fields.
+fn parse_task(overrides: Option<&Bound<'_, PyDict>>, robot: &engine::RobotConfig) -> PyResult<TaskConfig> {
+    let mut t = TaskConfig::default();
+    // DWA samples the robot's own limits unless told otherwise.
+    t.dwa.v_max = robot.v_max;
+    t.dwa.w_max = robot.w_max;
+    t.dwa.acc_v = robot.acc_v;
+    t.dwa.acc_w = robot.acc_w;
+    t.pure_pursuit.w_max = robot.w_max;
+    if let Some(d) = overrides {
+        for (k, v) in d.iter() {
+            let key: String = k.extract().map_err(|_| config_error("task", format!("keys must be strings, got {k}")))?;
+            if key == "reward" {
+                let r: String = v.extract().map_err(|_| config_error("reward", format!("expected \"dense\" or \"sparse\", got {v}")))?;
+                t.reward = match r.as_str() {
+                    "dense" => RewardKind::Dense,
+                    "sparse" => RewardKind::Sparse,
+                    _ => return Err(config_error("reward", format!("expected \"dense\" or \"sparse\", got {r:?}"))),
+                };
+                continue;
+            }
+            let x: f64 = v.extract().map_err(|_| config_error(&key, format!("expected a number, got {v}")))?;
+            let f = x as f32;
+            match key.as_str() {
+                "task.max_steps" => t.max_steps = x as u32,
+                "task.waypoint_lookahead" => t.waypoint_lookahead = f,
+                "task.waypoint_tolerance" => t.waypoint_tolerance = f,
+                "task.step_penalty" => t.step_penalty = f,
+                "task.waypoint_bonus" => t.waypoint_bonus = f,
+                "task.collision_distance" => t.collision_distance = f,
+                "task.critical_distance" => t.critical_distance = f,
+                "task.replan_distance" => t.replan_distance = f,
+                "dwa.v_min" => t.dwa.v_min = f,
+                "dwa.v_max" => t.dwa.v_max = f,
+                "dwa.w_max" => t.dwa.w_max = f,
+                "dwa.sim_time" => t.dwa.sim_time = f,
+                "dwa.v_samples" => t.dwa.v_samples = x as usize,
+                "dwa.w_samples" => t.dwa.w_samples = x as usize,
+                "dwa.path_distance_bias" => t.dwa.path_distance_bias = f,
+                "dwa.goal_distance_bias" => t.dwa.goal_distance_bias = f,
+                "dwa.occdist_scale" => t.dwa.occdist_scale = f,
+                "pure_pursuit.lookahead" => t.pure_pursuit.lookahead = f,
+                "pure_pursuit.speed" => t.pure_pursuit.speed = f,
+                "backoff.speed" => t.backoff.speed = f,
+                "backoff.rear_clearance" => t.backoff.rear_clearance = f,
+                _ => return Err(config_error(&key, "unknown task field; expected reward, task.*, dwa.*, pure_pursuit.*, backoff.* (see nav_core.env docs)".into())),
+            }
+        }
+    }
+    t.validate().py()?;
+    Ok(t)
+}
+
+fn pairs_to_py<'py>(py: Python<'py>, v: impl Iterator<Item = [f32; 2]>, n: usize) -> Bound<'py, PyArray2<f32>> {
+    let flat: Vec<f32> = v.flat_map(|p| p).collect();
+    Array2::from_shape_vec((n, 2), flat).expect("shape").into_pyarray(py)
+}
+
+/// N navigation tasks (world + route + rewards + DWA/pure-pursuit/back-off references),
+/// stepped together in Rust with the GIL released. The single env is a batch of one.
+#[pyclass(module = "nav_core._core")]
+struct BatchNavTask {
+    tasks: Vec<NavTask>,
+}
+
+impl BatchNavTask {
+    fn task(&self, i: usize) -> PyResult<&NavTask> {
+        let n = self.tasks.len();
+        self.tasks.get(i).ok_or_else(|| config_error("index", format!("{i} out of range 0..{n}")))
+    }
+}
+
+#[pymethods]
+impl BatchNavTask {
+    #[new]
+    #[pyo3(signature = (static_map, seeds, config=None, task=None))]
+    fn new(py: Python<'_>, static_map: &StaticMap, seeds: Vec<u64>, config: Option<&Bound<'_, PyDict>>, task: Option<&Bound<'_, PyDict>>) -> PyResult<Self> {
+        let cfg = parse_config(config)?;
+        let tcfg = parse_task(task, &cfg.robot)?;
+        let map = static_map.inner.clone();
+        let tasks = py
+            .detach(|| seeds.iter().map(|&s| EWorld::new(map.clone(), cfg, s).and_then(|w| NavTask::new(w, tcfg.clone()))).collect::<Result<Vec<_>, _>>())
+            .py()?;
+        Ok(Self { tasks })
+    }
+
+    fn __len__(&self) -> usize {
+        self.tasks.len()
+    }
+
+    /// Resets worlds `indices` to routes `starts[k] = (x, y, theta)` -> `goals[k]`, seeded.
+    #[pyo3(signature = (indices, starts, goals, seeds=None))]
+    fn reset(&mut self, py: Python<'_>, indices: Vec<usize>, starts: PyReadonlyArray2<'_, f32>, goals: PyReadonlyArray2<'_, f32>, seeds: Option<Vec<u64>>) -> PyResult<()> {
+        let (s, g) = (starts.as_array(), goals.as_array());
+        let k = indices.len();
+        if s.shape() != [k, 3] || g.shape() != [k, 2] || seeds.as_ref().is_some_and(|v| v.len() != k) {
+            return Err(config_error("reset", format!("expected starts ({k}, 3), goals ({k}, 2) and {k} seeds; got {:?}, {:?}", s.shape(), g.shape())));
+        }
+        let resets: Vec<_> = (0..k).map(|j| (indices[j], [s[[j, 0]], s[[j, 1]], s[[j, 2]]], [g[[j, 0]], g[[j, 1]]], seeds.as_ref().map(|v| v[j]))).collect();
+        let tasks = &mut self.tasks;
+        py.detach(|| reset_some(tasks, &resets)).py()
+    }
+
+    /// Steps every world with `actions` (N, 2); returns the per-step arrays as a dict.
+    fn step<'py>(&mut self, py: Python<'py>, actions: PyReadonlyArray2<'_, f32>) -> PyResult<Bound<'py, PyDict>> {
+        let a = actions.as_array();
+        let n = self.tasks.len();
+        if a.shape() != [n, 2] {
+            return Err(config_error("actions", format!("shape {:?}, expected ({n}, 2)", a.shape())));
+        }
+        let acts: Vec<[f32; 2]> = a.rows().into_iter().map(|r| [r[0], r[1]]).collect();
+        let tasks = &mut self.tasks;
+        let infos = py.detach(|| step_all(tasks, &acts)).py()?;
+        let d = PyDict::new(py);
+        let f = |g: fn(&engine::StepInfo) -> f32| Array1::from_iter(infos.iter().map(g)).into_pyarray(py);
+        let b = |g: fn(&engine::StepInfo) -> bool| Array1::from_iter(infos.iter().map(g)).into_pyarray(py);
+        d.set_item("reward", f(|i| i.reward))?;
+        d.set_item("r_collision", f(|i| i.r_collision))?;
+        d.set_item("progress", f(|i| i.progress))?;
+        d.set_item("min_obstacle_distance", f(|i| i.min_obstacle_distance))?;
+        d.set_item("terminated", b(|i| i.terminated))?;
+        d.set_item("truncated", b(|i| i.truncated))?;
+        d.set_item("waypoint_reached", b(|i| i.waypoint_reached))?;
+        d.set_item("critical", b(|i| i.critical))?;
+        d.set_item("contact_wall", b(|i| i.contact_wall))?;
+        d.set_item("contact_person", b(|i| i.contact_person))?;
+        Ok(d)
+    }
+
+    /// Observations of every world: costmap (N, S, S) uint8, velocity (N, 2), waypoint (N, 2).
+    fn observe<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let n = self.tasks.len();
+        let s = self.tasks.first().map_or(0, |t| t.world.costmap_size());
+        let mut img = Vec::with_capacity(n * s * s);
+        for t in &self.tasks {
+            img.extend_from_slice(t.world.costmap());
+        }
+        let d = PyDict::new(py);
+        d.set_item("costmap", Array3::from_shape_vec((n, s, s), img).expect("shape").into_pyarray(py))?;
+        d.set_item("velocity", pairs_to_py(py, self.tasks.iter().map(|t| t.world.robot_velocity()), n))?;
+        d.set_item("waypoint", pairs_to_py(py, self.tasks.iter().map(|t| t.waypoint_robot()), n))?;
+        Ok(d)
+    }
+
+    /// The reference actions for the current states and the footprint distances.
+    fn references<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let n = self.tasks.len();
+        let d = PyDict::new(py);
+        d.set_item("expert_action", pairs_to_py(py, self.tasks.iter().map(|t| t.expert_action()), n))?;
+        d.set_item("safe_action", pairs_to_py(py, self.tasks.iter().map(|t| t.safe_action()), n))?;
+        d.set_item("backoff_action", pairs_to_py(py, self.tasks.iter().map(|t| t.backoff_action()), n))?;
+        d.set_item("min_obstacle_distance", Array1::from_iter(self.tasks.iter().map(|t| t.world.min_obstacle_distance())).into_pyarray(py))?;
+        d.set_item("min_person_distance", Array1::from_iter(self.tasks.iter().map(|t| t.world.min_person_distance())).into_pyarray(py))?;
+        d.set_item("expert_legal", Array1::from_iter(self.tasks.iter().map(|t| t.expert_legal())).into_pyarray(py))?;
+        let poses: Vec<f32> = self.tasks.iter().flat_map(|t| t.world.robot_pose()).collect();
+        d.set_item("robot_pose", Array2::from_shape_vec((n, 3), poses).expect("shape").into_pyarray(py))?;
+        Ok(d)
+    }
+
+    /// Global path of world `i` (world frame).
+    fn path<'py>(&self, py: Python<'py>, i: usize) -> PyResult<Bound<'py, PyArray2<f32>>> {
+        Ok(points_to_py(py, self.task(i)?.path()))
+    }
+
+    fn waypoint(&self, i: usize) -> PyResult<(f32, f32)> {
+        let w = self.task(i)?.waypoint();
+        Ok((w[0], w[1]))
+    }
+
+    fn goal(&self, i: usize) -> PyResult<(f32, f32)> {
+        let g = self.task(i)?.goal();
+        Ok((g[0], g[1]))
+    }
+
+    fn scan<'py>(&self, py: Python<'py>, i: usize) -> PyResult<Bound<'py, PyArray1<f32>>> {
+        Ok(PyArray1::from_slice(py, self.task(i)?.world.scan()))
+    }
+
+    fn pedestrians<'py>(&self, py: Python<'py>, i: usize) -> PyResult<Bound<'py, PyArray2<f32>>> {
+        let p = self.task(i)?.world.pedestrians();
+        let v: Vec<f32> = p.iter().flatten().copied().collect();
+        Ok(Array2::from_shape_vec((p.len(), 4), v).expect("shape").into_pyarray(py))
+    }
+
+    fn robot_pose(&self, i: usize) -> PyResult<(f32, f32, f32)> {
+        let p = self.task(i)?.world.robot_pose();
+        Ok((p[0], p[1], p[2]))
+    }
+
+    fn scan_angles(&self) -> (f32, f32, f32) {
+        let l = self.tasks.first().map(|t| t.world.config().lidar).unwrap_or_default();
+        (l.angle_min, l.angle_increment, l.range_max)
+    }
+}
+
+fn rows2(a: &PyReadonlyArray2<'_, f32>, field: &str) -> PyResult<Vec<[f32; 2]>> {
+    let v = a.as_array();
+    if v.ncols() != 2 {
+        return Err(config_error(field, format!("shape {:?}, expected (N, 2)", v.shape())));
+    }
+    Ok(v.rows().into_iter().map(|r| [r[0], r[1]]).collect())
+}
+
+/// DWA (ROS dwa_local_planner semantics) on a robot-frame costmap: returns (v, w, legal).
+#[pyfunction]
+#[pyo3(signature = (costmap, path_robot, goal_robot, velocity, *, resolution=0.1, v_max=1.5, w_max=1.5, acc_v=2.5, acc_w=3.2, sim_time=1.7, v_samples=20, w_samples=40))]
+#[allow(clippy::too_many_arguments)]
+fn dwa_plan(
+    py: Python<'_>,
+    costmap: PyReadonlyArray2<'_, u8>,
+    path_robot: PyReadonlyArray2<'_, f32>,
+    goal_robot: (f32, f32),
+    velocity: (f32, f32),
+    resolution: f32,
+    v_max: f32,
+    w_max: f32,
+    acc_v: f32,
+    acc_w: f32,
+    sim_time: f32,
+    v_samples: usize,
+    w_samples: usize,
+) -> PyResult<(f32, f32, bool)> {
+    let c = costmap.as_array();
+    if c.nrows() != c.ncols() {
+        return Err(to_py(EngineError::Map(format!("costmap shape {:?}, expected a square (S, S) uint8 image", c.shape()))));
+    }
+    let data: Vec<u8> = c.iter().copied().collect();
+    let path = rows2(&path_robot, "path_robot")?;
+    let cfg = planners::DwaConfig { v_max, w_max, acc_v, acc_w, sim_time, v_samples, w_samples, ..planners::DwaConfig::default() };
+    let size = c.nrows();
+    let r = py
+        .detach(|| -> Result<planners::DwaResult, EngineError> {
+            let view = planners::CostmapView::new(&data, size, resolution)?;
+            Ok(planners::dwa_plan(&view, &path, [goal_robot.0, goal_robot.1], [velocity.0, velocity.1], &cfg)?)
+        })
+        .py()?;
+    Ok((r.v, r.w, r.legal))
+}
+
+/// Pure pursuit toward the path point `lookahead` ahead, at fixed `speed`: returns (v, w).
+#[pyfunction]
+#[pyo3(signature = (path_robot, lookahead=0.3, speed=0.5, w_max=1.5))]
+fn pure_pursuit(path_robot: PyReadonlyArray2<'_, f32>, lookahead: f32, speed: f32, w_max: f32) -> PyResult<(f32, f32)> {
+    let path = rows2(&path_robot, "path_robot")?;
+    let cfg = planners::PurePursuitConfig { lookahead, speed, w_max, ..planners::PurePursuitConfig::default() };
+    let a = planners::pure_pursuit(&path, &cfg).map_err(|e| to_py(e.into()))?;
+    Ok((a[0], a[1]))
+}
+
+/// Back-off: reverse slowly if the rear is clear, else turn away or stop: returns (v, w).
+#[pyfunction]
+#[pyo3(signature = (ranges, angle_min, angle_increment, robot_radius=0.25, speed=0.15, rear_clearance=0.3))]
+fn backoff(ranges: PyReadonlyArray1<'_, f32>, angle_min: f32, angle_increment: f32, robot_radius: f32, speed: f32, rear_clearance: f32) -> PyResult<(f32, f32)> {
+    let cfg = planners::BackoffConfig { speed, rear_clearance, ..planners::BackoffConfig::default() };
+    let a = planners::backoff(ranges.as_slice()?, angle_min, angle_increment, robot_radius, &cfg).map_err(|e| to_py(e.into()))?;
+    Ok((a[0], a[1]))
+}
+
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<StaticMap>()?;
     m.add_class::<World>()?;
     m.add_class::<BatchWorld>()?;
+    m.add_class::<BatchNavTask>()?;
+    m.add_function(wrap_pyfunction!(dwa_plan, m)?)?;
+    m.add_function(wrap_pyfunction!(pure_pursuit, m)?)?;
+    m.add_function(wrap_pyfunction!(backoff, m)?)?;
     m.add_function(wrap_pyfunction!(default_config, m)?)?;
     m.add_function(wrap_pyfunction!(costmap_from_scan, m)?)?;
     m.add_function(wrap_pyfunction!(waypoint_ahead, m)?)?;

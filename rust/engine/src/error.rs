@@ -43,3 +43,14 @@ pub(crate) fn check_range(field: &str, value: f32, lo: f32, hi: f32) -> Result<(
         ))
     }
 }
+
+impl From<nav_core_planners::PlannerError> for EngineError {
+    fn from(e: nav_core_planners::PlannerError) -> Self {
+        use nav_core_planners::PlannerError as P;
+        match e {
+            P::InvalidConfig { field, .. } => EngineError::Config { field: field.to_string(), message: e.to_string() },
+            P::CostmapShape { .. } | P::CostmapResolution(_) | P::CostmapEmpty => EngineError::Map(e.to_string()),
+            _ => EngineError::Planning(e.to_string()),
+        }
+    }
+}

@@ -16,6 +16,7 @@ pub mod grid;
 pub mod raycast;
 pub mod sensing;
 pub mod social_force;
+pub mod task;
 pub mod testmaps;
 pub mod world;
 
@@ -26,3 +27,4 @@ pub use grid::{Grid, Rect};
 pub use sensing::{CostmapBuilder, CostmapConfig, LidarConfig};
 pub use social_force::SocialForceConfig;
 pub use world::{Contacts, CrowdConfig, RobotConfig, StaticMap, Timing, World, WorldConfig};
+pub use task::{NavTask, RewardKind, StepInfo, TaskConfig};

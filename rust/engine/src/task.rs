@@ -1,0 +1,374 @@
+//! The navigation task on top of a world: a route (start -> goal), the A* path, waypoints 2 m
+//! ahead, the paper's rewards, termination/truncation, and the three reference actions at every
+//! state: DWA (the expert), pure pursuit (the safe policy) and back-off.
+
+use nav_core_planners::{backoff, pure_pursuit, BackoffConfig, CostmapView, DwaConfig, DwaPlanner, PurePursuitConfig};
+use rayon::prelude::*;
+
+use crate::astar::waypoint_ahead;
+use crate::error::{check_range, config_error, Result};
+use crate::world::World;
+
+/// Which of the paper's reward functions.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RewardKind {
+    /// (1): step penalty + r_collision + signed progress toward the waypoint.
+    Dense,
+    /// (2): step penalty + r_collision + a bonus per waypoint reached.
+    Sparse,
+}
+
+/// Episode and reward settings (defaults from the paper and DESIGN.md).
+#[derive(Debug, Clone, PartialEq)]
+pub struct TaskConfig {
+    /// The reward function.
+    pub reward: RewardKind,
+    /// Steps before truncation.
+    pub max_steps: u32,
+    /// A new waypoint is the first path point this far ahead [m].
+    pub waypoint_lookahead: f32,
+    /// A waypoint (and the goal) counts as reached within this distance [m].
+    pub waypoint_tolerance: f32,
+    /// Penalty per step.
+    pub step_penalty: f32,
+    /// Sparse bonus per waypoint reached.
+    pub waypoint_bonus: f32,
+    /// r_collision = -(|v| + 1) while the footprint is closer than this to an obstacle [m].
+    pub collision_distance: f32,
+    /// A step is critical when the footprint is closer than this [m].
+    pub critical_distance: f32,
+    /// Re-plan when the robot is farther than this from its path [m].
+    pub replan_distance: f32,
+    /// DWA, the expert.
+    pub dwa: DwaConfig,
+    /// Pure pursuit, the safe policy.
+    pub pure_pursuit: PurePursuitConfig,
+    /// Back-off.
+    pub backoff: BackoffConfig,
+}
+
+impl Default for TaskConfig {
+    fn default() -> Self {
+        Self {
+            reward: RewardKind::Sparse,
+            max_steps: 400,
+            waypoint_lookahead: 2.0,
+            waypoint_tolerance: 0.5,
+            step_penalty: -0.5,
+            waypoint_bonus: 10.0,
+            collision_distance: 0.5,
+            critical_distance: 0.3,
+            replan_distance: 1.0,
+            dwa: DwaConfig::default(),
+            pure_pursuit: PurePursuitConfig::default(),
+            backoff: BackoffConfig::default(),
+        }
+    }
+}
+
+impl TaskConfig {
+    /// Checks every field's range.
+    pub fn validate(&self) -> Result<()> {
+        if self.max_steps == 0 {
+            return Err(config_error("task.max_steps", "got 0, expected >= 1"));
+        }
+        check_range("task.waypoint_lookahead", self.waypoint_lookahead, 0.1, 50.0)?;
+        check_range("task.waypoint_tolerance", self.waypoint_tolerance, 0.01, 10.0)?;
+        check_range("task.step_penalty", self.step_penalty, -1e3, 1e3)?;
+        check_range("task.waypoint_bonus", self.waypoint_bonus, -1e3, 1e3)?;
+        check_range("task.collision_distance", self.collision_distance, 0.0, 10.0)?;
+        check_range("task.critical_distance", self.critical_distance, 0.0, 10.0)?;
+        check_range("task.replan_distance", self.replan_distance, 0.1, 100.0)?;
+        self.dwa.validate()?;
+        Ok(())
+    }
+}
+
+/// What one step produced (the reward terms and the info the env reports).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct StepInfo {
+    /// Total reward of the step.
+    pub reward: f32,
+    /// The r_collision term (<= 0).
+    pub r_collision: f32,
+    /// Progress toward the waypoint [m] (the dense term; reported for both rewards).
+    pub progress: f32,
+    /// The goal was reached (terminal).
+    pub terminated: bool,
+    /// The step cap was hit (not terminal: bootstrap).
+    pub truncated: bool,
+    /// A waypoint was reached this step.
+    pub waypoint_reached: bool,
+    /// Footprint closer than the critical distance.
+    pub critical: bool,
+    /// Contacts during the step.
+    pub contact_wall: bool,
+    /// See `contact_wall`.
+    pub contact_person: bool,
+    /// Footprint distance to the nearest obstacle after the step [m].
+    pub min_obstacle_distance: f32,
+}
+
+/// One world with its navigation task.
+pub struct NavTask {
+    /// The simulated world.
+    pub world: World,
+    cfg: TaskConfig,
+    dwa: DwaPlanner,
+    path: Vec<[f32; 2]>,
+    path_index: usize,
+    waypoint_index: usize,
+    goal: [f32; 2],
+    steps: u32,
+    done: bool,
+    expert: [f32; 2],
+    safe: [f32; 2],
+    backoff: [f32; 2],
+    dwa_legal: bool,
+    local_path: Vec<[f32; 2]>,
+}
+
+impl NavTask {
+    /// Wraps a world; call [`NavTask::reset`] before stepping.
+    pub fn new(world: World, cfg: TaskConfig) -> Result<Self> {
+        cfg.validate()?;
+        let dwa = DwaPlanner::new(cfg.dwa.clone())?;
+        Ok(Self {
+            world,
+            cfg,
+            dwa,
+            path: Vec::new(),
+            path_index: 0,
+            waypoint_index: 0,
+            goal: [0.0, 0.0],
+            steps: 0,
+            done: true,
+            expert: [0.0, 0.0],
+            safe: [0.0, 0.0],
+            backoff: [0.0, 0.0],
+            dwa_legal: true,
+            local_path: Vec::with_capacity(128),
+        })
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &TaskConfig {
+        &self.cfg
+    }
+
+    /// Starts an episode from `start = (x, y, theta)` to `goal`, planning the global path.
+    pub fn reset(&mut self, start: [f32; 3], goal: [f32; 2], seed: Option<u64>) -> Result<()> {
+        self.world.reset(start, goal, seed)?;
+        self.path = self.world.plan([start[0], start[1]], goal)?.points;
+        self.goal = goal;
+        self.path_index = 0;
+        self.steps = 0;
+        self.done = false;
+        let (k, _) = waypoint_ahead(&self.path, [start[0], start[1]], self.cfg.waypoint_lookahead, 0);
+        self.waypoint_index = k;
+        self.update_references()?;
+        Ok(())
+    }
+
+    /// Advances one control period with `action = (v, w)`.
+    pub fn step(&mut self, action: [f32; 2]) -> Result<StepInfo> {
+        if self.done {
+            return Err(config_error("step", "the episode is over; call reset() first"));
+        }
+        let wp = self.waypoint();
+        let before = self.world.robot_pose();
+        let d_before = dist([before[0], before[1]], wp);
+        self.world.step(action[0], action[1])?;
+        self.steps += 1;
+        let pose = self.world.robot_pose();
+        let pos = [pose[0], pose[1]];
+        let d_after = dist(pos, wp);
+        let min_d = self.world.min_obstacle_distance();
+        let speed = self.world.robot_velocity()[0].abs();
+        let c = &self.cfg;
+        let r_collision = if min_d < c.collision_distance { -(speed + 1.0) } else { 0.0 };
+        let progress = d_before - d_after;
+        // Waypoints: fixed until reached, then the next one 2 m further along the path.
+        let mut waypoint_reached = false;
+        let last = self.path.len() - 1;
+        let near = self.nearest_path_index(pos);
+        self.path_index = near;
+        if d_after < c.waypoint_tolerance || near >= self.waypoint_index {
+            waypoint_reached = d_after < c.waypoint_tolerance;
+            if self.waypoint_index < last {
+                let (k, _) = waypoint_ahead(&self.path, pos, c.waypoint_lookahead, near);
+                self.waypoint_index = k.max(self.waypoint_index.min(last));
+            }
+        }
+        let at_goal = dist(pos, self.goal) < c.waypoint_tolerance;
+        if at_goal && !waypoint_reached && self.waypoint_index == last {
+            waypoint_reached = true;
+        }
+        let terminated = at_goal;
+        let truncated = !terminated && self.steps >= c.max_steps;
+        let shaping = match c.reward {
+            RewardKind::Dense => progress,
+            RewardKind::Sparse => {
+                if waypoint_reached {
+                    c.waypoint_bonus
+                } else {
+                    0.0
+                }
+            }
+        };
+        let contacts = self.world.contacts();
+        let info = StepInfo {
+            reward: c.step_penalty + r_collision + shaping,
+            r_collision,
+            progress,
+            terminated,
+            truncated,
+            waypoint_reached,
+            critical: min_d < c.critical_distance,
+            contact_wall: contacts.wall,
+            contact_person: contacts.person,
+            min_obstacle_distance: min_d,
+        };
+        self.done = terminated || truncated;
+        if !self.done && dist(pos, self.path[near]) > c.replan_distance {
+            // Pushed off the path (back-off, a detour round people): plan again from here.
+            if let Ok(p) = self.world.plan(pos, self.goal) {
+                self.path = p.points;
+                self.path_index = 0;
+                let (k, _) = waypoint_ahead(&self.path, pos, c.waypoint_lookahead, 0);
+                self.waypoint_index = k;
+            }
+        }
+        self.update_references()?;
+        Ok(info)
+    }
+
+    fn nearest_path_index(&self, pos: [f32; 2]) -> usize {
+        // Search a window ahead of the last index: progress along the path is monotone.
+        let end = (self.path_index + 200).min(self.path.len());
+        (self.path_index..end)
+            .min_by(|&a, &b| dist(self.path[a], pos).total_cmp(&dist(self.path[b], pos)))
+            .unwrap_or(self.path_index)
+    }
+
+    /// Recomputes the DWA, pure-pursuit and back-off actions for the current state.
+    fn update_references(&mut self) -> Result<()> {
+        let pose = self.world.robot_pose();
+        let (s, c) = pose[2].sin_cos();
+        let to_robot = |p: [f32; 2]| -> [f32; 2] {
+            let (dx, dy) = (p[0] - pose[0], p[1] - pose[1]);
+            [c * dx + s * dy, -s * dx + c * dy]
+        };
+        // The path inside the costmap window, in the robot frame.
+        let half = self.world.config().costmap.size_m * 0.5;
+        self.local_path.clear();
+        let start = self.path_index.min(self.path.len() - 1);
+        for p in &self.path[start..] {
+            let q = to_robot(*p);
+            if q[0].abs() > half || q[1].abs() > half {
+                if !self.local_path.is_empty() {
+                    break;
+                }
+                continue;
+            }
+            self.local_path.push(q);
+            if self.local_path.len() >= 80 {
+                break;
+            }
+        }
+        if self.local_path.is_empty() {
+            self.local_path.push(to_robot(self.path[self.waypoint_index]));
+        }
+        let goal = to_robot(self.path[self.waypoint_index]);
+        let cm = self.world.config().costmap;
+        let size = self.world.costmap_size();
+        let view = CostmapView::new(self.world.costmap(), size, cm.resolution)?;
+        let r = self.dwa.plan(&view, &self.local_path, goal, self.world.robot_velocity())?;
+        self.expert = [r.v, r.w];
+        self.dwa_legal = r.legal;
+        self.safe = pure_pursuit(&self.local_path, &self.cfg.pure_pursuit)?;
+        let l = self.world.config().lidar;
+        self.backoff = backoff(self.world.scan(), l.angle_min, l.angle_increment, self.world.config().robot.radius, &self.cfg.backoff)?;
+        Ok(())
+    }
+
+    /// Current waypoint (world frame) [m].
+    pub fn waypoint(&self) -> [f32; 2] {
+        self.path[self.waypoint_index.min(self.path.len() - 1)]
+    }
+
+    /// Current waypoint in the robot frame (x forward, y left) [m].
+    pub fn waypoint_robot(&self) -> [f32; 2] {
+        let pose = self.world.robot_pose();
+        let wp = self.waypoint();
+        let (s, c) = pose[2].sin_cos();
+        let (dx, dy) = (wp[0] - pose[0], wp[1] - pose[1]);
+        [c * dx + s * dy, -s * dx + c * dy]
+    }
+
+    /// DWA's action for the current state.
+    pub fn expert_action(&self) -> [f32; 2] {
+        self.expert
+    }
+
+    /// Whether DWA found a legal trajectory for the current state.
+    pub fn expert_legal(&self) -> bool {
+        self.dwa_legal
+    }
+
+    /// Pure pursuit's action for the current state.
+    pub fn safe_action(&self) -> [f32; 2] {
+        self.safe
+    }
+
+    /// The back-off action for the current state.
+    pub fn backoff_action(&self) -> [f32; 2] {
+        self.backoff
+    }
+
+    /// The global path (world frame).
+    pub fn path(&self) -> &[[f32; 2]] {
+        &self.path
+    }
+
+    /// Steps since the reset.
+    pub fn steps(&self) -> u32 {
+        self.steps
+    }
+
+    /// The goal.
+    pub fn goal(&self) -> [f32; 2] {
+        self.goal
+    }
+}
+
+#[inline]
+fn dist(a: [f32; 2], b: [f32; 2]) -> f32 {
+    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt()
+}
+
+/// Steps every task with its action, in parallel over tasks.
+pub fn step_all(tasks: &mut [NavTask], actions: &[[f32; 2]]) -> Result<Vec<StepInfo>> {
+    if actions.len() != tasks.len() {
+        return Err(config_error("actions", format!("got {} actions for {} worlds", actions.len(), tasks.len())));
+    }
+    tasks.par_iter_mut().zip(actions.par_iter()).map(|(t, a)| t.step(*a)).collect()
+}
+
+/// Resets the tasks at `indices` (in parallel): routes `(start, goal)` and seeds.
+pub fn reset_some(tasks: &mut [NavTask], resets: &[(usize, [f32; 3], [f32; 2], Option<u64>)]) -> Result<()> {
+    let n = tasks.len();
+    if let Some(bad) = resets.iter().find(|r| r.0 >= n) {
+        return Err(config_error("index", format!("{} out of range 0..{n}", bad.0)));
+    }
+    let mut slots: Vec<Option<&(usize, [f32; 3], [f32; 2], Option<u64>)>> = vec![None; n];
+    for r in resets {
+        slots[r.0] = Some(r);
+    }
+    tasks
+        .par_iter_mut()
+        .zip(slots.par_iter())
+        .filter_map(|(t, r)| r.map(|r| t.reset(r.1, r.2, r.3)))
+        .collect::<Result<Vec<()>>>()?;
+    Ok(())
+}
