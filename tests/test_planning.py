@@ -9,6 +9,7 @@ diagonal move needs both orthogonal neighbours passable (no corner cutting).
 from __future__ import annotations
 
 import heapq
+import itertools
 import math
 
 import numpy as np
@@ -84,8 +85,8 @@ def path_cells_and_cost(
     cost = 0.0
     for (r, c), p in zip(cells, path[1:-1], strict=True):
         cx, cy = m.cell_to_world(r, c)
-        assert abs(p[0] - cx) < 1e-4 and abs(p[1] - cy) < 1e-4, f"{p} is not a cell centre"
-    for (r0, c0), (r1, c1) in zip(cells[:-1], cells[1:], strict=True):
+        assert max(abs(p[0] - cx), abs(p[1] - cy)) < 1e-4, f"{p} is not a cell centre"
+    for (r0, c0), (r1, c1) in itertools.pairwise(cells):
         dr, dc = r1 - r0, c1 - c0
         assert max(abs(dr), abs(dc)) == 1, f"jump from {(r0, c0)} to {(r1, c1)}"
         assert legal_move(penalty, r0, c0, dr, dc), f"illegal move {(r0, c0)} -> {(r1, c1)}"
@@ -115,7 +116,9 @@ def random_map(seed: int, res: float, w: int, h: int, n_rects: int) -> nav_core.
     h=st.integers(10, 35),
     n_rects=st.integers(0, 14),
 )
-def test_astar_path_is_legal_and_optimal(seed: int, res: float, w: int, h: int, n_rects: int) -> None:
+def test_astar_path_is_legal_and_optimal(
+    seed: int, res: float, w: int, h: int, n_rects: int
+) -> None:
     m = random_map(seed, res, w, h, n_rects)
     sm = static_map(m)
     penalty = sm.robot_costs()
@@ -134,11 +137,14 @@ def test_astar_path_is_legal_and_optimal(seed: int, res: float, w: int, h: int, 
             nav_core.plan(m, start, goal)
         return
     path = nav_core.plan(m, start, goal)
-    assert path.ndim == 2 and path.shape[1] == 2 and len(path) >= 3
+    assert path.ndim == 2
+    assert path.shape[1] == 2
+    assert len(path) >= 3
     np.testing.assert_allclose(path[0], start, atol=1e-5)
     np.testing.assert_allclose(path[-1], goal, atol=1e-5)
     cells, cost = path_cells_and_cost(m, penalty, path)
-    assert cells[0] == (sr, sc) and cells[-1] == (gr, gc)
+    assert cells[0] == (sr, sc)
+    assert cells[-1] == (gr, gc)
     # Collision-free on the inflated map: every cell passable, its centre clear of walls.
     for r, c in cells:
         assert np.isfinite(penalty[r, c])

@@ -58,16 +58,20 @@ def ray_disc(
 # -- lidar ------------------------------------------------------------------------------------
 
 
-@pytest.mark.parametrize("pose", [(3.2, 2.2, 0.0), (1.7, 1.1, 0.3), (5.5, 3.6, -2.4), (0.9, 3.0, 3.1)])
+@pytest.mark.parametrize(
+    "pose", [(3.2, 2.2, 0.0), (1.7, 1.1, 0.3), (5.5, 3.6, -2.4), (0.9, 3.0, 3.1)]
+)
 def test_ranges_match_the_walls_of_a_known_room(
     room_6x4: nav_core.GridMap, pose: tuple[float, float, float]
 ) -> None:
     w = nav_core.World(room_6x4, n_pedestrians=0, seed=0)
     w.reset(pose, (3.2, 2.2))
     ranges = w.scan()
-    assert ranges.dtype == np.float32 and ranges.shape == (720,)
+    assert ranges.dtype == np.float32
+    assert ranges.shape == (720,)
     amin, inc, rmax = w.scan_angles()
-    assert amin == pytest.approx(-math.pi) and inc == pytest.approx(2 * math.pi / 720)
+    assert amin == pytest.approx(-math.pi)
+    assert inc == pytest.approx(2 * math.pi / 720)
     assert rmax == pytest.approx(10.0)
     exact = box_ranges(pose, beam_angles(w), (0.2, 0.2, 6.2, 4.2))
     assert np.all(np.isfinite(ranges))
@@ -92,20 +96,24 @@ def test_beams_beyond_range_max_report_inf(room_20x20: nav_core.GridMap) -> None
     w = nav_core.World(room_20x20, n_pedestrians=0, seed=0, config={"lidar.range_max": 2.0})
     assert w.scan_angles()[2] == pytest.approx(2.0)
     w.reset((10.2, 10.2, 0.4), (5.0, 5.0))  # 10 m from every wall
-    assert np.all(np.isinf(w.scan())) and np.all(w.scan() > 0)
+    assert np.all(np.isinf(w.scan()))
+    assert np.all(w.scan() > 0)
     # 1.2 m from the east wall face (x = 20.2): only beams towards it return.
     pose = (19.0, 10.2, 0.0)
     w.reset(pose, (5.0, 5.0))
     ranges = w.scan()
     exact = box_ranges(pose, beam_angles(w), (0.2, 0.2, 20.2, 20.2))
     clear_in, clear_out = exact < 2.0 - RES_MAP, exact > 2.0 + RES_MAP
-    assert clear_in.sum() > 100 and clear_out.sum() > 300
+    assert clear_in.sum() > 100
+    assert clear_out.sum() > 300
     np.testing.assert_allclose(ranges[clear_in], exact[clear_in], atol=RES_MAP)
     assert np.all(np.isinf(ranges[clear_out]) & (ranges[clear_out] > 0))
     assert np.all(ranges[np.isfinite(ranges)] <= 2.0 + 1e-5)
 
 
-@pytest.mark.parametrize(("heading", "dx", "dy"), [(0.0, 2.0, 0.0), (1.1, -1.3, 2.2), (-2.0, 0.4, -3.0)])
+@pytest.mark.parametrize(
+    ("heading", "dx", "dy"), [(0.0, 2.0, 0.0), (1.1, -1.3, 2.2), (-2.0, 0.4, -3.0)]
+)
 def test_a_person_appears_at_its_range_and_bearing(
     room_20x20: nav_core.GridMap, heading: float, dx: float, dy: float
 ) -> None:
@@ -175,19 +183,28 @@ def single_beam(angle: float, rng: float, n: int = 720) -> tuple[np.ndarray, flo
 
 @pytest.mark.parametrize(
     ("angle", "rng"),
-    [(0.0, 1.57), (math.pi / 2, 1.23), (-math.pi / 2, 2.07), (0.6, 2.06), (2.9, 1.34), (-2.2, 2.71)],
+    [
+        (0.0, 1.57),
+        (math.pi / 2, 1.23),
+        (-math.pi / 2, 2.07),
+        (0.6, 2.06),
+        (2.9, 1.34),
+        (-2.2, 2.71),
+    ],
 )
 def test_a_single_hit_is_one_lethal_cell_where_the_beam_ends(angle: float, rng: float) -> None:
     ranges, amin, inc = single_beam(angle, rng)
     img = nav_core.costmap_from_scan(ranges, amin, inc)
-    assert img.dtype == np.uint8 and img.shape == (S, S)
+    assert img.dtype == np.uint8
+    assert img.shape == (S, S)
     lethal = np.argwhere(img == 254)
     assert len(lethal) == 1
     a = amin + inc * int(np.flatnonzero(np.isfinite(ranges))[0])
     hit = (rng * math.cos(a), rng * math.sin(a))
     cx, cy = pixel_centre(*lethal[0])
     # The hit lies inside the lethal pixel (half a pixel from its centre on each axis).
-    assert abs(hit[0] - cx) <= CM_RES / 2 + 1e-5 and abs(hit[1] - cy) <= CM_RES / 2 + 1e-5
+    assert abs(hit[0] - cx) <= CM_RES / 2 + 1e-5
+    assert abs(hit[1] - cy) <= CM_RES / 2 + 1e-5
 
 
 def test_orientation_front_is_row_0_and_left_is_col_0() -> None:
@@ -198,9 +215,11 @@ def test_orientation_front_is_row_0_and_left_is_col_0() -> None:
     (fr, fc), (br, _), (lr, lc), (_, rc) = (
         np.argwhere(img == 254)[0] for img in (front, back, left, right)
     )
-    assert fr == 30 - 26 and fc in (29, 30)  # 2.53 m ahead: row 4
+    assert fr == 30 - 26
+    assert fc in (29, 30)
     assert br == 30 + 25  # 2.53 m behind: row 55
-    assert lc == 30 - 26 and lr in (29, 30)  # 2.53 m to the left: col 4
+    assert lc == 30 - 26
+    assert lr in (29, 30)
     assert rc == 30 + 25
 
 
@@ -217,7 +236,9 @@ def test_inflation_follows_costmap_2d() -> None:
     assert np.all(np.abs(img[ring].astype(float) - expected) <= 1.0)
     assert np.all(img[ring] < 253)
     # Bigger robot: more inscribed cells.
-    big = nav_core.costmap_from_scan(*single_beam(0.6, 2.06), robot_radius=0.4, inflation_radius=0.6)
+    big = nav_core.costmap_from_scan(
+        *single_beam(0.6, 2.06), robot_radius=0.4, inflation_radius=0.6
+    )
     assert np.all(big[(d > 0) & (d <= 0.4 - 1e-6)] == 253)
     assert np.all(big[d > 0.6 + 1e-6] == 0)
 
