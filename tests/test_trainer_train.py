@@ -235,15 +235,16 @@ def test_tyro_parses_the_train_config() -> None:
 
 @pytest.mark.slow
 def test_e2td3_learns_the_toy_task(tmp_path: Path) -> None:
-    """E2TD3 beats a random policy by far and succeeds on most held-out episodes."""
+    """E2TD3 beats a random policy by far and succeeds on most held-out episodes (~40 s)."""
     cfg = small_config(
         tmp_path,
-        total_steps=2_400,
+        total_steps=3_200,
         num_envs=8,
         prefill_steps=800,
-        batch_size=64,
+        batch_size=32,
         buffer_size=20_000,
-        utd=0.125,
+        utd=0.5,
+        lr=1e-3,
         eval_every=0,
         eval_episodes=16,
         checkpoint_every=10_000,
@@ -252,3 +253,23 @@ def test_e2td3_learns_the_toy_task(tmp_path: Path) -> None:
     # random actions: mean return about -49 and 10 % success; the expert: +1 and 100 %
     assert res.final_eval["success_rate"] >= 0.75
     assert res.final_eval["mean_return"] > -15.0
+
+
+def _real_env_factory() -> Any:
+    nav_core = pytest.importorskip("nav_core")
+    make = getattr(nav_core, "make_vector_env", None)
+    if make is None:
+        pytest.skip("nav_core.make_vector_env is not built yet")
+    return make
+
+
+def test_real_env_smoke_run(tmp_path: Path) -> None:
+    """The trainer runs unchanged on nav_core's own vector env (empty room, no pedestrians)."""
+    factory = _real_env_factory()
+    cfg = small_config(tmp_path, total_steps=160, n_pedestrians=0, prefill_steps=64,
+                       eval_episodes=2, eval_every=0, checkpoint_every=96)  # fmt: skip
+    res = train(cfg, factory)
+    assert res.global_step == 160
+    assert (res.checkpoint / "agent.pt").is_file()
+    assert (res.export / "actor.pt2").is_file()
+    assert res.final_eval["episodes"] == 2.0

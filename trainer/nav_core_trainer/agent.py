@@ -118,8 +118,8 @@ class E2TD3Agent:
             net.requires_grad_(False)
         self.actor_opt = torch.optim.Adam(self.actor.parameters(), lr=config.actor_lr)
         self.critic_opt = torch.optim.Adam(self.critic.parameters(), lr=config.critic_lr)
-        self.low = self.actor.action_low
-        self.high = self.actor.action_high
+        self.low: torch.Tensor = self.actor.action_low
+        self.high: torch.Tensor = self.actor.action_high
         self.total_updates = 0
         seeds = np.random.SeedSequence([int(config.seed), 0xE2DD3]).generate_state(2)
         self.np_rng = np.random.default_rng(int(seeds[0]))
@@ -237,10 +237,12 @@ class E2TD3Agent:
 
         if self.total_updates % cfg.policy_delay == 0:
             self.actor.train()  # critic stays in eval mode: it only scores pi(s)
+            self.critic.requires_grad_(False)  # gradients flow through it, not into it
             loss, actor_metrics = self.actor_loss(batch)
             self.actor_opt.zero_grad(set_to_none=True)
             loss.backward()
             self.actor_opt.step()
+            self.critic.requires_grad_(True)
             self.actor.eval()
             _soft_update(self.critic_target, self.critic, cfg.tau)
             _soft_update(self.actor_target, self.actor, cfg.tau)

@@ -33,7 +33,8 @@ def export_actor(actor: Actor, out_dir: str | Path, extra: Mapping[str, Any] | N
     """
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    model = copy.deepcopy(actor).cpu().eval()
+    # plain (NCHW) weights: torch.export's serialiser warns on channels_last storages
+    model = copy.deepcopy(actor).cpu().eval().to(memory_format=torch.contiguous_format)
     size = model.encoder.costmap.image_size
     example = (
         torch.zeros(2, size, size, dtype=torch.uint8),

@@ -71,11 +71,13 @@ class CostmapEncoder(nn.Module):
             self.net.train(was_training)
         self.out_dim = int(probe.shape[1])
         self.image_size = int(image_size)
+        # NHWC ("channels_last") makes the CPU max-pool kernels several times faster
+        self.net.to(memory_format=torch.channels_last)
 
     def forward(self, costmap: torch.Tensor) -> torch.Tensor:
         """``uint8 (B, S, S)`` (any dtype accepted) -> ``float32 (B, out_dim)``."""
-        x = costmap.to(torch.float32).unsqueeze(1) / 255.0
-        return self.net(x)
+        x = (costmap.to(torch.float32) / 255.0).unsqueeze(1)
+        return self.net(x.contiguous(memory_format=torch.channels_last))
 
 
 def _branch(in_dim: int, out_dim: int) -> nn.Sequential:
@@ -91,6 +93,9 @@ def _head(in_dim: int, hidden: Sequence[int], out_dim: int) -> nn.Sequential:
 
 class _ObsEncoder(nn.Module):
     """Costmap CNN + velocity branch + waypoint branch, concatenated."""
+
+    velocity_scale: torch.Tensor
+    waypoint_scale: torch.Tensor
 
     def __init__(
         self,
@@ -144,6 +149,9 @@ class Actor(nn.Module):
         branch_dim: width of the velocity / waypoint MLP branches.
         hidden: widths of the two FC layers after concatenation.
     """
+
+    action_low: torch.Tensor
+    action_high: torch.Tensor
 
     def __init__(
         self,

@@ -170,7 +170,13 @@ def default_env_factory(num_envs: int, **kwargs: Any) -> Any:
     """``nav_core.make_vector_env`` (imported on first use)."""
     import nav_core
 
-    return nav_core.make_vector_env(num_envs, **kwargs)
+    make = getattr(nav_core, "make_vector_env", None)
+    if make is None:
+        raise NavCoreError(
+            "nav_core.make_vector_env is not available (is the nav_core extension built and "
+            "installed?); pass env_factory=... to train() to use another env"
+        )
+    return make(num_envs, **kwargs)
 
 
 def _rows(x: Any, idx: np.ndarray) -> Any:
