@@ -233,7 +233,6 @@ def test_tyro_parses_the_train_config() -> None:
     assert cfg.batch_size == 256
 
 
-@pytest.mark.slow
 def test_e2td3_learns_the_toy_task(tmp_path: Path) -> None:
     """E2TD3 beats a random policy by far and succeeds on most held-out episodes (~40 s)."""
     cfg = small_config(
