@@ -28,6 +28,9 @@ ACC_V, ACC_W = 2.5, 3.2
 """Acceleration limits [m/s^2], [rad/s^2]."""
 PENETRATION = 0.02
 """Largest overlap we accept between touching rigid bodies [m]."""
+DT_SUB = 0.05
+"""Physics substep (0.1 s control period / 2 substeps) [s]: without continuous collision
+detection a body can move ``v * DT_SUB`` into a wall before the solver sees the contact."""
 
 
 def room6x4_wall_distance(x: float, y: float) -> float:
@@ -93,23 +96,32 @@ def test_two_pedestrians_pass_head_on_without_overlapping(corridor: nav_core.Gri
     assert min_gap < 1.5  # they really met (and passed in the 2.4 m corridor)
 
 
-@pytest.mark.parametrize("n_pedestrians", [12, 30])
-def test_no_pedestrian_ever_crosses_a_wall(hospital: nav_core.GridMap, n_pedestrians: int) -> None:
+@pytest.mark.parametrize(
+    ("n_pedestrians", "robot_drives"), [(12, False), (30, False), (30, True)],
+    ids=["12-parked", "30-parked", "30-robot-pushing"],
+)  # fmt: skip
+def test_no_pedestrian_ever_crosses_a_wall(
+    hospital: nav_core.GridMap, n_pedestrians: int, robot_drives: bool
+) -> None:
+    """1500 steps (150 s); with `robot_drives` the robot wanders at random, bumping people."""
     places = list(hospital.places.values())
     w = nav_core.World(hospital, n_pedestrians=n_pedestrians, seed=n_pedestrians)
     w.reset((*places[0], 0.0), places[1])
     sm = static_map(hospital)
-    start = w.pedestrians()[:, :2].copy()
+    actions = random_actions(n_pedestrians, 1500) if robot_drives else np.zeros((1500, 2))
     travelled = np.zeros(n_pedestrians)
-    prev = start
-    for step in range(1500):
-        w.step(0.0, 0.0)
+    prev = w.pedestrians()[:, :2].copy()
+    for step, (v, om) in enumerate(actions):
+        w.step(v, om)
         peds = w.pedestrians()
         for i, (x, y, _, _) in enumerate(peds):
-            assert hospital.is_free(float(x), float(y)), f"step {step}: pedestrian {i} in a wall"
-            clearance = sm.obstacle_distance(float(x), float(y))
             where = f"step {step}: pedestrian {i} at ({x:.2f}, {y:.2f})"
+            assert hospital.is_free(float(x), float(y)), f"{where} is in a wall"
+            clearance = sm.obstacle_distance(float(x), float(y))
             assert clearance >= R_PED - 0.05, f"{where} is {clearance:.3f} m from a wall"
+        rx, ry, _ = w.robot_pose()
+        assert hospital.is_free(rx, ry)
+        assert sm.obstacle_distance(rx, ry) >= R_ROBOT - 1.5 * DT_SUB - 0.002
         travelled += np.hypot(*(peds[:, :2] - prev).T)
         prev = peds[:, :2].copy()
     # Not vacuous: the crowd walked (150 s at the mean 1.34 m/s would be 200 m each).
@@ -295,33 +307,69 @@ def test_velocity_holds_the_command_while_turning(open_world: nav_core.World) ->
 # -- contacts ---------------------------------------------------------------------------------
 
 
-@pytest.mark.parametrize(
-    ("heading", "config"),
-    [(0.0, {}), (0.35, {}), (0.0, {"robot.v_max": 6.0, "robot.acc_v": 60.0})],
+WALL_CASES = pytest.mark.parametrize(
+    ("heading", "config", "v_max"),
+    [(0.0, {}, 1.5), (0.35, {}, 1.5), (0.0, {"robot.v_max": 6.0, "robot.acc_v": 60.0}, 6.0)],
     ids=["head-on", "oblique", "fast"],
 )
+START_X = np.arange(4.5, 5.0, 0.01)
+"""Start positions [m] 1.2 to 1.7 m from the east wall face (x = 6.2): every arrival phase
+relative to the 5 cm substep at 1.5 m/s."""
+
+
+@WALL_CASES
 def test_driving_into_a_wall_contacts_it_and_never_passes(
-    room_6x4: nav_core.GridMap, heading: float, config: dict[str, float]
+    room_6x4: nav_core.GridMap, heading: float, config: dict[str, float], v_max: float
 ) -> None:
     w = nav_core.World(room_6x4, n_pedestrians=0, seed=0, config=config)
-    w.reset((5.0, 2.2, heading), (1.0, 1.0))  # east wall face at x = 6.2
     sm = static_map(room_6x4)
-    touched = False
-    for step in range(40):
-        w.step(9.0, 0.0)
-        x, y, _ = w.robot_pose()
-        clearance = sm.obstacle_distance(x, y)
-        assert room_6x4.is_free(x, y), f"step {step}: robot centre in a wall at ({x}, {y})"
-        assert clearance >= R_ROBOT - PENETRATION, f"step {step}: {clearance:.3f} m from a wall"
-        assert x <= 6.2 - R_ROBOT + PENETRATION
-        assert w.min_obstacle_distance() == pytest.approx(max(clearance - R_ROBOT, 0.0), abs=1e-5)
-        if w.min_obstacle_distance() > 0.05:
-            assert not w.contact_wall, f"step {step}: contact while {clearance:.3f} m away"
-        touched |= w.contact_wall
-        assert not w.contact_person
-    assert touched
-    assert w.contact_wall  # still pressing against it
-    assert w.min_obstacle_distance() < PENETRATION
+    for x0 in START_X:
+        w.reset((float(x0), 2.2, heading), (1.0, 1.0))
+        touched = False
+        for step in range(40):
+            w.step(9.0, 0.0)
+            x, y, _ = w.robot_pose()
+            clearance = sm.obstacle_distance(x, y)
+            where = f"start x {x0:.2f}, step {step}: robot at ({x:.3f}, {y:.3f})"
+            assert room_6x4.is_free(x, y), f"{where} is in a wall"
+            assert x <= 6.2, f"{where} went through the wall"
+            # Discrete-time bound on the overlap (see DT_SUB), plus rapier's slop.
+            assert clearance >= R_ROBOT - v_max * DT_SUB - 0.002, f"{where}: {clearance:.3f} m"
+            expected = max(clearance - R_ROBOT, 0.0)
+            assert w.min_obstacle_distance() == pytest.approx(expected, abs=1e-5)
+            if w.min_obstacle_distance() > 0.05:
+                assert not w.contact_wall, f"{where}: contact {clearance:.3f} m away"
+            touched |= w.contact_wall
+            assert not w.contact_person
+        assert touched, f"start x {x0:.2f}: never touched the wall"
+        assert w.contact_wall  # still pressing against it
+        assert w.min_obstacle_distance() < PENETRATION
+        assert sm.obstacle_distance(*w.robot_pose()[:2]) >= R_ROBOT - PENETRATION  # pushed out
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="engine bug: contacts are read from rapier's narrow phase, which is updated before "
+    "each substep's integration, so the last substep's motion is never checked: the step can "
+    "end with the footprint up to v * 0.05 s inside a wall (4.75 cm from reset (4.61, 2.2, 0) "
+    "in the 6 x 4 room after 12 steps at 1.5 m/s) with contact_wall False; it is reported "
+    "one step later",
+)
+@WALL_CASES
+def test_an_overlap_with_a_wall_is_reported_in_the_same_step(
+    room_6x4: nav_core.GridMap, heading: float, config: dict[str, float], v_max: float
+) -> None:
+    w = nav_core.World(room_6x4, n_pedestrians=0, seed=0, config=config)
+    sm = static_map(room_6x4)
+    for x0 in START_X:
+        w.reset((float(x0), 2.2, heading), (1.0, 1.0))
+        for step in range(40):
+            w.step(9.0, 0.0)
+            overlap = R_ROBOT - sm.obstacle_distance(*w.robot_pose()[:2])
+            where = f"start x {x0:.2f}, step {step}: overlap {overlap:.4f} m"
+            assert overlap <= PENETRATION, where
+            if overlap > 0.005:
+                assert w.contact_wall, where
 
 
 def test_driving_into_a_pedestrian_contacts_them(room_20x20: nav_core.GridMap) -> None:
