@@ -14,9 +14,6 @@ import pytest
 import nav_core
 from nav_core.maps import FREE, OCCUPIED
 
-WALL_T = 0.2
-"""Wall thickness of ``empty_room`` maps at 0.05 m/cell [m]: the interior starts here."""
-
 
 @pytest.fixture(scope="session")
 def room_6x4() -> nav_core.GridMap:

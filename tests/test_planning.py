@@ -129,8 +129,10 @@ def test_astar_path_is_legal_and_optimal(
     rng = np.random.default_rng(seed + 1)
     (sr, sc), (gr, gc) = (tuple(int(v) for v in free[i]) for i in rng.choice(len(free), 2))
     # Ends anywhere inside their cells, not only at centres.
-    start = np.add(m.cell_to_world(sr, sc), rng.uniform(-0.4, 0.4, 2) * res)
-    goal = np.add(m.cell_to_world(gr, gc), rng.uniform(-0.4, 0.4, 2) * res)
+    start = tuple(
+        float(v) for v in np.add(m.cell_to_world(sr, sc), rng.uniform(-0.4, 0.4, 2) * res)
+    )
+    goal = tuple(float(v) for v in np.add(m.cell_to_world(gr, gc), rng.uniform(-0.4, 0.4, 2) * res))
     exact = dijkstra(penalty, res, (sr, sc))[gr, gc]
     if not np.isfinite(exact):
         with pytest.raises(PlanningError):
@@ -151,7 +153,7 @@ def test_astar_path_is_legal_and_optimal(
         assert sm.obstacle_distance(*m.cell_to_world(r, c)) >= LETHAL_RADIUS - 1e-5
     assert cost == pytest.approx(exact, rel=1e-3, abs=1e-6)
     # The engine's own reported cost agrees too.
-    _, engine_cost, _ = sm.plan(tuple(start), tuple(goal))
+    _, engine_cost, _ = sm.plan(start, goal)
     assert engine_cost == pytest.approx(exact, rel=1e-3, abs=1e-6)
 
 

@@ -156,10 +156,13 @@ def random_actions(seed: int, n: int) -> np.ndarray:
     return np.column_stack([rng.uniform(-0.7, 1.7, n), rng.uniform(-1.7, 1.7, n)])
 
 
-def test_same_seed_same_actions_bit_identical(hospital: nav_core.GridMap) -> None:
+@pytest.mark.parametrize("noise", [0.0, 0.02])
+def test_same_seed_same_actions_bit_identical(hospital: nav_core.GridMap, noise: float) -> None:
+    """Also with lidar noise, which draws from the world's random stream every step."""
     places = list(hospital.places.values())
-    a = nav_core.World(hospital, n_pedestrians=12, seed=11)
-    b = nav_core.World(hospital, n_pedestrians=12, seed=11)
+    config = {"lidar.noise_std": noise}
+    a = nav_core.World(hospital, n_pedestrians=12, seed=11, config=config)
+    b = nav_core.World(hospital, n_pedestrians=12, seed=11, config=config)
     for w in (a, b):
         w.reset((*places[2], 0.3), places[5])
     assert_same(snapshot(a), snapshot(b))
