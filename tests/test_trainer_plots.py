@@ -69,3 +69,19 @@ def test_missing_runs_are_a_clear_error(tmp_path: Path) -> None:
     with pytest.raises(ConfigError, match="neither a run directory"):
         load_runs([tmp_path / "nope"])
     assert cli_plot(["--runs", str(tmp_path)]) == 2
+
+
+def test_bins_covered_by_one_seed_have_a_zero_width_ci(tmp_path: Path) -> None:
+    for seed in range(2):
+        _fake_run(tmp_path, "e2td3", "sparse", seed, level=0.0)
+    long_run = _fake_run(tmp_path, "e2td3", "sparse", 7, level=0.0)
+    with (long_run / "episodes.csv").open("a", newline="") as f:
+        csv.writer(f).writerows([[s, 0, 5.0, 10, 1, 0, "train"] for s in range(1010, 2001, 10)])
+    x, mean, lo, hi, n = reward_curves(load_runs([tmp_path]), bins=4, band="ci95")[
+        ("sparse", "e2td3")
+    ]
+    assert n == 3
+    assert x[-1] > 1000
+    assert mean[-1] == 5.0
+    assert lo[-1] == hi[-1] == 5.0  # one seed there: no interval (and no numpy warning)
+    assert hi[0] > lo[0]

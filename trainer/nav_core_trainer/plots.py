@@ -49,8 +49,8 @@ class PlotConfig:
     """Output image (the extension picks the format: .png, .pdf, .svg)."""
     bins: int = 50
     """Number of env-step bins on the x axis."""
-    band: Literal["ci95", "minmax"] = "ci95"
-    """Band over seeds: 95 % confidence interval of the mean, or min-max."""
+    band: Literal["minmax", "ci95"] = "minmax"
+    """Band over seeds: min-max, or the 95 % confidence interval of the mean (Student t)."""
     skip_prefill: bool = False
     """Leave out the episodes of the buffer pre-fill (before learning starts)."""
 
@@ -110,7 +110,7 @@ def _binned(curve: RunCurve, edges: np.ndarray) -> np.ndarray:
 
 
 def reward_curves(
-    curves: Sequence[RunCurve], bins: int = 50, band: str = "ci95"
+    curves: Sequence[RunCurve], bins: int = 50, band: str = "minmax"
 ) -> dict[tuple[str, str], tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, int]]:
     """Per ``(reward, algo)``: ``(bin centres, mean, band low, band high, n_seeds)``."""
     if band not in ("ci95", "minmax"):
@@ -137,8 +137,9 @@ def reward_curves(
         else:
             from scipy import stats
 
-            sd = np.nanstd(table, axis=0, ddof=1) if len(runs) > 1 else np.zeros_like(mean)
-            sd = np.nan_to_num(sd)
+            # sample std over the seeds present in each bin (no numpy warning for one seed)
+            sq = np.where(np.isnan(table), 0.0, (table - mean) ** 2).sum(axis=0)
+            sd = np.sqrt(sq / np.maximum(count - 1, 1))
             t = stats.t.ppf(0.975, np.maximum(count - 1, 1))
             half = np.where(count > 1, t * sd / np.sqrt(count), 0.0)
             lo, hi = mean - half, mean + half
@@ -146,7 +147,9 @@ def reward_curves(
     return result
 
 
-def plot_rewards(curves: Sequence[RunCurve], out: Path, bins: int = 50, band: str = "ci95") -> Path:
+def plot_rewards(
+    curves: Sequence[RunCurve], out: Path, bins: int = 50, band: str = "minmax"
+) -> Path:
     """Draw the figure (one panel per reward function) and save it to ``out``."""
     import matplotlib
 
