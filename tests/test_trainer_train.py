@@ -64,11 +64,13 @@ class _Crash(RuntimeError):
     """Stands in for the process being killed."""
 
 
-def _factory_failing_at(fail_step: int, exc: type[BaseException] | None = None) -> Any:
+def _factory_failing_at(
+    fail_step: int, exc: type[BaseException] | None = None, base: Any = make_toy_vector_env
+) -> Any:
     """Env factory whose train env fails (or sends SIGINT) once it has taken ``fail_step`` steps."""
 
     def factory(num_envs: int, **kw: Any) -> Any:
-        env = make_toy_vector_env(num_envs, **kw)
+        env = base(num_envs, **kw)
         if kw["split"] != "train":
             return env
         step = env.step
@@ -139,19 +141,16 @@ def test_smoke_run_writes_checkpoint_tensorboard_csv_and_export(tmp_path: Path) 
     assert policy.metadata["global_step"] == 200
 
 
-@pytest.mark.parametrize("algo", ["e2td3", "td3"])
-def test_killed_and_resumed_run_equals_uninterrupted_run(tmp_path: Path, algo: str) -> None:
-    full = train(small_config(tmp_path / "full", algo=algo), make_toy_vector_env)
+def _check_exact_resume(tmp_path: Path, factory: Any, **kw: Any) -> None:
+    full = train(small_config(tmp_path / "full", **kw), factory)
     # the "killed" run dies at step 260, after the periodic checkpoints at 96 and 192
-    cfg = small_config(tmp_path / "killed", algo=algo)
+    cfg = small_config(tmp_path / "killed", **kw)
     with pytest.raises(_Crash):
-        train(cfg, _factory_failing_at(260, _Crash))
+        train(cfg, _factory_failing_at(260, _Crash, base=factory))
     (run,) = (tmp_path / "killed").iterdir()
-    assert (
-        torch.load(run / "checkpoint" / "trainer.pt", weights_only=True)["loop"]["global_step"]
-        == 192
-    )
-    resumed = train(dataclasses.replace(cfg, resume=True), make_toy_vector_env)
+    loop = torch.load(run / "checkpoint" / "trainer.pt", weights_only=True)["loop"]
+    assert loop["global_step"] == 192
+    resumed = train(dataclasses.replace(cfg, resume=True), factory)
     assert resumed.run_dir == run
     assert resumed.global_step == full.global_step == 320
     assert resumed.updates == full.updates
@@ -159,6 +158,16 @@ def test_killed_and_resumed_run_equals_uninterrupted_run(tmp_path: Path, algo: s
     assert resumed.episodes_csv.read_text() == full.episodes_csv.read_text()
     assert resumed.evals_csv.read_text() == full.evals_csv.read_text()
     assert resumed.final_eval == full.final_eval
+
+
+@pytest.mark.parametrize("algo", ["e2td3", "td3"])
+def test_killed_and_resumed_run_equals_uninterrupted_run(tmp_path: Path, algo: str) -> None:
+    _check_exact_resume(tmp_path, make_toy_vector_env, algo=algo)
+
+
+def test_killed_and_resumed_run_equals_uninterrupted_run_on_nav_core_env(tmp_path: Path) -> None:
+    """The same exactness on the real env: hospital map with pedestrians."""
+    _check_exact_resume(tmp_path, _real_env_factory(), algo="e2td3", map=None, n_pedestrians=6)
 
 
 def test_ctrl_c_checkpoints_and_resume_finishes(tmp_path: Path) -> None:
