@@ -257,7 +257,7 @@ def test_sim_bridge_and_navigator_reach_a_goal(tmp_path: Path) -> None:
         "publish_goal": True,
         "lockstep": True,
         "step_rate": 0.0,
-        "lockstep_timeout": 0.5,
+        "lockstep_timeout": 0.1,
         "max_steps": 600,  # 60 s of sim time
     }
     states: list[dict[str, Any]] = []
@@ -270,41 +270,58 @@ def test_sim_bridge_and_navigator_reach_a_goal(tmp_path: Path) -> None:
             domain_id=domain,
             workdir=tmp_path,
         ) as nav,
-        NodeProcess("sim_bridge", bridge_params, domain_id=domain, workdir=tmp_path) as bridge,
     ):
+        status_sub = peer.node.create_subscription(
+            String, "/nav_status", lambda m: statuses.append(json.loads(m.data)), 50
+        )
         peer.node.create_subscription(
             String, "/sim_state", lambda m: states.append(json.loads(m.data)), 50
         )
-        peer.node.create_subscription(
-            String, "/nav_status", lambda m: statuses.append(json.loads(m.data)), 50
-        )
+        # listen to the navigator before the world starts: the drive can take under a second
+        assert peer.spin_until(lambda: status_sub.get_publisher_count() > 0, 30.0), nav.log()
+        with NodeProcess("sim_bridge", bridge_params, domain_id=domain, workdir=tmp_path) as bridge:
 
-        def reached() -> bool:
-            return bool(statuses) and statuses[-1]["state"] == "goal_reached"
+            def first_reached() -> int | None:
+                return next(
+                    (i for i, st in enumerate(statuses) if st["state"] == "goal_reached"), None
+                )
 
-        def broken() -> bool:  # the controller keeps failing: no point waiting for the goal
-            last = statuses[-20:]
-            return len(last) == 20 and all(
-                "controller error" in (s.get("reason") or "") for s in last
+            def broken() -> bool:  # the controller keeps failing: no point waiting for the goal
+                last = statuses[-20:]
+                return len(last) == 20 and all(
+                    "controller error" in (st.get("reason") or "") for st in last
+                )
+
+            def finished() -> bool:
+                return (
+                    first_reached() is not None
+                    or broken()
+                    or not (nav.alive() and bridge.alive())
+                    or (bool(states) and states[-1]["step"] >= bridge_params["max_steps"])
+                )
+
+            peer.spin_until(finished, timeout=55.0)
+            logs = f"--- navigator\n{nav.log()}\n--- sim_bridge\n{bridge.log()}"
+            assert nav.alive(), logs
+            assert bridge.alive(), logs
+            i_reached = first_reached()
+            assert i_reached is not None, (
+                f"goal not reached; last status {statuses[-1:]}, last state {states[-1:]}\n{logs}"
             )
-
-        def finished() -> bool:
-            return (
-                reached()
-                or broken()
-                or not (nav.alive() and bridge.alive())
-                or (bool(states) and states[-1]["step"] >= bridge_params["max_steps"])
+            t_reached = statuses[i_reached]["stamp"]
+            # run 2 s more of sim time: the bridge republishes the goal once a second, and
+            # the navigator must stay put instead of setting off again
+            peer.spin_until(
+                lambda: (
+                    (bool(states) and states[-1]["time"] > t_reached + 2.0) or not bridge.alive()
+                ),
+                20.0,
             )
-
-        peer.spin_until(finished, timeout=55.0)
-        logs = f"--- navigator\n{nav.log()}\n--- sim_bridge\n{bridge.log()}"
-        assert nav.alive(), logs
-        assert bridge.alive(), logs
-        assert reached(), (
-            f"goal not reached; last status {statuses[-1:]}, last state {states[-1:]}\n{logs}"
-        )
-        peer.spin_until(lambda: bool(states) and states[-1]["time"] > statuses[-1]["stamp"], 5.0)
+            assert states, f"no /sim_state received\n{bridge.log()}"
+            assert states[-1]["time"] > t_reached + 2.0, bridge.log()
+    assert t_reached < 60.0
+    after = [st["state"] for st in statuses[i_reached + 1 :]]
+    assert "driving" not in after, after
     x, y, _ = states[-1]["pose"]
-    assert math.hypot(x - gx, y - gy) < 0.6  # goal tolerance 0.5 m plus one step of coasting
-    assert not any(s["contact_wall"] for s in states)
-    assert statuses[-1]["stamp"] < 60.0
+    assert math.hypot(x - gx, y - gy) < 0.6  # goal tolerance 0.5 m plus coasting to a stop
+    assert states[-1]["contact_wall_steps"] == 0  # counted by the bridge since the start

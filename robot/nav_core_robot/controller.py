@@ -251,16 +251,28 @@ class NavigationController:
             inflation_radius=cfg.inflation_radius,
         )
         remaining = self._remaining_path(pose)
-        wx, wy = self._call("waypoint_ahead", remaining, pose, lookahead=cfg.waypoint_lookahead)
+        # nav_core.waypoint_ahead(path, (x, y), lookahead) -> (index, (x, y)) [m, map frame]
+        _, (wx, wy) = self._call(
+            "waypoint_ahead", remaining, (pose[0], pose[1]), lookahead=cfg.waypoint_lookahead
+        )
         waypoint_robot = world_to_robot([[wx, wy]], pose)[0]
         path_robot = world_to_robot(remaining, pose)
         vel = np.asarray(velocity, dtype=np.float32)
         if self.policy is None:
             goal_robot = (float(waypoint_robot[0]), float(waypoint_robot[1]))
-            policy_action = _pair(
-                self._call("dwa_plan", costmap, path_robot, goal_robot, tuple(velocity)),
-                "dwa_plan action",
+            # -> (v, w, legal); legal is False when every sampled trajectory hits an obstacle
+            # (the command is then DWA's stop), which the supervisor's distances cover.
+            v_dwa, w_dwa, _legal = self._call(
+                "dwa_plan",
+                costmap,
+                path_robot,
+                goal_robot,
+                (float(velocity[0]), float(velocity[1])),
+                resolution=cfg.costmap_resolution,
+                v_max=cfg.v_max,
+                w_max=cfg.w_max,
             )
+            policy_action = _pair((v_dwa, w_dwa), "dwa_plan action")
         else:
             obs = {"costmap": costmap, "velocity": vel, "waypoint": waypoint_robot}
             try:
@@ -270,7 +282,11 @@ class NavigationController:
             policy_action = _pair(raw, "policy action")
         safe_action = _pair(
             self._call(
-                "pure_pursuit", path_robot, lookahead=cfg.safe_lookahead, speed=cfg.safe_speed
+                "pure_pursuit",
+                path_robot,
+                lookahead=cfg.safe_lookahead,
+                speed=cfg.safe_speed,
+                w_max=cfg.w_max,
             ),
             "pure_pursuit action",
         )

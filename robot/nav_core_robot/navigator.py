@@ -267,6 +267,12 @@ class NavigatorNode(Node):
         current = self.controller.goal
         if current is not None and math.hypot(current[0] - x, current[1] - y) < 0.01:
             return  # the same goal again (e.g. republished): keep the current path
+        if (
+            current is None
+            and self._pose is not None
+            and math.hypot(self._pose[0] - x, self._pose[1] - y) < float(self.p["goal_tolerance"])
+        ):
+            return  # already there (e.g. a republished goal that was just reached)
         self._pending_goal = (x, y)
         self._try_plan()
 

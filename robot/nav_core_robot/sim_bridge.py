@@ -2,8 +2,8 @@
 
 Publishes ``/scan`` (LaserScan), ``/odom`` (Odometry, ground-truth pose in ``map_frame``; no
 tf), ``/clock`` (sim time), ``/map`` (OccupancyGrid, transient local), ``/pedestrians``
-(MarkerArray) and ``/sim_state`` (String JSON: time, contacts, min obstacle distance);
-subscribes ``/cmd_vel``. Steps the world by 0.1 s per step, either at ``step_rate`` steps per
+(MarkerArray) and ``/sim_state`` (String JSON: time, pose, contacts, contact-step counts,
+min obstacle distance); subscribes ``/cmd_vel``. Steps the world by 0.1 s per step, either at ``step_rate`` steps per
 wall second or, with ``lockstep``, as soon as the navigator answered the last observation.
 Optionally publishes a goal (``publish_goal``) for tests and demos.
 """
@@ -97,6 +97,8 @@ class SimBridgeNode(Node):
         self._cmd_time = -math.inf  # sim time of the last cmd_vel
         self._cmd_count = 0
         self.steps = 0
+        self.contact_wall_steps = 0  # steps with wall contact since the start
+        self.contact_person_steps = 0
 
         latched = QoSProfile(
             depth=1,
@@ -185,6 +187,8 @@ class SimBridgeNode(Node):
             "min_obstacle_distance": float(world.min_obstacle_distance()),
             "contact_wall": bool(world.contact_wall),
             "contact_person": bool(world.contact_person),
+            "contact_wall_steps": self.contact_wall_steps,
+            "contact_person_steps": self.contact_person_steps,
             "command": list(self._cmd),
         }
         self._state_pub.publish(String(data=json.dumps(state)))
@@ -201,6 +205,8 @@ class SimBridgeNode(Node):
             self._cmd = (0.0, 0.0)
         self.world.step(*self._cmd)
         self.steps += 1
+        self.contact_wall_steps += bool(self.world.contact_wall)
+        self.contact_person_steps += bool(self.world.contact_person)
 
     def run(self) -> None:
         """Publish, wait (wall rate or lockstep), step; until shutdown or ``max_steps``."""
