@@ -2,10 +2,10 @@
 
 Publishes ``/scan`` (LaserScan), ``/odom`` (Odometry, ground-truth pose in ``map_frame``; no
 tf), ``/clock`` (sim time), ``/map`` (OccupancyGrid, transient local), ``/pedestrians``
-(MarkerArray) and ``/sim_state`` (String JSON: time, pose, contacts, contact-step counts,
-min obstacle distance); subscribes ``/cmd_vel``. Steps the world by 0.1 s per step, either at ``step_rate`` steps per
-wall second or, with ``lockstep``, as soon as the navigator answered the last observation.
-Optionally publishes a goal (``publish_goal``) for tests and demos.
+(MarkerArray) and ``/sim_state`` (String JSON: time, pose, contacts, contact-step counts, min
+obstacle distance); subscribes ``/cmd_vel``. Steps the world by 0.1 s per step, either at
+``step_rate`` steps per wall second or, with ``lockstep``, as soon as the navigator answered
+the last observation. Optionally publishes a goal (``publish_goal``) for tests and demos.
 """
 
 from __future__ import annotations
