@@ -117,3 +117,57 @@ def test_obstacle_inside_the_radius_uses_the_safe_policy() -> None:
     assert res.mode == Mode.SAFE
     assert res.action == res.safe_action
     assert res.safe_action[0] == pytest.approx(0.5)  # pure pursuit at 0.5 m/s
+
+
+def test_policy_gets_the_documented_observation_and_drives() -> None:
+    seen: list[dict[str, np.ndarray]] = []
+
+    def policy(obs: dict[str, np.ndarray]) -> np.ndarray:
+        seen.append(obs)
+        return np.array([0.3, 0.1], np.float32)
+
+    ctrl = NavigationController(ControllerConfig(), policy, Supervisor())
+    ctrl.set_path(PATH)
+    res = ctrl.step(_open_scan(), (0.0, 0.0, 0.0), (0.2, -0.1))
+    obs = seen[-1]
+    assert obs["costmap"].dtype == np.uint8
+    assert obs["costmap"].shape == (60, 60)
+    assert obs["velocity"].dtype == np.float32
+    np.testing.assert_allclose(obs["velocity"], [0.2, -0.1], rtol=1e-6)
+    assert obs["waypoint"].dtype == np.float32
+    assert obs["waypoint"].shape == (2,)
+    assert res.mode == Mode.POLICY
+    assert res.action == pytest.approx((0.3, 0.1))
+
+
+def test_policy_failures_are_reported_not_hidden() -> None:
+    from nav_core_robot.controller import ControllerError
+
+    def broken(obs: dict[str, np.ndarray]) -> np.ndarray:
+        raise RuntimeError("CUDA out of memory")
+
+    ctrl = NavigationController(ControllerConfig(), broken, Supervisor())
+    ctrl.set_path(PATH)
+    with pytest.raises(ControllerError, match="policy failed: RuntimeError: CUDA out of memory"):
+        ctrl.step(_open_scan(), (0.0, 0.0, 0.0), (0.0, 0.0))
+    ctrl.policy = lambda obs: np.array([np.nan, 0.0])
+    with pytest.raises(ValueError, match="policy action must be two finite numbers"):
+        ctrl.step(_open_scan(), (0.0, 0.0, 0.0), (0.0, 0.0))
+
+
+def test_policy_actions_are_clipped_to_the_limits() -> None:
+    cfg = ControllerConfig(v_max=1.0, w_max=0.5)
+    ctrl = NavigationController(cfg, lambda obs: np.array([3.0, -2.0]), Supervisor())
+    ctrl.set_path(PATH)
+    res = ctrl.step(_open_scan(), (0.0, 0.0, 0.0), (0.0, 0.0))
+    assert res.action == (1.0, -0.5)
+
+
+def test_load_policy_spec() -> None:
+    from nav_core.errors import ConfigError
+    from nav_core_robot.controller import load_policy
+
+    assert load_policy("dwa") is None
+    assert load_policy(" DWA ") is None
+    with pytest.raises(ConfigError, match="dwa"):
+        load_policy("")

@@ -124,8 +124,14 @@ def load_policy(spec: str) -> PolicyFn | None:
         return None
     if not spec:
         raise ConfigError("policy must be 'dwa' or the path of an exported TorchScript actor")
-    from nav_core.policy import load_policy as _load
-
+    try:
+        from nav_core.policy import load_policy as _load
+    except ImportError as exc:
+        raise ConfigError(
+            f"policy {spec!r} is a file, which needs nav_core.policy and torch "
+            f"(pip install 'nav-core[train]'), but importing it failed: {exc}; "
+            "or set policy: dwa"
+        ) from exc
     fn: PolicyFn = _load(spec)
     return fn
 
