@@ -1,1 +1,59 @@
-"""nav_core: learning-based robot navigation that stays safe."""
+"""nav_core: learning-based robot navigation that stays safe.
+
+A fast simulated hospital (Rust + rapier2d), DWA as the classical expert, E2TD3, and a fuzzy
+safety supervisor. See README.md and docs/.
+"""
+
+import gymnasium as _gym
+
+from nav_core._core import backoff, costmap_from_scan, dwa_plan, pure_pursuit, waypoint_ahead
+from nav_core.env import HospitalNavEnv, HospitalNavVectorEnv, make_vector_env
+from nav_core.errors import ConfigError, MapError, NavCoreError, PlanningError
+from nav_core.layouts import empty_room, generate_layout
+from nav_core.maps import GridMap, hospital_map, load_map
+from nav_core.supervisor import (
+    FuzzyRadius,
+    Mode,
+    SupervisedPolicy,
+    Supervisor,
+    SupervisorParams,
+    SupervisorStats,
+)
+from nav_core.world import BatchWorld, World, default_config, plan
+
+if "nav_core/HospitalNav-v0" not in _gym.registry:
+    _gym.register(
+        id="nav_core/HospitalNav-v0",
+        entry_point="nav_core.env:HospitalNavEnv",
+        vector_entry_point="nav_core.env:_make_vec",
+    )
+
+__all__ = [
+    "BatchWorld",
+    "FuzzyRadius",
+    "HospitalNavEnv",
+    "HospitalNavVectorEnv",
+    "Mode",
+    "SupervisedPolicy",
+    "Supervisor",
+    "SupervisorParams",
+    "SupervisorStats",
+    "backoff",
+    "dwa_plan",
+    "make_vector_env",
+    "pure_pursuit",
+    "ConfigError",
+    "GridMap",
+    "MapError",
+    "NavCoreError",
+    "PlanningError",
+    "World",
+    "costmap_from_scan",
+    "default_config",
+    "empty_room",
+    "generate_layout",
+    "hospital_map",
+    "load_map",
+    "plan",
+    "waypoint_ahead",
+]

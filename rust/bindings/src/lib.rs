@@ -117,7 +117,7 @@ impl StaticMap {
     fn plan<'py>(&self, py: Python<'py>, start: (f32, f32), goal: (f32, f32)) -> PyResult<(Bound<'py, PyArray2<f32>>, f32, usize)> {
         let inner = self.inner.clone();
         let path = py
-            .detach(|| engine::AStar::new().plan(&inner.robot_costs, [start.0, start.1], [goal.0, goal.1], 0.6))
+            .detach(|| inner.plan(&mut engine::AStar::new(), [start.0, start.1], [goal.0, goal.1], 0.6))
             .py()?;
         Ok((points_to_py(py, &path.points), path.cost, path.expansions))
     }
@@ -327,7 +327,7 @@ impl BatchWorld {
 
 /// The egocentric costmap image (uint8, S x S, row 0 = front, col 0 = left) of a scan.
 #[pyfunction]
-#[pyo3(signature = (ranges, angle_min, angle_increment, *, size_m=6.0, resolution=0.1, robot_radius=0.25, inflation_radius=0.5, cost_scaling=10.0))]
+#[pyo3(signature = (ranges, angle_min, angle_increment, *, size_m=6.0, resolution=0.1, robot_radius=0.25, footprint_padding=0.1, inflation_radius=0.6, cost_scaling=10.0))]
 #[allow(clippy::too_many_arguments)]
 fn costmap_from_scan<'py>(
     py: Python<'py>,
@@ -337,10 +337,11 @@ fn costmap_from_scan<'py>(
     size_m: f32,
     resolution: f32,
     robot_radius: f32,
+    footprint_padding: f32,
     inflation_radius: f32,
     cost_scaling: f32,
 ) -> PyResult<Bound<'py, PyArray2<u8>>> {
-    let cfg = CostmapConfig { size_m, resolution, inscribed_radius: robot_radius, inflation_radius, cost_scaling };
+    let cfg = CostmapConfig { size_m, resolution, inscribed_radius: robot_radius, footprint_padding, inflation_radius, cost_scaling };
     let mut b = CostmapBuilder::new(cfg).py()?;
     let s = b.size();
     let mut out = vec![0u8; s * s];

@@ -138,8 +138,11 @@ pub struct CostmapConfig {
     pub size_m: f32,
     /// Cell size [m] (default 0.1 m -> 60 x 60 px).
     pub resolution: f32,
-    /// Robot radius: cells this close to a hit are "inscribed" (253) [m].
+    /// Robot radius: cells this close to a hit (plus the padding) are "inscribed" (253) [m].
     pub inscribed_radius: f32,
+    /// costmap_2d's footprint_padding: added to the inscribed radius so that planners which
+    /// only avoid inscribed cells keep this clearance from obstacles [m].
+    pub footprint_padding: f32,
     /// Cells farther than this from every hit cost 0 [m].
     pub inflation_radius: f32,
     /// costmap_2d's cost_scaling_factor [1/m].
@@ -148,7 +151,7 @@ pub struct CostmapConfig {
 
 impl Default for CostmapConfig {
     fn default() -> Self {
-        Self { size_m: 6.0, resolution: 0.1, inscribed_radius: 0.25, inflation_radius: 0.5, cost_scaling: 10.0 }
+        Self { size_m: 6.0, resolution: 0.1, inscribed_radius: 0.25, footprint_padding: 0.1, inflation_radius: 0.6, cost_scaling: 10.0 }
     }
 }
 
@@ -171,18 +174,20 @@ impl CostmapConfig {
             return Err(config_error("costmap.resolution", format!("size_m / resolution = {} px; expected 4..=1024", self.pixels())));
         }
         check_range("costmap.inscribed_radius", self.inscribed_radius, 0.0, 5.0)?;
-        check_range("costmap.inflation_radius", self.inflation_radius, self.inscribed_radius, 10.0)?;
+        check_range("costmap.footprint_padding", self.footprint_padding, 0.0, 1.0)?;
+        check_range("costmap.inflation_radius", self.inflation_radius, self.inscribed_radius + self.footprint_padding, 10.0)?;
         check_range("costmap.cost_scaling", self.cost_scaling, 0.0, 1e3)
     }
 
     /// costmap_2d's cost for a cell at distance `d` [m] from the nearest lethal cell.
     pub fn cost_at(&self, d: f32) -> u8 {
+        let inscribed = self.inscribed_radius + self.footprint_padding;
         if d <= 0.0 {
             LETHAL
-        } else if d <= self.inscribed_radius {
+        } else if d <= inscribed {
             INSCRIBED
         } else if d <= self.inflation_radius {
-            ((INSCRIBED as f32 - 1.0) * (-self.cost_scaling * (d - self.inscribed_radius)).exp()) as u8
+            ((INSCRIBED as f32 - 1.0) * (-self.cost_scaling * (d - inscribed)).exp()) as u8
         } else {
             0
         }
@@ -341,7 +346,8 @@ mod tests {
         assert_eq!(img[14 * 60 + 30], LETHAL);
         assert_eq!(img[14 * 60 + 32], INSCRIBED); // 0.2 m to the side
         assert_eq!(img[14 * 60 + 40], 0); // 1.0 m away
-        assert!(img[14 * 60 + 34] > 0 && img[14 * 60 + 34] < INSCRIBED);
+        assert_eq!(img[14 * 60 + 33], INSCRIBED); // 0.3 m: within radius + padding
+        assert!(img[14 * 60 + 34] > 0 && img[14 * 60 + 34] < INSCRIBED); // 0.4 m: decaying
         assert_eq!(img.iter().filter(|&&v| v == LETHAL).count(), 1);
     }
 }

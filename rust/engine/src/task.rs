@@ -133,11 +133,13 @@ impl NavTask {
     pub fn new(world: World, cfg: TaskConfig) -> Result<Self> {
         cfg.validate()?;
         let dwa = DwaPlanner::new(cfg.dwa.clone())?;
+        let here = world.robot_pose();
+        // Until the first reset the "path" is the robot's own position: never empty.
         Ok(Self {
             world,
             cfg,
             dwa,
-            path: Vec::new(),
+            path: vec![[here[0], here[1]]],
             path_index: 0,
             waypoint_index: 0,
             goal: [0.0, 0.0],
@@ -284,11 +286,14 @@ impl NavTask {
         let size = self.world.costmap_size();
         let view = CostmapView::new(self.world.costmap(), size, cm.resolution)?;
         let r = self.dwa.plan(&view, &self.local_path, goal, self.world.robot_velocity())?;
-        self.expert = [r.v, r.w];
-        self.dwa_legal = r.legal;
         self.safe = pure_pursuit(&self.local_path, &self.cfg.pure_pursuit)?;
         let l = self.world.config().lidar;
         self.backoff = backoff(self.world.scan(), l.angle_min, l.angle_increment, self.world.config().robot.radius, &self.cfg.backoff)?;
+        // With no legal trajectory the robot is inside an inscribed cell: DWA's own escape
+        // (rotate or stop) would stop it for good, so the expert backs off instead, as
+        // move_base's recovery behaviours do.
+        self.dwa_legal = r.legal;
+        self.expert = if r.legal { [r.v, r.w] } else { self.backoff };
         Ok(())
     }
 
@@ -306,7 +311,7 @@ impl NavTask {
         [c * dx + s * dy, -s * dx + c * dy]
     }
 
-    /// DWA's action for the current state.
+    /// DWA's action for the current state (back-off when DWA finds no legal trajectory).
     pub fn expert_action(&self) -> [f32; 2] {
         self.expert
     }

@@ -185,6 +185,20 @@ impl StaticMap {
     }
 }
 
+impl StaticMap {
+    /// A* for the robot. Ends inside an obstacle (or outside the map) are a `PlanningError`;
+    /// ends merely in the inflated zone near a wall are moved to the nearest passable cell
+    /// within `snap_radius`.
+    pub fn plan(&self, planner: &mut AStar, start: [f32; 2], goal: [f32; 2], snap_radius: f32) -> Result<crate::astar::Path> {
+        for (what, p) in [("start", start), ("goal", goal)] {
+            if self.grid.is_blocked(p[0], p[1]) {
+                return Err(EngineError::Planning(format!("{what} {p:?} is outside the map or inside an obstacle")));
+            }
+        }
+        planner.plan(&self.robot_costs, start, goal, snap_radius)
+    }
+}
+
 /// Planning costs sampled at a coarser resolution than the grid (pedestrians' cheap A*).
 fn coarse_costs(grid: &Grid, cfg: &PlannerConfig, resolution: f32) -> Result<CostGrid> {
     let res = resolution.max(grid.resolution);
@@ -555,9 +569,11 @@ impl World {
         let dt = self.cfg.timing.control_period / sub as f32;
         let mut contacts = Contacts::default();
         self.update_crowd_goals();
+        let mut drive_heading = self.heading;
         for _ in 0..sub {
             self.drive[0] += (target[0] - self.drive[0]).clamp(-rc.acc_v * dt, rc.acc_v * dt);
             self.drive[1] += (target[1] - self.drive[1]).clamp(-rc.acc_w * dt, rc.acc_w * dt);
+            drive_heading = self.heading;
             let (s, c) = self.heading.sin_cos();
             let robot = self.physics.robot;
             self.physics.bodies[robot].set_linvel(Vector::new(self.drive[0] * c, self.drive[0] * s), true);
@@ -568,9 +584,19 @@ impl World {
             contacts.wall |= cs.wall;
             contacts.person |= cs.person;
         }
-        // The drive cannot move sideways: what it achieved along the heading is its speed.
+        // Rapier's contacts lag the last substep's motion: also check the final overlap.
+        let pos = self.physics.position(self.physics.robot);
+        let touch = rc.radius + 1e-3;
+        contacts.wall |= self.map.grid.obstacle_distance(pos) < touch;
+        let pr = self.cfg.crowd.radius;
+        contacts.person |= self.peds.iter().any(|p| {
+            let q = self.physics.position(p.body);
+            (q[0] - pos[0]).powi(2) + (q[1] - pos[1]).powi(2) < (touch + pr).powi(2)
+        });
+        // The drive cannot move sideways: what it achieved along the heading it drove with
+        // (that of the last substep) is its speed.
         let vel = self.physics.velocity(self.physics.robot);
-        let (s, c) = self.heading.sin_cos();
+        let (s, c) = drive_heading.sin_cos();
         let along = vel[0] * c + vel[1] * s;
         if along.abs() < self.drive[0].abs() {
             self.drive[0] = along;
@@ -752,7 +778,7 @@ impl World {
 
     /// Plans a robot path (A* on the inflated static map).
     pub fn plan(&mut self, start: [f32; 2], goal: [f32; 2]) -> Result<crate::astar::Path> {
-        self.planner.plan(&self.map.robot_costs, start, goal, self.cfg.planner.snap_radius)
+        self.map.plan(&mut self.planner, start, goal, self.cfg.planner.snap_radius)
     }
 
     /// Teleports pedestrian `i` and sets its velocity and desired speed (tests, scripted scenes).
@@ -810,6 +836,7 @@ macro_rules! config_fields {
             "costmap.size_m" => costmap.size_m: f32,
             "costmap.resolution" => costmap.resolution: f32,
             "costmap.inscribed_radius" => costmap.inscribed_radius: f32,
+            "costmap.footprint_padding" => costmap.footprint_padding: f32,
             "costmap.inflation_radius" => costmap.inflation_radius: f32,
             "costmap.cost_scaling" => costmap.cost_scaling: f32,
             "crowd.n_pedestrians" => crowd.n_pedestrians: usize,

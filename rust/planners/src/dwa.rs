@@ -30,9 +30,13 @@
 //!    smaller `|w|`, then the smaller `w` (deterministic). With none legal: rotate in place toward
 //!    the path if the robot's own cell is legal, else stop.
 //!
+//! The end pose's forward point (`forward_point_distance` ahead) is scored too, against the path
+//! and the local goal, as ROS' alignment and goal-front critics do; without it a robot whose
+//! path lies behind it would find standing still as good as turning.
+//!
 //! Not taken from ROS: its `min_trans_vel`/`min_rot_vel` filter (which drops near-standstill
-//! samples, so stopping is never a legal choice there), the oscillation and alignment critics,
-//! and recovery behaviours beyond the rotate-or-stop escape.
+//! samples, so stopping is never a legal choice there), the oscillation critic, and recovery
+//! behaviours beyond the rotate-or-stop escape.
 //!
 //! Speed: the end-point terms do not need the simulation, so they are computed for all samples
 //! first (vectorised), and only samples whose end-point cost can still beat the best legal total
@@ -92,6 +96,11 @@ pub struct DwaConfig {
     /// Treat trajectory points off the costmap as illegal (ROS) instead of ignoring them.
     /// Default false.
     pub off_map_illegal: bool,
+    /// ROS `forward_point_distance` [m]: a point this far ahead of each trajectory's end pose
+    /// is also scored against the path (ROS alignment critic, weight `path_distance_bias`) and
+    /// the local goal (ROS goal-front critic, weight `goal_distance_bias`). It is what makes
+    /// DWA turn toward a path behind it instead of standing still. 0 disables. Default 0.325.
+    pub forward_point_distance: f32,
 }
 
 impl Default for DwaConfig {
@@ -113,6 +122,7 @@ impl Default for DwaConfig {
             goal_distance_bias: 24.0,
             occdist_scale: 0.01,
             off_map_illegal: false,
+            forward_point_distance: 0.325,
         }
     }
 }
@@ -207,6 +217,13 @@ impl DwaConfig {
             0.0,
             f32::MAX,
             "finite and >= 0",
+        )?;
+        check_range(
+            "forward_point_distance",
+            self.forward_point_distance,
+            0.0,
+            10.0,
+            "finite and in [0, 10] [m]",
         )?;
         let v_abs = self.v_min.abs().max(self.v_max.abs());
         for (field, value, steps) in [
@@ -671,17 +688,29 @@ fn plan_impl(
             s.end_y.push(r * h[1]);
         }
     }
-
-    // End-point costs: squared distance to the polyline, vectorised over end points.
+    // Forward points (ROS alignment / goal-front critics): `forward_point_distance` ahead of
+    // each end pose, whose heading is w * T = twice the half angle.
+    let fwd = cfg.forward_point_distance;
     let n = nv * nw;
+    if fwd > 0.0 {
+        for i in 0..n {
+            let h = s.w_half[i % nw];
+            let (c2, s2) = (h[0] * h[0] - h[1] * h[1], 2.0 * h[0] * h[1]);
+            s.end_x.push(s.end_x[i] + fwd * c2);
+            s.end_y.push(s.end_y[i] + fwd * s2);
+        }
+    }
+    let m = s.end_x.len();
+
+    // End-point costs: squared distance to the polyline, vectorised over end (and forward) points.
     s.end_cost.clear();
-    s.end_cost.resize(n, f32::INFINITY);
+    s.end_cost.resize(m, f32::INFINITY);
     {
-        let (ex, ey, d2) = (&s.end_x[..n], &s.end_y[..n], &mut s.end_cost[..n]);
+        let (ex, ey, d2) = (&s.end_x[..m], &s.end_y[..m], &mut s.end_cost[..m]);
         let [ax, ay, sx, sy, il] = &s.seg;
         for j in 0..ax.len() {
             let (ax, ay, sx, sy, il) = (ax[j], ay[j], sx[j], sy[j], il[j]);
-            for i in 0..n {
+            for i in 0..m {
                 let (qx, qy) = (ex[i] - ax, ey[i] - ay);
                 let u = ((qx * sx + qy * sy) * il).clamp(0.0, 1.0);
                 let (rx, ry) = (qx - u * sx, qy - u * sy);
@@ -691,11 +720,15 @@ fn plan_impl(
         }
         let kp = 0.5 * cfg.path_distance_bias;
         let kg = 0.5 * cfg.goal_distance_bias;
-        for i in 0..n {
+        for i in 0..m {
             let (gx, gy) = (ex[i] - local_goal[0], ey[i] - local_goal[1]);
             d2[i] = kp * d2[i].sqrt() + kg * (gx * gx + gy * gy).sqrt();
         }
+        for i in n..m {
+            d2[i - n] += d2[i];
+        }
     }
+    s.end_cost.truncate(n);
 
     // Unit arcs per w, filled on first use.
     let v_abs_max = v_win[0].abs().max(v_win[1].abs());

@@ -216,10 +216,21 @@ fn bad_inputs_are_errors_not_panics() {
             ..
         })
     ));
-    // An empty path uses the goal alone: the trajectory ends as near it as sampling allows.
-    let r = dwa_plan(&map, &[], [2.0, 0.0], [1.0, 0.0], &DwaConfig::default()).unwrap();
+    // An empty path uses the goal alone: without the forward point the trajectory ends as
+    // near it as sampling allows; with it, the end stops short by at most the forward distance.
+    let no_fwd = DwaConfig {
+        forward_point_distance: 0.0,
+        ..DwaConfig::default()
+    };
+    let r = dwa_plan(&map, &[], [2.0, 0.0], [1.0, 0.0], &no_fwd).unwrap();
     assert!(
         r.legal && r.w == 0.0 && (r.v * 1.7 - 2.0).abs() < 0.03,
+        "{r:?}"
+    );
+    let r = dwa_plan(&map, &[], [2.0, 0.0], [1.0, 0.0], &DwaConfig::default()).unwrap();
+    let end = r.v * 1.7;
+    assert!(
+        r.legal && r.w == 0.0 && end >= 2.0 - 0.325 - 0.03 && end <= 2.0 + 0.03,
         "{r:?}"
     );
 }

@@ -1,0 +1,424 @@
+"""The gymnasium environments: ``nav_core/HospitalNav-v0`` and its batched twin.
+
+Both are views of the same Rust code (`nav_core._core.BatchNavTask`): a single env is a batch
+of one. Per step, Rust advances the world, computes the reward terms, and computes DWA's action
+(the expert), pure pursuit's (the safe policy) and back-off's for the new state.
+
+Observation (Dict):
+    costmap  uint8 (60, 60)  egocentric 6 x 6 m costmap, heading up (docs/conventions.md)
+    velocity float32 (2,)    measured (v [m/s], w [rad/s])
+    waypoint float32 (2,)    next waypoint in the robot frame (x forward, y left) [m]
+Action: Box((2,)) = (v, w) in physical units, v in [-0.5, 1.5] m/s, w in [-1.5, 1.5] rad/s.
+Out-of-bounds actions are clipped to the box; NaN, inf or a wrong shape raise `ConfigError`.
+
+Episodes start in one place (a room, the lobby, ...) and end at another: terminated at the goal
+(0.5 m), truncated after 400 steps (a time limit, not a terminal state). Routes are split into
+"train" and "test" (about one in five pairs is held out), so evaluation uses routes never trained
+on; generated layouts (`map=<int seed>`) give whole held-out floor plans.
+
+info (every step and at reset): expert_action, safe_action, backoff_action (each (v, w)),
+min_obstacle_distance [m] (from the footprint), min_person_distance [m], critical,
+r_collision, progress, contact_wall, contact_person, waypoint_reached, is_success, expert_legal.
+"""
+
+from __future__ import annotations
+
+import zlib
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+from gymnasium.vector import AutoresetMode, VectorEnv
+from gymnasium.vector.utils import batch_space
+
+from nav_core import _core
+from nav_core.errors import ConfigError
+from nav_core.layouts import empty_room, generate_layout
+from nav_core.maps import GridMap, hospital_map, load_map
+from nav_core.world import static_map
+
+__all__ = [
+    "ACTION_HIGH",
+    "ACTION_LOW",
+    "HospitalNavEnv",
+    "HospitalNavVectorEnv",
+    "Route",
+    "make_vector_env",
+    "resolve_map",
+    "route_split",
+]
+
+ACTION_LOW = np.array([-0.5, -1.5], np.float32)
+ACTION_HIGH = np.array([1.5, 1.5], np.float32)
+MapSpec = GridMap | str | Path | int | None
+
+# Places that make route end points: rooms and the big common areas (not corridor points).
+_ENDPOINT_PREFIXES = ("room", "lobby", "waiting", "nurse_station", "centre", "corner")
+
+
+def resolve_map(spec: MapSpec) -> GridMap:
+    """A GridMap from a spec: None / "hospital" (built-in), "empty_room", a layout seed (int or
+    "layout:<seed>"), a map_server YAML path, or a GridMap."""
+    if spec is None or spec == "hospital":
+        return hospital_map()
+    if isinstance(spec, GridMap):
+        return spec
+    if isinstance(spec, bool):
+        raise ConfigError(f"map must be a GridMap, 'hospital', 'empty_room', a layout seed or a YAML path; got {spec!r}")
+    if isinstance(spec, (int, np.integer)):
+        return generate_layout(int(spec))
+    if isinstance(spec, str) and spec == "empty_room":
+        return empty_room(8.0, 6.0)
+    if isinstance(spec, str) and spec.startswith("layout:"):
+        try:
+            return generate_layout(int(spec.split(":", 1)[1]))
+        except ValueError:
+            raise ConfigError(f"layout spec must be 'layout:<integer seed>', got {spec!r}") from None
+    if isinstance(spec, (str, Path)):
+        return load_map(spec)
+    raise ConfigError(f"map must be a GridMap, 'hospital', 'empty_room', a layout seed or a YAML path; got {spec!r}")
+
+
+Route = tuple[str, str]
+
+
+def route_split(grid_map: GridMap, split: str) -> list[Route]:
+    """The ordered (start, goal) place pairs of a split ("train", "test" or "all").
+
+    A pair is held out for "test" when the CRC32 of its sorted names is divisible by 5, so both
+    directions of a held-out pair are test routes, and the split is stable across runs.
+    """
+    if split not in ("train", "test", "all"):
+        raise ConfigError(f"split must be 'train', 'test' or 'all', got {split!r}")
+    names = sorted(n for n in grid_map.places if n.startswith(_ENDPOINT_PREFIXES))
+    if len(names) < 2:
+        names = sorted(grid_map.places)
+    if len(names) < 2:
+        raise ConfigError("the map needs at least two places to make routes (GridMap.places)")
+    routes = []
+    for a in names:
+        for b in names:
+            if a == b:
+                continue
+            pa, pb = grid_map.places[a], grid_map.places[b]
+            if np.hypot(pa[0] - pb[0], pa[1] - pb[1]) < 2.0:
+                continue
+            held_out = zlib.crc32("|".join(sorted((a, b))).encode()) % 5 == 0
+            if split == "all" or (split == "test") == held_out:
+                routes.append((a, b))
+    if not routes:
+        # Tiny maps (a single room): every pair serves both splits.
+        routes = [(a, b) for a in names for b in names if a != b]
+    return routes
+
+
+def _observation_space(size: int) -> spaces.Dict:
+    return spaces.Dict(
+        {
+            "costmap": spaces.Box(0, 255, (size, size), np.uint8),
+            "velocity": spaces.Box(ACTION_LOW, ACTION_HIGH, dtype=np.float32),
+            "waypoint": spaces.Box(-np.inf, np.inf, (2,), np.float32),
+        }
+    )
+
+
+def _check_actions(actions: Any, n: int | None) -> np.ndarray:
+    a = np.asarray(actions, dtype=np.float32)
+    want = (2,) if n is None else (n, 2)
+    if a.shape != want:
+        raise ConfigError(f"action must have shape {want} = (v [m/s], w [rad/s]), got shape {a.shape}")
+    if not np.all(np.isfinite(a)):
+        raise ConfigError(f"action must be finite, got {a.tolist()}")
+    return np.clip(a, ACTION_LOW, ACTION_HIGH)
+
+
+class _Core:
+    """Shared machinery of the single and the batched env: the Rust batch, routes, seeding."""
+
+    def __init__(
+        self,
+        num_envs: int,
+        reward: str,
+        split: str,
+        map: MapSpec,
+        n_pedestrians: int,
+        config: Mapping[str, float] | None,
+        task: Mapping[str, Any] | None,
+    ) -> None:
+        if reward not in ("dense", "sparse"):
+            raise ConfigError(f"reward must be 'dense' or 'sparse', got {reward!r}")
+        if not isinstance(n_pedestrians, (int, np.integer)) or n_pedestrians < 0:
+            raise ConfigError(f"n_pedestrians must be an integer >= 0, got {n_pedestrians!r}")
+        self.grid_map = resolve_map(map)
+        self.routes = route_split(self.grid_map, split)
+        cfg = dict(config or {})
+        cfg["crowd.n_pedestrians"] = int(n_pedestrians)
+        self.config = cfg
+        self.static = static_map(self.grid_map, cfg)
+        tcfg = {"reward": reward, **dict(task or {})}
+        self.batch = _core.BatchNavTask(self.static, [0] * num_envs, cfg, tcfg)
+        self.num_envs = num_envs
+        self.rngs = [np.random.default_rng() for _ in range(num_envs)]
+        self.episode_routes: list[Route] = [("", "")] * num_envs
+        self.robot_radius = float(cfg.get("robot.radius", 0.25))
+        self.max_steps = int(tcfg.get("task.max_steps", 400))
+
+    def seed(self, i: int, seed: int | None) -> None:
+        self.rngs[i] = np.random.default_rng(seed)
+
+    def reset_worlds(self, indices: Sequence[int], options: Mapping[str, Any] | None = None) -> None:
+        """New routes for `indices`, drawn from each world's own generator (so a batch equals
+        N single envs with the same seeds)."""
+        starts, goals, seeds = [], [], []
+        for i in indices:
+            rng = self.rngs[i]
+            if options and "route" in options:
+                a, b = options["route"]
+                if a not in self.grid_map.places or b not in self.grid_map.places:
+                    raise ConfigError(f"route {options['route']!r}: both places must be in the map's places")
+            else:
+                a, b = self.routes[int(rng.integers(len(self.routes)))]
+            self.episode_routes[i] = (a, b)
+            (sx, sy), (gx, gy) = self.grid_map.places[a], self.grid_map.places[b]
+            heading = float(rng.uniform(-np.pi, np.pi))
+            starts.append((sx, sy, heading))
+            goals.append((gx, gy))
+            seeds.append(int(rng.integers(2**63)))
+        self.batch.reset(
+            list(indices), np.asarray(starts, np.float32).reshape(-1, 3), np.asarray(goals, np.float32).reshape(-1, 2), seeds
+        )
+
+    def observe(self) -> dict[str, np.ndarray]:
+        return self.batch.observe()
+
+    def references(self) -> dict[str, np.ndarray]:
+        return self.batch.references()
+
+
+def _step_info(step: Mapping[str, np.ndarray], refs: Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:
+    info = {k: v for k, v in refs.items() if k != "robot_pose"}
+    for k in ("r_collision", "progress", "critical", "contact_wall", "contact_person", "waypoint_reached"):
+        info[k] = step[k]
+    info["min_obstacle_distance"] = step["min_obstacle_distance"]
+    info["is_success"] = step["terminated"]
+    return info
+
+
+def _reset_info(refs: Mapping[str, np.ndarray], n: int) -> dict[str, np.ndarray]:
+    info = {k: v for k, v in refs.items() if k != "robot_pose"}
+    info["critical"] = refs["min_obstacle_distance"] < 0.3
+    info["r_collision"] = np.zeros(n, np.float32)
+    info["progress"] = np.zeros(n, np.float32)
+    for k in ("contact_wall", "contact_person", "waypoint_reached", "is_success"):
+        info[k] = np.zeros(n, bool)
+    return info
+
+
+class HospitalNavEnv(gym.Env):
+    """One robot navigating the hospital. See the module docstring for spaces and info.
+
+    Args:
+        reward: "sparse" (paper's reward 2, used in Table I) or "dense" (reward 1).
+        split: "train" or "test" routes ("all" for both).
+        map: None/"hospital", "empty_room", a layout seed, a map_server YAML path, or a GridMap.
+        n_pedestrians: people walking room to room.
+        render_mode: None or "rgb_array".
+        config: engine overrides ``{"robot.radius": 0.3, ...}`` (see `nav_core.default_config()`).
+        task: task overrides (``{"task.max_steps": 400, "dwa.sim_time": 1.7, ...}``).
+    """
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 10}
+
+    def __init__(
+        self,
+        reward: str = "sparse",
+        split: str = "train",
+        map: MapSpec = None,
+        n_pedestrians: int = 12,
+        render_mode: str | None = None,
+        config: Mapping[str, float] | None = None,
+        task: Mapping[str, Any] | None = None,
+    ) -> None:
+        if render_mode not in (None, "rgb_array"):
+            raise ConfigError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
+        self._core = _Core(1, reward, split, map, n_pedestrians, config, task)
+        size = self._core.observe()["costmap"].shape[1]
+        self.observation_space = _observation_space(size)
+        self.action_space = spaces.Box(ACTION_LOW, ACTION_HIGH, dtype=np.float32)
+        self.render_mode = render_mode
+        self.reward_kind = reward
+        self._background = None
+        self._last_mode: str | None = None
+
+    @property
+    def grid_map(self) -> GridMap:
+        return self._core.grid_map
+
+    @property
+    def route(self) -> Route:
+        """(start, goal) place names of the current episode."""
+        return self._core.episode_routes[0]
+
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
+        super().reset(seed=seed)
+        if seed is not None:
+            # The same generator a batched env gives world i for seed s + i.
+            self._core.seed(0, seed)
+        self._core.reset_worlds([0], options)
+        self._last_mode = None
+        return self._obs(), self._scalar_info(_reset_info(self._core.references(), 1))
+
+    def step(self, action: Any):
+        a = _check_actions(action, None)
+        step = self._core.batch.step(a[None, :])
+        info = self._scalar_info(_step_info(step, self._core.references()))
+        return (
+            self._obs(),
+            float(step["reward"][0]),
+            bool(step["terminated"][0]),
+            bool(step["truncated"][0]),
+            info,
+        )
+
+    def _obs(self) -> dict[str, np.ndarray]:
+        return {k: v[0] for k, v in self._core.observe().items()}
+
+    @staticmethod
+    def _scalar_info(info: Mapping[str, np.ndarray]) -> dict[str, Any]:
+        out: dict[str, Any] = {}
+        for k, v in info.items():
+            x = v[0]
+            out[k] = x.copy() if isinstance(x, np.ndarray) else x.item()
+        return out
+
+    def set_mode(self, mode: str | None) -> None:
+        """Tells the renderer which controller acted (policy / safe / backoff)."""
+        self._last_mode = mode
+
+    def render(self) -> np.ndarray | None:
+        if self.render_mode != "rgb_array":
+            return None
+        from nav_core.render import draw_scene, map_image
+
+        if self._background is None:
+            self._background = map_image(self._core.grid_map)
+        b = self._core.batch
+        return draw_scene(
+            self._core.grid_map,
+            robot_pose=b.robot_pose(0),
+            robot_radius=self._core.robot_radius,
+            pedestrians=b.pedestrians(0),
+            path=b.path(0),
+            goal=b.goal(0),
+            waypoint=b.waypoint(0),
+            scan=b.scan(0),
+            scan_angles=b.scan_angles(),
+            costmap=self._core.observe()["costmap"][0],
+            mode=self._last_mode,
+            background=self._background,
+        )
+
+
+class HospitalNavVectorEnv(VectorEnv):
+    """N hospital worlds stepped together inside Rust (all cores, GIL released).
+
+    Autoreset mode SAME_STEP: when an episode ends the returned observation is already the
+    next episode's first one; ``info["final_obs"]`` (dict of arrays, valid where
+    ``info["_final_obs"]``) and ``info["final_info"]`` hold the last step's. With seeds
+    ``s, s+1, ...`` world i behaves exactly like a single env reset with seed ``s+i``.
+    """
+
+    metadata = {"autoreset_mode": AutoresetMode.SAME_STEP, "render_modes": []}
+
+    def __init__(
+        self,
+        num_envs: int,
+        reward: str = "sparse",
+        split: str = "train",
+        map: MapSpec = None,
+        n_pedestrians: int = 12,
+        config: Mapping[str, float] | None = None,
+        task: Mapping[str, Any] | None = None,
+    ) -> None:
+        if not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
+            raise ConfigError(f"num_envs must be an integer >= 1, got {num_envs!r}")
+        self._core = _Core(int(num_envs), reward, split, map, n_pedestrians, config, task)
+        self.num_envs = int(num_envs)
+        size = self._core.observe()["costmap"].shape[1]
+        self.single_observation_space = _observation_space(size)
+        self.single_action_space = spaces.Box(ACTION_LOW, ACTION_HIGH, dtype=np.float32)
+        self.observation_space = batch_space(self.single_observation_space, self.num_envs)
+        self.action_space = batch_space(self.single_action_space, self.num_envs)
+        self.reward_kind = reward
+        self._needs_reset = True
+
+    @property
+    def grid_map(self) -> GridMap:
+        return self._core.grid_map
+
+    def reset(self, *, seed: int | Sequence[int] | None = None, options: dict[str, Any] | None = None):
+        if seed is None:
+            seeds: list[int | None] = [None] * self.num_envs
+        elif isinstance(seed, (int, np.integer)):
+            seeds = [int(seed) + i for i in range(self.num_envs)]
+        else:
+            seeds = list(seed)
+            if len(seeds) != self.num_envs:
+                raise ConfigError(f"got {len(seeds)} seeds for {self.num_envs} envs")
+        for i, s in enumerate(seeds):
+            if s is not None or self._needs_reset:
+                self._core.seed(i, s)
+        self._core.reset_worlds(range(self.num_envs), options)
+        self._needs_reset = False
+        return self._core.observe(), _reset_info(self._core.references(), self.num_envs)
+
+    def step(self, actions: Any):
+        if self._needs_reset:
+            raise ConfigError("call reset() before step()")
+        a = _check_actions(actions, self.num_envs)
+        step = self._core.batch.step(a)
+        terminated, truncated = step["terminated"], step["truncated"]
+        info = _step_info(step, self._core.references())
+        done = np.flatnonzero(terminated | truncated)
+        if done.size:
+            info["final_obs"] = self._core.observe()
+            info["final_info"] = {k: v.copy() for k, v in info.items()}
+            info["_final_obs"] = terminated | truncated
+            info["_final_info"] = terminated | truncated
+            self._core.reset_worlds(done.tolist())
+            fresh = _reset_info(self._core.references(), self.num_envs)
+            for k in fresh:
+                info[k] = np.where(
+                    (terminated | truncated).reshape((-1,) + (1,) * (np.ndim(fresh[k]) - 1)), fresh[k], info[k]
+                )
+        return self._core.observe(), step["reward"], terminated, truncated, info
+
+    def episode_routes(self) -> list[Route]:
+        """(start, goal) place names of each world's current episode."""
+        return list(self._core.episode_routes)
+
+
+def make_vector_env(
+    num_envs: int,
+    *,
+    reward: str = "sparse",
+    split: str = "train",
+    map: MapSpec = None,
+    n_pedestrians: int = 12,
+    seed: int | None = None,
+    config: Mapping[str, float] | None = None,
+    task: Mapping[str, Any] | None = None,
+) -> HospitalNavVectorEnv:
+    """The batched env, already reset with `seed` (when given)."""
+    env = HospitalNavVectorEnv(num_envs, reward, split, map, n_pedestrians, config, task)
+    if seed is not None:
+        env.reset(seed=seed)
+    return env
+
+
+def _make_vec(num_envs: int = 1, **kwargs: Any) -> HospitalNavVectorEnv:
+    kwargs.pop("render_mode", None)
+    return HospitalNavVectorEnv(num_envs, **kwargs)

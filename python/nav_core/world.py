@@ -1,0 +1,239 @@
+"""The simulated hospital as Python sees it: a GridMap in, a rapier2d world out.
+
+`World` and `BatchWorld` wrap the Rust engine (`nav_core._core`); everything per-step runs
+there. The static part of a map (colliders, planning costs) is derived once per map and
+configuration and shared by every world built on it.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import numpy as np
+
+from nav_core import _core
+from nav_core.errors import ConfigError
+from nav_core.maps import GridMap
+
+__all__ = ["BatchWorld", "World", "default_config", "plan", "static_map"]
+
+# Fields that change the derived static map (the rest only affect dynamics and sensing).
+_STATIC_KEYS = ("crowd.radius", "crowd.planning_resolution")
+
+
+def default_config() -> dict[str, float]:
+    """Every engine setting and its default, as ``{"group.field": value}`` (units in docs/config.md)."""
+    return dict(_core.default_config())
+
+
+def _check_config(config: Mapping[str, float] | None) -> dict[str, float]:
+    if config is None:
+        return {}
+    if not isinstance(config, Mapping):
+        raise ConfigError(f"config must be a mapping of 'group.field' -> number, got {type(config).__name__}")
+    return dict(config)
+
+
+_STATIC_CACHE: dict[tuple[int, tuple[tuple[str, float], ...]], tuple[GridMap, Any]] = {}
+
+
+def static_map(grid_map: GridMap, config: Mapping[str, float] | None = None) -> Any:
+    """The engine's static map for `grid_map` (cached per map object and planning settings)."""
+    if not isinstance(grid_map, GridMap):
+        raise ConfigError(f"grid_map must be a nav_core.GridMap, got {type(grid_map).__name__}")
+    cfg = _check_config(config)
+    static_cfg = {k: v for k, v in cfg.items() if k.startswith("planner.") or k in _STATIC_KEYS}
+    key = (id(grid_map), tuple(sorted(static_cfg.items())))
+    hit = _STATIC_CACHE.get(key)
+    if hit is not None and hit[0] is grid_map:
+        return hit[1]
+    ox, oy, _ = grid_map.origin
+    places = [(float(x), float(y)) for x, y in grid_map.places.values()]
+    sm = _core.StaticMap(
+        np.ascontiguousarray(grid_map.obstacle_mask()), float(grid_map.resolution), (ox, oy), places, cfg
+    )
+    if len(_STATIC_CACHE) > 32:
+        _STATIC_CACHE.clear()
+    _STATIC_CACHE[key] = (grid_map, sm)
+    return sm
+
+
+def plan(grid_map: GridMap, start_xy: Sequence[float], goal_xy: Sequence[float]) -> np.ndarray:
+    """A* path from `start_xy` to `goal_xy` [m] on the inflated static map, shape (N, 2).
+
+    8-connected, octile move costs, no corner cutting, extra cost near walls. Raises
+    `PlanningError` when no path exists or an end lies outside the map or in an obstacle.
+    """
+    path, _cost, _expanded = static_map(grid_map).plan(_pair(start_xy, "start_xy"), _pair(goal_xy, "goal_xy"))
+    return path
+
+
+def _pair(p: Sequence[float], name: str) -> tuple[float, float]:
+    try:
+        x, y = (float(v) for v in p)
+    except (TypeError, ValueError):
+        raise ConfigError(f"{name} must be two numbers (x, y) [m], got {p!r}") from None
+    if not (np.isfinite(x) and np.isfinite(y)):
+        raise ConfigError(f"{name} must be finite, got {p!r}")
+    return x, y
+
+
+class World:
+    """One hospital world: walls, a differential-drive robot, social-force pedestrians, a lidar.
+
+    Args:
+        grid_map: the static map (e.g. `nav_core.hospital_map()`).
+        n_pedestrians: number of pedestrians (0 to 1000).
+        seed: seed of the world's random stream (pedestrian spawns, speeds, goals, lidar noise).
+        config: overrides of engine settings, ``{"robot.radius": 0.3, ...}``; see `default_config()`.
+    """
+
+    def __init__(
+        self,
+        grid_map: GridMap,
+        n_pedestrians: int = 12,
+        seed: int = 0,
+        config: Mapping[str, float] | None = None,
+    ) -> None:
+        cfg = _check_config(config)
+        if not isinstance(n_pedestrians, (int, np.integer)) or n_pedestrians < 0:
+            raise ConfigError(f"n_pedestrians must be an integer >= 0, got {n_pedestrians!r}")
+        if cfg.get("crowd.n_pedestrians", n_pedestrians) != n_pedestrians:
+            raise ConfigError(
+                f"n_pedestrians={n_pedestrians} contradicts config['crowd.n_pedestrians']="
+                f"{cfg['crowd.n_pedestrians']}; give the count once"
+            )
+        cfg["crowd.n_pedestrians"] = int(n_pedestrians)
+        self.grid_map = grid_map
+        self.config = cfg
+        self._static = static_map(grid_map, cfg)
+        self._w = _core.World(self._static, cfg, int(seed))
+
+    def reset(
+        self, robot_pose: Sequence[float], goal: Sequence[float], seed: int | None = None
+    ) -> None:
+        """Places the robot at rest at `robot_pose` (x, y, theta) and respawns the pedestrians."""
+        x, y, th = (float(v) for v in robot_pose)
+        self._w.reset((x, y, th), _pair(goal, "goal"), seed)
+
+    def step(self, v: float, w: float) -> None:
+        """Advances one control period (0.1 s) with linear `v` [m/s] and angular `w` [rad/s]."""
+        self._w.step(float(v), float(w))
+
+    def scan(self) -> np.ndarray:
+        """Lidar ranges [m], float32, `inf` where no return (LaserScan semantics)."""
+        return self._w.scan()
+
+    def scan_angles(self) -> tuple[float, float, float]:
+        """(angle_min, angle_increment, range_max) of the lidar [rad, rad, m]."""
+        return self._w.scan_angles()
+
+    def costmap(self) -> np.ndarray:
+        """Egocentric costmap image, uint8 (S, S): row 0 ahead, column 0 to the left."""
+        return self._w.costmap()
+
+    def robot_pose(self) -> tuple[float, float, float]:
+        """(x, y, theta) [m, m, rad]."""
+        return self._w.robot_pose()
+
+    def robot_velocity(self) -> tuple[float, float]:
+        """(v, w) the drive tracks [m/s, rad/s]."""
+        return self._w.robot_velocity()
+
+    def pedestrians(self) -> np.ndarray:
+        """Rows (x, y, vx, vy) [m, m/s], float32 (P, 4)."""
+        return self._w.pedestrians()
+
+    def min_obstacle_distance(self) -> float:
+        """Distance from the robot's footprint to the nearest wall, furniture or person [m]."""
+        return self._w.min_obstacle_distance()
+
+    def min_person_distance(self) -> float:
+        """Distance from the robot's footprint to the nearest person [m] (inf if none)."""
+        return self._w.min_person_distance()
+
+    @property
+    def contact_wall(self) -> bool:
+        """The robot touched a wall or furniture during the last step."""
+        return self._w.contact_wall
+
+    @property
+    def contact_person(self) -> bool:
+        """The robot touched a person during the last step."""
+        return self._w.contact_person
+
+    def contacts(self) -> dict[str, bool]:
+        """Contacts of the last step: ``{"wall": ..., "person": ...}``."""
+        return {"wall": self._w.contact_wall, "person": self._w.contact_person}
+
+    @property
+    def time(self) -> float:
+        """Simulated time since the last reset [s]."""
+        return self._w.time
+
+    def plan(self, start_xy: Sequence[float], goal_xy: Sequence[float]) -> np.ndarray:
+        """A* path (N, 2) on this world's static map; see `nav_core.plan`."""
+        return self._w.plan(_pair(start_xy, "start_xy"), _pair(goal_xy, "goal_xy"))
+
+    def set_pedestrian(
+        self,
+        index: int,
+        position: Sequence[float],
+        velocity: Sequence[float],
+        goal: Sequence[float] | None = None,
+        desired_speed: float | None = None,
+    ) -> None:
+        """Teleports pedestrian `index` (scripted scenes and tests)."""
+        g = None if goal is None else _pair(goal, "goal")
+        self._w.set_pedestrian(
+            int(index), _pair(position, "position"), _pair(velocity, "velocity"), g, desired_speed
+        )
+
+    def desired_speeds(self) -> np.ndarray:
+        """Each pedestrian's desired walking speed [m/s]."""
+        return self._w.desired_speeds()
+
+
+class BatchWorld:
+    """N independent worlds on one map, stepped together in Rust (all cores, GIL released)."""
+
+    def __init__(
+        self,
+        grid_map: GridMap,
+        seeds: Sequence[int],
+        n_pedestrians: int = 12,
+        config: Mapping[str, float] | None = None,
+    ) -> None:
+        cfg = _check_config(config)
+        cfg["crowd.n_pedestrians"] = int(n_pedestrians)
+        self._static = static_map(grid_map, cfg)
+        self._b = _core.BatchWorld(self._static, [int(s) for s in seeds], cfg)
+
+    def __len__(self) -> int:
+        return len(self._b)
+
+    def reset(self, index: int, robot_pose: Sequence[float], goal: Sequence[float], seed: int | None = None) -> None:
+        """Resets world `index`."""
+        x, y, th = (float(v) for v in robot_pose)
+        self._b.reset(int(index), (x, y, th), _pair(goal, "goal"), seed)
+
+    def step(self, actions: np.ndarray) -> None:
+        """Steps all worlds; `actions` is (N, 2) of (v, w)."""
+        self._b.step(np.ascontiguousarray(actions, dtype=np.float32))
+
+    def scans(self) -> np.ndarray:
+        """(N, n_beams) float32 ranges."""
+        return self._b.scans()
+
+    def costmaps(self) -> np.ndarray:
+        """(N, S, S) uint8 costmaps."""
+        return self._b.costmaps()
+
+    def robot_poses(self) -> np.ndarray:
+        """(N, 3) float32 poses."""
+        return self._b.robot_poses()
+
+    def min_obstacle_distances(self) -> np.ndarray:
+        """(N,) float32 footprint distances [m]."""
+        return self._b.min_obstacle_distances()
