@@ -14,7 +14,8 @@ graph (float64). pyastar2d's path is priced under that model too: it charges a d
 like a straight one and lets diagonals cut corners, so its path is not octile-optimal in
 general; the table says by how much.
 
-Timing: wall time per plan, median over ``--runs`` calls after one warm-up, one core::
+Timing: wall time per plan, median over ``--runs`` calls after one warm-up, the two planners
+taking turns (CPU time per plan is recorded too, for a machine shared with others), one core::
 
     taskset -c 0 python benchmarks/bench_astar.py
 
@@ -27,14 +28,10 @@ import argparse
 import itertools
 import json
 import math
-import os
-import platform
 import statistics
-import subprocess
 import time
-from datetime import datetime, timezone
+from collections.abc import Callable
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 import pyastar2d
@@ -42,39 +39,35 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import dijkstra
 
 import nav_core
+from bench_world import RESULTS, machine_info
 from nav_core.world import static_map
 
-RESULTS = Path(__file__).resolve().parent / "results"
 
+def time_alternating(fns: list[Callable[[], object]], runs: int) -> list[dict[str, float]]:
+    """Per function: median, min, max wall time and median CPU time of one call [ms].
 
-def machine_info() -> dict[str, Any]:
-    """CPU model, core count, CPU affinity and load averages of this run."""
-    model = ""
-    try:
-        out = subprocess.run(["lscpu"], capture_output=True, text=True, check=False).stdout
-        lines = [ln.split(":", 1)[1].strip() for ln in out.splitlines() if "Model name" in ln]
-        model = lines[0] if lines else ""
-    except OSError:
-        pass
-    return {
-        "date_utc": datetime.now(timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ"),
-        "cpu_model": model or platform.processor(),
-        "nproc": os.cpu_count(),
-        "affinity": sorted(os.sched_getaffinity(0)),
-        "loadavg_1_5_15": list(os.getloadavg()),
-        "python": platform.python_version(),
-    }
-
-
-def median_ms(fn: Any, runs: int) -> tuple[float, float, float]:
-    """(median, min, max) wall time of ``fn()`` over ``runs`` calls after one warm-up [ms]."""
-    fn()
-    times = []
-    for _ in range(runs):
-        t0 = time.perf_counter()
+    The functions take turns (a, b, a, b, ...) after one warm-up call each, so that load from
+    others on a shared machine falls on both alike.
+    """
+    for fn in fns:
         fn()
-        times.append((time.perf_counter() - t0) * 1e3)
-    return statistics.median(times), min(times), max(times)
+    wall: list[list[float]] = [[] for _ in fns]
+    cpu: list[list[float]] = [[] for _ in fns]
+    for _ in range(runs):
+        for i, fn in enumerate(fns):
+            c0, t0 = time.process_time(), time.perf_counter()
+            fn()
+            wall[i].append((time.perf_counter() - t0) * 1e3)
+            cpu[i].append((time.process_time() - c0) * 1e3)
+    return [
+        {
+            "ms_median": statistics.median(w),
+            "ms_min": min(w),
+            "ms_max": max(w),
+            "cpu_ms_median": statistics.median(c),
+        }
+        for w, c in zip(wall, cpu, strict=True)
+    ]
 
 
 def cell_of(p: np.ndarray, res: float, origin: tuple[float, float]) -> tuple[int, int]:
@@ -181,10 +174,15 @@ def main() -> None:
     dijkstra_s = time.perf_counter() - t0
     optimum = float(dist[g_cell[0] * w + g_cell[1]])
 
-    ms_ours = median_ms(lambda: sm.plan(start, goal), args.runs)
-    ms_theirs = median_ms(
-        lambda: pyastar2d.astar_path(weights, s_cell, g_cell, allow_diagonal=True), args.runs
+    t_ours, t_theirs = time_alternating(
+        [
+            lambda: sm.plan(start, goal),
+            lambda: pyastar2d.astar_path(weights, s_cell, g_cell, allow_diagonal=True),
+        ],
+        args.runs,
     )
+    ms_ours = (t_ours["ms_median"], t_ours["ms_min"], t_ours["ms_max"])
+    ms_theirs = (t_theirs["ms_median"], t_theirs["ms_min"], t_theirs["ms_max"])
 
     result = {
         "benchmark": "astar",
@@ -204,9 +202,10 @@ def main() -> None:
         "optimum_octile_cost": optimum,
         "dijkstra_reference_s": dijkstra_s,
         "nav_core": {
-            "ms_median_min_max": list(ms_ours),
+            **t_ours,
             "expansions": int(expansions),
             "expansions_per_s": expansions / (ms_ours[0] / 1e3),
+            "expansions_per_cpu_s": expansions / (t_ours["cpu_ms_median"] / 1e3),
             "reported_cost": float(cost),
             "path_length_m_cells": ours["length_m"],
             "path_length_m_with_endpoints": ours_full_len,
@@ -217,7 +216,7 @@ def main() -> None:
         },
         "pyastar2d": {
             "version": "1.1.4",
-            "ms_median_min_max": list(ms_theirs),
+            **t_theirs,
             "path_length_m_cells": theirs["length_m"],
             "own_cost_sum_of_weights": theirs_own_cost,
             "cost_octile": theirs["cost_octile"],
@@ -236,17 +235,19 @@ def main() -> None:
     )
     print()
     print(
-        "| planner | ms/plan (median) | min-max ms | path length [m] "
+        "| planner | ms/plan (median) | min-max ms | CPU ms/plan | path length [m] "
         "| path cost, octile model (f64) | / optimum | corner cuts |"
     )
-    print("|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|")
     print(
         f"| nav_core (Rust) | {ms_ours[0]:.2f} | {ms_ours[1]:.2f}-{ms_ours[2]:.2f} "
+        f"| {t_ours['cpu_ms_median']:.2f} "
         f"| {ours['length_m']:.2f} | {ours['cost_octile']:.4f} "
         f"| {ours['cost_octile'] / optimum:.6f} | {ours['corner_cuts']} |"
     )
     print(
         f"| pyastar2d 1.1.4 (C++) | {ms_theirs[0]:.2f} | {ms_theirs[1]:.2f}-{ms_theirs[2]:.2f} "
+        f"| {t_theirs['cpu_ms_median']:.2f} "
         f"| {theirs['length_m']:.2f} | {theirs['cost_octile']:.4f} "
         f"| {theirs['cost_octile'] / optimum:.6f} | {theirs['corner_cuts']} |"
     )
@@ -255,10 +256,14 @@ def main() -> None:
     print(
         f"nav_core reports cost {float(cost):.4f} (f32 sum, {float(cost) / optimum - 1:+.1e} "
         f"relative), expanded {expansions} cells ({expansions / (ms_ours[0] / 1e3) / 1e6:.2f} "
-        f"M/s); pyastar2d's own cost (sum of weights) {theirs_own_cost:.1f}, "
+        f"M/s wall, {expansions / (t_ours['cpu_ms_median'] / 1e3) / 1e6:.2f} M/s CPU); "
+        f"pyastar2d's own cost (sum of weights) {theirs_own_cost:.1f}, "
         f"{theirs['diagonal_moves']} of {theirs['moves']} moves diagonal"
     )
-    print(f"time ratio pyastar2d / nav_core = {ms_theirs[0] / ms_ours[0]:.2f}")
+    print(
+        f"time ratio pyastar2d / nav_core = {ms_theirs[0] / ms_ours[0]:.2f} (wall), "
+        f"{t_theirs['cpu_ms_median'] / t_ours['cpu_ms_median']:.2f} (CPU)"
+    )
     print(f"wrote {args.out}")
 
 

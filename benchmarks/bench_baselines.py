@@ -11,19 +11,27 @@ Every simulator runs in this one process, one after the other, at 10 Hz (0.1 s p
   differential-drive robot (r 0.25 m) with a 360-beam, 360 degree, 10 m ``lidar2d``, and
   20 pedestrians as one obstacle group with IR-SIM's native group social-force behaviour
   (``group_behavior: sfm``; its ORCA needs the separate ``pyrvo`` package) wandering to random
-  goals. A step is ``env.step(action)`` plus ``env.get_lidar_scan()``.
+  goals. A step is ``env.step(action)`` plus ``env.get_lidar_scan()``. With
+  ``--irsim-hospital STEPS`` IR-SIM also runs in the hospital, given as its grid map
+  (``obstacle_map``, the same 0.05 m cells): its lidar sees the walls (the scan matches
+  nav_core's), but its social force only takes linestring walls, so there the pedestrians walk
+  through walls; this row is about the cost of IR-SIM's lidar and collision checks on a grid.
 * PySocialForce 1.1.2: 20 pedestrians in the same walled room (the 4 walls as line obstacles),
   its default forces and config except ``step_width = 0.1`` s (its default is 1 s); crowd only,
   no robot, no sensor. A step is ``Simulator.step()``; pedestrians that reach their goal get a
   new random one (numpy, inside the timed loop).
 
 The robot drives ``(v, w) = (0.5 m/s, 0.3 rad/s)`` (a 1.67 m circle) wherever there is one;
-every simulator is reset every 400 steps (resets timed apart; "with resets" includes them). The
-first repeat of each warms up (numba compiles PySocialForce's kernels) and is dropped.
+every simulator is reset every 400 steps (resets timed apart; "with resets" includes them).
+The machine may be shared, so the simulators take turns in rounds (a chunk of steps each, in
+order, then again); each figure is the median over rounds and each ratio the median of the
+per-round ratios. The first round warms up (numba compiles PySocialForce's kernels) and is
+dropped. "steps per CPU-s" divides by the process's CPU time instead of wall time (the rate of
+an unshared core); "CPU-s per s" is the share of a core the simulator got while timed.
 
 Run on one core::
 
-    taskset -c 0 python benchmarks/bench_baselines.py
+    taskset -c 0 python benchmarks/bench_baselines.py [--irsim-hospital 20]
 
 Writes ``benchmarks/results/baselines.json``.
 """
@@ -46,110 +54,115 @@ from typing import Any
 import numpy as np
 import yaml
 
-from bench_world import ACTION, CIRCLE_RADIUS, EPISODE_STEPS, RESULTS, machine_info, time_world
+from bench_world import (
+    ACTION,
+    CIRCLE_RADIUS,
+    RESULTS,
+    Case,
+    machine_info,
+    run_rounds,
+    world_case,
+)
 
 ROOM_M = 20.0  # side of the open room [m]
 N_PEDS = 20
 N_BEAMS = 360
+STEP_DOES = {
+    "nav_core": f"robot + crowd + {N_BEAMS}-beam lidar + 60x60 costmap",
+    "IR-SIM": f"robot + crowd (group SFM) + {N_BEAMS}-beam lidar",
+    "PySocialForce": "crowd only",
+}
 
 
-def timed_loop(
-    step: Callable[[], None], reset: Callable[[], None], steps: int, repeats: int
-) -> dict[str, Any]:
-    """Steps/s of ``step`` with ``reset`` every 400 steps (timed apart); first repeat dropped."""
-    rates, rates_with_resets, reset_ms = [], [], []
-    for _ in range(repeats + 1):
-        t_step = t_reset = 0.0
-        for k in range(0, steps, EPISODE_STEPS):
-            t0 = time.perf_counter()
-            reset()
-            t1 = time.perf_counter()
-            for _ in range(min(EPISODE_STEPS, steps - k)):
-                step()
-            t2 = time.perf_counter()
-            t_reset += t1 - t0
-            t_step += t2 - t1
-            reset_ms.append((t1 - t0) * 1e3)
-        rates.append(steps / t_step)
-        rates_with_resets.append(steps / (t_step + t_reset))
-    rates, rates_with_resets = rates[1:], rates_with_resets[1:]
-    return {
-        "steps_per_repeat": steps,
-        "repeats": repeats,
-        "steps_per_s_median": statistics.median(rates),
-        "steps_per_s_best": max(rates),
-        "steps_per_s_all": rates,
-        "steps_per_s_with_resets_median": statistics.median(rates_with_resets),
-        "reset_ms_median": statistics.median(reset_ms),
-    }
+class Sim:
+    """A simulator under test: its timed case, where its pedestrians are, and labels."""
+
+    def __init__(
+        self, simulator: str, scene: str, case: Case, positions: Callable[[], Any], **meta: Any
+    ) -> None:
+        self.simulator, self.scene, self.case, self.positions = simulator, scene, case, positions
+        self.meta = meta
+
+    @property
+    def label(self) -> str:
+        return f"{self.simulator} / {self.scene}"
 
 
-def mean_speed(positions: Callable[[], np.ndarray], step: Callable[[], None], n: int = 10) -> float:
-    """Mean pedestrian speed over ``n`` steps of 0.1 s, from displacements [m/s] (a sanity check
-    that the crowd walks)."""
-    p0 = np.asarray(positions(), dtype=np.float64)
+def mean_speed(sim: Sim, n: int = 10) -> float:
+    """Mean pedestrian speed over ``n`` steps of 0.1 s, from displacements [m/s] (a check that
+    the crowd walks); run after the timing, so it does not disturb it."""
+    p0 = np.asarray(sim.positions(), dtype=np.float64)
     for _ in range(n):
-        step()
-    p1 = np.asarray(positions(), dtype=np.float64)
+        sim.case.step()
+    p1 = np.asarray(sim.positions(), dtype=np.float64)
     return float(np.mean(np.linalg.norm(p1 - p0, axis=1)) / (0.1 * n))
 
 
-def bench_nav_core(scene: str, steps: int, repeats: int) -> dict[str, Any]:
-    """nav_core ``World`` with 20 pedestrians and 360 beams in ``scene`` (hospital or room)."""
+def nav_core_sim(scene: str, steps: int) -> Sim:
+    """nav_core ``World`` with 20 pedestrians and 360 beams in the hospital or the room."""
     import nav_core
 
     config = {"lidar.n_beams": float(N_BEAMS)}
     if scene == "hospital":
-        out = time_world(N_PEDS, steps, repeats, config=config)
-        m = nav_core.hospital_map()
-        x, y = m.places["lobby"]
-        pose, goal = (x, y - CIRCLE_RADIUS, 0.0), m.places["room_15"]
+        case, w = world_case(N_PEDS, steps, config=config)
     else:
         m = nav_core.empty_room(ROOM_M, ROOM_M)
         x, y = m.places["centre"]
-        pose, goal = (x, y - CIRCLE_RADIUS, 0.0), m.places["north_east"]
-        w = nav_core.World(m, n_pedestrians=N_PEDS, seed=0, config=config)
-        episode = [0]
-
-        def reset() -> None:
-            w.reset(pose, goal, seed=episode[0])
-            episode[0] += 1
-
-        def step() -> None:
-            w.step(*ACTION)
-            w.scan()
-            w.costmap()
-
-        out = timed_loop(step, reset, steps, repeats)
-        out["n_beams"] = len(w.scan())
-    w = nav_core.World(m, n_pedestrians=N_PEDS, seed=1, config=config)
-    w.reset(pose, goal, seed=1)
-    for _ in range(50):
-        w.step(*ACTION)
-    out["ped_mean_speed"] = mean_speed(lambda: w.pedestrians()[:, :2], lambda: w.step(*ACTION))
-    out.update(simulator="nav_core", scene=scene, n_pedestrians=N_PEDS)
-    return out
+        pose = (x, y - CIRCLE_RADIUS, 0.0)
+        case, w = world_case(
+            N_PEDS, steps, config=config, grid_map=m, pose=pose, goal=m.places["north_east"]
+        )
+    return Sim("nav_core", scene, case, lambda: w.pedestrians()[:, :2], n_beams=len(w.scan()))
 
 
-def irsim_world(path: Path) -> None:
-    """Writes the IR-SIM world file: walled room, robot with lidar, 20 social-force pedestrians."""
-    s = ROOM_M
+def irsim_world(path: Path, scene: str) -> None:
+    """Writes the IR-SIM world file: robot with lidar, 20 social-force pedestrians, and either the
+    walled room (one linestring) or the hospital as an IR-SIM grid map (``obstacle_map`` image)."""
+    if scene == "room":
+        width = height = ROOM_M
+        x, y = ROOM_M / 2, ROOM_M / 2
+        walls: list[dict[str, Any]] = [
+            {
+                "shape": {
+                    "name": "linestring",
+                    "vertices": [[0, 0], [width, 0], [width, height], [0, height], [0, 0]],
+                },
+                "state": [0, 0, 0],
+            }
+        ]
+        world_map: dict[str, Any] = {}
+    else:
+        from PIL import Image
+
+        import nav_core
+
+        m = nav_core.hospital_map()
+        h, w = m.occupancy.shape
+        width, height = w * m.resolution, h * m.resolution
+        x, y = m.places["lobby"]
+        # IR-SIM reads images top row = highest y, dark = occupied (it flips and transposes)
+        img = np.where(np.flipud(m.obstacle_mask()), 0, 255).astype(np.uint8)
+        png = path.with_name("hospital.png")
+        Image.fromarray(img, "L").save(png)
+        walls, world_map = [], {"obstacle_map": str(png), "mdownsample": 1}
+    spread = {"range_low": [1, 1, -math.pi], "range_high": [width - 1, height - 1, math.pi]}
     world = {
         "world": {
-            "height": s,
-            "width": s,
+            "height": float(height),
+            "width": float(width),
             "step_time": 0.1,
             "sample_time": 0.1,
             "offset": [0, 0],
             "collision_mode": "unobstructed",  # nothing stops on contact (as in the others)
             "control_mode": "auto",
+            **world_map,
         },
         "robot": [
             {
                 "kinematics": {"name": "diff"},
                 "shape": {"name": "circle", "radius": 0.25},
-                "state": [s / 2, s / 2 - CIRCLE_RADIUS, 0.0],
-                "goal": [s - 1, s - 1, 0.0],
+                "state": [float(x), float(y) - CIRCLE_RADIUS, 0.0],
+                "goal": [float(width) - 1, float(height) - 1, 0.0],
                 "vel_min": [-0.5, -1.5],
                 "vel_max": [1.5, 1.5],
                 "sensors": [
@@ -167,45 +180,31 @@ def irsim_world(path: Path) -> None:
         "obstacle": [
             {
                 "number": N_PEDS,
-                "distribution": {
-                    "name": "random",
-                    "range_low": [1, 1, -math.pi],
-                    "range_high": [s - 1, s - 1, math.pi],
-                },
+                "distribution": {"name": "random", **spread},
                 "kinematics": {"name": "omni"},
                 "shape": {"name": "circle", "radius": 0.25},
-                "group_behavior": {
-                    "name": "sfm",
-                    "vmax": 1.34,
-                    "wander": True,
-                    "range_low": [1, 1, -math.pi],
-                    "range_high": [s - 1, s - 1, math.pi],
-                },
+                "group_behavior": {"name": "sfm", "vmax": 1.34, "wander": True, **spread},
                 "vel_min": [-1.5, -1.5],
                 "vel_max": [1.5, 1.5],
                 "arrive_mode": "position",
                 "goal_threshold": 0.3,
             },
-            {
-                "shape": {
-                    "name": "linestring",
-                    "vertices": [[0, 0], [s, 0], [s, s], [0, s], [0, 0]],
-                },
-                "state": [0, 0, 0],
-            },
+            *walls,
         ],
     }
     path.write_text(yaml.safe_dump(world, sort_keys=False))
 
 
-def bench_irsim(steps: int, repeats: int, workdir: Path) -> dict[str, Any]:
-    """IR-SIM 2.12 headless, 20 pedestrians (group SFM) + 360-beam lidar."""
+def irsim_sim(scene: str, steps: int, workdir: Path) -> Sim:
+    """IR-SIM 2.12 headless, 20 pedestrians (group SFM) + 360-beam lidar, in ``scene``."""
     os.environ.setdefault("MPLBACKEND", "Agg")
     import irsim
 
-    path = workdir / "irsim_world.yaml"
-    irsim_world(path)
+    path = workdir / f"irsim_{scene}.yaml"
+    irsim_world(path, scene)
+    t0 = time.perf_counter()
     env = irsim.make(str(path), headless=True, log_level="ERROR", seed=0)
+    build_s = time.perf_counter() - t0
     action = np.array([[ACTION[0]], [ACTION[1]]])
     peds = [o for o in env.obstacle_list if o.shape == "circle"]
     if len(peds) != N_PEDS:
@@ -215,17 +214,17 @@ def bench_irsim(steps: int, repeats: int, workdir: Path) -> dict[str, Any]:
         env.step(action)
         env.get_lidar_scan()
 
-    out = timed_loop(step, env.reset, steps, repeats)
-    env.reset()
-    for _ in range(20):
-        step()
-    out["ped_mean_speed"] = mean_speed(lambda: [p.state[:2, 0] for p in peds], step)
-    out["n_beams"] = len(env.get_lidar_scan()["ranges"])
-    out.update(simulator="IR-SIM " + irsim.__version__, scene="room", n_pedestrians=N_PEDS)
-    return out
+    return Sim(
+        "IR-SIM " + irsim.__version__,
+        scene,
+        Case(f"IR-SIM {scene}", step, env.reset, steps),
+        lambda: [p.state[:2, 0] for p in peds],
+        n_beams=len(env.get_lidar_scan()["ranges"]),
+        build_s=build_s,
+    )
 
 
-def bench_pysocialforce(steps: int, repeats: int, workdir: Path, seed: int = 0) -> dict[str, Any]:
+def pysocialforce_sim(steps: int, workdir: Path, seed: int = 0) -> Sim:
     """PySocialForce 1.1.2, 20 pedestrians in the walled room, crowd only."""
     # Importing pysocialforce opens ./file.log and sets the root logger to DEBUG: import it
     # from the scratch folder, then quiet the root logger (numba logs its compiler at DEBUG).
@@ -236,7 +235,6 @@ def bench_pysocialforce(steps: int, repeats: int, workdir: Path, seed: int = 0) 
     finally:
         os.chdir(cwd)
     logging.getLogger().setLevel(logging.WARNING)
-
     default = Path(psf.__file__).parent / "config" / "default.toml"
     # PedState reads ``step_width`` from the top level of the config (the ``[scene]`` entry is
     # not what it reads; without a top-level key it steps 0.4 s), so set it there, at 10 Hz.
@@ -250,7 +248,7 @@ def bench_pysocialforce(steps: int, repeats: int, workdir: Path, seed: int = 0) 
     def reset() -> None:
         pos = rng.uniform(1, s - 1, (N_PEDS, 2))
         goal = rng.uniform(1, s - 1, (N_PEDS, 2))
-        speed = np.clip(rng.normal(1.34, 0.26, N_PEDS), 0.6, 2.0)
+        speed = np.clip(rng.normal(1.34, 0.26, N_PEDS), 0.6, 2.0)  # also its desired speed
         d = goal - pos
         vel = d / np.linalg.norm(d, axis=1, keepdims=True) * speed[:, None]
         state = np.hstack([pos, vel, goal])
@@ -265,21 +263,29 @@ def bench_pysocialforce(steps: int, repeats: int, workdir: Path, seed: int = 0) 
         if arrived.any():
             st[arrived, 4:6] = rng.uniform(1, s - 1, (int(arrived.sum()), 2))
 
-    out = timed_loop(step, reset, steps, repeats)
     reset()
-    for _ in range(20):
-        step()
-    out["ped_mean_speed"] = mean_speed(lambda: sim[0].peds.pos().copy(), step)
-    out.update(simulator="PySocialForce 1.1.2", scene="room", n_pedestrians=N_PEDS, n_beams=0)
-    return out
+    return Sim(
+        "PySocialForce 1.1.2",
+        "room",
+        Case("PySocialForce room", step, reset, steps),
+        lambda: sim[0].peds.pos().copy(),
+        n_beams=0,
+    )
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--nav-steps", type=int, default=2000, help="nav_core steps per repeat")
-    ap.add_argument("--irsim-steps", type=int, default=400, help="IR-SIM steps per repeat")
-    ap.add_argument("--psf-steps", type=int, default=1200, help="PySocialForce steps per repeat")
-    ap.add_argument("--repeats", type=int, default=3, help="timed repeats (median reported)")
+    ap.add_argument("--nav-steps", type=int, default=2000, help="nav_core steps per round")
+    ap.add_argument("--irsim-steps", type=int, default=100, help="IR-SIM steps per round")
+    ap.add_argument("--psf-steps", type=int, default=400, help="PySocialForce steps per round")
+    ap.add_argument(
+        "--irsim-hospital",
+        type=int,
+        default=0,
+        metavar="STEPS",
+        help="also time IR-SIM in the hospital (grid map), STEPS per round (slow: ~2 steps/s)",
+    )
+    ap.add_argument("--rounds", type=int, default=5, help="rounds (the first is dropped)")
     ap.add_argument("--out", type=Path, default=RESULTS / "baselines.json")
     args = ap.parse_args()
 
@@ -289,54 +295,67 @@ def main() -> None:
     warnings.filterwarnings("ignore", category=DeprecationWarning)
     with tempfile.TemporaryDirectory() as tmp:
         work = Path(tmp)
-        rows = [
-            bench_nav_core("hospital", args.nav_steps, args.repeats),
-            bench_nav_core("room", args.nav_steps, args.repeats),
-            bench_irsim(args.irsim_steps, args.repeats, work),
-            bench_pysocialforce(args.psf_steps, args.repeats, work),
+        sims = [
+            nav_core_sim("hospital", args.nav_steps),
+            nav_core_sim("room", args.nav_steps),
+            irsim_sim("room", args.irsim_steps, work),
+            pysocialforce_sim(args.psf_steps, work),
         ]
-    ours = rows[0]["steps_per_s_median"]
-    ours_room = rows[1]["steps_per_s_median"]
-    names = [r["simulator"] + "/" + r["scene"] for r in rows]
-    rates = [r["steps_per_s_median"] for r in rows]
+        if args.irsim_hospital:
+            sims.append(irsim_sim("hospital", args.irsim_hospital, work))
+        t0 = time.perf_counter()
+        run_rounds([sm.case for sm in sims], args.rounds)
+        elapsed = time.perf_counter() - t0
+        speeds = [mean_speed(sm) for sm in sims]
+
+    ours, ours_room = sims[0].case, sims[1].case
+
+    def ratio(a: Case, b: Case) -> float:
+        """Median over timed rounds of a's rate / b's rate in the same round."""
+        return statistics.median(x / y for x, y in zip(a.rates[1:], b.rates[1:], strict=True))
+
+    rows = []
+    for sm, speed in zip(sims, speeds, strict=True):
+        r = sm.case.summary()
+        r.update(simulator=sm.simulator, scene=sm.scene, n_pedestrians=N_PEDS, **sm.meta)
+        r["ped_mean_speed"] = speed
+        r["nav_core_hospital_over_this"] = ratio(ours, sm.case)
+        r["nav_core_room_over_this"] = ratio(ours_room, sm.case)
+        rows.append(r)
     result = {
         "benchmark": "baselines",
         "machine": before,
         "loadavg_after": [round(x, 2) for x in os.getloadavg()],
+        "elapsed_s": elapsed,
+        "rounds": args.rounds,
         "action": list(ACTION),
-        "episode_steps": EPISODE_STEPS,
         "rows": rows,
-        "ratios": {
-            "nav_core_hospital_over": {n: ours / r for n, r in zip(names, rates, strict=True)},
-            "nav_core_room_over": {n: ours_room / r for n, r in zip(names, rates, strict=True)},
-        },
     }
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(json.dumps(result, indent=2) + "\n")
 
     print(
-        f"{N_PEDS} pedestrians, 10 Hz, reset every {EPISODE_STEPS} steps, CPUs "
-        f"{before['affinity']} ({before['cpu_model']}), load {before['loadavg_1_5_15']} before, "
-        f"{result['loadavg_after']} after"
+        f"{N_PEDS} pedestrians, 10 Hz, reset every 400 steps, CPUs {before['affinity']} "
+        f"({before['cpu_model']}), load {before['loadavg_1_5_15']} before, "
+        f"{result['loadavg_after']} after; median of {args.rounds - 1} rounds"
     )
     print()
     print(
         "| simulator | scene | what a step does | steps/s (median) | best | with resets "
-        "| ped. speed [m/s] | nav_core hospital ÷ this | nav_core room ÷ this |"
+        "| ped. speed [m/s] | nav_core hospital ÷ this | nav_core room ÷ this "
+        "| steps per CPU-s | CPU-s per s |"
     )
-    print("|---|---|---|---|---|---|---|---|---|")
-    does = {
-        "nav_core": f"robot + crowd + {N_BEAMS}-beam lidar + 60x60 costmap",
-        "IR-SIM": f"robot + crowd (group SFM) + {N_BEAMS}-beam lidar",
-        "PySocialForce": "crowd only",
-    }
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
     for r in rows:
-        what = next(v for k, v in does.items() if r["simulator"].startswith(k))
-        rate = r["steps_per_s_median"]
+        what = next(v for k, v in STEP_DOES.items() if r["simulator"].startswith(k))
+        if r["simulator"].startswith("IR-SIM") and r["scene"] == "hospital":
+            what += " (grid map; crowd ignores it)"
         print(
-            f"| {r['simulator']} | {r['scene']} | {what} | {rate:.0f} "
-            f"| {r['steps_per_s_best']:.0f} | {r['steps_per_s_with_resets_median']:.0f} "
-            f"| {r['ped_mean_speed']:.2f} | {ours / rate:.1f} | {ours_room / rate:.1f} |"
+            f"| {r['simulator']} | {r['scene']} | {what} | {r['steps_per_s_median']:.1f} "
+            f"| {r['steps_per_s_best']:.1f} | {r['steps_per_s_with_resets']:.1f} "
+            f"| {r['ped_mean_speed']:.2f} | {r['nav_core_hospital_over_this']:.1f} "
+            f"| {r['nav_core_room_over_this']:.1f} | {r['steps_per_cpu_s_median']:.1f} "
+            f"| {r['cpu_s_per_wall_s_median']:.2f} |"
         )
     print(f"wrote {args.out}")
 
