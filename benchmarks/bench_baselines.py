@@ -13,13 +13,15 @@ Every simulator runs in this one process, one after the other, at 10 Hz (0.1 s p
   (``group_behavior: sfm``; its ORCA needs the separate ``pyrvo`` package) wandering to random
   goals. A step is ``env.step(action)`` plus ``env.get_lidar_scan()``. With
   ``--irsim-hospital STEPS`` IR-SIM also runs in the hospital, given as its grid map
-  (``obstacle_map``, the same 0.05 m cells): its lidar sees the walls (the scan matches
-  nav_core's), but its social force only takes linestring walls, so there the pedestrians walk
-  through walls; this row is about the cost of IR-SIM's lidar and collision checks on a grid.
+  (``obstacle_map``, the same 0.05 m cells): its lidar sees the walls (at a checked pose its
+  nearest return was within 5 mm of nav_core's), but its social force only takes linestring
+  walls, so there the pedestrians walk through walls; this row is about the cost of IR-SIM's
+  lidar and collision checks on a grid map.
 * PySocialForce 1.1.2: 20 pedestrians in the same walled room (the 4 walls as line obstacles),
-  its default forces and config except ``step_width = 0.1`` s (its default is 1 s); crowd only,
-  no robot, no sensor. A step is ``Simulator.step()``; pedestrians that reach their goal get a
-  new random one (numpy, inside the timed loop).
+  its default forces and config except ``step_width = 0.1`` s (set at the config's top level,
+  where its ``PedState`` reads it; otherwise it steps 0.4 s); crowd only, no robot, no
+  sensor. A step is ``Simulator.step()``; pedestrians that reach their goal get a new random
+  one (numpy, inside the timed loop).
 
 The robot drives ``(v, w) = (0.5 m/s, 0.3 rad/s)`` (a 1.67 m circle) wherever there is one;
 every simulator is reset every 400 steps (resets timed apart; "with resets" includes them).
@@ -82,10 +84,6 @@ class Sim:
     ) -> None:
         self.simulator, self.scene, self.case, self.positions = simulator, scene, case, positions
         self.meta = meta
-
-    @property
-    def label(self) -> str:
-        return f"{self.simulator} / {self.scene}"
 
 
 def mean_speed(sim: Sim, n: int = 10) -> float:
