@@ -164,7 +164,9 @@ def main() -> None:
     if theirs_path is None:
         raise SystemExit(f"pyastar2d found no path between cells {s_cell} and {g_cell}")
     theirs = price_cells(np.asarray(theirs_path), penalty, res)
+    # pyastar2d's own model: a move (straight or diagonal) costs the weight of the cell entered
     theirs_own_cost = float(np.sum(weights[theirs_path[1:, 0], theirs_path[1:, 1]]))
+    ours_in_their_model = float(np.sum(weights[ours_cells[1:, 0], ours_cells[1:, 1]]))
 
     h, w = penalty.shape
     t0 = time.perf_counter()
@@ -219,6 +221,7 @@ def main() -> None:
             **t_theirs,
             "path_length_m_cells": theirs["length_m"],
             "own_cost_sum_of_weights": theirs_own_cost,
+            "nav_core_path_in_pyastar2d_model": ours_in_their_model,
             "cost_octile": theirs["cost_octile"],
             "corner_cuts": theirs["corner_cuts"],
             "diagonal_moves": theirs["diagonal_moves"],
@@ -257,7 +260,8 @@ def main() -> None:
         f"nav_core reports cost {float(cost):.4f} (f32 sum, {float(cost) / optimum - 1:+.1e} "
         f"relative), expanded {expansions} cells ({expansions / (ms_ours[0] / 1e3) / 1e6:.2f} "
         f"M/s wall, {expansions / (t_ours['cpu_ms_median'] / 1e3) / 1e6:.2f} M/s CPU); "
-        f"pyastar2d's own cost (sum of weights) {theirs_own_cost:.1f}, "
+        f"pyastar2d's own cost (sum of weights entered) {theirs_own_cost:.1f} "
+        f"(nav_core's path in that model: {ours_in_their_model:.1f}), "
         f"{theirs['diagonal_moves']} of {theirs['moves']} moves diagonal"
     )
     print(
