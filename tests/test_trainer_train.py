@@ -281,3 +281,33 @@ def test_real_env_smoke_run(tmp_path: Path) -> None:
     assert (res.checkpoint / "agent.pt").is_file()
     assert (res.export / "actor.pt2").is_file()
     assert res.final_eval["episodes"] == 2.0
+
+
+@pytest.mark.slow
+def test_e2td3_learns_the_empty_room_of_nav_core(tmp_path: Path) -> None:
+    """On nav_core's own env (empty room, no pedestrians), E2TD3 reaches the goal (~2 min).
+
+    Untrained or timed-out episodes score about -510 (400 steps); DWA scores about -50.
+    TD3+BC-style normalisation keeps this tiny-budget run stable (see the report).
+    """
+    factory = _real_env_factory()
+    cfg = small_config(
+        tmp_path,
+        total_steps=8_000,
+        num_envs=8,
+        n_pedestrians=0,
+        prefill_steps=1_600,
+        batch_size=32,
+        buffer_size=40_000,
+        utd=0.5,
+        lr=1e-3,
+        lam=2.5,
+        normalize_lambda=True,
+        eval_every=0,
+        eval_episodes=16,
+        checkpoint_every=100_000,
+    )
+    res = train(cfg, factory)
+    # seed 0 here: 100 % and about -49; seed 1 gave 81 % and -145
+    assert res.final_eval["success_rate"] >= 0.6
+    assert res.final_eval["mean_return"] > -250.0
