@@ -327,7 +327,7 @@ impl BatchWorld {
 
 /// The egocentric costmap image (uint8, S x S, row 0 = front, col 0 = left) of a scan.
 #[pyfunction]
-#[pyo3(signature = (ranges, angle_min, angle_increment, *, size_m=6.0, resolution=0.1, robot_radius=0.25, footprint_padding=0.1, inflation_radius=0.6, cost_scaling=10.0))]
+#[pyo3(signature = (ranges, angle_min, angle_increment, *, size_m=6.0, resolution=0.1, robot_radius=0.25, footprint_padding=0.05, inflation_radius=0.6, cost_scaling=10.0))]
 #[allow(clippy::too_many_arguments)]
 fn costmap_from_scan<'py>(
     py: Python<'py>,
@@ -396,6 +396,9 @@ fn parse_task(overrides: Option<&Bound<'_, PyDict>>, robot: &engine::RobotConfig
                 "task.collision_distance" => t.collision_distance = f,
                 "task.critical_distance" => t.critical_distance = f,
                 "task.replan_distance" => t.replan_distance = f,
+                "task.stuck_steps" => t.stuck_steps = x as u32,
+                "task.stuck_distance" => t.stuck_distance = f,
+                "task.recovery_steps" => t.recovery_steps = x as u32,
                 "dwa.v_min" => t.dwa.v_min = f,
                 "dwa.v_max" => t.dwa.v_max = f,
                 "dwa.w_max" => t.dwa.w_max = f,

@@ -151,7 +151,7 @@ pub struct CostmapConfig {
 
 impl Default for CostmapConfig {
     fn default() -> Self {
-        Self { size_m: 6.0, resolution: 0.1, inscribed_radius: 0.25, footprint_padding: 0.1, inflation_radius: 0.6, cost_scaling: 10.0 }
+        Self { size_m: 6.0, resolution: 0.1, inscribed_radius: 0.25, footprint_padding: 0.05, inflation_radius: 0.6, cost_scaling: 10.0 }
     }
 }
 
@@ -346,8 +346,8 @@ mod tests {
         assert_eq!(img[14 * 60 + 30], LETHAL);
         assert_eq!(img[14 * 60 + 32], INSCRIBED); // 0.2 m to the side
         assert_eq!(img[14 * 60 + 40], 0); // 1.0 m away
-        assert_eq!(img[14 * 60 + 33], INSCRIBED); // 0.3 m: within radius + padding
-        assert!(img[14 * 60 + 34] > 0 && img[14 * 60 + 34] < INSCRIBED); // 0.4 m: decaying
+        assert!(img[14 * 60 + 33] > 0 && img[14 * 60 + 33] < INSCRIBED); // 0.3 m: at radius + padding
+        assert!(img[14 * 60 + 34] > 0 && img[14 * 60 + 34] < img[14 * 60 + 33]); // 0.4 m: decaying
         assert_eq!(img.iter().filter(|&&v| v == LETHAL).count(), 1);
     }
 }

@@ -39,6 +39,14 @@ pub struct TaskConfig {
     pub critical_distance: f32,
     /// Re-plan when the robot is farther than this from its path [m].
     pub replan_distance: f32,
+    /// Recovery (move_base style): the robot counts as stuck when it moved less than
+    /// `stuck_distance` [m] over the last `stuck_steps` steps; the expert then backs off for
+    /// `recovery_steps` steps before DWA resumes.
+    pub stuck_steps: u32,
+    /// See `stuck_steps` [m].
+    pub stuck_distance: f32,
+    /// See `stuck_steps`.
+    pub recovery_steps: u32,
     /// DWA, the expert.
     pub dwa: DwaConfig,
     /// Pure pursuit, the safe policy.
@@ -59,6 +67,9 @@ impl Default for TaskConfig {
             collision_distance: 0.5,
             critical_distance: 0.3,
             replan_distance: 1.0,
+            stuck_steps: 30,
+            stuck_distance: 0.15,
+            recovery_steps: 10,
             dwa: DwaConfig::default(),
             pure_pursuit: PurePursuitConfig::default(),
             backoff: BackoffConfig::default(),
@@ -126,6 +137,9 @@ pub struct NavTask {
     backoff: [f32; 2],
     dwa_legal: bool,
     local_path: Vec<[f32; 2]>,
+    /// Robot positions of the last `stuck_steps` steps (ring buffer).
+    recent: Vec<[f32; 2]>,
+    recovery_left: u32,
 }
 
 impl NavTask {
@@ -150,6 +164,8 @@ impl NavTask {
             backoff: [0.0, 0.0],
             dwa_legal: true,
             local_path: Vec::with_capacity(128),
+            recent: Vec::new(),
+            recovery_left: 0,
         })
     }
 
@@ -166,6 +182,8 @@ impl NavTask {
         self.path_index = 0;
         self.steps = 0;
         self.done = false;
+        self.recent.clear();
+        self.recovery_left = 0;
         let (k, _) = waypoint_ahead(&self.path, [start[0], start[1]], self.cfg.waypoint_lookahead, 0);
         self.waypoint_index = k;
         self.update_references()?;
@@ -241,8 +259,31 @@ impl NavTask {
                 self.waypoint_index = k;
             }
         }
+        self.track_progress(pos);
         self.update_references()?;
         Ok(info)
+    }
+
+    /// Starts a recovery when the robot has been stuck for `stuck_steps`.
+    fn track_progress(&mut self, pos: [f32; 2]) {
+        let n = self.cfg.stuck_steps as usize;
+        if n == 0 {
+            return;
+        }
+        let slot = self.steps as usize % n;
+        if self.recent.len() < n {
+            self.recent.push(pos);
+            return;
+        }
+        let oldest = self.recent[slot];
+        self.recent[slot] = pos;
+        if self.recovery_left > 0 {
+            self.recovery_left -= 1;
+        } else if dist(oldest, pos) < self.cfg.stuck_distance {
+            self.recovery_left = self.cfg.recovery_steps;
+            // Forget the stuck history so that one recovery is not followed by another at once.
+            self.recent.clear();
+        }
     }
 
     fn nearest_path_index(&self, pos: [f32; 2]) -> usize {
@@ -293,7 +334,7 @@ impl NavTask {
         // (rotate or stop) would stop it for good, so the expert backs off instead, as
         // move_base's recovery behaviours do.
         self.dwa_legal = r.legal;
-        self.expert = if r.legal { [r.v, r.w] } else { self.backoff };
+        self.expert = if r.legal && self.recovery_left == 0 { [r.v, r.w] } else { self.backoff };
         Ok(())
     }
 

@@ -482,6 +482,19 @@ struct Scratch {
     end_x: Vec<f32>,
     end_y: Vec<f32>,
     end_cost: Vec<f32>,
+    /// Grid distances [cells] to the path and to the local goal (ROS MapGrid), `f32::MAX`
+    /// where unreachable, and the BFS queue that fills them.
+    path_dist: Vec<f32>,
+    goal_dist: Vec<f32>,
+    wave: Wave,
+}
+
+/// Reusable buffers of [`wavefront`].
+#[derive(Debug, Default, Clone)]
+struct Wave {
+    seeds: Vec<usize>,
+    best: Vec<u32>,
+    lists: [Vec<u32>; 8],
 }
 
 /// Sorted, de-duplicated samples of `[lo, hi]`: `n` evenly spaced values, zero if inside, and
@@ -702,30 +715,41 @@ fn plan_impl(
     }
     let m = s.end_x.len();
 
-    // End-point costs: squared distance to the polyline, vectorised over end (and forward) points.
+    // End-point costs from grid distances that go around obstacles (ROS MapGrid: a
+    // breadth-first wave from the path cells and one from the local goal cell, not entering
+    // lethal or inscribed cells). Straight-line distances would pull trajectories toward
+    // goals behind wall corners, where DWA then stalls.
+    let cells = map.size * map.size;
+    s.path_dist.clear();
+    s.path_dist.resize(cells, f32::MAX);
+    s.goal_dist.clear();
+    s.goal_dist.resize(cells, f32::MAX);
+    s.wave.seeds.clear();
+    s.wave.seeds.extend(s.path.iter().filter_map(|p| map.cell_index(*p)));
+    wavefront(map, &mut s.wave, &mut s.path_dist);
+    s.wave.seeds.clear();
+    s.wave.seeds.extend(map.cell_index(local_goal));
+    wavefront(map, &mut s.wave, &mut s.goal_dist);
     s.end_cost.clear();
     s.end_cost.resize(m, f32::INFINITY);
     {
-        let (ex, ey, d2) = (&s.end_x[..m], &s.end_y[..m], &mut s.end_cost[..m]);
-        let [ax, ay, sx, sy, il] = &s.seg;
-        for j in 0..ax.len() {
-            let (ax, ay, sx, sy, il) = (ax[j], ay[j], sx[j], sy[j], il[j]);
-            for i in 0..m {
-                let (qx, qy) = (ex[i] - ax, ey[i] - ay);
-                let u = ((qx * sx + qy * sy) * il).clamp(0.0, 1.0);
-                let (rx, ry) = (qx - u * sx, qy - u * sy);
-                let d = rx * rx + ry * ry;
-                d2[i] = if d < d2[i] { d } else { d2[i] };
-            }
-        }
-        let kp = 0.5 * cfg.path_distance_bias;
-        let kg = 0.5 * cfg.goal_distance_bias;
+        let kp = 0.5 * cfg.path_distance_bias * map.resolution;
+        let kg = 0.5 * cfg.goal_distance_bias * map.resolution;
         for i in 0..m {
-            let (gx, gy) = (ex[i] - local_goal[0], ey[i] - local_goal[1]);
-            d2[i] = kp * d2[i].sqrt() + kg * (gx * gx + gy * gy).sqrt();
+            let p = [s.end_x[i], s.end_y[i]];
+            s.end_cost[i] = match map.cell_index(p) {
+                Some(c) if s.path_dist[c] < f32::MAX && s.goal_dist[c] < f32::MAX => kp * s.path_dist[c] + kg * s.goal_dist[c],
+                // Unreachable from the path or goal (walled off): never chosen.
+                Some(_) => f32::INFINITY,
+                // Off the map: fall back to straight-line distance to the goal.
+                None => {
+                    let (gx, gy) = (p[0] - local_goal[0], p[1] - local_goal[1]);
+                    kg / map.resolution * (gx * gx + gy * gy).sqrt()
+                }
+            };
         }
         for i in n..m {
-            d2[i - n] += d2[i];
+            s.end_cost[i - n] += s.end_cost[i];
         }
     }
     s.end_cost.truncate(n);
@@ -836,6 +860,64 @@ fn plan_impl(
     })
 }
 
+/// Grid distances [cells] from `seeds` over cells below INSCRIBED (seeds always count),
+/// 8-connected without corner cutting, with integer step costs 5 (straight) and 7 (diagonal)
+/// so that Dial's bucket queue computes them in linear time. ROS' MapGrid uses 4-connected
+/// steps; the diagonal moves keep the metric close to Euclidean (within 1 %), so trajectories
+/// that turn toward a path at 45 degrees are not penalised by 41 %.
+fn wavefront(map: &CostmapView, wave: &mut Wave, dist: &mut [f32]) {
+    const STRAIGHT: u32 = 5;
+    const DIAGONAL: u32 = 7;
+    const NB: usize = 8; // > DIAGONAL: a circular bucket array suffices
+    let n = map.size;
+    let Wave { seeds, best, lists } = wave;
+    for l in lists.iter_mut() {
+        l.clear();
+    }
+    best.clear();
+    best.resize(n * n, u32::MAX);
+    for &c in seeds.iter() {
+        best[c] = 0;
+        lists[0].push(c as u32);
+    }
+    let free = |j: usize| map.data[j] < INSCRIBED;
+    let mut cost = 0u32;
+    let mut pending = seeds.len();
+    while pending > 0 {
+        let slot = (cost as usize) % NB;
+        while let Some(c) = lists[slot].pop() {
+            pending -= 1;
+            let c = c as usize;
+            if best[c] != cost {
+                continue; // stale entry
+            }
+            let (r, col) = ((c / n) as isize, (c % n) as isize);
+            let ok = |rr: isize, cc: isize| rr >= 0 && cc >= 0 && rr < n as isize && cc < n as isize && free(rr as usize * n + cc as usize);
+            for (dr, dc) in [(-1isize, 0isize), (1, 0), (0, -1), (0, 1), (-1, -1), (-1, 1), (1, -1), (1, 1)] {
+                let (rr, cc) = (r + dr, col + dc);
+                if !ok(rr, cc) {
+                    continue;
+                }
+                let diagonal = dr != 0 && dc != 0;
+                if diagonal && !(ok(r + dr, col) && ok(r, col + dc)) {
+                    continue;
+                }
+                let j = rr as usize * n + cc as usize;
+                let nc = cost + if diagonal { DIAGONAL } else { STRAIGHT };
+                if nc < best[j] {
+                    best[j] = nc;
+                    lists[nc as usize % NB].push(j as u32);
+                    pending += 1;
+                }
+            }
+        }
+        cost += 1;
+    }
+    for (d, b) in dist.iter_mut().zip(best.iter()) {
+        *d = if *b == u32::MAX { f32::MAX } else { *b as f32 / STRAIGHT as f32 };
+    }
+}
+
 /// The per-w unit arcs of one decision, filled on first use.
 struct Arcs<'a> {
     off: &'a [usize],
@@ -866,6 +948,10 @@ impl Arcs<'_> {
 /// sample (the tie-breaking order), whatever order the samples were scored in.
 #[inline]
 fn consider(best: &mut Option<(f32, usize)>, total: f32, i: usize) {
+    // An end point unreachable from the path or goal is never a candidate.
+    if !total.is_finite() {
+        return;
+    }
     if best.is_none_or(|(c, j)| total < c || (total == c && i < j)) {
         *best = Some((total, i));
     }
