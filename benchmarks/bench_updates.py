@@ -37,6 +37,8 @@ class BenchConfig:
     """Timed updates per repeat."""
     repeats: int = 3
     """Repeats (the median is reported)."""
+    channels: tuple[int, int] = (16, 32)
+    """Conv channels of the two image stages (the trainer's ``net_channels``)."""
     episode_length: int = 225
     """Typical episode length [steps] for the per-transition memory figure (paper Table I)."""
 
@@ -60,7 +62,7 @@ def main(cfg: BenchConfig) -> None:
     rng = np.random.default_rng(0)
     buf = ReplayBuffer(20_000, num_envs=8, image_size=60)
     _fill(buf, 400, rng)
-    agent = E2TD3Agent(AgentConfig(device=cfg.device))
+    agent = E2TD3Agent(AgentConfig(device=cfg.device, net_kwargs={"channels": cfg.channels}))
     print(f"device {agent.device}, torch {torch.__version__}, threads {torch.get_num_threads()}")
     print(f"parameters: actor {sum(p.numel() for p in agent.actor.parameters()):,}, "
           f"critic {sum(p.numel() for p in agent.critic.parameters()):,}")  # fmt: skip
