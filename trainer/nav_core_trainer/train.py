@@ -10,7 +10,9 @@ checkpoint step the trainer ends all open episodes (stored as truncations, which
 and resets all envs with a seed derived from ``(seed, step)``; an uninterrupted run does the
 same reset at the same step. A run killed at any point and resumed (``--resume``) from its
 last periodic checkpoint therefore ends bit-identical to the uninterrupted run (same device,
-same torch thread count). A Ctrl-C (or the end of training) also writes a checkpoint, but
+same torch thread count; tested on CPU; on a GPU, cuDNN's non-deterministic kernels can break
+bit-identity unless ``torch.use_deterministic_algorithms(True)`` is set). A Ctrl-C (or the
+end of training) also writes a checkpoint, but
 resuming from that one starts fresh episodes at that step, so the run continues correctly but
 is no longer bit-identical to an uninterrupted one.
 
