@@ -34,30 +34,30 @@ RESOLUTION = 0.05  # [m/cell]
 # Patient rooms: (interior, door). Door wall is the side facing the corridor or lobby.
 PATIENT_ROOMS: list[tuple[Rect, Door]] = [
     # beside the lobby (doors into the lobby)
-    (Rect(0.2, 0.2, 4.9, 5.2), Door("N", 2.0, 3.0)),  # room_01, 1.0 m
-    (Rect(5.1, 0.2, 9.8, 5.2), Door("N", 6.5, 7.4)),  # room_02, 0.9 m
-    (Rect(0.2, 19.8, 4.9, 24.8), Door("S", 1.8, 2.9)),  # room_03, 1.1 m
-    (Rect(5.1, 19.8, 9.8, 24.8), Door("S", 7.0, 8.2)),  # room_04, 1.2 m
+    (Rect(0.2, 0.2, 4.9, 5.2), Door("N", 1.90, 3.10)),  # room_01, 1.2 m
+    (Rect(5.1, 0.2, 9.8, 5.2), Door("N", 6.35, 7.55)),  # room_02, 1.2 m
+    (Rect(0.2, 19.8, 4.9, 24.8), Door("S", 1.75, 2.95)),  # room_03, 1.2 m
+    (Rect(5.1, 19.8, 9.8, 24.8), Door("S", 7.00, 8.20)),  # room_04, 1.2 m
     # south of the main corridor
-    (Rect(10.0, 5.6, 14.2, 10.9), Door("N", 12.8, 13.8)),  # room_05, 1.0 m
-    (Rect(14.4, 5.6, 18.6, 10.9), Door("N", 14.9, 15.8)),  # room_06, 0.9 m
-    (Rect(18.8, 5.6, 22.8, 10.9), Door("N", 21.2, 22.3)),  # room_07, 1.1 m
-    (Rect(25.8, 5.6, 30.4, 10.9), Door("N", 26.4, 27.6)),  # room_08, 1.2 m
-    (Rect(30.6, 5.6, 35.2, 10.9), Door("N", 33.6, 34.6)),  # room_09, 1.0 m
-    (Rect(35.4, 5.6, 39.8, 10.9), Door("N", 36.2, 37.1)),  # room_10, 0.9 m
+    (Rect(10.0, 5.6, 14.2, 10.9), Door("N", 12.70, 13.90)),  # room_05, 1.2 m
+    (Rect(14.4, 5.6, 18.6, 10.9), Door("N", 14.75, 15.95)),  # room_06, 1.2 m
+    (Rect(18.8, 5.6, 22.8, 10.9), Door("N", 21.15, 22.35)),  # room_07, 1.2 m
+    (Rect(25.8, 5.6, 30.4, 10.9), Door("N", 26.40, 27.60)),  # room_08, 1.2 m
+    (Rect(30.6, 5.6, 35.2, 10.9), Door("N", 33.50, 34.70)),  # room_09, 1.2 m
+    (Rect(35.4, 5.6, 39.8, 10.9), Door("N", 36.05, 37.25)),  # room_10, 1.2 m
     # north of the main corridor
-    (Rect(10.0, 14.1, 14.2, 19.4), Door("S", 10.6, 11.7)),  # room_11, 1.1 m
-    (Rect(14.4, 14.1, 18.6, 19.4), Door("S", 17.0, 18.0)),  # room_12, 1.0 m
-    (Rect(25.8, 14.1, 30.4, 19.4), Door("S", 28.8, 29.8)),  # room_13, 1.0 m
-    (Rect(30.6, 14.1, 35.2, 19.4), Door("S", 31.2, 32.4)),  # room_14, 1.2 m
-    (Rect(35.4, 14.1, 39.8, 19.4), Door("S", 38.2, 39.1)),  # room_15, 0.9 m
+    (Rect(10.0, 14.1, 14.2, 19.4), Door("S", 10.55, 11.75)),  # room_11, 1.2 m
+    (Rect(14.4, 14.1, 18.6, 19.4), Door("S", 16.90, 18.10)),  # room_12, 1.2 m
+    (Rect(25.8, 14.1, 30.4, 19.4), Door("S", 28.70, 29.90)),  # room_13, 1.2 m
+    (Rect(30.6, 14.1, 35.2, 19.4), Door("S", 31.20, 32.40)),  # room_14, 1.2 m
+    (Rect(35.4, 14.1, 39.8, 19.4), Door("S", 38.05, 39.25)),  # room_15, 1.2 m
 ]
 
-WARD_SOUTH = (Rect(10.0, 0.2, 22.8, 5.4), Door("E", 2.0, 3.2))  # room_16, 1.2 m
-DAY_ROOM = (Rect(25.8, 0.2, 39.8, 5.4), Door("W", 3.4, 4.5))  # room_17, 1.1 m
-WARD_NORTH = (Rect(25.8, 19.6, 39.8, 24.8), Door("W", 20.6, 21.6))  # room_18, 1.0 m
+WARD_SOUTH = (Rect(10.0, 0.2, 22.8, 5.4), Door("E", 2.00, 3.20))  # room_16, 1.2 m
+DAY_ROOM = (Rect(25.8, 0.2, 39.8, 5.4), Door("W", 3.35, 4.55))  # room_17, 1.2 m
+WARD_NORTH = (Rect(25.8, 19.6, 39.8, 24.8), Door("W", 20.50, 21.70))  # room_18, 1.2 m
 STORAGE = Rect(10.0, 19.6, 21.2, 24.8)  # room_19
-NARROW_PASSAGE = Rect(21.2, 22.0, 23.0, 23.0)  # 1.0 m wide, 1.8 m long, storage <-> corridor
+NARROW_PASSAGE = Rect(21.2, 21.85, 23.0, 23.15)  # 1.3 m wide, 1.8 m long, storage <-> corridor
 
 LOBBY = Rect(0.2, 5.4, 9.8, 19.6)
 MAIN_CORRIDOR = Rect(9.8, 11.1, 39.8, 13.9)  # 2.8 m; opens into the lobby over its full width

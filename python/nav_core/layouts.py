@@ -349,7 +349,7 @@ def generate_layout(
     corridor_length: float = 30.0,
     n_rooms: int = 10,
     room_depth: float = 5.0,
-    door_width: float = 1.0,
+    door_width: float = 1.2,
     corridor_width: float = 2.6,
     furniture: bool = True,
     resolution: float = 0.05,

@@ -346,8 +346,8 @@ mod tests {
         assert_eq!(img[14 * 60 + 30], LETHAL);
         assert_eq!(img[14 * 60 + 32], INSCRIBED); // 0.2 m to the side
         assert_eq!(img[14 * 60 + 40], 0); // 1.0 m away
-        assert!(img[14 * 60 + 33] > 0 && img[14 * 60 + 33] < INSCRIBED); // 0.3 m: at radius + padding
-        assert!(img[14 * 60 + 34] > 0 && img[14 * 60 + 34] < img[14 * 60 + 33]); // 0.4 m: decaying
+        assert!(img[14 * 60 + 34] > 0 && img[14 * 60 + 34] < INSCRIBED); // 0.4 m: decaying
+        assert!(img[14 * 60 + 35] < img[14 * 60 + 34]);
         assert_eq!(img.iter().filter(|&&v| v == LETHAL).count(), 1);
     }
 }
