@@ -15,7 +15,7 @@ import torch
 import tyro
 
 from nav_core.errors import ConfigError, NavCoreError
-from nav_core_trainer.policy import load_policy
+from nav_core.policy import load_policy
 from nav_core_trainer.train import (
     TrainConfig,
     final_observations,

@@ -61,6 +61,9 @@ pub struct CrowdConfig {
     pub goal_tolerance: f32,
     /// Resolution of the coarse grid pedestrians plan on [m].
     pub planning_resolution: f32,
+    /// The robot's repulsion on pedestrians, as a multiple of another pedestrian's (people
+    /// give a moving machine a wider berth than each other, as pedsim's robot force).
+    pub robot_repulsion: f32,
     /// The force model.
     pub forces: SocialForceConfig,
 }
@@ -77,6 +80,7 @@ impl Default for CrowdConfig {
             mass: 70.0,
             goal_tolerance: 0.6,
             planning_resolution: 0.2,
+            robot_repulsion: 3.0,
             forces: SocialForceConfig::default(),
         }
     }
@@ -141,6 +145,7 @@ impl WorldConfig {
         check_range("crowd.mass", c.mass, 1e-3, 1e4)?;
         check_range("crowd.goal_tolerance", c.goal_tolerance, 0.05, 10.0)?;
         check_range("crowd.planning_resolution", c.planning_resolution, 0.01, 2.0)?;
+        check_range("crowd.robot_repulsion", c.robot_repulsion, 0.0, 100.0)?;
         c.forces.validate()?;
         self.lidar.validate()?;
         self.costmap.validate()?;
@@ -272,7 +277,10 @@ impl Physics {
                 .build();
             colliders.insert_with_parent(co, walls, &mut bodies);
         }
-        let robot = bodies.insert(RigidBodyBuilder::dynamic().lock_rotations().can_sleep(false).ccd_enabled(true).build());
+        // Its motors hold the robot: people bump into it but cannot shove it (dominance).
+        let robot = bodies.insert(
+            RigidBodyBuilder::dynamic().lock_rotations().can_sleep(false).ccd_enabled(true).dominance_group(1).build(),
+        );
         let area = std::f32::consts::PI * cfg.robot.radius * cfg.robot.radius;
         let robot_collider = colliders.insert_with_parent(
             ColliderBuilder::ball(cfg.robot.radius).density(cfg.robot.mass / area).friction(0.0).build(),
@@ -660,14 +668,20 @@ impl World {
             let v0 = self.peds[i].desired_speed;
             let desired = [e[0] * v0, e[1] * v0];
             let mut force = wall_repulsion(&f, &self.map.grid, a.pos);
-            let others = agents.iter().enumerate().filter(|&(j, _)| j != i).map(|(_, b)| b).chain(std::iter::once(&robot_agent));
-            for b in others {
+            let robot_k = self.cfg.crowd.robot_repulsion;
+            let others = agents
+                .iter()
+                .enumerate()
+                .filter(|&(j, _)| j != i)
+                .map(|(_, b)| (b, 1.0))
+                .chain(std::iter::once((&robot_agent, robot_k)));
+            for (b, k) in others {
                 let d2 = (a.pos[0] - b.pos[0]).powi(2) + (a.pos[1] - b.pos[1]).powi(2);
                 if d2 > cutoff2 {
                     continue;
                 }
                 let fr = agent_repulsion(&f, &a, b);
-                let wgt = view_weight(&f, e, a.pos, b.pos);
+                let wgt = k * view_weight(&f, e, a.pos, b.pos);
                 force[0] += wgt * fr[0];
                 force[1] += wgt * fr[1];
             }
@@ -848,6 +862,7 @@ macro_rules! config_fields {
             "crowd.mass" => crowd.mass: f32,
             "crowd.goal_tolerance" => crowd.goal_tolerance: f32,
             "crowd.planning_resolution" => crowd.planning_resolution: f32,
+            "crowd.robot_repulsion" => crowd.robot_repulsion: f32,
             "crowd.tau" => crowd.forces.tau: f32,
             "crowd.v0" => crowd.forces.v0: f32,
             "crowd.sigma" => crowd.forces.sigma: f32,

@@ -2,7 +2,7 @@
 
 The exported program is the actor in eval mode (BatchNorm uses its running statistics) with
 the input scaling and the action scaling inside, for any batch size >= 1. Load it with
-:func:`nav_core_trainer.policy.load_policy`, which needs only torch and numpy.
+:func:`nav_core.policy.load_policy`, which needs only torch and numpy.
 """
 
 from __future__ import annotations
@@ -16,7 +16,7 @@ from typing import Any
 import torch
 
 from nav_core_trainer.networks import Actor
-from nav_core_trainer.policy import METADATA_FILE, POLICY_FILE
+from nav_core.policy import METADATA_FILE, POLICY_FILE
 
 __all__ = ["export_actor"]
 

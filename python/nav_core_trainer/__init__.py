@@ -6,7 +6,7 @@ Modules (imported lazily, so ``nav_core_trainer.plots`` works without loading to
 * :mod:`~nav_core_trainer.replay` - uint8 replay buffer, one stream per env
 * :mod:`~nav_core_trainer.agent` - :class:`E2TD3Agent` (``act``, ``update``, ``save``, ``load``)
 * :mod:`~nav_core_trainer.train` - :class:`TrainConfig`, :func:`train`, :func:`cli_train`
-* :mod:`~nav_core_trainer.export` / :mod:`~nav_core_trainer.policy` - deployable actor
+* :mod:`~nav_core_trainer.export` / :mod:`nav_core.policy` - deployable actor
 * :mod:`~nav_core_trainer.plots` - the paper's reward figure, :func:`cli_plot`
 """
 
