@@ -11,7 +11,8 @@ Observation (Dict):
 Action: Box((2,)) = (v, w) in physical units, v in [-0.5, 1.5] m/s, w in [-1.5, 1.5] rad/s.
 Out-of-bounds actions are clipped to the box; NaN, inf or a wrong shape raise `ConfigError`.
 
-Episodes start in one place (a room, the lobby, ...) and end at another: terminated at the goal
+Episodes start in one place (a room, the lobby, ...) and end at another at most 25 m away
+(`MAX_ROUTE_DISTANCE`), facing a random direction: terminated at the goal
 (0.5 m), truncated after 400 steps (a time limit, not a terminal state). Routes are split into
 "train" and "test" (about one in five pairs is held out), so evaluation uses routes never trained
 on; generated layouts (`map=<int seed>`) give whole held-out floor plans.
@@ -85,11 +86,17 @@ def resolve_map(spec: MapSpec) -> GridMap:
 Route = tuple[str, str]
 
 
-def route_split(grid_map: GridMap, split: str) -> list[Route]:
+# Route ends at most this far apart [m]: a route then fits the 400-step (40 s) budget at a
+# brisk walk (paths run about 1.3 times the straight line).
+MAX_ROUTE_DISTANCE = 25.0
+
+
+def route_split(grid_map: GridMap, split: str, max_distance: float = MAX_ROUTE_DISTANCE) -> list[Route]:
     """The ordered (start, goal) place pairs of a split ("train", "test" or "all").
 
-    A pair is held out for "test" when the CRC32 of its sorted names is divisible by 5, so both
-    directions of a held-out pair are test routes, and the split is stable across runs.
+    Ends are 2 m to `max_distance` apart. A pair is held out for "test" when the CRC32 of its
+    sorted names is divisible by 5, so both directions of a held-out pair are test routes, and
+    the split is stable across runs.
     """
     if split not in ("train", "test", "all"):
         raise ConfigError(f"split must be 'train', 'test' or 'all', got {split!r}")
@@ -104,7 +111,7 @@ def route_split(grid_map: GridMap, split: str) -> list[Route]:
             if a == b:
                 continue
             pa, pb = grid_map.places[a], grid_map.places[b]
-            if np.hypot(pa[0] - pb[0], pa[1] - pb[1]) < 2.0:
+            if not 2.0 <= np.hypot(pa[0] - pb[0], pa[1] - pb[1]) <= max_distance:
                 continue
             held_out = zlib.crc32("|".join(sorted((a, b))).encode()) % 5 == 0
             if split == "all" or (split == "test") == held_out:

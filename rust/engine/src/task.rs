@@ -40,7 +40,8 @@ pub struct TaskConfig {
     /// Re-plan when the robot is farther than this from its path [m].
     pub replan_distance: f32,
     /// Recovery (move_base style): the robot counts as stuck when it moved less than
-    /// `stuck_distance` [m] over the last `stuck_steps` steps; the expert then backs off for
+    /// `stuck_distance` [m] over the last `stuck_steps` steps while closer than
+    /// `critical_distance` to an obstacle; the expert then backs off for
     /// `recovery_steps` steps before DWA resumes.
     pub stuck_steps: u32,
     /// See `stuck_steps` [m].
@@ -277,9 +278,12 @@ impl NavTask {
         }
         let oldest = self.recent[slot];
         self.recent[slot] = pos;
+        // Only a robot stuck close to something recovers; one waiting in the open for
+        // people to pass just waits.
+        let cornered = self.world.min_obstacle_distance() < self.cfg.critical_distance;
         if self.recovery_left > 0 {
             self.recovery_left -= 1;
-        } else if dist(oldest, pos) < self.cfg.stuck_distance {
+        } else if cornered && dist(oldest, pos) < self.cfg.stuck_distance {
             self.recovery_left = self.cfg.recovery_steps;
             // Forget the stuck history so that one recovery is not followed by another at once.
             self.recent.clear();
