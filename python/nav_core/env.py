@@ -11,8 +11,8 @@ Observation (Dict):
 Action: Box((2,)) = (v, w) in physical units, v in [-0.5, 1.5] m/s, w in [-1.5, 1.5] rad/s.
 Out-of-bounds actions are clipped to the box; NaN, inf or a wrong shape raise `ConfigError`.
 
-Episodes start in one place (a room, the lobby, ...) and end at another at most 25 m away
-(`MAX_ROUTE_DISTANCE`), facing a random direction: terminated at the goal
+Episodes start in one place (a room, the lobby, ...) and end at another at most 32 m away
+along the path (`MAX_ROUTE_LENGTH`), facing a random direction: terminated at the goal
 (0.5 m), truncated after 400 steps (a time limit, not a terminal state). Routes are split into
 "train" and "test" (about one in five pairs is held out), so evaluation uses routes never trained
 on; generated layouts (`map=<int seed>`) give whole held-out floor plans.
@@ -36,7 +36,7 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from nav_core import _core
-from nav_core.errors import ConfigError
+from nav_core.errors import ConfigError, PlanningError
 from nav_core.layouts import empty_room, generate_layout
 from nav_core.maps import GridMap, hospital_map, load_map
 from nav_core.world import static_map
@@ -86,17 +86,39 @@ def resolve_map(spec: MapSpec) -> GridMap:
 Route = tuple[str, str]
 
 
-# Route ends at most this far apart [m]: a route then fits the 400-step (40 s) budget at a
-# brisk walk (paths run about 1.3 times the straight line).
-MAX_ROUTE_DISTANCE = 25.0
+# Routes whose A* path is at most this long [m] fit the 400-step (40 s) budget at about
+# 1 m/s, what DWA averages among people.
+MAX_ROUTE_LENGTH = 32.0
+_ROUTE_CACHE: dict[tuple[int, float], tuple[GridMap, list[Route]]] = {}
 
 
-def route_split(grid_map: GridMap, split: str, max_distance: float = MAX_ROUTE_DISTANCE) -> list[Route]:
+def _feasible_routes(grid_map: GridMap, names: list[str], max_length: float) -> list[Route]:
+    """Ordered pairs of `names` whose planned path is 2 m to `max_length` long (cached per map)."""
+    key = (id(grid_map), max_length)
+    hit = _ROUTE_CACHE.get(key)
+    if hit is not None and hit[0] is grid_map:
+        return hit[1]
+    sm = static_map(grid_map)
+    routes: list[Route] = []
+    for i, a in enumerate(names):
+        for b in names[i + 1 :]:
+            try:
+                path, _cost, _n = sm.plan(grid_map.places[a], grid_map.places[b])
+            except PlanningError:
+                continue
+            length = float(np.sum(np.linalg.norm(np.diff(path, axis=0), axis=1)))
+            if 2.0 <= length <= max_length:
+                routes += [(a, b), (b, a)]
+    _ROUTE_CACHE[key] = (grid_map, routes)
+    return routes
+
+
+def route_split(grid_map: GridMap, split: str, max_length: float = MAX_ROUTE_LENGTH) -> list[Route]:
     """The ordered (start, goal) place pairs of a split ("train", "test" or "all").
 
-    Ends are 2 m to `max_distance` apart. A pair is held out for "test" when the CRC32 of its
-    sorted names is divisible by 5, so both directions of a held-out pair are test routes, and
-    the split is stable across runs.
+    Ends are rooms or common areas whose A* path is 2 m to `max_length` long. A pair is held
+    out for "test" when the CRC32 of its sorted names is divisible by 5, so both directions of
+    a held-out pair are test routes, and the split is stable across runs.
     """
     if split not in ("train", "test", "all"):
         raise ConfigError(f"split must be 'train', 'test' or 'all', got {split!r}")
@@ -105,17 +127,11 @@ def route_split(grid_map: GridMap, split: str, max_distance: float = MAX_ROUTE_D
         names = sorted(grid_map.places)
     if len(names) < 2:
         raise ConfigError("the map needs at least two places to make routes (GridMap.places)")
-    routes = []
-    for a in names:
-        for b in names:
-            if a == b:
-                continue
-            pa, pb = grid_map.places[a], grid_map.places[b]
-            if not 2.0 <= np.hypot(pa[0] - pb[0], pa[1] - pb[1]) <= max_distance:
-                continue
-            held_out = zlib.crc32("|".join(sorted((a, b))).encode()) % 5 == 0
-            if split == "all" or (split == "test") == held_out:
-                routes.append((a, b))
+    routes = [
+        (a, b)
+        for a, b in _feasible_routes(grid_map, names, max_length)
+        if split == "all" or (split == "test") == (zlib.crc32("|".join(sorted((a, b))).encode()) % 5 == 0)
+    ]
     if not routes:
         # Tiny maps (a single room): every pair serves both splits.
         routes = [(a, b) for a in names for b in names if a != b]

@@ -1,0 +1,136 @@
+"""The ``nav-core`` command line.
+
+    nav-core demo            picture of the built-in hospital + a DWA episode as a GIF
+    nav-core train           E2TD3 / TD3 training (nav_core_trainer; needs the [train] extra)
+    nav-core plot-rewards    the paper's reward figure from training runs
+
+Each subcommand parses its own flags (``nav-core <cmd> --help``).
+"""
+
+from __future__ import annotations
+
+import sys
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+__all__ = ["DemoConfig", "demo", "main"]
+
+
+@dataclass
+class DemoConfig:
+    """Simulate the built-in hospital: a picture of the scene and a DWA episode."""
+
+    out: Path = Path("out/demo")
+    """Folder for hospital.png and dwa_episode.gif."""
+    seed: int = 0
+    """Seed of the world and of the route."""
+    n_pedestrians: int = 12
+    """People walking room to room."""
+    gif: bool = True
+    """Also drive one test-route episode with DWA and write it as a GIF."""
+    max_frames: int = 400
+    """Frames of the GIF at most (one per 0.1 s step)."""
+
+
+def demo(cfg: DemoConfig) -> dict[str, object]:
+    """Writes the hospital picture (planned path, people, lidar) and a DWA episode GIF."""
+    from tqdm import tqdm
+
+    import nav_core
+    from nav_core.render import draw_scene, save_animation
+
+    cfg.out.mkdir(parents=True, exist_ok=True)
+    env = nav_core.HospitalNavEnv(split="test", n_pedestrians=cfg.n_pedestrians, render_mode="rgb_array")
+    obs, info = env.reset(seed=cfg.seed)
+    for _ in range(20):  # let people start walking
+        obs, *_rest, info = env.step(info["expert_action"])
+    b = env._core.batch
+    picture = draw_scene(
+        env.grid_map,
+        robot_pose=b.robot_pose(0),
+        pedestrians=b.pedestrians(0),
+        path=b.path(0),
+        goal=b.goal(0),
+        waypoint=b.waypoint(0),
+        scan=b.scan(0),
+        scan_angles=b.scan_angles(),
+        costmap=obs["costmap"],
+        scale=2,
+    )
+    from PIL import Image
+
+    png = cfg.out / "hospital.png"
+    Image.fromarray(picture).save(png)
+    result: dict[str, object] = {"picture": str(png), "route": env.route}
+    print(f"wrote {png}  (route {env.route[0]} -> {env.route[1]})")
+    if cfg.gif:
+        obs, info = env.reset(seed=cfg.seed)
+        frames = [env.render()]
+        total, steps, success = 0.0, 0, False
+        for _ in tqdm(range(cfg.max_frames), desc="DWA episode", unit="step"):
+            obs, reward, terminated, truncated, info = env.step(info["expert_action"])
+            frames.append(env.render())
+            total += reward
+            steps += 1
+            if terminated or truncated:
+                success = terminated
+                break
+        gif = save_animation([f[::2, ::2] for f in frames], cfg.out / "dwa_episode.gif")
+        result.update(gif=str(gif), steps=steps, reward=total, success=success)
+        print(f"wrote {gif}  ({steps} steps, reward {total:.1f}, {'reached the goal' if success else 'timed out'})")
+    return result
+
+
+def _demo_cli(argv: Sequence[str]) -> int:
+    import tyro
+
+    demo(tyro.cli(DemoConfig, args=list(argv), prog="nav-core demo"))
+    return 0
+
+
+def _train_cli(argv: Sequence[str]) -> int:
+    from nav_core_trainer.train import cli_train
+
+    return cli_train(list(argv))
+
+
+def _plot_cli(argv: Sequence[str]) -> int:
+    from nav_core_trainer.plots import cli_plot
+
+    return cli_plot(list(argv))
+
+
+COMMANDS: dict[str, tuple[Callable[[Sequence[str]], int], str]] = {
+    "demo": (_demo_cli, "picture of the built-in hospital and a DWA episode GIF"),
+    "train": (_train_cli, "train E2TD3 or TD3 (needs the [train] extra)"),
+    "plot-rewards": (_plot_cli, "the paper's reward figure from training runs"),
+}
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of ``nav-core``."""
+    args = list(sys.argv[1:] if argv is None else argv)
+    if not args or args[0] in ("-h", "--help"):
+        print("usage: nav-core <command> [options]\n\ncommands:")
+        for name, (_, doc) in COMMANDS.items():
+            print(f"  {name:<16} {doc}")
+        return 0 if args else 2
+    name, rest = args[0], args[1:]
+    if name not in COMMANDS:
+        print(f"nav-core: unknown command {name!r}; expected one of {', '.join(COMMANDS)}", file=sys.stderr)
+        return 2
+    from nav_core.errors import NavCoreError
+
+    try:
+        return COMMANDS[name][0](rest)
+    except NavCoreError as err:
+        print(f"nav-core {name}: {type(err).__name__}: {err}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f"nav-core {name}: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())
