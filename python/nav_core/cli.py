@@ -41,7 +41,9 @@ def demo(cfg: DemoConfig) -> dict[str, object]:
     from nav_core.render import draw_scene, save_animation
 
     cfg.out.mkdir(parents=True, exist_ok=True)
-    env = nav_core.HospitalNavEnv(split="test", n_pedestrians=cfg.n_pedestrians, render_mode="rgb_array")
+    env = nav_core.HospitalNavEnv(
+        split="test", n_pedestrians=cfg.n_pedestrians, render_mode="rgb_array"
+    )
     obs, info = env.reset(seed=cfg.seed)
     for _ in range(20):  # let people start walking
         obs, *_rest, info = env.step(info["expert_action"])
@@ -78,7 +80,10 @@ def demo(cfg: DemoConfig) -> dict[str, object]:
                 break
         gif = save_animation([f[::2, ::2] for f in frames], cfg.out / "dwa_episode.gif")
         result.update(gif=str(gif), steps=steps, reward=total, success=success)
-        print(f"wrote {gif}  ({steps} steps, reward {total:.1f}, {'reached the goal' if success else 'timed out'})")
+        print(
+            f"wrote {gif}  ({steps} steps, reward {total:.1f}, "
+            f"{'reached the goal' if success else 'timed out'})"
+        )
     return result
 
 
@@ -118,7 +123,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 0 if args else 2
     name, rest = args[0], args[1:]
     if name not in COMMANDS:
-        print(f"nav-core: unknown command {name!r}; expected one of {', '.join(COMMANDS)}", file=sys.stderr)
+        print(
+            f"nav-core: unknown command {name!r}; expected one of {', '.join(COMMANDS)}",
+            file=sys.stderr,
+        )
         return 2
     from nav_core.errors import NavCoreError
 

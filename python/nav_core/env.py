@@ -27,7 +27,7 @@ from __future__ import annotations
 import zlib
 from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import Any
+from typing import Any, ClassVar
 
 import gymnasium as gym
 import numpy as np
@@ -60,6 +60,9 @@ MapSpec = GridMap | str | Path | int | None
 _ENDPOINT_PREFIXES = ("room", "lobby", "waiting", "nurse_station", "centre", "corner")
 
 
+_MAP_SPEC_HELP = "map must be a GridMap, 'hospital', 'empty_room', a layout seed or a YAML path"
+
+
 def resolve_map(spec: MapSpec) -> GridMap:
     """A GridMap from a spec: None / "hospital" (built-in), "empty_room", a layout seed (int or
     "layout:<seed>"), a map_server YAML path, or a GridMap."""
@@ -68,7 +71,7 @@ def resolve_map(spec: MapSpec) -> GridMap:
     if isinstance(spec, GridMap):
         return spec
     if isinstance(spec, bool):
-        raise ConfigError(f"map must be a GridMap, 'hospital', 'empty_room', a layout seed or a YAML path; got {spec!r}")
+        raise ConfigError(_MAP_SPEC_HELP + f"; got {spec!r}")
     if isinstance(spec, (int, np.integer)):
         return generate_layout(int(spec))
     if isinstance(spec, str) and spec == "empty_room":
@@ -77,10 +80,12 @@ def resolve_map(spec: MapSpec) -> GridMap:
         try:
             return generate_layout(int(spec.split(":", 1)[1]))
         except ValueError:
-            raise ConfigError(f"layout spec must be 'layout:<integer seed>', got {spec!r}") from None
+            raise ConfigError(
+                f"layout spec must be 'layout:<integer seed>', got {spec!r}"
+            ) from None
     if isinstance(spec, (str, Path)):
         return load_map(spec)
-    raise ConfigError(f"map must be a GridMap, 'hospital', 'empty_room', a layout seed or a YAML path; got {spec!r}")
+    raise ConfigError(_MAP_SPEC_HELP + f"; got {spec!r}")
 
 
 Route = tuple[str, str]
@@ -130,7 +135,8 @@ def route_split(grid_map: GridMap, split: str, max_length: float = MAX_ROUTE_LEN
     routes = [
         (a, b)
         for a, b in _feasible_routes(grid_map, names, max_length)
-        if split == "all" or (split == "test") == (zlib.crc32("|".join(sorted((a, b))).encode()) % 5 == 0)
+        if split == "all"
+        or (split == "test") == (zlib.crc32("|".join(sorted((a, b))).encode()) % 5 == 0)
     ]
     if not routes:
         # Tiny maps (a single room): every pair serves both splits.
@@ -152,7 +158,9 @@ def _check_actions(actions: Any, n: int | None) -> np.ndarray:
     a = np.asarray(actions, dtype=np.float32)
     want = (2,) if n is None else (n, 2)
     if a.shape != want:
-        raise ConfigError(f"action must have shape {want} = (v [m/s], w [rad/s]), got shape {a.shape}")
+        raise ConfigError(
+            f"action must have shape {want} = (v [m/s], w [rad/s]), got shape {a.shape}"
+        )
     if not np.all(np.isfinite(a)):
         raise ConfigError(f"action must be finite, got {a.tolist()}")
     return np.clip(a, ACTION_LOW, ACTION_HIGH)
@@ -192,7 +200,9 @@ class _Core:
     def seed(self, i: int, seed: int | None) -> None:
         self.rngs[i] = np.random.default_rng(seed)
 
-    def reset_worlds(self, indices: Sequence[int], options: Mapping[str, Any] | None = None) -> None:
+    def reset_worlds(
+        self, indices: Sequence[int], options: Mapping[str, Any] | None = None
+    ) -> None:
         """New routes for `indices`, drawn from each world's own generator (so a batch equals
         N single envs with the same seeds)."""
         starts, goals, seeds = [], [], []
@@ -201,7 +211,9 @@ class _Core:
             if options and "route" in options:
                 a, b = options["route"]
                 if a not in self.grid_map.places or b not in self.grid_map.places:
-                    raise ConfigError(f"route {options['route']!r}: both places must be in the map's places")
+                    raise ConfigError(
+                        f"route {options['route']!r}: both places must be in the map's places"
+                    )
             else:
                 a, b = self.routes[int(rng.integers(len(self.routes)))]
             self.episode_routes[i] = (a, b)
@@ -211,7 +223,10 @@ class _Core:
             goals.append((gx, gy))
             seeds.append(int(rng.integers(2**63)))
         self.batch.reset(
-            list(indices), np.asarray(starts, np.float32).reshape(-1, 3), np.asarray(goals, np.float32).reshape(-1, 2), seeds
+            list(indices),
+            np.asarray(starts, np.float32).reshape(-1, 3),
+            np.asarray(goals, np.float32).reshape(-1, 2),
+            seeds,
         )
 
     def observe(self) -> dict[str, np.ndarray]:
@@ -221,9 +236,18 @@ class _Core:
         return self.batch.references()
 
 
-def _step_info(step: Mapping[str, np.ndarray], refs: Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:
+def _step_info(
+    step: Mapping[str, np.ndarray], refs: Mapping[str, np.ndarray]
+) -> dict[str, np.ndarray]:
     info = {k: v for k, v in refs.items() if k != "robot_pose"}
-    for k in ("r_collision", "progress", "critical", "contact_wall", "contact_person", "waypoint_reached"):
+    for k in (
+        "r_collision",
+        "progress",
+        "critical",
+        "contact_wall",
+        "contact_person",
+        "waypoint_reached",
+    ):
         info[k] = step[k]
     info["min_obstacle_distance"] = step["min_obstacle_distance"]
     info["is_success"] = step["terminated"]
@@ -253,7 +277,7 @@ class HospitalNavEnv(gym.Env):
         task: task overrides (``{"task.max_steps": 400, "dwa.sim_time": 1.7, ...}``).
     """
 
-    metadata = {"render_modes": ["rgb_array"], "render_fps": 10}
+    metadata: ClassVar[dict[str, Any]] = {"render_modes": ["rgb_array"], "render_fps": 10}
 
     def __init__(
         self,
@@ -354,7 +378,10 @@ class HospitalNavVectorEnv(VectorEnv):
     ``s, s+1, ...`` world i behaves exactly like a single env reset with seed ``s+i``.
     """
 
-    metadata = {"autoreset_mode": AutoresetMode.SAME_STEP, "render_modes": []}
+    metadata: ClassVar[dict[str, Any]] = {
+        "autoreset_mode": AutoresetMode.SAME_STEP,
+        "render_modes": [],
+    }
 
     def __init__(
         self,
@@ -382,7 +409,9 @@ class HospitalNavVectorEnv(VectorEnv):
     def grid_map(self) -> GridMap:
         return self._core.grid_map
 
-    def reset(self, *, seed: int | Sequence[int] | None = None, options: dict[str, Any] | None = None):
+    def reset(
+        self, *, seed: int | Sequence[int] | None = None, options: dict[str, Any] | None = None
+    ):
         if seed is None:
             seeds: list[int | None] = [None] * self.num_envs
         elif isinstance(seed, (int, np.integer)):
@@ -415,7 +444,9 @@ class HospitalNavVectorEnv(VectorEnv):
             fresh = _reset_info(self._core.references(), self.num_envs)
             for k in fresh:
                 info[k] = np.where(
-                    (terminated | truncated).reshape((-1,) + (1,) * (np.ndim(fresh[k]) - 1)), fresh[k], info[k]
+                    (terminated | truncated).reshape((-1,) + (1,) * (np.ndim(fresh[k]) - 1)),
+                    fresh[k],
+                    info[k],
                 )
         return self._core.observe(), step["reward"], terminated, truncated, info
 

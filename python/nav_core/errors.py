@@ -15,7 +15,7 @@ class NavCoreError(Exception):
 
 
 class MapError(NavCoreError, ValueError):
-    """A map file or map array is missing, malformed or inconsistent (the message names the field)."""
+    """A map file or array is missing, malformed or inconsistent (the message names the field)."""
 
 
 class PlanningError(NavCoreError):

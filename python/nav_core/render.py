@@ -91,17 +91,27 @@ def draw_scene(
                 end = min(r, rmax) if np.isfinite(r) else rmax
                 a = th + a0 + k * inc
                 color = RAY if np.isfinite(r) else (235, 225, 200)
-                draw.line([px(x, y), px(x + end * np.cos(a), y + end * np.sin(a))], fill=color, width=1)
+                draw.line(
+                    [px(x, y), px(x + end * np.cos(a), y + end * np.sin(a))], fill=color, width=1
+                )
     if pedestrians is not None:
         for p in np.asarray(pedestrians):
             disc(float(p[0]), float(p[1]), pedestrian_radius, PERSON)
             cx, cy = px(float(p[0]), float(p[1]))
-            draw.line([(cx, cy), px(float(p[0] + 0.4 * p[2]), float(p[1] + 0.4 * p[3]))], fill=(20, 90, 40), width=2)
+            draw.line(
+                [(cx, cy), px(float(p[0] + 0.4 * p[2]), float(p[1] + 0.4 * p[3]))],
+                fill=(20, 90, 40),
+                width=2,
+            )
     if robot_pose is not None:
         x, y, th = (float(v) for v in robot_pose)
-        outline = {"safe": (255, 200, 0), "backoff": (0, 0, 0)}.get(mode or "", None)
+        outline = {"safe": (255, 200, 0), "backoff": (0, 0, 0)}.get(mode or "")
         disc(x, y, robot_radius, ROBOT, outline)
-        draw.line([px(x, y), px(x + robot_radius * np.cos(th), y + robot_radius * np.sin(th))], fill=(255, 255, 255), width=2)
+        draw.line(
+            [px(x, y), px(x + robot_radius * np.cos(th), y + robot_radius * np.sin(th))],
+            fill=(255, 255, 255),
+            width=2,
+        )
     if costmap is not None:
         cm = np.asarray(costmap, np.uint8)
         side = max(120, min(img.width, img.height) // 4)
@@ -109,7 +119,10 @@ def draw_scene(
         img.paste(inset, (img.width - side - 4, 4))
         draw.rectangle((img.width - side - 5, 3, img.width - 3, side + 5), outline=(0, 0, 0))
         c = img.width - 4 - side / 2
-        draw.polygon([(c, 4 + side / 2 - 6), (c - 4, 4 + side / 2 + 4), (c + 4, 4 + side / 2 + 4)], fill=ROBOT)
+        draw.polygon(
+            [(c, 4 + side / 2 - 6), (c - 4, 4 + side / 2 + 4), (c + 4, 4 + side / 2 + 4)],
+            fill=ROBOT,
+        )
     return np.asarray(img)
 
 

@@ -23,7 +23,11 @@ _STATIC_KEYS = ("crowd.radius", "crowd.planning_resolution")
 
 
 def default_config() -> dict[str, float]:
-    """Every engine setting and its default, as ``{"group.field": value}`` (units in docs/config.md)."""
+    """Every engine setting and its default, as ``{"group.field": value}``.
+
+    Units and meaning of each field: the Rust config structs in rust/engine/src (world.rs,
+    sensing.rs, social_force.rs, astar.rs), one documented field each.
+    """
     return dict(_core.default_config())
 
 
@@ -31,7 +35,9 @@ def _check_config(config: Mapping[str, float] | None) -> dict[str, float]:
     if config is None:
         return {}
     if not isinstance(config, Mapping):
-        raise ConfigError(f"config must be a mapping of 'group.field' -> number, got {type(config).__name__}")
+        raise ConfigError(
+            f"config must be a mapping of 'group.field' -> number, got {type(config).__name__}"
+        )
     return dict(config)
 
 
@@ -51,7 +57,11 @@ def static_map(grid_map: GridMap, config: Mapping[str, float] | None = None) -> 
     ox, oy, _ = grid_map.origin
     places = [(float(x), float(y)) for x, y in grid_map.places.values()]
     sm = _core.StaticMap(
-        np.ascontiguousarray(grid_map.obstacle_mask()), float(grid_map.resolution), (ox, oy), places, cfg
+        np.ascontiguousarray(grid_map.obstacle_mask()),
+        float(grid_map.resolution),
+        (ox, oy),
+        places,
+        cfg,
     )
     if len(_STATIC_CACHE) > 32:
         _STATIC_CACHE.clear()
@@ -65,7 +75,9 @@ def plan(grid_map: GridMap, start_xy: Sequence[float], goal_xy: Sequence[float])
     8-connected, octile move costs, no corner cutting, extra cost near walls. Raises
     `PlanningError` when no path exists or an end lies outside the map or in an obstacle.
     """
-    path, _cost, _expanded = static_map(grid_map).plan(_pair(start_xy, "start_xy"), _pair(goal_xy, "goal_xy"))
+    path, _cost, _expanded = static_map(grid_map).plan(
+        _pair(start_xy, "start_xy"), _pair(goal_xy, "goal_xy")
+    )
     return path
 
 
@@ -86,7 +98,8 @@ class World:
         grid_map: the static map (e.g. `nav_core.hospital_map()`).
         n_pedestrians: number of pedestrians (0 to 1000).
         seed: seed of the world's random stream (pedestrian spawns, speeds, goals, lidar noise).
-        config: overrides of engine settings, ``{"robot.radius": 0.3, ...}``; see `default_config()`.
+        config: overrides of engine settings, ``{"robot.radius": 0.3, ...}``
+            (see `default_config()`).
     """
 
     def __init__(
@@ -213,7 +226,13 @@ class BatchWorld:
     def __len__(self) -> int:
         return len(self._b)
 
-    def reset(self, index: int, robot_pose: Sequence[float], goal: Sequence[float], seed: int | None = None) -> None:
+    def reset(
+        self,
+        index: int,
+        robot_pose: Sequence[float],
+        goal: Sequence[float],
+        seed: int | None = None,
+    ) -> None:
         """Resets world `index`."""
         x, y, th = (float(v) for v in robot_pose)
         self._b.reset(int(index), (x, y, th), _pair(goal, "goal"), seed)

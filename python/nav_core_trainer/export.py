@@ -15,8 +15,8 @@ from typing import Any
 
 import torch
 
-from nav_core_trainer.networks import Actor
 from nav_core.policy import METADATA_FILE, POLICY_FILE
+from nav_core_trainer.networks import Actor
 
 __all__ = ["export_actor"]
 

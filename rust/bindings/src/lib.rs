@@ -9,11 +9,14 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyType};
 
-use nav_core_engine as engine;
 use engine::task::{reset_some, step_all};
+use engine::{
+    BatchWorld as EBatch, CostmapBuilder, CostmapConfig, EngineError, Grid, StaticMap as EStatic,
+    World as EWorld, WorldConfig,
+};
 use engine::{NavTask, RewardKind, TaskConfig};
+use nav_core_engine as engine;
 use nav_core_planners as planners;
-use engine::{BatchWorld as EBatch, CostmapBuilder, CostmapConfig, EngineError, Grid, StaticMap as EStatic, World as EWorld, WorldConfig};
 
 /// Raises the `nav_core.errors` class matching an engine error.
 fn to_py(err: EngineError) -> PyErr {
@@ -45,7 +48,10 @@ impl<T> IntoPyResult<T> for Result<T, EngineError> {
 }
 
 fn config_error(field: &str, message: String) -> PyErr {
-    to_py(EngineError::Config { field: field.into(), message })
+    to_py(EngineError::Config {
+        field: field.into(),
+        message,
+    })
 }
 
 /// Reads `{dotted.name: number}` overrides into a validated config.
@@ -53,8 +59,12 @@ fn parse_config(overrides: Option<&Bound<'_, PyDict>>) -> PyResult<WorldConfig> 
     let mut pairs = Vec::new();
     if let Some(d) = overrides {
         for (k, v) in d.iter() {
-            let key: String = k.extract().map_err(|_| config_error("config", format!("keys must be strings, got {k}")))?;
-            let value: f64 = v.extract().map_err(|_| config_error(&key, format!("expected a number, got {v}")))?;
+            let key: String = k
+                .extract()
+                .map_err(|_| config_error("config", format!("keys must be strings, got {k}")))?;
+            let value: f64 = v
+                .extract()
+                .map_err(|_| config_error(&key, format!("expected a number, got {v}")))?;
             pairs.push((key, value));
         }
     }
@@ -95,9 +105,14 @@ impl StaticMap {
         let mask: Vec<bool> = obstacle.as_array().iter().copied().collect();
         let places: Vec<[f32; 2]> = places.into_iter().map(|(x, y)| [x, y]).collect();
         let inner = py
-            .detach(|| Grid::new(shape[1], shape[0], resolution, [origin.0, origin.1], mask).and_then(|g| EStatic::new(g, places, &cfg)))
+            .detach(|| {
+                Grid::new(shape[1], shape[0], resolution, [origin.0, origin.1], mask)
+                    .and_then(|g| EStatic::new(g, places, &cfg))
+            })
             .py()?;
-        Ok(Self { inner: Arc::new(inner) })
+        Ok(Self {
+            inner: Arc::new(inner),
+        })
     }
 
     /// Number of merged wall rectangles (static colliders).
@@ -110,14 +125,28 @@ impl StaticMap {
     fn rectangles<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f32>> {
         let r = &self.inner.rects;
         let v: Vec<f32> = r.iter().flat_map(|q| [q.x0, q.y0, q.x1, q.y1]).collect();
-        Array2::from_shape_vec((r.len(), 4), v).expect("shape").into_pyarray(py)
+        Array2::from_shape_vec((r.len(), 4), v)
+            .expect("shape")
+            .into_pyarray(py)
     }
 
     /// A* path from `start` to `goal` (world [m]) as an (N, 2) array, and its cost.
-    fn plan<'py>(&self, py: Python<'py>, start: (f32, f32), goal: (f32, f32)) -> PyResult<(Bound<'py, PyArray2<f32>>, f32, usize)> {
+    fn plan<'py>(
+        &self,
+        py: Python<'py>,
+        start: (f32, f32),
+        goal: (f32, f32),
+    ) -> PyResult<(Bound<'py, PyArray2<f32>>, f32, usize)> {
         let inner = self.inner.clone();
         let path = py
-            .detach(|| inner.plan(&mut engine::AStar::new(), [start.0, start.1], [goal.0, goal.1], 0.6))
+            .detach(|| {
+                inner.plan(
+                    &mut engine::AStar::new(),
+                    [start.0, start.1],
+                    [goal.0, goal.1],
+                    0.6,
+                )
+            })
             .py()?;
         Ok((points_to_py(py, &path.points), path.cost, path.expansions))
     }
@@ -130,20 +159,27 @@ impl StaticMap {
     /// The robot planner's per-cell penalty (inf = impassable), (H, W).
     fn robot_costs<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f32>> {
         let c = &self.inner.robot_costs;
-        Array2::from_shape_vec((c.height, c.width), c.penalty.clone()).expect("shape").into_pyarray(py)
+        Array2::from_shape_vec((c.height, c.width), c.penalty.clone())
+            .expect("shape")
+            .into_pyarray(py)
     }
 }
 
 fn points_to_py<'py>(py: Python<'py>, pts: &[[f32; 2]]) -> Bound<'py, PyArray2<f32>> {
     let v: Vec<f32> = pts.iter().flat_map(|p| [p[0], p[1]]).collect();
-    Array2::from_shape_vec((pts.len(), 2), v).expect("shape").into_pyarray(py)
+    Array2::from_shape_vec((pts.len(), 2), v)
+        .expect("shape")
+        .into_pyarray(py)
 }
 
 fn finite_pair(field: &str, p: (f32, f32)) -> PyResult<[f32; 2]> {
     if p.0.is_finite() && p.1.is_finite() {
         Ok([p.0, p.1])
     } else {
-        Err(config_error(field, format!("got {p:?}, expected finite numbers")))
+        Err(config_error(
+            field,
+            format!("got {p:?}, expected finite numbers"),
+        ))
     }
 }
 
@@ -157,7 +193,12 @@ struct World {
 impl World {
     #[new]
     #[pyo3(signature = (static_map, config=None, seed=0))]
-    fn new(py: Python<'_>, static_map: &StaticMap, config: Option<&Bound<'_, PyDict>>, seed: u64) -> PyResult<Self> {
+    fn new(
+        py: Python<'_>,
+        static_map: &StaticMap,
+        config: Option<&Bound<'_, PyDict>>,
+        seed: u64,
+    ) -> PyResult<Self> {
         let cfg = parse_config(config)?;
         let map = static_map.inner.clone();
         let inner = py.detach(|| EWorld::new(map, cfg, seed)).py()?;
@@ -165,9 +206,22 @@ impl World {
     }
 
     #[pyo3(signature = (robot_pose, goal, seed=None))]
-    fn reset(&mut self, py: Python<'_>, robot_pose: (f32, f32, f32), goal: (f32, f32), seed: Option<u64>) -> PyResult<()> {
+    fn reset(
+        &mut self,
+        py: Python<'_>,
+        robot_pose: (f32, f32, f32),
+        goal: (f32, f32),
+        seed: Option<u64>,
+    ) -> PyResult<()> {
         let w = &mut self.inner;
-        py.detach(|| w.reset([robot_pose.0, robot_pose.1, robot_pose.2], [goal.0, goal.1], seed)).py()
+        py.detach(|| {
+            w.reset(
+                [robot_pose.0, robot_pose.1, robot_pose.2],
+                [goal.0, goal.1],
+                seed,
+            )
+        })
+        .py()
     }
 
     fn step(&mut self, py: Python<'_>, v: f32, w: f32) -> PyResult<()> {
@@ -181,7 +235,9 @@ impl World {
 
     fn costmap<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<u8>> {
         let s = self.inner.costmap_size();
-        Array2::from_shape_vec((s, s), self.inner.costmap().to_vec()).expect("shape").into_pyarray(py)
+        Array2::from_shape_vec((s, s), self.inner.costmap().to_vec())
+            .expect("shape")
+            .into_pyarray(py)
     }
 
     fn robot_pose(&self) -> (f32, f32, f32) {
@@ -197,7 +253,9 @@ impl World {
     fn pedestrians<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f32>> {
         let p = self.inner.pedestrians();
         let v: Vec<f32> = p.iter().flatten().copied().collect();
-        Array2::from_shape_vec((p.len(), 4), v).expect("shape").into_pyarray(py)
+        Array2::from_shape_vec((p.len(), 4), v)
+            .expect("shape")
+            .into_pyarray(py)
     }
 
     fn min_obstacle_distance(&self) -> f32 {
@@ -240,7 +298,12 @@ impl World {
         (l.angle_min, l.angle_increment, l.range_max)
     }
 
-    fn plan<'py>(&mut self, py: Python<'py>, start: (f32, f32), goal: (f32, f32)) -> PyResult<Bound<'py, PyArray2<f32>>> {
+    fn plan<'py>(
+        &mut self,
+        py: Python<'py>,
+        start: (f32, f32),
+        goal: (f32, f32),
+    ) -> PyResult<Bound<'py, PyArray2<f32>>> {
         let (s, g) = (finite_pair("start", start)?, finite_pair("goal", goal)?);
         let w = &mut self.inner;
         let path = py.detach(|| w.plan(s, g)).py()?;
@@ -248,9 +311,22 @@ impl World {
     }
 
     #[pyo3(signature = (index, position, velocity, goal=None, desired_speed=None))]
-    fn set_pedestrian(&mut self, index: usize, position: (f32, f32), velocity: (f32, f32), goal: Option<(f32, f32)>, desired_speed: Option<f32>) -> PyResult<()> {
+    fn set_pedestrian(
+        &mut self,
+        index: usize,
+        position: (f32, f32),
+        velocity: (f32, f32),
+        goal: Option<(f32, f32)>,
+        desired_speed: Option<f32>,
+    ) -> PyResult<()> {
         self.inner
-            .set_pedestrian(index, [position.0, position.1], [velocity.0, velocity.1], goal.map(|g| [g.0, g.1]), desired_speed)
+            .set_pedestrian(
+                index,
+                [position.0, position.1],
+                [velocity.0, velocity.1],
+                goal.map(|g| [g.0, g.1]),
+                desired_speed,
+            )
             .py()
     }
 
@@ -269,13 +345,25 @@ struct BatchWorld {
 impl BatchWorld {
     #[new]
     #[pyo3(signature = (static_map, seeds, config=None))]
-    fn new(py: Python<'_>, static_map: &StaticMap, seeds: Vec<u64>, config: Option<&Bound<'_, PyDict>>) -> PyResult<Self> {
+    fn new(
+        py: Python<'_>,
+        static_map: &StaticMap,
+        seeds: Vec<u64>,
+        config: Option<&Bound<'_, PyDict>>,
+    ) -> PyResult<Self> {
         let cfg = parse_config(config)?;
         let map = static_map.inner.clone();
         let worlds = py
-            .detach(|| seeds.iter().map(|&s| EWorld::new(map.clone(), cfg, s)).collect::<Result<Vec<_>, _>>())
+            .detach(|| {
+                seeds
+                    .iter()
+                    .map(|&s| EWorld::new(map.clone(), cfg, s))
+                    .collect::<Result<Vec<_>, _>>()
+            })
             .py()?;
-        Ok(Self { inner: EBatch::new(worlds) })
+        Ok(Self {
+            inner: EBatch::new(worlds),
+        })
     }
 
     fn __len__(&self) -> usize {
@@ -283,17 +371,35 @@ impl BatchWorld {
     }
 
     #[pyo3(signature = (index, robot_pose, goal, seed=None))]
-    fn reset(&mut self, index: usize, robot_pose: (f32, f32, f32), goal: (f32, f32), seed: Option<u64>) -> PyResult<()> {
+    fn reset(
+        &mut self,
+        index: usize,
+        robot_pose: (f32, f32, f32),
+        goal: (f32, f32),
+        seed: Option<u64>,
+    ) -> PyResult<()> {
         let n = self.inner.len();
-        let w = self.inner.worlds.get_mut(index).ok_or_else(|| config_error("index", format!("{index} out of range 0..{n}")))?;
-        w.reset([robot_pose.0, robot_pose.1, robot_pose.2], [goal.0, goal.1], seed).py()
+        let w = self
+            .inner
+            .worlds
+            .get_mut(index)
+            .ok_or_else(|| config_error("index", format!("{index} out of range 0..{n}")))?;
+        w.reset(
+            [robot_pose.0, robot_pose.1, robot_pose.2],
+            [goal.0, goal.1],
+            seed,
+        )
+        .py()
     }
 
     /// Steps every world; `actions` is (N, 2) float32 of (v, w).
     fn step(&mut self, py: Python<'_>, actions: PyReadonlyArray2<'_, f32>) -> PyResult<()> {
         let a = actions.as_array();
         if a.shape() != [self.inner.len(), 2] {
-            return Err(config_error("actions", format!("shape {:?}, expected ({}, 2)", a.shape(), self.inner.len())));
+            return Err(config_error(
+                "actions",
+                format!("shape {:?}, expected ({}, 2)", a.shape(), self.inner.len()),
+            ));
         }
         let acts: Vec<[f32; 2]> = a.rows().into_iter().map(|r| [r[0], r[1]]).collect();
         let b = &mut self.inner;
@@ -303,24 +409,50 @@ impl BatchWorld {
     fn scans<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f32>> {
         let n = self.inner.len();
         let beams = self.inner.worlds.first().map_or(0, |w| w.scan().len());
-        let v: Vec<f32> = self.inner.worlds.iter().flat_map(|w| w.scan().iter().copied()).collect();
-        Array2::from_shape_vec((n, beams), v).expect("shape").into_pyarray(py)
+        let v: Vec<f32> = self
+            .inner
+            .worlds
+            .iter()
+            .flat_map(|w| w.scan().iter().copied())
+            .collect();
+        Array2::from_shape_vec((n, beams), v)
+            .expect("shape")
+            .into_pyarray(py)
     }
 
     fn costmaps<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray3<u8>> {
         let n = self.inner.len();
         let s = self.inner.worlds.first().map_or(0, |w| w.costmap_size());
-        let v: Vec<u8> = self.inner.worlds.iter().flat_map(|w| w.costmap().iter().copied()).collect();
-        Array3::from_shape_vec((n, s, s), v).expect("shape").into_pyarray(py)
+        let v: Vec<u8> = self
+            .inner
+            .worlds
+            .iter()
+            .flat_map(|w| w.costmap().iter().copied())
+            .collect();
+        Array3::from_shape_vec((n, s, s), v)
+            .expect("shape")
+            .into_pyarray(py)
     }
 
     fn robot_poses<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f32>> {
-        let v: Vec<f32> = self.inner.worlds.iter().flat_map(|w| w.robot_pose()).collect();
-        Array2::from_shape_vec((self.inner.len(), 3), v).expect("shape").into_pyarray(py)
+        let v: Vec<f32> = self
+            .inner
+            .worlds
+            .iter()
+            .flat_map(|w| w.robot_pose())
+            .collect();
+        Array2::from_shape_vec((self.inner.len(), 3), v)
+            .expect("shape")
+            .into_pyarray(py)
     }
 
     fn min_obstacle_distances<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f32>> {
-        let v: Vec<f32> = self.inner.worlds.iter().map(|w| w.min_obstacle_distance()).collect();
+        let v: Vec<f32> = self
+            .inner
+            .worlds
+            .iter()
+            .map(|w| w.min_obstacle_distance())
+            .collect();
         Array1::from_vec(v).into_pyarray(py)
     }
 }
@@ -341,22 +473,39 @@ fn costmap_from_scan<'py>(
     inflation_radius: f32,
     cost_scaling: f32,
 ) -> PyResult<Bound<'py, PyArray2<u8>>> {
-    let cfg = CostmapConfig { size_m, resolution, inscribed_radius: robot_radius, footprint_padding, inflation_radius, cost_scaling };
+    let cfg = CostmapConfig {
+        size_m,
+        resolution,
+        inscribed_radius: robot_radius,
+        footprint_padding,
+        inflation_radius,
+        cost_scaling,
+    };
     let mut b = CostmapBuilder::new(cfg).py()?;
     let s = b.size();
     let mut out = vec![0u8; s * s];
     let r = ranges.as_slice()?;
     b.build(r, angle_min, angle_increment, &mut out);
-    Ok(Array2::from_shape_vec((s, s), out).expect("shape").into_pyarray(py))
+    Ok(Array2::from_shape_vec((s, s), out)
+        .expect("shape")
+        .into_pyarray(py))
 }
 
 /// Index and point of the first path point >= `lookahead` m ahead of the point nearest `position`.
 #[pyfunction]
 #[pyo3(signature = (path, position, lookahead=2.0, from_index=0))]
-fn waypoint_ahead(path: PyReadonlyArray2<'_, f32>, position: (f32, f32), lookahead: f32, from_index: usize) -> PyResult<(usize, (f32, f32))> {
+fn waypoint_ahead(
+    path: PyReadonlyArray2<'_, f32>,
+    position: (f32, f32),
+    lookahead: f32,
+    from_index: usize,
+) -> PyResult<(usize, (f32, f32))> {
     let a = path.as_array();
     if a.ncols() != 2 {
-        return Err(config_error("path", format!("shape {:?}, expected (N, 2)", a.shape())));
+        return Err(config_error(
+            "path",
+            format!("shape {:?}, expected (N, 2)", a.shape()),
+        ));
     }
     let pts: Vec<[f32; 2]> = a.rows().into_iter().map(|r| [r[0], r[1]]).collect();
     let (k, p) = engine::waypoint_ahead(&pts, [position.0, position.1], lookahead, from_index);
@@ -365,7 +514,10 @@ fn waypoint_ahead(path: PyReadonlyArray2<'_, f32>, position: (f32, f32), lookahe
 
 /// Reads task overrides: `reward` ("dense" | "sparse") and numeric `task.*`, `dwa.*`,
 /// `pure_pursuit.*`, `backoff.*` fields.
-fn parse_task(overrides: Option<&Bound<'_, PyDict>>, robot: &engine::RobotConfig) -> PyResult<TaskConfig> {
+fn parse_task(
+    overrides: Option<&Bound<'_, PyDict>>,
+    robot: &engine::RobotConfig,
+) -> PyResult<TaskConfig> {
     let mut t = TaskConfig::default();
     // DWA samples the robot's own limits unless told otherwise.
     t.dwa.v_max = robot.v_max;
@@ -375,17 +527,31 @@ fn parse_task(overrides: Option<&Bound<'_, PyDict>>, robot: &engine::RobotConfig
     t.pure_pursuit.w_max = robot.w_max;
     if let Some(d) = overrides {
         for (k, v) in d.iter() {
-            let key: String = k.extract().map_err(|_| config_error("task", format!("keys must be strings, got {k}")))?;
+            let key: String = k
+                .extract()
+                .map_err(|_| config_error("task", format!("keys must be strings, got {k}")))?;
             if key == "reward" {
-                let r: String = v.extract().map_err(|_| config_error("reward", format!("expected \"dense\" or \"sparse\", got {v}")))?;
+                let r: String = v.extract().map_err(|_| {
+                    config_error(
+                        "reward",
+                        format!("expected \"dense\" or \"sparse\", got {v}"),
+                    )
+                })?;
                 t.reward = match r.as_str() {
                     "dense" => RewardKind::Dense,
                     "sparse" => RewardKind::Sparse,
-                    _ => return Err(config_error("reward", format!("expected \"dense\" or \"sparse\", got {r:?}"))),
+                    _ => {
+                        return Err(config_error(
+                            "reward",
+                            format!("expected \"dense\" or \"sparse\", got {r:?}"),
+                        ))
+                    }
                 };
                 continue;
             }
-            let x: f64 = v.extract().map_err(|_| config_error(&key, format!("expected a number, got {v}")))?;
+            let x: f64 = v
+                .extract()
+                .map_err(|_| config_error(&key, format!("expected a number, got {v}")))?;
             let f = x as f32;
             match key.as_str() {
                 "task.max_steps" => t.max_steps = x as u32,
@@ -420,9 +586,15 @@ fn parse_task(overrides: Option<&Bound<'_, PyDict>>, robot: &engine::RobotConfig
     Ok(t)
 }
 
-fn pairs_to_py<'py>(py: Python<'py>, v: impl Iterator<Item = [f32; 2]>, n: usize) -> Bound<'py, PyArray2<f32>> {
-    let flat: Vec<f32> = v.flat_map(|p| p).collect();
-    Array2::from_shape_vec((n, 2), flat).expect("shape").into_pyarray(py)
+fn pairs_to_py<'py>(
+    py: Python<'py>,
+    v: impl Iterator<Item = [f32; 2]>,
+    n: usize,
+) -> Bound<'py, PyArray2<f32>> {
+    let flat: Vec<f32> = v.flatten().collect();
+    Array2::from_shape_vec((n, 2), flat)
+        .expect("shape")
+        .into_pyarray(py)
 }
 
 /// N navigation tasks (world + route + rewards + DWA/pure-pursuit/back-off references),
@@ -435,7 +607,9 @@ struct BatchNavTask {
 impl BatchNavTask {
     fn task(&self, i: usize) -> PyResult<&NavTask> {
         let n = self.tasks.len();
-        self.tasks.get(i).ok_or_else(|| config_error("index", format!("{i} out of range 0..{n}")))
+        self.tasks
+            .get(i)
+            .ok_or_else(|| config_error("index", format!("{i} out of range 0..{n}")))
     }
 }
 
@@ -443,12 +617,25 @@ impl BatchNavTask {
 impl BatchNavTask {
     #[new]
     #[pyo3(signature = (static_map, seeds, config=None, task=None))]
-    fn new(py: Python<'_>, static_map: &StaticMap, seeds: Vec<u64>, config: Option<&Bound<'_, PyDict>>, task: Option<&Bound<'_, PyDict>>) -> PyResult<Self> {
+    fn new(
+        py: Python<'_>,
+        static_map: &StaticMap,
+        seeds: Vec<u64>,
+        config: Option<&Bound<'_, PyDict>>,
+        task: Option<&Bound<'_, PyDict>>,
+    ) -> PyResult<Self> {
         let cfg = parse_config(config)?;
         let tcfg = parse_task(task, &cfg.robot)?;
         let map = static_map.inner.clone();
         let tasks = py
-            .detach(|| seeds.iter().map(|&s| EWorld::new(map.clone(), cfg, s).and_then(|w| NavTask::new(w, tcfg.clone()))).collect::<Result<Vec<_>, _>>())
+            .detach(|| {
+                seeds
+                    .iter()
+                    .map(|&s| {
+                        EWorld::new(map.clone(), cfg, s).and_then(|w| NavTask::new(w, tcfg.clone()))
+                    })
+                    .collect::<Result<Vec<_>, _>>()
+            })
             .py()?;
         Ok(Self { tasks })
     }
@@ -459,30 +646,67 @@ impl BatchNavTask {
 
     /// Resets worlds `indices` to routes `starts[k] = (x, y, theta)` -> `goals[k]`, seeded.
     #[pyo3(signature = (indices, starts, goals, seeds=None))]
-    fn reset(&mut self, py: Python<'_>, indices: Vec<usize>, starts: PyReadonlyArray2<'_, f32>, goals: PyReadonlyArray2<'_, f32>, seeds: Option<Vec<u64>>) -> PyResult<()> {
+    fn reset(
+        &mut self,
+        py: Python<'_>,
+        indices: Vec<usize>,
+        starts: PyReadonlyArray2<'_, f32>,
+        goals: PyReadonlyArray2<'_, f32>,
+        seeds: Option<Vec<u64>>,
+    ) -> PyResult<()> {
         let (s, g) = (starts.as_array(), goals.as_array());
         let k = indices.len();
-        if s.shape() != [k, 3] || g.shape() != [k, 2] || seeds.as_ref().is_some_and(|v| v.len() != k) {
-            return Err(config_error("reset", format!("expected starts ({k}, 3), goals ({k}, 2) and {k} seeds; got {:?}, {:?}", s.shape(), g.shape())));
+        if s.shape() != [k, 3]
+            || g.shape() != [k, 2]
+            || seeds.as_ref().is_some_and(|v| v.len() != k)
+        {
+            return Err(config_error(
+                "reset",
+                format!(
+                    "expected starts ({k}, 3), goals ({k}, 2) and {k} seeds; got {:?}, {:?}",
+                    s.shape(),
+                    g.shape()
+                ),
+            ));
         }
-        let resets: Vec<_> = (0..k).map(|j| (indices[j], [s[[j, 0]], s[[j, 1]], s[[j, 2]]], [g[[j, 0]], g[[j, 1]]], seeds.as_ref().map(|v| v[j]))).collect();
+        let resets: Vec<_> = (0..k)
+            .map(|j| {
+                (
+                    indices[j],
+                    [s[[j, 0]], s[[j, 1]], s[[j, 2]]],
+                    [g[[j, 0]], g[[j, 1]]],
+                    seeds.as_ref().map(|v| v[j]),
+                )
+            })
+            .collect();
         let tasks = &mut self.tasks;
         py.detach(|| reset_some(tasks, &resets)).py()
     }
 
     /// Steps every world with `actions` (N, 2); returns the per-step arrays as a dict.
-    fn step<'py>(&mut self, py: Python<'py>, actions: PyReadonlyArray2<'_, f32>) -> PyResult<Bound<'py, PyDict>> {
+    fn step<'py>(
+        &mut self,
+        py: Python<'py>,
+        actions: PyReadonlyArray2<'_, f32>,
+    ) -> PyResult<Bound<'py, PyDict>> {
         let a = actions.as_array();
         let n = self.tasks.len();
         if a.shape() != [n, 2] {
-            return Err(config_error("actions", format!("shape {:?}, expected ({n}, 2)", a.shape())));
+            return Err(config_error(
+                "actions",
+                format!("shape {:?}, expected ({n}, 2)", a.shape()),
+            ));
         }
         let acts: Vec<[f32; 2]> = a.rows().into_iter().map(|r| [r[0], r[1]]).collect();
         let tasks = &mut self.tasks;
         let infos = py.detach(|| step_all(tasks, &acts)).py()?;
         let d = PyDict::new(py);
-        let f = |g: fn(&engine::StepInfo) -> f32| Array1::from_iter(infos.iter().map(g)).into_pyarray(py);
-        let b = |g: fn(&engine::StepInfo) -> bool| Array1::from_iter(infos.iter().map(g)).into_pyarray(py);
+        let f = |g: fn(&engine::StepInfo) -> f32| {
+            Array1::from_iter(infos.iter().map(g)).into_pyarray(py)
+        };
+        let b = |g: fn(&engine::StepInfo) -> bool| {
+            Array1::from_iter(infos.iter().map(g)).into_pyarray(py)
+        };
         d.set_item("reward", f(|i| i.reward))?;
         d.set_item("r_collision", f(|i| i.r_collision))?;
         d.set_item("progress", f(|i| i.progress))?;
@@ -505,9 +729,20 @@ impl BatchNavTask {
             img.extend_from_slice(t.world.costmap());
         }
         let d = PyDict::new(py);
-        d.set_item("costmap", Array3::from_shape_vec((n, s, s), img).expect("shape").into_pyarray(py))?;
-        d.set_item("velocity", pairs_to_py(py, self.tasks.iter().map(|t| t.world.robot_velocity()), n))?;
-        d.set_item("waypoint", pairs_to_py(py, self.tasks.iter().map(|t| t.waypoint_robot()), n))?;
+        d.set_item(
+            "costmap",
+            Array3::from_shape_vec((n, s, s), img)
+                .expect("shape")
+                .into_pyarray(py),
+        )?;
+        d.set_item(
+            "velocity",
+            pairs_to_py(py, self.tasks.iter().map(|t| t.world.robot_velocity()), n),
+        )?;
+        d.set_item(
+            "waypoint",
+            pairs_to_py(py, self.tasks.iter().map(|t| t.waypoint_robot()), n),
+        )?;
         Ok(d)
     }
 
@@ -515,14 +750,43 @@ impl BatchNavTask {
     fn references<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let n = self.tasks.len();
         let d = PyDict::new(py);
-        d.set_item("expert_action", pairs_to_py(py, self.tasks.iter().map(|t| t.expert_action()), n))?;
-        d.set_item("safe_action", pairs_to_py(py, self.tasks.iter().map(|t| t.safe_action()), n))?;
-        d.set_item("backoff_action", pairs_to_py(py, self.tasks.iter().map(|t| t.backoff_action()), n))?;
-        d.set_item("min_obstacle_distance", Array1::from_iter(self.tasks.iter().map(|t| t.world.min_obstacle_distance())).into_pyarray(py))?;
-        d.set_item("min_person_distance", Array1::from_iter(self.tasks.iter().map(|t| t.world.min_person_distance())).into_pyarray(py))?;
-        d.set_item("expert_legal", Array1::from_iter(self.tasks.iter().map(|t| t.expert_legal())).into_pyarray(py))?;
-        let poses: Vec<f32> = self.tasks.iter().flat_map(|t| t.world.robot_pose()).collect();
-        d.set_item("robot_pose", Array2::from_shape_vec((n, 3), poses).expect("shape").into_pyarray(py))?;
+        d.set_item(
+            "expert_action",
+            pairs_to_py(py, self.tasks.iter().map(|t| t.expert_action()), n),
+        )?;
+        d.set_item(
+            "safe_action",
+            pairs_to_py(py, self.tasks.iter().map(|t| t.safe_action()), n),
+        )?;
+        d.set_item(
+            "backoff_action",
+            pairs_to_py(py, self.tasks.iter().map(|t| t.backoff_action()), n),
+        )?;
+        d.set_item(
+            "min_obstacle_distance",
+            Array1::from_iter(self.tasks.iter().map(|t| t.world.min_obstacle_distance()))
+                .into_pyarray(py),
+        )?;
+        d.set_item(
+            "min_person_distance",
+            Array1::from_iter(self.tasks.iter().map(|t| t.world.min_person_distance()))
+                .into_pyarray(py),
+        )?;
+        d.set_item(
+            "expert_legal",
+            Array1::from_iter(self.tasks.iter().map(|t| t.expert_legal())).into_pyarray(py),
+        )?;
+        let poses: Vec<f32> = self
+            .tasks
+            .iter()
+            .flat_map(|t| t.world.robot_pose())
+            .collect();
+        d.set_item(
+            "robot_pose",
+            Array2::from_shape_vec((n, 3), poses)
+                .expect("shape")
+                .into_pyarray(py),
+        )?;
         Ok(d)
     }
 
@@ -548,7 +812,9 @@ impl BatchNavTask {
     fn pedestrians<'py>(&self, py: Python<'py>, i: usize) -> PyResult<Bound<'py, PyArray2<f32>>> {
         let p = self.task(i)?.world.pedestrians();
         let v: Vec<f32> = p.iter().flatten().copied().collect();
-        Ok(Array2::from_shape_vec((p.len(), 4), v).expect("shape").into_pyarray(py))
+        Ok(Array2::from_shape_vec((p.len(), 4), v)
+            .expect("shape")
+            .into_pyarray(py))
     }
 
     fn robot_pose(&self, i: usize) -> PyResult<(f32, f32, f32)> {
@@ -557,7 +823,11 @@ impl BatchNavTask {
     }
 
     fn scan_angles(&self) -> (f32, f32, f32) {
-        let l = self.tasks.first().map(|t| t.world.config().lidar).unwrap_or_default();
+        let l = self
+            .tasks
+            .first()
+            .map(|t| t.world.config().lidar)
+            .unwrap_or_default();
         (l.angle_min, l.angle_increment, l.range_max)
     }
 }
@@ -565,7 +835,10 @@ impl BatchNavTask {
 fn rows2(a: &PyReadonlyArray2<'_, f32>, field: &str) -> PyResult<Vec<[f32; 2]>> {
     let v = a.as_array();
     if v.ncols() != 2 {
-        return Err(config_error(field, format!("shape {:?}, expected (N, 2)", v.shape())));
+        return Err(config_error(
+            field,
+            format!("shape {:?}, expected (N, 2)", v.shape()),
+        ));
     }
     Ok(v.rows().into_iter().map(|r| [r[0], r[1]]).collect())
 }
@@ -591,16 +864,34 @@ fn dwa_plan(
 ) -> PyResult<(f32, f32, bool)> {
     let c = costmap.as_array();
     if c.nrows() != c.ncols() {
-        return Err(to_py(EngineError::Map(format!("costmap shape {:?}, expected a square (S, S) uint8 image", c.shape()))));
+        return Err(to_py(EngineError::Map(format!(
+            "costmap shape {:?}, expected a square (S, S) uint8 image",
+            c.shape()
+        ))));
     }
     let data: Vec<u8> = c.iter().copied().collect();
     let path = rows2(&path_robot, "path_robot")?;
-    let cfg = planners::DwaConfig { v_max, w_max, acc_v, acc_w, sim_time, v_samples, w_samples, ..planners::DwaConfig::default() };
+    let cfg = planners::DwaConfig {
+        v_max,
+        w_max,
+        acc_v,
+        acc_w,
+        sim_time,
+        v_samples,
+        w_samples,
+        ..planners::DwaConfig::default()
+    };
     let size = c.nrows();
     let r = py
         .detach(|| -> Result<planners::DwaResult, EngineError> {
             let view = planners::CostmapView::new(&data, size, resolution)?;
-            Ok(planners::dwa_plan(&view, &path, [goal_robot.0, goal_robot.1], [velocity.0, velocity.1], &cfg)?)
+            Ok(planners::dwa_plan(
+                &view,
+                &path,
+                [goal_robot.0, goal_robot.1],
+                [velocity.0, velocity.1],
+                &cfg,
+            )?)
         })
         .py()?;
     Ok((r.v, r.w, r.legal))
@@ -609,9 +900,19 @@ fn dwa_plan(
 /// Pure pursuit toward the path point `lookahead` ahead, at fixed `speed`: returns (v, w).
 #[pyfunction]
 #[pyo3(signature = (path_robot, lookahead=0.3, speed=0.5, w_max=1.5))]
-fn pure_pursuit(path_robot: PyReadonlyArray2<'_, f32>, lookahead: f32, speed: f32, w_max: f32) -> PyResult<(f32, f32)> {
+fn pure_pursuit(
+    path_robot: PyReadonlyArray2<'_, f32>,
+    lookahead: f32,
+    speed: f32,
+    w_max: f32,
+) -> PyResult<(f32, f32)> {
     let path = rows2(&path_robot, "path_robot")?;
-    let cfg = planners::PurePursuitConfig { lookahead, speed, w_max, ..planners::PurePursuitConfig::default() };
+    let cfg = planners::PurePursuitConfig {
+        lookahead,
+        speed,
+        w_max,
+        ..planners::PurePursuitConfig::default()
+    };
     let a = planners::pure_pursuit(&path, &cfg).map_err(|e| to_py(e.into()))?;
     Ok((a[0], a[1]))
 }
@@ -619,9 +920,27 @@ fn pure_pursuit(path_robot: PyReadonlyArray2<'_, f32>, lookahead: f32, speed: f3
 /// Back-off: reverse slowly if the rear is clear, else turn away or stop: returns (v, w).
 #[pyfunction]
 #[pyo3(signature = (ranges, angle_min, angle_increment, robot_radius=0.25, speed=0.15, rear_clearance=0.3))]
-fn backoff(ranges: PyReadonlyArray1<'_, f32>, angle_min: f32, angle_increment: f32, robot_radius: f32, speed: f32, rear_clearance: f32) -> PyResult<(f32, f32)> {
-    let cfg = planners::BackoffConfig { speed, rear_clearance, ..planners::BackoffConfig::default() };
-    let a = planners::backoff(ranges.as_slice()?, angle_min, angle_increment, robot_radius, &cfg).map_err(|e| to_py(e.into()))?;
+fn backoff(
+    ranges: PyReadonlyArray1<'_, f32>,
+    angle_min: f32,
+    angle_increment: f32,
+    robot_radius: f32,
+    speed: f32,
+    rear_clearance: f32,
+) -> PyResult<(f32, f32)> {
+    let cfg = planners::BackoffConfig {
+        speed,
+        rear_clearance,
+        ..planners::BackoffConfig::default()
+    };
+    let a = planners::backoff(
+        ranges.as_slice()?,
+        angle_min,
+        angle_increment,
+        robot_radius,
+        &cfg,
+    )
+    .map_err(|e| to_py(e.into()))?;
     Ok((a[0], a[1]))
 }
 

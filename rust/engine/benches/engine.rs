@@ -4,7 +4,9 @@ use std::sync::Arc;
 use criterion::{criterion_group, criterion_main, Criterion};
 use nav_core_engine::sensing::{scan_into, Disc};
 use nav_core_engine::testmaps::hospital;
-use nav_core_engine::{AStar, BatchWorld, CostmapBuilder, CostmapConfig, LidarConfig, StaticMap, World, WorldConfig};
+use nav_core_engine::{
+    AStar, BatchWorld, CostmapBuilder, CostmapConfig, LidarConfig, StaticMap, World, WorldConfig,
+};
 use rand::SeedableRng;
 
 fn places() -> Vec<[f32; 2]> {
@@ -23,7 +25,10 @@ fn places() -> Vec<[f32; 2]> {
 fn static_map(n: usize) -> (Arc<StaticMap>, WorldConfig) {
     let mut cfg = WorldConfig::default();
     cfg.crowd.n_pedestrians = n;
-    (Arc::new(StaticMap::new(hospital(), places(), &cfg).unwrap()), cfg)
+    (
+        Arc::new(StaticMap::new(hospital(), places(), &cfg).unwrap()),
+        cfg,
+    )
 }
 
 fn farthest_pair(p: &[[f32; 2]]) -> ([f32; 2], [f32; 2]) {
@@ -46,33 +51,56 @@ fn benches(c: &mut Criterion) {
         world.step(0.8, 0.2).unwrap();
     }
     let pose = world.robot_pose();
-    let discs: Vec<Disc> = world.pedestrians().iter().map(|p| Disc { center: [p[0], p[1]], radius: 0.25 }).collect();
+    let discs: Vec<Disc> = world
+        .pedestrians()
+        .iter()
+        .map(|p| Disc {
+            center: [p[0], p[1]],
+            radius: 0.25,
+        })
+        .collect();
     let lidar = LidarConfig::default();
     let mut out = vec![0.0; lidar.n_beams];
     let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(0);
-    c.bench_function("scan_720_beams_12_people", |b| b.iter(|| scan_into(&lidar, &map.walls, &discs, pose, &mut rng, &mut out)));
+    c.bench_function("scan_720_beams_12_people", |b| {
+        b.iter(|| scan_into(&lidar, &map.walls, &discs, pose, &mut rng, &mut out))
+    });
 
     let mut cm = CostmapBuilder::new(CostmapConfig::default()).unwrap();
     let scan = world.scan().to_vec();
     let mut img = vec![0u8; 3600];
-    c.bench_function("costmap_60x60_inflated", |b| b.iter(|| cm.build(&scan, lidar.angle_min, lidar.angle_increment, &mut img)));
+    c.bench_function("costmap_60x60_inflated", |b| {
+        b.iter(|| cm.build(&scan, lidar.angle_min, lidar.angle_increment, &mut img))
+    });
 
     let (s, g) = farthest_pair(&map.places);
     let mut astar = AStar::new();
-    c.bench_function("astar_farthest_rooms_hospital", |b| b.iter(|| astar.plan(&map.robot_costs, s, g, 0.6).unwrap()));
+    c.bench_function("astar_farthest_rooms_hospital", |b| {
+        b.iter(|| astar.plan(&map.robot_costs, s, g, 0.6).unwrap())
+    });
 
     for n in [12usize, 100] {
         let (map_n, cfg_n) = static_map(n);
         let mut w = World::new(map_n, cfg_n, 1).unwrap();
-        c.bench_function(&format!("crowd_step_{n}_pedestrians"), |b| b.iter(|| w.crowd_only_step()));
+        c.bench_function(&format!("crowd_step_{n}_pedestrians"), |b| {
+            b.iter(|| w.crowd_only_step())
+        });
     }
 
     let mut w = World::new(map.clone(), cfg, 2).unwrap();
-    c.bench_function("full_world_step_12_pedestrians", |b| b.iter(|| w.step(0.8, 0.1).unwrap()));
+    c.bench_function("full_world_step_12_pedestrians", |b| {
+        b.iter(|| w.step(0.8, 0.1).unwrap())
+    });
 
-    let mut batch = BatchWorld::new((0..16).map(|s| World::new(map.clone(), cfg, s).unwrap()).collect());
+    let mut batch = BatchWorld::new(
+        (0..16)
+            .map(|s| World::new(map.clone(), cfg, s).unwrap())
+            .collect(),
+    );
     let acts = vec![[0.8f32, 0.1f32]; 16];
-    c.bench_function("batch16_world_step", |b| b.iter(|| batch.step(&acts).unwrap()));
+    c.bench_function("batch16_world_step", |b| {
+        b.iter(|| batch.step(&acts).unwrap())
+    });
 }
 
 criterion_group! {

@@ -105,7 +105,13 @@ impl CostGrid {
                 penalty.len()
             )));
         }
-        Ok(Self { width, height, resolution, origin, penalty })
+        Ok(Self {
+            width,
+            height,
+            resolution,
+            origin,
+            penalty,
+        })
     }
 
     fn cell_of(&self, p: [f32; 2]) -> Option<usize> {
@@ -136,7 +142,11 @@ impl CostGrid {
         let (r, c) = ((idx / self.width) as isize, (idx % self.width) as isize);
         let (h, w) = (self.height as isize, self.width as isize);
         let ok = |rr: isize, cc: isize| -> bool {
-            rr >= 0 && cc >= 0 && rr < h && cc < w && self.passable(rr as usize * self.width + cc as usize)
+            rr >= 0
+                && cc >= 0
+                && rr < h
+                && cc < w
+                && self.passable(rr as usize * self.width + cc as usize)
         };
         for (dr, dc) in [(0isize, 1isize), (0, -1), (1, 0), (-1, 0)] {
             if ok(r + dr, c + dc) {
@@ -191,7 +201,8 @@ impl CostGrid {
                 }
             }
         }
-        best.filter(|(d, _)| *d * self.resolution <= radius).map(|(_, j)| j)
+        best.filter(|(d, _)| *d * self.resolution <= radius)
+            .map(|(_, j)| j)
     }
 }
 
@@ -224,13 +235,19 @@ impl AStar {
 
     /// Plans from `start` to `goal` (world [m]) on `grid`. Start and goal inside the lethal zone
     /// are snapped to the nearest passable cell within `snap_radius`.
-    pub fn plan(&mut self, grid: &CostGrid, start: [f32; 2], goal: [f32; 2], snap_radius: f32) -> Result<Path> {
-        let s0 = grid.cell_of(start).ok_or_else(|| {
-            EngineError::Planning(format!("start {start:?} is outside the map"))
-        })?;
-        let g0 = grid.cell_of(goal).ok_or_else(|| {
-            EngineError::Planning(format!("goal {goal:?} is outside the map"))
-        })?;
+    pub fn plan(
+        &mut self,
+        grid: &CostGrid,
+        start: [f32; 2],
+        goal: [f32; 2],
+        snap_radius: f32,
+    ) -> Result<Path> {
+        let s0 = grid
+            .cell_of(start)
+            .ok_or_else(|| EngineError::Planning(format!("start {start:?} is outside the map")))?;
+        let g0 = grid
+            .cell_of(goal)
+            .ok_or_else(|| EngineError::Planning(format!("goal {goal:?} is outside the map")))?;
         let s = grid.snap(s0, snap_radius).ok_or_else(|| {
             EngineError::Planning(format!(
                 "start {start:?} is inside an obstacle or its inflation, with no free cell within {snap_radius} m"
@@ -248,7 +265,11 @@ impl AStar {
         points.push(start);
         points.extend(cells.iter().map(|&i| grid.center(i)));
         points.push(goal);
-        Ok(Path { points, cost, expansions })
+        Ok(Path {
+            points,
+            cost,
+            expansions,
+        })
     }
 
     /// Core search between two passable cells; returns the cell sequence, cost, expansions.
@@ -310,7 +331,12 @@ impl AStar {
                 cells.reverse();
                 return Some((cells, gi, expansions));
             }
-            let (g_vec, parent, stamp, heap) = (&mut self.g, &mut self.parent, &mut self.stamp, &mut self.heap);
+            let (g_vec, parent, stamp, heap) = (
+                &mut self.g,
+                &mut self.parent,
+                &mut self.stamp,
+                &mut self.heap,
+            );
             grid.for_each_neighbour(i, |j, len| {
                 let cand = gi + grid.move_cost(j, len);
                 if stamp[j] != gen || cand < g_vec[j] {
@@ -328,7 +354,12 @@ impl AStar {
 /// Index and point of the first path point at least `lookahead` [m] ahead along the path of
 /// the path point nearest to `position`, searching from `from_index` on (progress is
 /// monotone). Returns the last point when the path ends sooner.
-pub fn waypoint_ahead(path: &[[f32; 2]], position: [f32; 2], lookahead: f32, from_index: usize) -> (usize, [f32; 2]) {
+pub fn waypoint_ahead(
+    path: &[[f32; 2]],
+    position: [f32; 2],
+    lookahead: f32,
+    from_index: usize,
+) -> (usize, [f32; 2]) {
     if path.is_empty() {
         return (0, position);
     }
@@ -339,7 +370,8 @@ pub fn waypoint_ahead(path: &[[f32; 2]], position: [f32; 2], lookahead: f32, fro
         .unwrap_or(from);
     let mut along = 0.0;
     for k in nearest + 1..path.len() {
-        along += ((path[k][0] - path[k - 1][0]).powi(2) + (path[k][1] - path[k - 1][1]).powi(2)).sqrt();
+        along +=
+            ((path[k][0] - path[k - 1][0]).powi(2) + (path[k][1] - path[k - 1][1]).powi(2)).sqrt();
         if along >= lookahead {
             return (k, path[k]);
         }
@@ -353,10 +385,14 @@ mod tests {
     use proptest::prelude::*;
 
     fn random_grid(w: usize, h: usize, seed: u64, density: u64) -> CostGrid {
-        let mut state = seed.wrapping_mul(2862933555777941757).wrapping_add(3037000493);
+        let mut state = seed
+            .wrapping_mul(2862933555777941757)
+            .wrapping_add(3037000493);
         let penalty = (0..w * h)
             .map(|_| {
-                state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+                state = state
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
                 let r = (state >> 33) % 100;
                 if r < density {
                     f32::INFINITY
@@ -430,9 +466,13 @@ mod tests {
             p[r * 10 + 5] = f32::INFINITY;
         }
         let grid = CostGrid::from_penalties(10, 10, 1.0, [0.0, 0.0], p).unwrap();
-        let err = AStar::new().plan(&grid, [1.5, 1.5], [8.5, 8.5], 0.5).unwrap_err();
+        let err = AStar::new()
+            .plan(&grid, [1.5, 1.5], [8.5, 8.5], 0.5)
+            .unwrap_err();
         assert!(matches!(err, EngineError::Planning(_)));
-        let err = AStar::new().plan(&grid, [-1.0, 1.5], [8.5, 8.5], 0.5).unwrap_err();
+        let err = AStar::new()
+            .plan(&grid, [-1.0, 1.5], [8.5, 8.5], 0.5)
+            .unwrap_err();
         assert!(matches!(err, EngineError::Planning(_)));
     }
 

@@ -32,7 +32,11 @@ impl BatchWorld {
         if actions.len() != self.worlds.len() {
             return Err(config_error(
                 "actions",
-                format!("got {} actions for {} worlds; expected one (v, w) per world", actions.len(), self.worlds.len()),
+                format!(
+                    "got {} actions for {} worlds; expected one (v, w) per world",
+                    actions.len(),
+                    self.worlds.len()
+                ),
             ));
         }
         self.worlds

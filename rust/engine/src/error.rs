@@ -48,8 +48,13 @@ impl From<nav_core_planners::PlannerError> for EngineError {
     fn from(e: nav_core_planners::PlannerError) -> Self {
         use nav_core_planners::PlannerError as P;
         match e {
-            P::InvalidConfig { field, .. } => EngineError::Config { field: field.to_string(), message: e.to_string() },
-            P::CostmapShape { .. } | P::CostmapResolution(_) | P::CostmapEmpty => EngineError::Map(e.to_string()),
+            P::InvalidConfig { field, .. } => EngineError::Config {
+                field: field.to_string(),
+                message: e.to_string(),
+            },
+            P::CostmapShape { .. } | P::CostmapResolution(_) | P::CostmapEmpty => {
+                EngineError::Map(e.to_string())
+            }
             _ => EngineError::Planning(e.to_string()),
         }
     }

@@ -70,7 +70,13 @@ impl Grid {
         }
         let nearest = feature_transform(width, height, &obstacle)
             .into_iter()
-            .map(|f| if f == usize::MAX { [u32::MAX; 2] } else { [(f / width) as u32, (f % width) as u32] })
+            .map(|f| {
+                if f == usize::MAX {
+                    [u32::MAX; 2]
+                } else {
+                    [(f / width) as u32, (f % width) as u32]
+                }
+            })
             .collect();
         Ok(Self {
             width,
@@ -253,12 +259,28 @@ impl Grid {
         }
         let step_c: isize = if dir[0] >= 0.0 { 1 } else { -1 };
         let step_r: isize = if dir[1] >= 0.0 { 1 } else { -1 };
-        let inv_x = if dir[0] != 0.0 { 1.0 / dir[0].abs() } else { f32::INFINITY };
-        let inv_y = if dir[1] != 0.0 { 1.0 / dir[1].abs() } else { f32::INFINITY };
+        let inv_x = if dir[0] != 0.0 {
+            1.0 / dir[0].abs()
+        } else {
+            f32::INFINITY
+        };
+        let inv_y = if dir[1] != 0.0 {
+            1.0 / dir[1].abs()
+        } else {
+            f32::INFINITY
+        };
         let fx = gx - col as f32;
         let fy = gy - row as f32;
-        let mut t_max_x = if step_c > 0 { (1.0 - fx) * inv_x } else { fx * inv_x };
-        let mut t_max_y = if step_r > 0 { (1.0 - fy) * inv_y } else { fy * inv_y };
+        let mut t_max_x = if step_c > 0 {
+            (1.0 - fx) * inv_x
+        } else {
+            fx * inv_x
+        };
+        let mut t_max_y = if step_r > 0 {
+            (1.0 - fy) * inv_y
+        } else {
+            fy * inv_y
+        };
         let max_cells = max_range / res;
         loop {
             let t = if t_max_x < t_max_y {
@@ -336,7 +358,8 @@ fn feature_transform(width: usize, height: usize, obstacle: &[bool]) -> Vec<usiz
                     break;
                 }
                 let p = v[k as usize];
-                let s = ((gq + (q * q) as f64) - (g(p) + (p * p) as f64)) / (2.0 * (q as f64 - p as f64));
+                let s = ((gq + (q * q) as f64) - (g(p) + (p * p) as f64))
+                    / (2.0 * (q as f64 - p as f64));
                 if s <= z[k as usize] {
                     k -= 1;
                     continue;
@@ -387,22 +410,22 @@ mod tests {
             let (w, h) = (23, 17);
             let obs: Vec<bool> = (0..w * h)
                 .map(|_| {
-                    state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+                    state = state
+                        .wrapping_mul(6364136223846793005)
+                        .wrapping_add(1442695040888963407);
                     (state >> 33) % 9 == 0
                 })
                 .collect();
             let g = Grid::new(w, h, 0.1, [0.0, 0.0], obs.clone()).unwrap();
             let d = g.center_distances();
-            for i in 0..w * h {
+            for (i, di) in d.iter().enumerate() {
                 let mut best = f32::INFINITY;
-                for j in 0..w * h {
-                    if obs[j] {
-                        let dr = (i / w) as f32 - (j / w) as f32;
-                        let dc = (i % w) as f32 - (j % w) as f32;
-                        best = best.min((dr * dr + dc * dc).sqrt() * 0.1);
-                    }
+                for (j, _) in obs.iter().enumerate().filter(|(_, &o)| o) {
+                    let dr = (i / w) as f32 - (j / w) as f32;
+                    let dc = (i % w) as f32 - (j % w) as f32;
+                    best = best.min((dr * dr + dc * dc).sqrt() * 0.1);
                 }
-                assert!((d[i] - best).abs() < 1e-5, "cell {i}: {} vs {}", d[i], best);
+                assert!((di - best).abs() < 1e-5, "cell {i}: {di} vs {best}");
             }
         }
     }
@@ -410,7 +433,13 @@ mod tests {
     #[test]
     fn merged_rectangles_cover_exactly_the_obstacles() {
         let g = grid_from(
-            &["##########", "#........#", "#..##....#", "#..##....#", "##########"],
+            &[
+                "##########",
+                "#........#",
+                "#..##....#",
+                "#..##....#",
+                "##########",
+            ],
             1.0,
         );
         let rects = g.merged_rectangles();
@@ -418,7 +447,9 @@ mod tests {
         for r in 0..g.height {
             for c in 0..g.width {
                 let [x, y] = g.cell_center(r, c);
-                let covered = rects.iter().any(|q| x > q.x0 && x < q.x1 && y > q.y0 && y < q.y1);
+                let covered = rects
+                    .iter()
+                    .any(|q| x > q.x0 && x < q.x1 && y > q.y0 && y < q.y1);
                 assert_eq!(covered, g.obstacle[r * g.width + c], "cell ({r}, {c})");
             }
         }
@@ -446,7 +477,10 @@ mod tests {
 
     #[test]
     fn bad_grids_are_map_errors() {
-        assert!(matches!(Grid::new(0, 3, 0.1, [0.0, 0.0], vec![]), Err(EngineError::Map(_))));
+        assert!(matches!(
+            Grid::new(0, 3, 0.1, [0.0, 0.0], vec![]),
+            Err(EngineError::Map(_))
+        ));
         assert!(matches!(
             Grid::new(2, 2, -0.1, [0.0, 0.0], vec![false; 4]),
             Err(EngineError::Map(_))

@@ -41,7 +41,15 @@ impl RectIndex {
             items.extend_from_slice(l);
             offsets.push(items.len() as u32);
         }
-        Self { rects, origin, bin, nx, ny, offsets, items }
+        Self {
+            rects,
+            origin,
+            bin,
+            nx,
+            ny,
+            offsets,
+            items,
+        }
     }
 
     /// Distance along the unit ray `p + t * dir` to the first rectangle, if within `max_range`.
@@ -58,8 +66,20 @@ impl RectIndex {
         let dt_y = (self.bin * inv[1]).abs();
         let fx = gx - col as f32;
         let fy = gy - row as f32;
-        let mut t_x = if dir[0] == 0.0 { f32::INFINITY } else if step_c > 0 { (1.0 - fx) * dt_x } else { fx * dt_x };
-        let mut t_y = if dir[1] == 0.0 { f32::INFINITY } else if step_r > 0 { (1.0 - fy) * dt_y } else { fy * dt_y };
+        let mut t_x = if dir[0] == 0.0 {
+            f32::INFINITY
+        } else if step_c > 0 {
+            (1.0 - fx) * dt_x
+        } else {
+            fx * dt_x
+        };
+        let mut t_y = if dir[1] == 0.0 {
+            f32::INFINITY
+        } else if step_r > 0 {
+            (1.0 - fy) * dt_y
+        } else {
+            fy * dt_y
+        };
         let mut best = f32::INFINITY;
         loop {
             if col < 0 || row < 0 || col >= self.nx as isize || row >= self.ny as isize {
@@ -101,7 +121,11 @@ impl RectIndex {
 fn slab(p: f32, inv: f32, lo: f32, hi: f32) -> (f32, f32) {
     if inv.is_infinite() {
         // Parallel to the slab: inside it for all t, or never.
-        return if p >= lo && p <= hi { (f32::NEG_INFINITY, f32::INFINITY) } else { (f32::INFINITY, f32::NEG_INFINITY) };
+        return if p >= lo && p <= hi {
+            (f32::NEG_INFINITY, f32::INFINITY)
+        } else {
+            (f32::INFINITY, f32::NEG_INFINITY)
+        };
     }
     let a = (lo - p) * inv;
     let b = (hi - p) * inv;
@@ -123,7 +147,9 @@ mod tests {
         let mut s = seed.wrapping_add(0x9E3779B97F4A7C15);
         let mut obs = vec![false; w * h];
         for _ in 0..12 {
-            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
             let (c, r) = ((s >> 20) as usize % w, (s >> 40) as usize % h);
             let (dw, dh) = (1 + (s >> 8) as usize % 8, 1 + (s >> 14) as usize % 5);
             for rr in r..(r + dh).min(h) {

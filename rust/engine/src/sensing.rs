@@ -38,7 +38,10 @@ impl LidarConfig {
     /// Checks every field's range.
     pub fn validate(&self) -> Result<()> {
         if self.n_beams == 0 || self.n_beams > 10_000 {
-            return Err(config_error("lidar.n_beams", format!("got {}, expected 1..=10000", self.n_beams)));
+            return Err(config_error(
+                "lidar.n_beams",
+                format!("got {}, expected 1..=10000", self.n_beams),
+            ));
         }
         check_range("lidar.angle_min", self.angle_min, -7.0, 7.0)?;
         check_range("lidar.angle_increment", self.angle_increment, 1e-5, 1.0)?;
@@ -67,7 +70,13 @@ fn ray_disc(p: [f32; 2], dir: [f32; 2], disc: &Disc, max: f32) -> Option<f32> {
         return None;
     }
     let t = -b - disc2.sqrt();
-    let t = if t >= 0.0 { t } else if c <= 0.0 { 0.0 } else { return None };
+    let t = if t >= 0.0 {
+        t
+    } else if c <= 0.0 {
+        0.0
+    } else {
+        return None;
+    };
     (t <= max).then_some(t)
 }
 
@@ -103,7 +112,11 @@ pub fn scan_into<R: Rng>(
         if dist - disc.radius > cfg.range_max {
             continue;
         }
-        let half = if dist <= disc.radius { std::f32::consts::PI } else { (disc.radius / dist).asin() };
+        let half = if dist <= disc.radius {
+            std::f32::consts::PI
+        } else {
+            (disc.radius / dist).asin()
+        };
         let bearing = dy.atan2(dx) - pose[2] - cfg.angle_min;
         let k_lo = ((bearing - half) / cfg.angle_increment).floor() as i64;
         let k_hi = ((bearing + half) / cfg.angle_increment).ceil() as i64;
@@ -117,7 +130,11 @@ pub fn scan_into<R: Rng>(
             let a = pose[2] + cfg.angle_min + idx as f32 * cfg.angle_increment;
             let dir = [a.cos(), a.sin()];
             let slot = &mut out[idx as usize];
-            let max = if slot.is_finite() { *slot } else { cfg.range_max };
+            let max = if slot.is_finite() {
+                *slot
+            } else {
+                cfg.range_max
+            };
             if let Some(t) = ray_disc(p, dir, disc, max) {
                 *slot = t;
             }
@@ -151,7 +168,14 @@ pub struct CostmapConfig {
 
 impl Default for CostmapConfig {
     fn default() -> Self {
-        Self { size_m: 6.0, resolution: 0.1, inscribed_radius: 0.25, footprint_padding: 0.05, inflation_radius: 0.6, cost_scaling: 10.0 }
+        Self {
+            size_m: 6.0,
+            resolution: 0.1,
+            inscribed_radius: 0.25,
+            footprint_padding: 0.05,
+            inflation_radius: 0.6,
+            cost_scaling: 10.0,
+        }
     }
 }
 
@@ -171,11 +195,27 @@ impl CostmapConfig {
         check_range("costmap.size_m", self.size_m, 0.5, 50.0)?;
         check_range("costmap.resolution", self.resolution, 0.005, 1.0)?;
         if self.pixels() < 4 || self.pixels() > 1024 {
-            return Err(config_error("costmap.resolution", format!("size_m / resolution = {} px; expected 4..=1024", self.pixels())));
+            return Err(config_error(
+                "costmap.resolution",
+                format!(
+                    "size_m / resolution = {} px; expected 4..=1024",
+                    self.pixels()
+                ),
+            ));
         }
         check_range("costmap.inscribed_radius", self.inscribed_radius, 0.0, 5.0)?;
-        check_range("costmap.footprint_padding", self.footprint_padding, 0.0, 1.0)?;
-        check_range("costmap.inflation_radius", self.inflation_radius, self.inscribed_radius + self.footprint_padding, 10.0)?;
+        check_range(
+            "costmap.footprint_padding",
+            self.footprint_padding,
+            0.0,
+            1.0,
+        )?;
+        check_range(
+            "costmap.inflation_radius",
+            self.inflation_radius,
+            self.inscribed_radius + self.footprint_padding,
+            10.0,
+        )?;
         check_range("costmap.cost_scaling", self.cost_scaling, 0.0, 1e3)
     }
 
@@ -222,7 +262,12 @@ impl CostmapBuilder {
         }
         // Highest costs first so that the max-stamp can stop early on saturated cells.
         stamp.sort_by_key(|&(_, _, c)| std::cmp::Reverse(c));
-        Ok(Self { cfg, size, stamp, marked: Vec::new() })
+        Ok(Self {
+            cfg,
+            size,
+            stamp,
+            marked: Vec::new(),
+        })
     }
 
     /// The configuration in use.
@@ -284,7 +329,10 @@ mod tests {
     use rand::SeedableRng;
 
     fn index(g: &Grid) -> RectIndex {
-        let ext = [g.width as f32 * g.resolution, g.height as f32 * g.resolution];
+        let ext = [
+            g.width as f32 * g.resolution,
+            g.height as f32 * g.resolution,
+        ];
         RectIndex::new(g.merged_rectangles(), g.origin, ext, 1.0)
     }
 
@@ -312,8 +360,20 @@ mod tests {
         for (k, &r) in out.iter().enumerate() {
             let a = pose[2] + cfg.angle_min + k as f32 * cfg.angle_increment;
             let (c, s) = (a.cos(), a.sin());
-            let tx = if c > 1e-6 { (4.95 - pose[0]) / c } else if c < -1e-6 { (0.05 - pose[0]) / c } else { f32::INFINITY };
-            let ty = if s > 1e-6 { (2.95 - pose[1]) / s } else if s < -1e-6 { (0.05 - pose[1]) / s } else { f32::INFINITY };
+            let tx = if c > 1e-6 {
+                (4.95 - pose[0]) / c
+            } else if c < -1e-6 {
+                (0.05 - pose[0]) / c
+            } else {
+                f32::INFINITY
+            };
+            let ty = if s > 1e-6 {
+                (2.95 - pose[1]) / s
+            } else if s < -1e-6 {
+                (0.05 - pose[1]) / s
+            } else {
+                f32::INFINITY
+            };
             let exact = tx.min(ty);
             assert!((r - exact).abs() < 1e-3, "beam {k}: {r} vs {exact}");
         }
@@ -325,8 +385,18 @@ mod tests {
         let cfg = LidarConfig::default();
         let mut out = vec![0.0; cfg.n_beams];
         let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(0);
-        let disc = Disc { center: [7.0, 5.0], radius: 0.25 };
-        scan_into(&cfg, &index(&grid), &[disc], [5.0, 5.0, 0.0], &mut rng, &mut out);
+        let disc = Disc {
+            center: [7.0, 5.0],
+            radius: 0.25,
+        };
+        scan_into(
+            &cfg,
+            &index(&grid),
+            &[disc],
+            [5.0, 5.0, 0.0],
+            &mut rng,
+            &mut out,
+        );
         // Beam straight ahead is index 360 (angle_min = -pi).
         assert!((out[360] - 1.75).abs() < 1e-4, "{}", out[360]);
     }

@@ -55,7 +55,12 @@ impl SocialForceConfig {
         check_range("crowd.u0", self.u0, 0.0, 1e3)?;
         check_range("crowd.r", self.r, 1e-3, 10.0)?;
         check_range("crowd.fov_deg", self.fov_deg, 0.0, 180.0)?;
-        check_range("crowd.out_of_view_weight", self.out_of_view_weight, 0.0, 1.0)?;
+        check_range(
+            "crowd.out_of_view_weight",
+            self.out_of_view_weight,
+            0.0,
+            1.0,
+        )?;
         check_range("crowd.step_time", self.step_time, 0.0, 10.0)?;
         check_range("crowd.cutoff", self.cutoff, 0.0, 100.0)?;
         check_range("crowd.vmax_factor", self.vmax_factor, 1.0, 10.0)
@@ -122,7 +127,14 @@ pub fn wall_repulsion(cfg: &SocialForceConfig, grid: &Grid, pos: [f32; 2]) -> [f
 /// New velocity after `dt`: exact exponential relaxation toward `desired` (time constant tau)
 /// plus the other forces integrated explicitly, capped at `vmax`.
 #[inline]
-pub fn integrate_velocity(cfg: &SocialForceConfig, vel: [f32; 2], desired: [f32; 2], other_force: [f32; 2], dt: f32, vmax: f32) -> [f32; 2] {
+pub fn integrate_velocity(
+    cfg: &SocialForceConfig,
+    vel: [f32; 2],
+    desired: [f32; 2],
+    other_force: [f32; 2],
+    dt: f32,
+    vmax: f32,
+) -> [f32; 2] {
     let decay = (-dt / cfg.tau).exp();
     let mut v = [
         desired[0] + (vel[0] - desired[0]) * decay + other_force[0] * dt,
@@ -142,9 +154,18 @@ mod tests {
     #[test]
     fn repulsion_points_away_and_decays() {
         let cfg = SocialForceConfig::default();
-        let a = Agent { pos: [0.0, 0.0], vel: [0.0, 0.0] };
-        let near = Agent { pos: [0.5, 0.0], vel: [0.0, 0.0] };
-        let far = Agent { pos: [1.5, 0.0], vel: [0.0, 0.0] };
+        let a = Agent {
+            pos: [0.0, 0.0],
+            vel: [0.0, 0.0],
+        };
+        let near = Agent {
+            pos: [0.5, 0.0],
+            vel: [0.0, 0.0],
+        };
+        let far = Agent {
+            pos: [1.5, 0.0],
+            vel: [0.0, 0.0],
+        };
         let f_near = agent_repulsion(&cfg, &a, &near);
         let f_far = agent_repulsion(&cfg, &a, &far);
         assert!(f_near[0] < 0.0 && f_near[1].abs() < 1e-6);

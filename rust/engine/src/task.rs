@@ -2,7 +2,9 @@
 //! ahead, the paper's rewards, termination/truncation, and the three reference actions at every
 //! state: DWA (the expert), pure pursuit (the safe policy) and back-off.
 
-use nav_core_planners::{backoff, pure_pursuit, BackoffConfig, CostmapView, DwaConfig, DwaPlanner, PurePursuitConfig};
+use nav_core_planners::{
+    backoff, pure_pursuit, BackoffConfig, CostmapView, DwaConfig, DwaPlanner, PurePursuitConfig,
+};
 use rayon::prelude::*;
 
 use crate::astar::waypoint_ahead;
@@ -84,11 +86,26 @@ impl TaskConfig {
         if self.max_steps == 0 {
             return Err(config_error("task.max_steps", "got 0, expected >= 1"));
         }
-        check_range("task.waypoint_lookahead", self.waypoint_lookahead, 0.1, 50.0)?;
-        check_range("task.waypoint_tolerance", self.waypoint_tolerance, 0.01, 10.0)?;
+        check_range(
+            "task.waypoint_lookahead",
+            self.waypoint_lookahead,
+            0.1,
+            50.0,
+        )?;
+        check_range(
+            "task.waypoint_tolerance",
+            self.waypoint_tolerance,
+            0.01,
+            10.0,
+        )?;
         check_range("task.step_penalty", self.step_penalty, -1e3, 1e3)?;
         check_range("task.waypoint_bonus", self.waypoint_bonus, -1e3, 1e3)?;
-        check_range("task.collision_distance", self.collision_distance, 0.0, 10.0)?;
+        check_range(
+            "task.collision_distance",
+            self.collision_distance,
+            0.0,
+            10.0,
+        )?;
         check_range("task.critical_distance", self.critical_distance, 0.0, 10.0)?;
         check_range("task.replan_distance", self.replan_distance, 0.1, 100.0)?;
         self.dwa.validate()?;
@@ -185,7 +202,12 @@ impl NavTask {
         self.done = false;
         self.recent.clear();
         self.recovery_left = 0;
-        let (k, _) = waypoint_ahead(&self.path, [start[0], start[1]], self.cfg.waypoint_lookahead, 0);
+        let (k, _) = waypoint_ahead(
+            &self.path,
+            [start[0], start[1]],
+            self.cfg.waypoint_lookahead,
+            0,
+        );
         self.waypoint_index = k;
         self.update_references()?;
         Ok(())
@@ -194,7 +216,10 @@ impl NavTask {
     /// Advances one control period with `action = (v, w)`.
     pub fn step(&mut self, action: [f32; 2]) -> Result<StepInfo> {
         if self.done {
-            return Err(config_error("step", "the episode is over; call reset() first"));
+            return Err(config_error(
+                "step",
+                "the episode is over; call reset() first",
+            ));
         }
         let wp = self.waypoint();
         let before = self.world.robot_pose();
@@ -207,7 +232,11 @@ impl NavTask {
         let min_d = self.world.min_obstacle_distance();
         let speed = self.world.robot_velocity()[0].abs();
         let c = &self.cfg;
-        let r_collision = if min_d < c.collision_distance { -(speed + 1.0) } else { 0.0 };
+        let r_collision = if min_d < c.collision_distance {
+            -(speed + 1.0)
+        } else {
+            0.0
+        };
         let progress = d_before - d_after;
         // Waypoints: fixed until reached, then the next one 2 m further along the path.
         let mut waypoint_reached = false;
@@ -324,21 +353,34 @@ impl NavTask {
             }
         }
         if self.local_path.is_empty() {
-            self.local_path.push(to_robot(self.path[self.waypoint_index]));
+            self.local_path
+                .push(to_robot(self.path[self.waypoint_index]));
         }
         let goal = to_robot(self.path[self.waypoint_index]);
         let cm = self.world.config().costmap;
         let size = self.world.costmap_size();
         let view = CostmapView::new(self.world.costmap(), size, cm.resolution)?;
-        let r = self.dwa.plan(&view, &self.local_path, goal, self.world.robot_velocity())?;
+        let r = self
+            .dwa
+            .plan(&view, &self.local_path, goal, self.world.robot_velocity())?;
         self.safe = pure_pursuit(&self.local_path, &self.cfg.pure_pursuit)?;
         let l = self.world.config().lidar;
-        self.backoff = backoff(self.world.scan(), l.angle_min, l.angle_increment, self.world.config().robot.radius, &self.cfg.backoff)?;
+        self.backoff = backoff(
+            self.world.scan(),
+            l.angle_min,
+            l.angle_increment,
+            self.world.config().robot.radius,
+            &self.cfg.backoff,
+        )?;
         // With no legal trajectory the robot is inside an inscribed cell: DWA's own escape
         // (rotate or stop) would stop it for good, so the expert backs off instead, as
         // move_base's recovery behaviours do.
         self.dwa_legal = r.legal;
-        self.expert = if r.legal && self.recovery_left == 0 { [r.v, r.w] } else { self.backoff };
+        self.expert = if r.legal && self.recovery_left == 0 {
+            [r.v, r.w]
+        } else {
+            self.backoff
+        };
         Ok(())
     }
 
@@ -400,18 +442,31 @@ fn dist(a: [f32; 2], b: [f32; 2]) -> f32 {
 /// Steps every task with its action, in parallel over tasks.
 pub fn step_all(tasks: &mut [NavTask], actions: &[[f32; 2]]) -> Result<Vec<StepInfo>> {
     if actions.len() != tasks.len() {
-        return Err(config_error("actions", format!("got {} actions for {} worlds", actions.len(), tasks.len())));
+        return Err(config_error(
+            "actions",
+            format!("got {} actions for {} worlds", actions.len(), tasks.len()),
+        ));
     }
-    tasks.par_iter_mut().zip(actions.par_iter()).map(|(t, a)| t.step(*a)).collect()
+    tasks
+        .par_iter_mut()
+        .zip(actions.par_iter())
+        .map(|(t, a)| t.step(*a))
+        .collect()
 }
 
+/// One reset request: world index, start pose (x, y, theta), goal, optional seed.
+pub type Reset = (usize, [f32; 3], [f32; 2], Option<u64>);
+
 /// Resets the tasks at `indices` (in parallel): routes `(start, goal)` and seeds.
-pub fn reset_some(tasks: &mut [NavTask], resets: &[(usize, [f32; 3], [f32; 2], Option<u64>)]) -> Result<()> {
+pub fn reset_some(tasks: &mut [NavTask], resets: &[Reset]) -> Result<()> {
     let n = tasks.len();
     if let Some(bad) = resets.iter().find(|r| r.0 >= n) {
-        return Err(config_error("index", format!("{} out of range 0..{n}", bad.0)));
+        return Err(config_error(
+            "index",
+            format!("{} out of range 0..{n}", bad.0),
+        ));
     }
-    let mut slots: Vec<Option<&(usize, [f32; 3], [f32; 2], Option<u64>)>> = vec![None; n];
+    let mut slots: Vec<Option<&Reset>> = vec![None; n];
     for r in resets {
         slots[r.0] = Some(r);
     }

@@ -13,7 +13,9 @@ use crate::error::{check_range, config_error, EngineError, Result};
 use crate::grid::{Grid, Rect};
 use crate::raycast::RectIndex;
 use crate::sensing::{scan_into, CostmapBuilder, CostmapConfig, Disc, LidarConfig};
-use crate::social_force::{agent_repulsion, integrate_velocity, view_weight, wall_repulsion, Agent, SocialForceConfig};
+use crate::social_force::{
+    agent_repulsion, integrate_velocity, view_weight, wall_repulsion, Agent, SocialForceConfig,
+};
 
 /// The differential-drive robot.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -36,7 +38,15 @@ pub struct RobotConfig {
 
 impl Default for RobotConfig {
     fn default() -> Self {
-        Self { radius: 0.25, v_min: -0.5, v_max: 1.5, w_max: 1.5, acc_v: 2.5, acc_w: 3.2, mass: 40.0 }
+        Self {
+            radius: 0.25,
+            v_min: -0.5,
+            v_max: 1.5,
+            w_max: 1.5,
+            acc_v: 2.5,
+            acc_w: 3.2,
+            mass: 40.0,
+        }
     }
 }
 
@@ -114,16 +124,27 @@ pub struct Timing {
 
 impl Default for Timing {
     fn default() -> Self {
-        Self { control_period: 0.1, substeps: 2 }
+        Self {
+            control_period: 0.1,
+            substeps: 2,
+        }
     }
 }
 
 impl WorldConfig {
     /// Checks every field's range.
     pub fn validate(&self) -> Result<()> {
-        check_range("timing.control_period", self.timing.control_period, 1e-3, 1.0)?;
+        check_range(
+            "timing.control_period",
+            self.timing.control_period,
+            1e-3,
+            1.0,
+        )?;
         if self.timing.substeps == 0 || self.timing.substeps > 100 {
-            return Err(config_error("timing.substeps", format!("got {}, expected 1..=100", self.timing.substeps)));
+            return Err(config_error(
+                "timing.substeps",
+                format!("got {}, expected 1..=100", self.timing.substeps),
+            ));
         }
         let r = &self.robot;
         check_range("robot.radius", r.radius, 0.05, 2.0)?;
@@ -135,7 +156,10 @@ impl WorldConfig {
         check_range("robot.mass", r.mass, 1e-3, 1e4)?;
         let c = &self.crowd;
         if c.n_pedestrians > 1000 {
-            return Err(config_error("crowd.n_pedestrians", format!("got {}, expected 0..=1000", c.n_pedestrians)));
+            return Err(config_error(
+                "crowd.n_pedestrians",
+                format!("got {}, expected 0..=1000", c.n_pedestrians),
+            ));
         }
         check_range("crowd.radius", c.radius, 0.05, 1.0)?;
         check_range("crowd.speed_min", c.speed_min, 0.0, 5.0)?;
@@ -144,7 +168,12 @@ impl WorldConfig {
         check_range("crowd.speed_std", c.speed_std, 0.0, 5.0)?;
         check_range("crowd.mass", c.mass, 1e-3, 1e4)?;
         check_range("crowd.goal_tolerance", c.goal_tolerance, 0.05, 10.0)?;
-        check_range("crowd.planning_resolution", c.planning_resolution, 0.01, 2.0)?;
+        check_range(
+            "crowd.planning_resolution",
+            c.planning_resolution,
+            0.01,
+            2.0,
+        )?;
         check_range("crowd.robot_repulsion", c.robot_repulsion, 0.0, 100.0)?;
         c.forces.validate()?;
         self.lidar.validate()?;
@@ -177,16 +206,31 @@ impl StaticMap {
         cfg.validate()?;
         for (i, p) in places.iter().enumerate() {
             if grid.is_blocked(p[0], p[1]) {
-                return Err(EngineError::Map(format!("place #{i} at {p:?} is outside the map or inside an obstacle")));
+                return Err(EngineError::Map(format!(
+                    "place #{i} at {p:?} is outside the map or inside an obstacle"
+                )));
             }
         }
         let rects = grid.merged_rectangles();
-        let extent = [grid.width as f32 * grid.resolution, grid.height as f32 * grid.resolution];
+        let extent = [
+            grid.width as f32 * grid.resolution,
+            grid.height as f32 * grid.resolution,
+        ];
         let walls = RectIndex::new(rects.clone(), grid.origin, extent, 1.0);
         let robot_costs = CostGrid::from_grid(&grid, &cfg.planner)?;
-        let crowd_cfg = PlannerConfig { lethal_radius: cfg.crowd.radius + 0.05, ..cfg.planner };
+        let crowd_cfg = PlannerConfig {
+            lethal_radius: cfg.crowd.radius + 0.05,
+            ..cfg.planner
+        };
         let crowd_costs = coarse_costs(&grid, &crowd_cfg, cfg.crowd.planning_resolution)?;
-        Ok(Self { grid, rects, walls, robot_costs, crowd_costs, places })
+        Ok(Self {
+            grid,
+            rects,
+            walls,
+            robot_costs,
+            crowd_costs,
+            places,
+        })
     }
 }
 
@@ -194,10 +238,18 @@ impl StaticMap {
     /// A* for the robot. Ends inside an obstacle (or outside the map) are a `PlanningError`;
     /// ends merely in the inflated zone near a wall are moved to the nearest passable cell
     /// within `snap_radius`.
-    pub fn plan(&self, planner: &mut AStar, start: [f32; 2], goal: [f32; 2], snap_radius: f32) -> Result<crate::astar::Path> {
+    pub fn plan(
+        &self,
+        planner: &mut AStar,
+        start: [f32; 2],
+        goal: [f32; 2],
+        snap_radius: f32,
+    ) -> Result<crate::astar::Path> {
         for (what, p) in [("start", start), ("goal", goal)] {
             if self.grid.is_blocked(p[0], p[1]) {
-                return Err(EngineError::Planning(format!("{what} {p:?} is outside the map or inside an obstacle")));
+                return Err(EngineError::Planning(format!(
+                    "{what} {p:?} is outside the map or inside an obstacle"
+                )));
             }
         }
         planner.plan(&self.robot_costs, start, goal, snap_radius)
@@ -207,13 +259,24 @@ impl StaticMap {
 /// Planning costs sampled at a coarser resolution than the grid (pedestrians' cheap A*).
 fn coarse_costs(grid: &Grid, cfg: &PlannerConfig, resolution: f32) -> Result<CostGrid> {
     let res = resolution.max(grid.resolution);
-    let w = ((grid.width as f32 * grid.resolution) / res).floor().max(1.0) as usize;
-    let h = ((grid.height as f32 * grid.resolution) / res).floor().max(1.0) as usize;
+    let w = ((grid.width as f32 * grid.resolution) / res)
+        .floor()
+        .max(1.0) as usize;
+    let h = ((grid.height as f32 * grid.resolution) / res)
+        .floor()
+        .max(1.0) as usize;
     let mut penalty = vec![0.0; w * h];
     for r in 0..h {
         for c in 0..w {
-            let p = [grid.origin[0] + (c as f32 + 0.5) * res, grid.origin[1] + (r as f32 + 0.5) * res];
-            let d = if grid.is_blocked(p[0], p[1]) { 0.0 } else { grid.obstacle_distance(p) };
+            let p = [
+                grid.origin[0] + (c as f32 + 0.5) * res,
+                grid.origin[1] + (r as f32 + 0.5) * res,
+            ];
+            let d = if grid.is_blocked(p[0], p[1]) {
+                0.0
+            } else {
+                grid.obstacle_distance(p)
+            };
             penalty[r * w + c] = if d < cfg.lethal_radius {
                 f32::INFINITY
             } else if d < cfg.cost_radius {
@@ -279,15 +342,26 @@ impl Physics {
         }
         // Its motors hold the robot: people bump into it but cannot shove it (dominance).
         let robot = bodies.insert(
-            RigidBodyBuilder::dynamic().lock_rotations().can_sleep(false).ccd_enabled(true).dominance_group(1).build(),
+            RigidBodyBuilder::dynamic()
+                .lock_rotations()
+                .can_sleep(false)
+                .ccd_enabled(true)
+                .dominance_group(1)
+                .build(),
         );
         let area = std::f32::consts::PI * cfg.robot.radius * cfg.robot.radius;
         let robot_collider = colliders.insert_with_parent(
-            ColliderBuilder::ball(cfg.robot.radius).density(cfg.robot.mass / area).friction(0.0).build(),
+            ColliderBuilder::ball(cfg.robot.radius)
+                .density(cfg.robot.mass / area)
+                .friction(0.0)
+                .build(),
             robot,
             &mut bodies,
         );
-        let params = IntegrationParameters { dt, ..IntegrationParameters::default() };
+        let params = IntegrationParameters {
+            dt,
+            ..IntegrationParameters::default()
+        };
         Self {
             pipeline: PhysicsPipeline::new(),
             params,
@@ -317,7 +391,10 @@ impl Physics {
         );
         let area = std::f32::consts::PI * cfg.radius * cfg.radius;
         self.colliders.insert_with_parent(
-            ColliderBuilder::ball(cfg.radius).density(cfg.mass / area).friction(0.0).build(),
+            ColliderBuilder::ball(cfg.radius)
+                .density(cfg.mass / area)
+                .friction(0.0)
+                .build(),
             h,
             &mut self.bodies,
         );
@@ -348,7 +425,11 @@ impl Physics {
             if !pair.has_any_active_contact() {
                 continue;
             }
-            let other = if pair.collider1 == self.robot_collider { pair.collider2 } else { pair.collider1 };
+            let other = if pair.collider1 == self.robot_collider {
+                pair.collider2
+            } else {
+                pair.collider1
+            };
             match self.colliders.get(other).and_then(|co| co.parent()) {
                 Some(parent) if parent == self.walls => c.wall = true,
                 Some(_) => c.person = true,
@@ -443,7 +524,10 @@ impl World {
     /// random stream restarts from it, so the episode depends on nothing before the reset.
     pub fn reset(&mut self, pose: [f32; 3], goal: [f32; 2], seed: Option<u64>) -> Result<()> {
         if !pose.iter().chain(goal.iter()).all(|v| v.is_finite()) {
-            return Err(config_error("reset", format!("pose {pose:?} and goal {goal:?} must be finite")));
+            return Err(config_error(
+                "reset",
+                format!("pose {pose:?} and goal {goal:?} must be finite"),
+            ));
         }
         if self.map.grid.obstacle_distance([pose[0], pose[1]]) < self.cfg.robot.radius * 0.5 {
             return Err(EngineError::Planning(format!(
@@ -473,8 +557,17 @@ impl World {
             let pos = self.sample_free_point(crowd.radius + 0.15, &taken)?;
             taken.push(pos);
             let body = self.physics.add_pedestrian(pos, &crowd);
-            let desired_speed = speed.sample(&mut self.rng).clamp(crowd.speed_min, crowd.speed_max);
-            self.peds.push(Pedestrian { body, desired_speed, path: Vec::new(), path_index: 0, stuck_steps: 0, best_distance: f32::INFINITY });
+            let desired_speed = speed
+                .sample(&mut self.rng)
+                .clamp(crowd.speed_min, crowd.speed_max);
+            self.peds.push(Pedestrian {
+                body,
+                desired_speed,
+                path: Vec::new(),
+                path_index: 0,
+                stuck_steps: 0,
+                best_distance: f32::INFINITY,
+            });
         }
         for i in 0..self.peds.len() {
             self.pick_new_goal(i);
@@ -486,9 +579,15 @@ impl World {
     /// A random free point with `clearance` from walls and at least 1 m from every `taken` point.
     fn sample_free_point(&mut self, clearance: f32, taken: &[[f32; 2]]) -> Result<[f32; 2]> {
         let g = &self.map.grid;
-        let (w, h) = (g.width as f32 * g.resolution, g.height as f32 * g.resolution);
+        let (w, h) = (
+            g.width as f32 * g.resolution,
+            g.height as f32 * g.resolution,
+        );
         for _ in 0..10_000 {
-            let p = [g.origin[0] + self.rng.random::<f32>() * w, g.origin[1] + self.rng.random::<f32>() * h];
+            let p = [
+                g.origin[0] + self.rng.random::<f32>() * w,
+                g.origin[1] + self.rng.random::<f32>() * h,
+            ];
             if g.obstacle_distance(p) < clearance {
                 continue;
             }
@@ -496,7 +595,10 @@ impl World {
             if !self.crowd_cell_passable(p) {
                 continue;
             }
-            if taken.iter().all(|q| (q[0] - p[0]).powi(2) + (q[1] - p[1]).powi(2) >= 1.0) {
+            if taken
+                .iter()
+                .all(|q| (q[0] - p[0]).powi(2) + (q[1] - p[1]).powi(2) >= 1.0)
+            {
                 return Ok(p);
             }
         }
@@ -509,7 +611,11 @@ impl World {
         let cg = &self.map.crowd_costs;
         let c = ((p[0] - cg.origin[0]) / cg.resolution).floor();
         let r = ((p[1] - cg.origin[1]) / cg.resolution).floor();
-        c >= 0.0 && r >= 0.0 && (c as usize) < cg.width && (r as usize) < cg.height && cg.penalty[r as usize * cg.width + c as usize].is_finite()
+        c >= 0.0
+            && r >= 0.0
+            && (c as usize) < cg.width
+            && (r as usize) < cg.height
+            && cg.penalty[r as usize * cg.width + c as usize].is_finite()
     }
 
     /// Chooses a new destination for pedestrian `i` and plans to it (coarse A*).
@@ -584,7 +690,8 @@ impl World {
             drive_heading = self.heading;
             let (s, c) = self.heading.sin_cos();
             let robot = self.physics.robot;
-            self.physics.bodies[robot].set_linvel(Vector::new(self.drive[0] * c, self.drive[0] * s), true);
+            self.physics.bodies[robot]
+                .set_linvel(Vector::new(self.drive[0] * c, self.drive[0] * s), true);
             self.apply_social_forces(dt);
             self.physics.step();
             self.heading = wrap_angle(self.heading + self.drive[1] * dt);
@@ -659,7 +766,10 @@ impl World {
         let agents: Vec<Agent> = self
             .peds
             .iter()
-            .map(|p| Agent { pos: self.physics.position(p.body), vel: self.physics.velocity(p.body) })
+            .map(|p| Agent {
+                pos: self.physics.position(p.body),
+                vel: self.physics.velocity(p.body),
+            })
             .collect();
         let cutoff2 = f.cutoff * f.cutoff;
         for i in 0..self.peds.len() {
@@ -694,11 +804,30 @@ impl World {
     /// Recomputes the scan and the costmap for the current state.
     fn sense(&mut self) {
         let r = self.cfg.crowd.radius;
-        let discs: Vec<Disc> = self.peds.iter().map(|p| Disc { center: self.physics.position(p.body), radius: r }).collect();
+        let discs: Vec<Disc> = self
+            .peds
+            .iter()
+            .map(|p| Disc {
+                center: self.physics.position(p.body),
+                radius: r,
+            })
+            .collect();
         let pose = self.robot_pose();
-        scan_into(&self.cfg.lidar, &self.map.walls, &discs, pose, &mut self.rng, &mut self.scan);
+        scan_into(
+            &self.cfg.lidar,
+            &self.map.walls,
+            &discs,
+            pose,
+            &mut self.rng,
+            &mut self.scan,
+        );
         let l = self.cfg.lidar;
-        self.costmap_builder.build(&self.scan, l.angle_min, l.angle_increment, &mut self.costmap);
+        self.costmap_builder.build(
+            &self.scan,
+            l.angle_min,
+            l.angle_increment,
+            &mut self.costmap,
+        );
     }
 
     /// Robot pose (x, y, theta) [m, m, rad].
@@ -745,7 +874,10 @@ impl World {
             .iter()
             .map(|ped| {
                 let q = self.physics.position(ped.body);
-                (((q[0] - p[0]).powi(2) + (q[1] - p[1]).powi(2)).sqrt() - pr - self.cfg.robot.radius).max(0.0)
+                (((q[0] - p[0]).powi(2) + (q[1] - p[1]).powi(2)).sqrt()
+                    - pr
+                    - self.cfg.robot.radius)
+                    .max(0.0)
             })
             .fold(f32::INFINITY, f32::min)
     }
@@ -792,13 +924,24 @@ impl World {
 
     /// Plans a robot path (A* on the inflated static map).
     pub fn plan(&mut self, start: [f32; 2], goal: [f32; 2]) -> Result<crate::astar::Path> {
-        self.map.plan(&mut self.planner, start, goal, self.cfg.planner.snap_radius)
+        self.map
+            .plan(&mut self.planner, start, goal, self.cfg.planner.snap_radius)
     }
 
     /// Teleports pedestrian `i` and sets its velocity and desired speed (tests, scripted scenes).
-    pub fn set_pedestrian(&mut self, i: usize, pos: [f32; 2], vel: [f32; 2], goal: Option<[f32; 2]>, desired_speed: Option<f32>) -> Result<()> {
+    pub fn set_pedestrian(
+        &mut self,
+        i: usize,
+        pos: [f32; 2],
+        vel: [f32; 2],
+        goal: Option<[f32; 2]>,
+        desired_speed: Option<f32>,
+    ) -> Result<()> {
         let n = self.peds.len();
-        let ped = self.peds.get_mut(i).ok_or_else(|| config_error("pedestrian", format!("index {i} out of range 0..{n}")))?;
+        let ped = self
+            .peds
+            .get_mut(i)
+            .ok_or_else(|| config_error("pedestrian", format!("index {i} out of range 0..{n}")))?;
         let b = &mut self.physics.bodies[ped.body];
         b.set_translation(Vector::new(pos[0], pos[1]), true);
         b.set_linvel(Vector::new(vel[0], vel[1]), true);
@@ -924,7 +1067,8 @@ impl WorldConfig {
             increment_given |= k == "lidar.angle_increment";
         }
         if !increment_given {
-            self.lidar.angle_increment = 2.0 * std::f32::consts::PI / self.lidar.n_beams.max(1) as f32;
+            self.lidar.angle_increment =
+                2.0 * std::f32::consts::PI / self.lidar.n_beams.max(1) as f32;
         }
         self.validate()?;
         Ok(self)

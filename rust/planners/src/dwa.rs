@@ -725,7 +725,9 @@ fn plan_impl(
     s.goal_dist.clear();
     s.goal_dist.resize(cells, f32::MAX);
     s.wave.seeds.clear();
-    s.wave.seeds.extend(s.path.iter().filter_map(|p| map.cell_index(*p)));
+    s.wave
+        .seeds
+        .extend(s.path.iter().filter_map(|p| map.cell_index(*p)));
     wavefront(map, &mut s.wave, &mut s.path_dist);
     s.wave.seeds.clear();
     s.wave.seeds.extend(map.cell_index(local_goal));
@@ -738,7 +740,9 @@ fn plan_impl(
         for i in 0..m {
             let p = [s.end_x[i], s.end_y[i]];
             s.end_cost[i] = match map.cell_index(p) {
-                Some(c) if s.path_dist[c] < f32::MAX && s.goal_dist[c] < f32::MAX => kp * s.path_dist[c] + kg * s.goal_dist[c],
+                Some(c) if s.path_dist[c] < f32::MAX && s.goal_dist[c] < f32::MAX => {
+                    kp * s.path_dist[c] + kg * s.goal_dist[c]
+                }
                 // Unreachable from the path or goal (walled off): never chosen.
                 Some(_) => f32::INFINITY,
                 // Off the map: fall back to straight-line distance to the goal.
@@ -892,8 +896,23 @@ fn wavefront(map: &CostmapView, wave: &mut Wave, dist: &mut [f32]) {
                 continue; // stale entry
             }
             let (r, col) = ((c / n) as isize, (c % n) as isize);
-            let ok = |rr: isize, cc: isize| rr >= 0 && cc >= 0 && rr < n as isize && cc < n as isize && free(rr as usize * n + cc as usize);
-            for (dr, dc) in [(-1isize, 0isize), (1, 0), (0, -1), (0, 1), (-1, -1), (-1, 1), (1, -1), (1, 1)] {
+            let ok = |rr: isize, cc: isize| {
+                rr >= 0
+                    && cc >= 0
+                    && rr < n as isize
+                    && cc < n as isize
+                    && free(rr as usize * n + cc as usize)
+            };
+            for (dr, dc) in [
+                (-1isize, 0isize),
+                (1, 0),
+                (0, -1),
+                (0, 1),
+                (-1, -1),
+                (-1, 1),
+                (1, -1),
+                (1, 1),
+            ] {
                 let (rr, cc) = (r + dr, col + dc);
                 if !ok(rr, cc) {
                     continue;
@@ -914,7 +933,11 @@ fn wavefront(map: &CostmapView, wave: &mut Wave, dist: &mut [f32]) {
         cost += 1;
     }
     for (d, b) in dist.iter_mut().zip(best.iter()) {
-        *d = if *b == u32::MAX { f32::MAX } else { *b as f32 / STRAIGHT as f32 };
+        *d = if *b == u32::MAX {
+            f32::MAX
+        } else {
+            *b as f32 / STRAIGHT as f32
+        };
     }
 }
 

@@ -231,7 +231,7 @@ fn bad_inputs_are_errors_not_panics() {
     let r = dwa_plan(&map, &[], [2.0, 0.0], [1.0, 0.0], &DwaConfig::default()).unwrap();
     let end = r.v * 1.7;
     assert!(
-        r.legal && r.w == 0.0 && end >= 2.0 - 0.325 - 0.03 && end <= 2.0 + 0.03,
+        r.legal && r.w == 0.0 && (2.0 - 0.325 - 0.03..=2.0 + 0.03).contains(&end),
         "{r:?}"
     );
 }
