@@ -11,7 +11,7 @@ Observation (Dict):
 Action: Box((2,)) = (v, w) in physical units, v in [-0.5, 1.5] m/s, w in [-1.5, 1.5] rad/s.
 Out-of-bounds actions are clipped to the box; NaN, inf or a wrong shape raise `ConfigError`.
 
-Episodes start in one place (a room, the lobby, ...) and end at another at most 32 m away
+Episodes start in one place (a room, the lobby, ...) and end at another at most 28 m away
 along the path (`MAX_ROUTE_LENGTH`), facing a random direction: terminated at the goal
 (0.5 m), truncated after 400 steps (a time limit, not a terminal state). Routes are split into
 "train" and "test" (about one in five pairs is held out), so evaluation uses routes never trained
@@ -92,8 +92,9 @@ Route = tuple[str, str]
 
 
 # Routes whose A* path is at most this long [m] fit the 400-step (40 s) budget at about
-# 1 m/s, what DWA averages among people.
-MAX_ROUTE_LENGTH = 32.0
+# 1 m/s, what DWA averages among people (at 32 m, 7 of 13 DWA failures in 100 episodes were
+# timeouts still under way).
+MAX_ROUTE_LENGTH = 28.0
 _ROUTE_CACHE: dict[tuple[int, float], tuple[GridMap, list[Route]]] = {}
 
 
