@@ -1,0 +1,723 @@
+"""NSGA-II tuning of the fuzzy supervisor's four sigmas (paper Sec. V, DESIGN.md "NSGA-II").
+
+The genome is :attr:`nav_core.supervisor.SupervisorParams.sigmas` =
+``(sigma_v_low [m/s], sigma_v_high [m/s], sigma_r_small [m], sigma_r_big [m])``, each inside
+:data:`~nav_core.supervisor.SIGMA_TUNING_BOUNDS` = [0.05, 1.5]. Two objectives, both minimised,
+measured with the supervisor wrapped around the behaviour policy:
+
+* ``switches``  -- mean **switch events** per episode (POLICY -> SAFE or POLICY -> BACKOFF
+  transitions, :attr:`SupervisorStats.switch_events`; not steps spent in SAFE/BACKOFF),
+* ``critical``  -- mean **critical steps** per episode (footprint distance < 0.3 m,
+  :attr:`SupervisorStats.critical_steps`).
+
+The behaviour policy is the paper's "RL + DWA policy plus randomised actions": the policy's
+action (an exported E2TD3 actor, or DWA's ``info["expert_action"]``) plus Gaussian noise of std
+``action_noise`` times the action half-range (1 m/s for v, 1.5 rad/s for w), clipped to the box.
+
+One generation is evaluated at once in ONE vector env of ``population * episodes_per_eval``
+worlds: world ``i * E + e`` runs individual ``i`` on episode ``e``. Episode ``e`` has the same
+seed (route, start heading, pedestrians) and the same noise sequence in every generation and for
+every individual (common random numbers), so individuals are compared on equal episodes; each
+world runs exactly one episode (at most ``max_steps`` steps).
+
+What the authors' code got wrong and this module does not (DESIGN.md): bounds are enforced
+(pymoo's ``xl``/``xu`` and a clipping repair after every variation), the mutation is narrow for
+the range (polynomial mutation with ``eta = 20``: the mean step is ``1 / (eta + 2)`` = 4.5 % of
+the 1.45 range, i.e. ~0.066 per mutated sigma, each sigma mutated with probability 1/4), every
+fitness value averages ``episodes_per_eval >= 2`` full-length episodes, and switches are events.
+
+The chosen point is the **knee**: of the Pareto points (non-dominated among all evaluated
+individuals), the one closest (Euclidean) to the utopia point (0, 0) after normalising each
+objective to [0, 1] by its min and max over the front.
+
+Outputs in ``out``: ``config.json``, ``checkpoint.pkl`` (after every generation; a rerun with the
+same out dir resumes from the last finished generation), ``history.json``, ``pareto.csv``,
+``pareto.json``, ``supervisor.json`` (:meth:`SupervisorParams.load`), ``ga.png`` and
+``before_after.json`` (default vs chosen params, and no supervisor, on the same held-out
+episodes).
+
+Command: ``nav-core tune-supervisor --policy dwa --out runs/tune`` (``--help`` for all flags).
+"""
+
+from __future__ import annotations
+
+import csv
+import dataclasses
+import json
+import math
+import os
+import pickle
+import tempfile
+import time
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+from pymoo.algorithms.moo.nsga2 import NSGA2
+from pymoo.config import Config as PymooConfig
+from pymoo.core.problem import Problem
+from pymoo.core.repair import Repair
+from pymoo.operators.crossover.sbx import SBX
+from pymoo.operators.mutation.pm import PM
+
+from nav_core.errors import ConfigError, NavCoreError
+from nav_core.supervisor import SIGMA_TUNING_BOUNDS, Supervisor, SupervisorParams
+
+PymooConfig.warnings["not_compiled"] = False  # pymoo prints a notice otherwise
+
+__all__ = [
+    "ACTION_HALF_RANGE",
+    "OBJECTIVES",
+    "EpisodeStats",
+    "TuneConfig",
+    "TuneResult",
+    "cli_tune",
+    "knee_point",
+    "pareto_mask",
+    "run_episodes",
+    "tune",
+]
+
+OBJECTIVES = ("switches", "critical")
+"""Objective names, in the order of pymoo's ``F`` columns (both minimised, per episode)."""
+SIGMA_NAMES = ("sigma_v_low", "sigma_v_high", "sigma_r_small", "sigma_r_big")
+ACTION_LOW = np.array([-0.5, -1.5])  # [m/s, rad/s] the env's action box
+ACTION_HIGH = np.array([1.5, 1.5])
+ACTION_HALF_RANGE = (ACTION_HIGH - ACTION_LOW) / 2.0
+"""[m/s, rad/s] unit of ``action_noise``: (1.0, 1.5)."""
+MUTATION_ETA = 20.0
+"""Polynomial-mutation distribution index: mean step 1/(eta+2) of the range (~0.066)."""
+CROSSOVER_ETA = 15.0
+"""SBX distribution index (pymoo's NSGA-II default)."""
+EVAL_SEED_OFFSET = 100_000
+"""Held-out before/after episodes use seeds ``seed + EVAL_SEED_OFFSET + k`` (never tuned on)."""
+CHECKPOINT = "checkpoint.pkl"
+# Config fields that may differ when resuming (they do not change what is evaluated).
+_RESUMABLE = ("generations", "out", "workers", "progress", "eval_episodes")
+
+
+@dataclass
+class TuneConfig:
+    """NSGA-II tuning of the supervisor sigmas (paper: 16 individuals x 16 generations)."""
+
+    policy: str = "dwa"
+    """Behaviour policy: ``dwa`` (the env's expert action) or the folder of an exported actor
+    (``actor.pt2`` + ``policy.json``, written by ``nav-core train``)."""
+    action_noise: float = 0.3
+    """Std of the Gaussian noise added to the policy's action, in units of the action
+    half-range (1 m/s, 1.5 rad/s): the paper's "policy plus randomised actions"."""
+    generations: int = 16
+    """NSGA-II generations (the first evaluates the random initial population)."""
+    population: int = 16
+    """Individuals per generation (also offspring per generation)."""
+    episodes_per_eval: int = 2
+    """Episodes averaged into each fitness value (>= 2: one episode is too noisy)."""
+    max_steps: int = 400
+    """Step cap of an episode (0.1 s per step); reaching it is a timeout."""
+    split: str = "train"
+    """Route split of the tuning episodes: ``train``, ``test`` or ``all``."""
+    map: str = "hospital"
+    """Map: ``hospital``, ``empty_room``, ``layout:<seed>`` or a map_server YAML path."""
+    n_pedestrians: int = 12
+    """People walking room to room in every world."""
+    seed: int = 0
+    """Seeds NSGA-II and the episodes (episode e uses env seed ``seed + e``)."""
+    eval_episodes: int = 20
+    """Held-out episodes for before_after.json (default vs chosen params; 0 skips it)."""
+    out: Path = Path("runs/tune")
+    """Output folder (resumed when it holds a checkpoint of the same config)."""
+    workers: int = 0
+    """CPU threads: sets RAYON_NUM_THREADS (world stepping; only effective before the first
+    world is stepped in this process) and torch's threads for an actor; 0 = library defaults."""
+    progress: bool = True
+    """Show a tqdm progress bar over generations."""
+
+
+@dataclass
+class EpisodeStats:
+    """Per-episode results of one parameter set, each an array of shape ``(episodes,)``."""
+
+    switches: npt.NDArray[np.int64]
+    """Switch events (POLICY -> SAFE/BACKOFF) per episode (0 without a supervisor)."""
+    critical: npt.NDArray[np.int64]
+    """Steps with footprint distance < 0.3 m per episode."""
+    steps: npt.NDArray[np.int64]
+    """Steps per episode."""
+    success: npt.NDArray[np.bool_]
+    """Episode reached the goal."""
+    wall_contacts: npt.NDArray[np.int64]
+    """Steps touching a wall per episode."""
+    person_contacts: npt.NDArray[np.int64]
+    """Steps touching a person per episode."""
+    safe_steps: npt.NDArray[np.int64]
+    """Steps that executed the safe action."""
+    backoff_steps: npt.NDArray[np.int64]
+    """Steps that executed the back-off action."""
+
+    def summary(self) -> dict[str, float]:
+        """Means per episode, critical % of all steps and success rate."""
+        steps = max(int(self.steps.sum()), 1)
+        return {
+            "episodes": int(self.steps.size),
+            "switches_per_episode": float(self.switches.mean()),
+            "critical_steps_per_episode": float(self.critical.mean()),
+            "critical_percent": 100.0 * float(self.critical.sum()) / steps,
+            "success_rate": float(self.success.mean()),
+            "steps_per_episode": float(self.steps.mean()),
+            "wall_contact_steps_per_episode": float(self.wall_contacts.mean()),
+            "person_contact_steps_per_episode": float(self.person_contacts.mean()),
+            "safe_percent": 100.0 * float(self.safe_steps.sum()) / steps,
+            "backoff_percent": 100.0 * float(self.backoff_steps.sum()) / steps,
+        }
+
+
+@dataclass
+class TuneResult:
+    """What :func:`tune` produced."""
+
+    out: Path
+    """Output folder."""
+    chosen: SupervisorParams
+    """The knee point's parameters (also ``out/supervisor.json``)."""
+    chosen_objectives: tuple[float, float]
+    """(switches, critical) per episode of the chosen point, on the tuning episodes."""
+    pareto_params: list[SupervisorParams]
+    """All non-dominated parameter sets."""
+    pareto_objectives: npt.NDArray[np.float64]
+    """``(n, 2)`` their (switches, critical) per episode."""
+    history: list[dict[str, Any]]
+    """Per generation: mean and std of both objectives over its evaluated individuals."""
+    before_after: dict[str, dict[str, float]] | None
+    """Held-out summaries of ``default``, ``chosen`` and ``no_supervisor`` (or None)."""
+    files: dict[str, Path] = field(default_factory=dict)
+    """Every file written, by role."""
+
+
+# --------------------------------------------------------------------------------------------
+# Validation and small helpers
+# --------------------------------------------------------------------------------------------
+
+
+def _check_int(name: str, value: object, lo: int) -> None:
+    if isinstance(value, bool) or not isinstance(value, int) or value < lo:
+        raise ConfigError(f"TuneConfig.{name} must be an integer >= {lo}, got {value!r}")
+
+
+def validate(cfg: TuneConfig) -> None:
+    """Raise ConfigError naming the first invalid field of ``cfg`` and its valid values."""
+    _check_int("generations", cfg.generations, 1)
+    _check_int("population", cfg.population, 2)
+    _check_int("episodes_per_eval", cfg.episodes_per_eval, 2)
+    _check_int("max_steps", cfg.max_steps, 1)
+    _check_int("n_pedestrians", cfg.n_pedestrians, 0)
+    _check_int("eval_episodes", cfg.eval_episodes, 0)
+    _check_int("workers", cfg.workers, 0)
+    _check_int("seed", cfg.seed, 0)
+    noise = cfg.action_noise
+    if isinstance(noise, bool) or not isinstance(noise, int | float) or not (
+        math.isfinite(noise) and noise >= 0
+    ):
+        raise ConfigError(
+            f"TuneConfig.action_noise must be a finite number >= 0 (std in action half-ranges, "
+            f"e.g. 0.3), got {noise!r}"
+        )
+    if cfg.split not in ("train", "test", "all"):
+        raise ConfigError(f"TuneConfig.split must be 'train', 'test' or 'all', got {cfg.split!r}")
+    if cfg.policy != "dwa" and not Path(cfg.policy).exists():
+        raise ConfigError(
+            f"TuneConfig.policy must be 'dwa' or an exported actor folder (actor.pt2 + "
+            f"policy.json); {cfg.policy!r} does not exist"
+        )
+
+
+def _map_spec(name: str) -> Any:
+    return None if name == "hospital" else name
+
+
+def _atomic_write(path: Path, data: bytes) -> None:
+    """Write to a temporary sibling and rename, so ``path`` is never half-written."""
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb") as f:
+            f.write(data)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def _write_json(path: Path, obj: Any) -> None:
+    _atomic_write(path, (json.dumps(obj, indent=2) + "\n").encode())
+
+
+def _config_dict(cfg: TuneConfig) -> dict[str, Any]:
+    d = dataclasses.asdict(cfg)
+    d["out"] = str(cfg.out)
+    return d
+
+
+def params_from_genome(x: Sequence[float]) -> SupervisorParams:
+    """SupervisorParams with the four sigmas of ``x`` (clipped to the tuning bounds)."""
+    lo, hi = SIGMA_TUNING_BOUNDS
+    return SupervisorParams(**{n: float(np.clip(v, lo, hi)) for n, v in zip(SIGMA_NAMES, x)})
+
+
+def pareto_mask(f: npt.ArrayLike) -> npt.NDArray[np.bool_]:
+    """True for the rows of ``f`` (``(n, m)``, minimised) that no other row dominates.
+
+    Exact duplicates of a non-dominated point are all kept.
+    """
+    f = np.asarray(f, dtype=np.float64)
+    le = np.all(f[:, None, :] <= f[None, :, :], axis=2)  # le[j, i]: j <= i everywhere
+    lt = np.any(f[:, None, :] < f[None, :, :], axis=2)  # lt[j, i]: j < i somewhere
+    return ~np.any(le & lt, axis=0)
+
+
+def knee_point(f: npt.ArrayLike) -> int:
+    """Index of the row of ``f`` (Pareto points, minimised) closest to the utopia point.
+
+    Each objective is normalised to [0, 1] by its min and max over ``f`` (a constant objective
+    becomes 0); the utopia point is then (0, ..., 0). Ties go to the first row.
+    """
+    f = np.asarray(f, dtype=np.float64)
+    lo, hi = f.min(axis=0), f.max(axis=0)
+    span = np.where(hi > lo, hi - lo, 1.0)
+    return int(np.argmin(np.linalg.norm((f - lo) / span, axis=1)))
+
+
+# --------------------------------------------------------------------------------------------
+# Episodes
+# --------------------------------------------------------------------------------------------
+
+PolicyFn = Callable[[Mapping[str, Any], Mapping[str, Any]], npt.NDArray[np.float64]]
+
+
+def make_policy(spec: str) -> PolicyFn:
+    """``policy(obs, info) -> (N, 2)`` actions for a batch: DWA's or an exported actor's."""
+    if spec == "dwa":
+
+        def dwa(obs: Mapping[str, Any], info: Mapping[str, Any]) -> npt.NDArray[np.float64]:
+            return np.asarray(info["expert_action"], dtype=np.float64)
+
+        return dwa
+    from nav_core.policy import load_policy
+
+    try:
+        actor = load_policy(spec)
+    except FileNotFoundError as e:
+        raise ConfigError(str(e)) from None
+
+    def learned(obs: Mapping[str, Any], info: Mapping[str, Any]) -> npt.NDArray[np.float64]:
+        return np.asarray(actor(obs), dtype=np.float64)
+
+    return learned
+
+
+def episode_noise(seed: int, episode_seed: int, steps: int, std: float) -> npt.NDArray[np.float64]:
+    """``(steps, 2)`` action noise [m/s, rad/s] of one episode: the same for every individual."""
+    rng = np.random.default_rng([seed, episode_seed])
+    return rng.standard_normal((steps, 2)) * (std * ACTION_HALF_RANGE)
+
+
+def run_episodes(
+    env: Any,
+    param_sets: Sequence[SupervisorParams | None],
+    episode_seeds: Sequence[int],
+    policy: PolicyFn,
+    *,
+    action_noise: float,
+    max_steps: int,
+    noise_seed: int = 0,
+) -> list[EpisodeStats]:
+    """Run every parameter set on every episode at once, one episode per world.
+
+    ``env`` is a nav_core vector env with ``len(param_sets) * len(episode_seeds)`` worlds and
+    ``task.max_steps == max_steps``; world ``i * E + e`` runs ``param_sets[i]`` (``None``: no
+    supervisor, the noisy policy acts alone) on episode ``e`` (env seed ``episode_seeds[e]``,
+    noise from ``(noise_seed, episode_seeds[e])``). Returns one :class:`EpisodeStats` per
+    parameter set. Switch and critical counts come from each set's :class:`Supervisor`.
+    """
+    n_sets, n_ep = len(param_sets), len(episode_seeds)
+    n = n_sets * n_ep
+    if env.num_envs != n:
+        raise ConfigError(
+            f"the vector env has {env.num_envs} worlds; {n_sets} parameter sets x {n_ep} "
+            f"episodes need {n}"
+        )
+    sups = [None if p is None else Supervisor(p, n_ep) for p in param_sets]
+    noise = np.stack(
+        [episode_noise(noise_seed, s, max_steps + 1, action_noise) for s in episode_seeds], axis=1
+    )  # (T, E, 2)
+    obs, info = env.reset(seed=[int(s) for _ in range(n_sets) for s in episode_seeds])
+    done = np.zeros(n, bool)
+    out = {k: np.zeros(n, np.int64) for k in ("sw", "crit", "steps", "wall", "person", "safe", "back")}
+    success = np.zeros(n, bool)
+    for t in range(max_steps + 1):
+        noisy = policy(obs, info).reshape(n_sets, n_ep, 2) + noise[t][None]
+        noisy = np.clip(noisy, ACTION_LOW, ACTION_HIGH).reshape(n, 2)
+        actions = noisy.copy()
+        d = np.asarray(info["min_obstacle_distance"], dtype=np.float64)
+        speed = np.asarray(obs["velocity"], dtype=np.float64)[:, 0]
+        for i, sup in enumerate(sups):
+            if sup is None:
+                continue
+            w = slice(i * n_ep, (i + 1) * n_ep)
+            actions[w], _ = sup.decide_batch(
+                noisy[w], info["safe_action"][w], info["backoff_action"][w], d[w], speed[w]
+            )
+        unsupervised_critical = ~(d >= 0.3)
+        obs, _r, term, trunc, info = env.step(actions)
+        ended = term | trunc
+        # Where an episode ended, info already holds the next episode's reset info.
+        step_info = info["final_info"] if ended.any() else info
+        live = ~done
+        out["steps"] += live
+        out["wall"] += live & np.asarray(step_info["contact_wall"], bool)
+        out["person"] += live & np.asarray(step_info["contact_person"], bool)
+        out["crit"] += live & unsupervised_critical  # replaced by the supervisor's count below
+        new = ended & live
+        if new.any():
+            success[new] = term[new]
+            for i, sup in enumerate(sups):
+                w = slice(i * n_ep, (i + 1) * n_ep)
+                if sup is None or not new[w].any():
+                    continue
+                st, m = sup.stats, new[w]
+                for key, arr in (
+                    ("sw", st.switch_events),
+                    ("crit", st.critical_steps),
+                    ("safe", st.safe_steps),
+                    ("back", st.backoff_steps),
+                ):
+                    out[key][w][m] = arr[m]
+            done |= new
+        if done.all():
+            break
+    if not done.all():  # cannot happen when the env truncates at max_steps
+        raise NavCoreError(
+            f"{int((~done).sum())} episodes did not end within {max_steps + 1} steps: the env's "
+            f"task.max_steps must equal max_steps={max_steps}"
+        )
+    results = []
+    for i in range(n_sets):
+        w = slice(i * n_ep, (i + 1) * n_ep)
+        results.append(
+            EpisodeStats(
+                switches=out["sw"][w].copy(),
+                critical=out["crit"][w].copy(),
+                steps=out["steps"][w].copy(),
+                success=success[w].copy(),
+                wall_contacts=out["wall"][w].copy(),
+                person_contacts=out["person"][w].copy(),
+                safe_steps=out["safe"][w].copy(),
+                backoff_steps=out["back"][w].copy(),
+            )
+        )
+    return results
+
+
+def _make_env(cfg: TuneConfig, num_envs: int) -> Any:
+    import nav_core
+
+    return nav_core.make_vector_env(
+        num_envs,
+        split=cfg.split,
+        map=_map_spec(cfg.map),
+        n_pedestrians=cfg.n_pedestrians,
+        task={"task.max_steps": cfg.max_steps},
+    )
+
+
+# --------------------------------------------------------------------------------------------
+# NSGA-II
+# --------------------------------------------------------------------------------------------
+
+
+class ClipToBounds(Repair):  # type: ignore[misc]
+    """Clip every sigma into SIGMA_TUNING_BOUNDS after crossover and mutation."""
+
+    def _do(self, problem: Any, X: np.ndarray, **kwargs: Any) -> np.ndarray:
+        return np.clip(X, *SIGMA_TUNING_BOUNDS)
+
+
+class SupervisorProblem(Problem):  # type: ignore[misc]
+    """4 sigmas in SIGMA_TUNING_BOUNDS -> (switches, critical) per episode, both minimised.
+
+    ``evaluate_batch`` (``(k, 4) -> (k, 2)``) does the work; it holds the Rust env, so it is
+    not pickled with the checkpoint and is attached again on resume.
+    """
+
+    def __init__(self, evaluate_batch: Callable[[np.ndarray], np.ndarray] | None = None) -> None:
+        lo, hi = SIGMA_TUNING_BOUNDS
+        super().__init__(n_var=4, n_obj=2, xl=np.full(4, lo), xu=np.full(4, hi))
+        self.evaluate_batch = evaluate_batch
+
+    def _evaluate(self, x: np.ndarray, out: dict[str, Any], *args: Any, **kwargs: Any) -> None:
+        if self.evaluate_batch is None:
+            raise NavCoreError("SupervisorProblem has no evaluator attached")
+        out["F"] = self.evaluate_batch(np.clip(x, *SIGMA_TUNING_BOUNDS))
+
+    def __getstate__(self) -> dict[str, Any]:
+        state = dict(self.__dict__)
+        state["evaluate_batch"] = None
+        return state
+
+
+def _build_algorithm(cfg: TuneConfig, evaluate: Callable[[np.ndarray], np.ndarray]) -> Any:
+    """NSGA-II (SBX eta 15, PM eta 20, clipping repair), set up for ask/tell."""
+    algorithm = NSGA2(
+        pop_size=cfg.population,
+        crossover=SBX(eta=CROSSOVER_ETA, prob=0.9),
+        mutation=PM(eta=MUTATION_ETA),
+        repair=ClipToBounds(),
+        eliminate_duplicates=True,
+    )
+    algorithm.setup(
+        SupervisorProblem(evaluate), termination=("n_gen", 10**9), seed=cfg.seed, verbose=False
+    )
+    return algorithm
+
+
+def _generation_summary(gen: int, f: np.ndarray) -> dict[str, Any]:
+    return {
+        "generation": gen,
+        "evaluated": int(f.shape[0]),
+        "switches_mean": float(f[:, 0].mean()),
+        "switches_std": float(f[:, 0].std()),
+        "critical_mean": float(f[:, 1].mean()),
+        "critical_std": float(f[:, 1].std()),
+        "switches_best": float(f[:, 0].min()),
+        "critical_best": float(f[:, 1].min()),
+    }
+
+
+def plot_ga(history: Sequence[Mapping[str, Any]], path: Path) -> Path:
+    """The paper's GA figure: mean +- std of switches and of critical per generation."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    gens = np.array([h["generation"] for h in history])
+    fig, axes = plt.subplots(1, 2, figsize=(10, 3.8), constrained_layout=True)
+    for ax, key, label, color in (
+        (axes[0], "switches", "switch events per episode", "tab:blue"),
+        (axes[1], "critical", "critical steps per episode (< 0.3 m)", "tab:red"),
+    ):
+        mean = np.array([h[f"{key}_mean"] for h in history])
+        std = np.array([h[f"{key}_std"] for h in history])
+        ax.plot(gens, mean, "-o", color=color, ms=3, label="population mean")
+        ax.fill_between(gens, mean - std, mean + std, color=color, alpha=0.25, label="± std")
+        ax.set_xlabel("generation")
+        ax.set_ylabel(label)
+        ax.grid(alpha=0.3)
+        ax.legend(loc="best", fontsize=8)
+    fig.suptitle("NSGA-II tuning of the supervisor sigmas")
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
+
+
+def _load_checkpoint(cfg: TuneConfig) -> dict[str, Any] | None:
+    path = cfg.out / CHECKPOINT
+    if not path.is_file():
+        return None
+    try:
+        state = pickle.loads(path.read_bytes())
+    except Exception as e:
+        raise ConfigError(
+            f"cannot read the tuning checkpoint {str(path)!r} ({e}); delete it to start over"
+        ) from e
+    mine = {k: v for k, v in _config_dict(cfg).items() if k not in _RESUMABLE}
+    theirs = {k: v for k, v in state["config"].items() if k not in _RESUMABLE}
+    if mine != theirs:
+        diff = sorted(k for k in set(mine) | set(theirs) if mine.get(k) != theirs.get(k))
+        raise ConfigError(
+            f"{str(cfg.out)!r} holds a tuning run with a different config ({diff}: "
+            f"{ {k: theirs.get(k) for k in diff} }); use another --out or the same settings"
+        )
+    return state
+
+
+def tune(cfg: TuneConfig) -> TuneResult:
+    """Run (or resume) NSGA-II over the supervisor sigmas and write every output file."""
+    validate(cfg)
+    if cfg.workers > 0:
+        os.environ.setdefault("RAYON_NUM_THREADS", str(cfg.workers))
+    from tqdm.auto import tqdm
+
+    cfg.out.mkdir(parents=True, exist_ok=True)
+    policy = make_policy(cfg.policy)
+    if cfg.workers > 0 and cfg.policy != "dwa":
+        import torch
+
+        torch.set_num_threads(cfg.workers)
+    episode_seeds = [cfg.seed + e for e in range(cfg.episodes_per_eval)]
+    env = _make_env(cfg, cfg.population * cfg.episodes_per_eval)
+
+    def evaluate(x: np.ndarray) -> np.ndarray:
+        """``(k, 4)`` sigmas -> ``(k, 2)`` (switches, critical) per episode."""
+        sets: list[SupervisorParams | None] = [params_from_genome(row) for row in x]
+        if len(sets) < cfg.population:  # pymoo may drop duplicates: pad, ignore the extras
+            sets += [sets[0]] * (cfg.population - len(sets))
+        stats = run_episodes(
+            env,
+            sets,
+            episode_seeds,
+            policy,
+            action_noise=cfg.action_noise,
+            max_steps=cfg.max_steps,
+            noise_seed=cfg.seed,
+        )
+        f = np.array([[s.switches.mean(), s.critical.mean()] for s in stats], np.float64)
+        return f[: len(x)]
+
+    state = _load_checkpoint(cfg)
+    if state is None:
+        algorithm = _build_algorithm(cfg, evaluate)
+        state = {"config": _config_dict(cfg), "generation": 0, "history": [], "archive": []}
+        _write_json(cfg.out / "config.json", state["config"])
+    else:
+        algorithm = state["algorithm"]
+        algorithm.problem.evaluate_batch = evaluate
+    history: list[dict[str, Any]] = state["history"]
+    archive: list[dict[str, Any]] = state["archive"]
+
+    start = int(state["generation"])
+    bar = tqdm(
+        total=cfg.generations,
+        initial=min(start, cfg.generations),
+        desc="NSGA-II",
+        unit="gen",
+        disable=not cfg.progress,
+    )
+    for gen in range(start + 1, cfg.generations + 1):
+        t0 = time.perf_counter()
+        pop = algorithm.ask()
+        algorithm.evaluator.eval(algorithm.problem, pop)
+        algorithm.tell(infills=pop)
+        x, f = pop.get("X"), pop.get("F")
+        history.append({**_generation_summary(gen, f), "seconds": time.perf_counter() - t0})
+        for xi, fi in zip(x, f):
+            archive.append(
+                {"generation": gen, **dict(zip(SIGMA_NAMES, map(float, xi))),
+                 "switches": float(fi[0]), "critical": float(fi[1])}
+            )
+        state.update(algorithm=algorithm, generation=gen)
+        _atomic_write(cfg.out / CHECKPOINT, pickle.dumps(state))
+        bar.update(1)
+        bar.set_postfix(switches=f"{f[:, 0].mean():.2f}", critical=f"{f[:, 1].mean():.1f}")
+    bar.close()
+    if not archive:
+        raise NavCoreError(f"no generation was evaluated in {str(cfg.out)!r}")
+    return _finish(cfg, history, archive, policy)
+
+
+def _finish(
+    cfg: TuneConfig,
+    history: list[dict[str, Any]],
+    archive: list[dict[str, Any]],
+    policy: PolicyFn,
+) -> TuneResult:
+    """Pareto front, knee, files, GA figure and the before/after evaluation."""
+    files: dict[str, Path] = {}
+    f_all = np.array([[a["switches"], a["critical"]] for a in archive])
+    mask = pareto_mask(f_all)
+    front = [a for a, m in zip(archive, mask) if m]
+    # One row per distinct genome (the same point may have been re-evaluated identically).
+    unique: dict[tuple[float, ...], dict[str, Any]] = {}
+    for a in front:
+        unique.setdefault(tuple(a[n] for n in SIGMA_NAMES), a)
+    front = sorted(unique.values(), key=lambda a: (a["switches"], a["critical"]))
+    f_front = np.array([[a["switches"], a["critical"]] for a in front])
+    k = knee_point(f_front)
+    chosen_row = front[k]
+    chosen = params_from_genome([chosen_row[n] for n in SIGMA_NAMES])
+
+    fields = ["generation", *SIGMA_NAMES, "switches", "critical", "chosen"]
+    lines = [",".join(fields)]
+    for i, a in enumerate(front):
+        lines.append(",".join(str(int(i == k)) if c == "chosen" else repr(a[c]) for c in fields))
+    files["pareto_csv"] = cfg.out / "pareto.csv"
+    _atomic_write(files["pareto_csv"], ("\n".join(lines) + "\n").encode())
+    files["pareto_json"] = cfg.out / "pareto.json"
+    _write_json(
+        files["pareto_json"],
+        {
+            "objectives": {
+                "switches": "mean switch events per episode (minimised)",
+                "critical": "mean steps with footprint distance < 0.3 m per episode (minimised)",
+            },
+            "chosen_rule": "knee: Pareto point closest to the utopia point (0, 0) after "
+            "normalising each objective to [0, 1] over the front",
+            "chosen_index": k,
+            "points": [{**a, "chosen": i == k} for i, a in enumerate(front)],
+        },
+    )
+    files["supervisor"] = cfg.out / "supervisor.json"
+    chosen.save(files["supervisor"])
+    files["history"] = cfg.out / "history.json"
+    _write_json(files["history"], {"generations": history, "evaluations": archive})
+    files["ga"] = plot_ga(history, cfg.out / "ga.png")
+
+    before_after = None
+    if cfg.eval_episodes > 0:
+        seeds = [cfg.seed + EVAL_SEED_OFFSET + e for e in range(cfg.eval_episodes)]
+        sets: list[SupervisorParams | None] = [SupervisorParams(), chosen, None]
+        env = _make_env(cfg, len(sets) * len(seeds))
+        stats = run_episodes(
+            env, sets, seeds, policy,
+            action_noise=cfg.action_noise, max_steps=cfg.max_steps, noise_seed=cfg.seed,
+        )
+        before_after = {
+            "default": {"params": SupervisorParams().to_dict(), **stats[0].summary()},
+            "chosen": {"params": chosen.to_dict(), **stats[1].summary()},
+            "no_supervisor": stats[2].summary(),
+        }
+        files["before_after"] = cfg.out / "before_after.json"
+        _write_json(
+            files["before_after"],
+            {
+                "episodes": "held-out seeds seed + 100000 + k, the same for every entry",
+                "policy": cfg.policy,
+                "action_noise": cfg.action_noise,
+                **before_after,
+            },
+        )
+    files["checkpoint"] = cfg.out / CHECKPOINT
+    files["config"] = cfg.out / "config.json"
+    return TuneResult(
+        out=cfg.out,
+        chosen=chosen,
+        chosen_objectives=(float(chosen_row["switches"]), float(chosen_row["critical"])),
+        pareto_params=[params_from_genome([a[n] for n in SIGMA_NAMES]) for a in front],
+        pareto_objectives=f_front,
+        history=history,
+        before_after=before_after,
+        files=files,
+    )
+
+
+def cli_tune(argv: Sequence[str] | None = None) -> int:
+    """``nav-core tune-supervisor`` entry point: parse a :class:`TuneConfig` with tyro, tune."""
+    import tyro
+
+    cfg = tyro.cli(
+        TuneConfig, args=None if argv is None else list(argv), prog="nav-core tune-supervisor"
+    )
+    result = tune(cfg)
+    s, c = result.chosen_objectives
+    print(f"wrote {result.out}: {', '.join(p.name for p in result.files.values())}")
+    print(f"pareto front: {len(result.pareto_params)} points; chosen (knee) {result.chosen}")
+    print(f"chosen on the tuning episodes: {s:.2f} switches/episode, {c:.1f} critical steps/episode")
+    if result.before_after:
+        for name, row in result.before_after.items():
+            print(
+                f"  {name:<14} switches/ep {row['switches_per_episode']:6.2f}  critical "
+                f"{row['critical_percent']:5.2f} %  success {row['success_rate']:.2f}"
+            )
+    return 0
