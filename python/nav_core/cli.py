@@ -106,10 +106,24 @@ def _plot_cli(argv: Sequence[str]) -> int:
     return cli_plot(list(argv))
 
 
+def _evaluate_cli(argv: Sequence[str]) -> int:
+    from nav_core_trainer.evaluate import cli_evaluate
+
+    return cli_evaluate(list(argv))
+
+
+def _reproduce_cli(argv: Sequence[str]) -> int:
+    from nav_core_trainer.reproduce import cli_reproduce
+
+    return cli_reproduce(list(argv))
+
+
 COMMANDS: dict[str, tuple[Callable[[Sequence[str]], int], str]] = {
     "demo": (_demo_cli, "picture of the built-in hospital and a DWA episode GIF"),
     "train": (_train_cli, "train E2TD3 or TD3 (needs the [train] extra)"),
     "plot-rewards": (_plot_cli, "the paper's reward figure from training runs"),
+    "evaluate": (_evaluate_cli, "evaluate DWA / RL / RL+DWA (+supervisor) into tables and plots"),
+    "reproduce": (_reproduce_cli, "the paper's simulation study end to end (--preset quick|paper)"),
 }
 
 

@@ -1,0 +1,389 @@
+"""``nav-core evaluate``: run algorithms over the same seeded episodes, record, tabulate.
+
+Each algorithm drives a batched hospital env (``num_envs`` worlds) reset with the same seed, so
+world ``i``'s ``k``-th episode has the same route, start heading and crowd for every algorithm
+(a world's generator is only drawn from at its resets). Every episode is recorded with
+:class:`~nav_core.recording.EpisodeRecorder` to ``{out}/episodes/{algo}/w{i}_e{k}.npz``, the
+metrics are computed *from those files* (:mod:`nav_core_trainer.metrics`), and the report is
+written to ``{out}``: ``table.md``, ``table.csv``, ``results.json``, ``metrics.png``.
+
+Algorithms: ``dwa`` (the expert itself), ``rl`` and ``rl+dwa`` (exported actors given by
+``rl_policy`` / ``rl_dwa_policy``), a path to any exported policy folder, and any of these
+followed by ``+supervisor`` (the fuzzy supervisor with ``supervisor`` parameters), e.g.
+``rl+dwa+supervisor``.
+
+What a record row holds (step ``k`` of an episode): the state the action was chosen in (pose,
+velocity, footprint obstacle distance, pedestrians, the expert's action for that state, at
+``t = k * dt``), the executed action and its mode, and the outcome of the step (reward,
+``r_collision``, wall / person contact).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from nav_core.errors import ConfigError
+from nav_core_trainer.metrics import Aggregate, aggregate, episode_metrics
+
+__all__ = ["EvalConfig", "EvalResult", "cli_evaluate", "evaluate", "make_controller"]
+
+DEFAULT_ALGOS = ("dwa", "rl", "rl+dwa", "rl+dwa+supervisor")
+SUPERVISED = "+supervisor"
+
+
+@dataclass
+class EvalConfig:
+    """Evaluate navigation algorithms on held-out routes (paper Table I and social metrics)."""
+
+    algos: tuple[str, ...] = DEFAULT_ALGOS
+    """Algorithms, in table order: dwa, rl, rl+dwa, a policy folder, each optionally +supervisor."""
+    rl_policy: Path | None = None
+    """Exported actor folder of the RL (td3) policy (``{run}/export``); needed by ``rl``."""
+    rl_dwa_policy: Path | None = None
+    """Exported actor folder of the RL+DWA (e2td3) policy; needed by ``rl+dwa``."""
+    supervisor: Path | None = None
+    """Supervisor parameter file (JSON/YAML, ``SupervisorParams.save``); None = the defaults."""
+    steps: int = 10_000
+    """Step budget per algorithm (paper: 1e4, about 40 episodes). Each world runs whole episodes
+    until it has used ``steps / num_envs``; the episode crossing that line is run to its end."""
+    episodes: int = 0
+    """If > 0: exactly this many episodes per algorithm instead of a step budget (world ``i``
+    runs episodes ``0..`` until the total is reached), the same episodes for every algorithm."""
+    num_envs: int = 8
+    """Worlds stepped together."""
+    split: str = "test"
+    """Route split: ``test`` (held-out routes), ``train`` or ``all``."""
+    n_pedestrians: int = 12
+    """People walking room to room."""
+    map: str = "hospital"
+    """``hospital`` (built-in), ``empty_room``, ``layout:<seed>`` (a held-out generated floor
+    plan) or a map_server YAML path."""
+    reward: str = "sparse"
+    """Reward the table reports: ``sparse`` (paper's reward 2, as Table I) or ``dense``."""
+    seed: int = 0
+    """Seed of the episodes (world ``i`` is seeded ``seed + i``)."""
+    out: Path = Path("out/eval")
+    """Output folder for the recordings and the report."""
+    record_pedestrians: bool = True
+    """Store the pedestrians' trajectories in the recordings (needed for the people metrics)."""
+    progress: bool = True
+    """Show a tqdm progress bar."""
+
+
+@dataclass
+class EvalResult:
+    """What :func:`evaluate` wrote and computed."""
+
+    out: Path
+    table_md: Path
+    table_csv: Path
+    results_json: Path
+    plot: Path
+    aggregates: dict[str, dict[str, Aggregate]]
+    per_episode: dict[str, list[dict[str, Any]]] = field(default_factory=dict)
+    recordings: dict[str, list[Path]] = field(default_factory=dict)
+
+
+def _map_spec(spec: str) -> Any:
+    if spec.isdigit():
+        return int(spec)
+    return spec
+
+
+def _slug(algo: str) -> str:
+    """A folder name for an algorithm key (paths become their last component)."""
+    base, sup = (algo[: -len(SUPERVISED)], SUPERVISED) if algo.endswith(SUPERVISED) else (algo, "")
+    if base not in ("dwa", "rl", "rl+dwa"):
+        base = Path(base).name or "policy"
+    return (base + sup).replace("+", "_")
+
+
+Controller = Callable[[dict[str, np.ndarray], dict[str, Any]], tuple[np.ndarray, np.ndarray]]
+
+
+def make_controller(algo: str, cfg: EvalConfig, num_envs: int) -> tuple[Controller, Any]:
+    """``(controller, supervisor or None)`` for an algorithm key.
+
+    ``controller(obs, info) -> (actions (N, 2), modes int8 (N,))`` for a batched observation.
+    """
+    from nav_core.policy import load_policy
+    from nav_core.supervisor import SupervisedPolicy, Supervisor, SupervisorParams
+
+    base = algo[: -len(SUPERVISED)] if algo.endswith(SUPERVISED) else algo
+    policy: Callable[[Any], Any] | None
+    if base == "dwa":
+        policy = None
+    elif base in ("rl", "rl+dwa"):
+        path = cfg.rl_policy if base == "rl" else cfg.rl_dwa_policy
+        flag = "rl_policy" if base == "rl" else "rl_dwa_policy"
+        if path is None:
+            raise ConfigError(
+                f"algorithm {algo!r} needs --{flag.replace('_', '-')} <exported actor folder> "
+                f"(the 'export' folder of a `nav-core train` run)"
+            )
+        policy = load_policy(path)
+    else:
+        p = Path(base)
+        if not p.exists():
+            raise ConfigError(
+                f"unknown algorithm {algo!r}: expected dwa, rl, rl+dwa, or the folder of an "
+                f"exported policy, each optionally followed by '+supervisor'"
+            )
+        policy = load_policy(p)
+
+    def expert(obs: dict[str, np.ndarray], info: dict[str, Any]) -> np.ndarray:
+        return np.asarray(info["expert_action"], np.float32)
+
+    zeros = np.zeros(num_envs, np.int8)
+    if not algo.endswith(SUPERVISED):
+        if policy is None:
+            return (lambda obs, info: (expert(obs, info), zeros)), None
+        pol = policy
+        return (lambda obs, info: (np.asarray(pol(obs), np.float32), zeros)), None
+    params = SupervisorParams.load(cfg.supervisor) if cfg.supervisor else SupervisorParams()
+    sup = Supervisor(params, num_envs)
+    if policy is None:
+        # DWA under the supervisor: the "policy" is the expert action from info.
+        holder: dict[str, Any] = {}
+
+        def dwa_policy(obs: Any) -> np.ndarray:
+            return np.asarray(holder["info"]["expert_action"], np.float32)
+
+        wrapped = SupervisedPolicy(dwa_policy, sup)
+
+        def run(obs: dict[str, np.ndarray], info: dict[str, Any]) -> tuple[np.ndarray, np.ndarray]:
+            holder["info"] = info
+            a, m = wrapped.act(obs, info)
+            return np.asarray(a, np.float32), np.asarray(m, np.int8)
+
+        return run, sup
+    wrapped = SupervisedPolicy(policy, sup)
+
+    def run_sup(obs: dict[str, np.ndarray], info: dict[str, Any]) -> tuple[np.ndarray, np.ndarray]:
+        a, m = wrapped.act(obs, info)
+        return np.asarray(a, np.float32), np.asarray(m, np.int8)
+
+    return run_sup, sup
+
+
+def _validate(cfg: EvalConfig) -> None:
+    problems = []
+    if not cfg.algos:
+        problems.append("algos is empty: name at least one of dwa, rl, rl+dwa, rl+dwa+supervisor")
+    if len(set(cfg.algos)) != len(cfg.algos):
+        problems.append(f"algos has duplicates: {list(cfg.algos)}")
+    if cfg.steps < 1 and cfg.episodes < 1:
+        problems.append("steps (or episodes) must be >= 1")
+    if cfg.num_envs < 1:
+        problems.append(f"num_envs must be >= 1, got {cfg.num_envs}")
+    if cfg.split not in ("train", "test", "all"):
+        problems.append(f"split must be train, test or all, got {cfg.split!r}")
+    if cfg.reward not in ("sparse", "dense"):
+        problems.append(f"reward must be sparse or dense, got {cfg.reward!r}")
+    if problems:
+        raise ConfigError("invalid EvalConfig: " + "; ".join(problems))
+
+
+def run_algo(algo: str, cfg: EvalConfig, bar: Any = None) -> list[Path]:
+    """Drive ``algo`` over the configured episodes; record each; return the episode files."""
+    from nav_core.env import make_vector_env
+    from nav_core.recording import EpisodeRecorder
+    from nav_core_trainer.train import step_info
+
+    n = cfg.num_envs
+    env = make_vector_env(
+        n,
+        reward=cfg.reward,
+        split=cfg.split,
+        map=_map_spec(cfg.map),
+        n_pedestrians=cfg.n_pedestrians,
+    )
+    controller, supervisor = make_controller(algo, cfg, n)
+    folder = Path(cfg.out) / "episodes" / _slug(algo)
+    folder.mkdir(parents=True, exist_ok=True)
+    for old in folder.glob("*.npz"):
+        old.unlink()
+    core = env._core  # poses and pedestrians are not part of the observation
+    dt = 0.1
+    ped_radius = float(core.config.get("crowd.radius", 0.25))
+    map_name = cfg.map if not cfg.map.endswith((".yaml", ".yml")) else Path(cfg.map).stem
+
+    # Which episodes each world runs: a step share, or a number of episodes.
+    if cfg.episodes > 0:
+        quota = [cfg.episodes // n + (1 if i < cfg.episodes % n else 0) for i in range(n)]
+        step_share = math.inf
+    else:
+        quota = [10**9] * n
+        step_share = cfg.steps / n
+    used = np.zeros(n, dtype=np.int64)  # steps of finished + current episodes per world
+    started = np.zeros(n, dtype=np.int64)  # episodes begun per world
+    active = np.array([q > 0 for q in quota])
+    files: list[Path] = []
+
+    obs, info = env.reset(seed=cfg.seed)
+    recorders: list[EpisodeRecorder | None] = [None] * n
+
+    def begin(i: int) -> None:
+        a, b = env.episode_routes()[i]
+        recorders[i] = EpisodeRecorder(
+            goal=core.batch.goal(i),
+            source="sim",
+            map_name=map_name,
+            policy_name=algo,
+            seed=cfg.seed + i,
+            dt=dt,
+            robot_radius=core.robot_radius,
+            extra={
+                "world": i,
+                "episode_index": int(started[i]),
+                "route": [a, b],
+                "split": cfg.split,
+                "n_pedestrians": cfg.n_pedestrians,
+                "pedestrian_radius": ped_radius,
+                "reward": cfg.reward,
+            },
+        )
+        started[i] += 1
+
+    for i in np.flatnonzero(active):
+        begin(int(i))
+    ep_step = np.zeros(n, dtype=np.int64)
+    while active.any():
+        actions, modes = controller(obs, info)
+        refs_pose = core.references()["robot_pose"]
+        peds = [core.batch.pedestrians(i) for i in range(n)] if cfg.record_pedestrians else None
+        expert = np.asarray(info["expert_action"], np.float64)
+        dist = np.asarray(info["min_obstacle_distance"], np.float64)
+        velocity = np.asarray(obs["velocity"], np.float64)
+        obs, reward, term, trunc, info = env.step(actions)
+        term, trunc = np.asarray(term, bool), np.asarray(trunc, bool)
+        done = term | trunc
+        r_col = step_info(info, "r_collision", done, np.nan)
+        c_wall = step_info(info, "contact_wall", done, False).astype(bool)
+        c_person = step_info(info, "contact_person", done, False).astype(bool)
+        success = step_info(info, "is_success", done, False).astype(bool)
+        for i in np.flatnonzero(active):
+            rec = recorders[i]
+            assert rec is not None
+            rec.append(
+                t=float(ep_step[i]) * dt,
+                pose=refs_pose[i],
+                velocity=velocity[i],
+                action=actions[i],
+                expert_action=expert[i],
+                mode=int(modes[i]),
+                min_obstacle_distance=float(dist[i]),
+                reward=float(reward[i]),
+                r_collision=float(r_col[i]),
+                contact_wall=bool(c_wall[i]),
+                contact_person=bool(c_person[i]),
+                pedestrians=None if peds is None else peds[i],
+            )
+        ep_step += 1
+        used[active] += 1
+        if bar is not None:
+            bar.update(int(active.sum()))
+        for i in np.flatnonzero(done):
+            ep_step[i] = 0
+            rec = recorders[i]
+            if supervisor is not None:
+                mask = np.zeros(n, bool)
+                mask[i] = True
+                supervisor.reset(mask)
+            if not active[i] or rec is None:
+                continue
+            k = int(rec.meta.extra["episode_index"])
+            path = folder / f"w{i}_e{k:03d}.npz"
+            rec.save(
+                path, terminated=bool(term[i]), truncated=bool(trunc[i]), success=bool(success[i])
+            )
+            files.append(path)
+            recorders[i] = None
+            if started[i] < quota[i] and used[i] < step_share:
+                begin(int(i))
+            else:
+                active[i] = False
+    env.close()
+    return sorted(files)
+
+
+def evaluate(cfg: EvalConfig) -> EvalResult:
+    """Run every algorithm of ``cfg``, record, compute metrics from the files, write the report."""
+    from tqdm.auto import tqdm
+
+    from nav_core.recording import load_episode
+    from nav_core_trainer import report
+
+    _validate(cfg)
+    out = Path(cfg.out)
+    out.mkdir(parents=True, exist_ok=True)
+    # Resolve every controller before the first simulation, so a bad path fails at once.
+    for algo in cfg.algos:
+        make_controller(algo, cfg, 1)
+    recordings: dict[str, list[Path]] = {}
+    total = None if cfg.episodes > 0 else cfg.steps * len(cfg.algos)
+    with tqdm(
+        total=total, desc="evaluate", unit="step", disable=not cfg.progress, dynamic_ncols=True
+    ) as bar:
+        for algo in cfg.algos:
+            bar.set_postfix_str(algo)
+            recordings[algo] = run_algo(algo, cfg, bar)
+
+    per_episode: dict[str, list[dict[str, Any]]] = {}
+    aggregates: dict[str, dict[str, Aggregate]] = {}
+    for algo, files in recordings.items():
+        rows = []
+        for f in files:
+            ep = load_episode(f)
+            m: dict[str, Any] = episode_metrics(ep)
+            m.update(
+                file=str(f.relative_to(out)),
+                world=ep.meta.extra.get("world"),
+                episode_index=ep.meta.extra.get("episode_index"),
+                route=ep.meta.extra.get("route"),
+            )
+            rows.append(m)
+        per_episode[algo] = rows
+        aggregates[algo] = aggregate(rows)
+
+    notes = [
+        "",
+        f"Setup: {cfg.map} map, split `{cfg.split}`, {cfg.n_pedestrians} pedestrians, "
+        f"{cfg.reward} reward, seed {cfg.seed}, {cfg.num_envs} worlds, "
+        + (f"{cfg.episodes} episodes" if cfg.episodes > 0 else f"{cfg.steps} steps")
+        + " per algorithm. Definitions: docs/evaluation.md.",
+    ]
+    table_md = report.write_table_md(aggregates, out / "table.md", title="Evaluation", notes=notes)
+    table_csv = report.write_table_csv(aggregates, out / "table.csv")
+    plot = report.plot_metrics(aggregates, out / "metrics.png")
+    config = {k: (str(v) if isinstance(v, Path) else v) for k, v in asdict(cfg).items()}
+    results_json = report.write_json(
+        {"config": config, "aggregates": aggregates, "episodes": per_episode}, out / "results.json"
+    )
+    return EvalResult(
+        out=out,
+        table_md=table_md,
+        table_csv=table_csv,
+        results_json=results_json,
+        plot=plot,
+        aggregates=aggregates,
+        per_episode=per_episode,
+        recordings=recordings,
+    )
+
+
+def cli_evaluate(argv: Sequence[str] | None = None) -> int:
+    """``nav-core evaluate`` entry point (tyro)."""
+    import tyro
+
+    cfg = tyro.cli(EvalConfig, args=None if argv is None else list(argv), prog="nav-core evaluate")
+    result = evaluate(cfg)
+    print(result.table_md.read_text())
+    print(f"wrote {result.table_md}, {result.table_csv}, {result.results_json}, {result.plot}")
+    return 0

@@ -1,0 +1,532 @@
+"""``nav-core reproduce``: the paper's simulation study end to end, as one resumable pipeline.
+
+Stages, in order (each writes ``{out}/stages/{name}.json`` when it is done, so a rerun with the
+same ``out`` skips finished stages and continues where a stopped run left off; a stopped training
+continues from its last checkpoint, a stopped tuning from its last generation):
+
+1. ``train_rl``      TD3 on the sparse reward (paper's "RL")               -> ``{out}/train``
+2. ``train_rl_dwa``  E2TD3 on the sparse reward (paper's "RL + DWA")        -> ``{out}/train``
+3. ``tune``          NSGA-II over the supervisor sigmas with the RL+DWA policy plus noise
+                     (:mod:`nav_core_trainer.tune`)                          -> ``{out}/tune``
+4. ``evaluate``      DWA, RL, RL+DWA, RL+DWA+Supervisor on the same held-out episodes
+                     (:mod:`nav_core_trainer.evaluate`)                      -> ``{out}/eval``
+5. ``report``        Table I beside the paper's, learning curves, the GA figure, example GIFs
+                     and which of the paper's claims hold                    -> ``{out}/report``
+
+Presets (:data:`PRESETS`): ``quick`` fits in about half an hour on two CPU cores (small budgets:
+the numbers show the pipeline, not the paper's result); ``paper`` uses the paper's budgets
+(60,000 training episodes ~ 1.35e7 env steps, NSGA-II 16 x 16, 1e4 evaluation steps per algorithm).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import shutil
+import time
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import asdict, dataclass, replace
+from pathlib import Path
+from typing import Any, Literal
+
+from nav_core.errors import ConfigError, NavCoreError
+
+__all__ = [
+    "PRESETS",
+    "STAGES",
+    "Preset",
+    "ReproduceConfig",
+    "check_claims",
+    "cli_reproduce",
+    "render_episode_gif",
+    "reproduce",
+]
+
+
+@dataclass(frozen=True)
+class Preset:
+    """Budgets of one reproduction."""
+
+    train_steps: int
+    """Env steps per training run (summed over the training worlds)."""
+    prefill_steps: int
+    """Env steps before learning starts (e2td3: DWA + noise; td3: uniform actions)."""
+    utd: float
+    """Gradient updates per env step."""
+    train_envs: int
+    """Worlds stepped together during training."""
+    train_eval_every: int
+    """Env steps between the trainer's own held-out evaluations (learning-curve points)."""
+    train_eval_episodes: int
+    """Episodes per trainer evaluation."""
+    checkpoint_every: int
+    """Env steps between training checkpoints (resume points)."""
+    batch_size: int
+    """Mini-batch size."""
+    tune_population: int
+    """NSGA-II individuals per generation."""
+    tune_generations: int
+    """NSGA-II generations."""
+    tune_episodes_per_eval: int
+    """Episodes averaged into each fitness value."""
+    tune_eval_episodes: int
+    """Held-out episodes of the tuner's before/after comparison."""
+    eval_steps: int
+    """Evaluation steps per algorithm (paper: 1e4, ~40 episodes)."""
+    eval_envs: int
+    """Worlds stepped together in the evaluation."""
+    gif_frames: int
+    """Frames (0.1 s each) of each example GIF at most."""
+
+
+PRESETS: dict[str, Preset] = {
+    "quick": Preset(
+        train_steps=12_000,
+        prefill_steps=4_000,
+        utd=0.25,
+        train_envs=8,
+        train_eval_every=4_000,
+        train_eval_episodes=4,
+        checkpoint_every=4_000,
+        batch_size=128,
+        tune_population=6,
+        tune_generations=3,
+        tune_episodes_per_eval=2,
+        tune_eval_episodes=4,
+        eval_steps=2_000,
+        eval_envs=8,
+        gif_frames=300,
+    ),
+    "paper": Preset(
+        train_steps=13_500_000,  # 60,000 episodes x ~225 steps (paper Sec. VI: ~6 hours)
+        prefill_steps=8_000,
+        utd=1.0,
+        train_envs=8,
+        train_eval_every=100_000,
+        train_eval_episodes=10,
+        checkpoint_every=200_000,
+        batch_size=256,
+        tune_population=16,
+        tune_generations=16,
+        tune_episodes_per_eval=2,
+        tune_eval_episodes=20,
+        eval_steps=10_000,
+        eval_envs=8,
+        gif_frames=400,
+    ),
+}
+
+STAGES = ("train_rl", "train_rl_dwa", "tune", "evaluate", "report")
+
+
+@dataclass
+class ReproduceConfig:
+    """Train RL and RL+DWA, tune the supervisor, evaluate the four, write the report."""
+
+    preset: Literal["quick", "paper"] = "quick"
+    """Budgets: ``quick`` (~30 min on 2 CPU cores) or ``paper`` (the paper's; days on a CPU)."""
+    out: Path = Path("out/reproduce")
+    """Output folder; rerunning with the same folder continues a stopped run."""
+    seed: int = 0
+    """Seed of training, tuning and evaluation."""
+    map: str = "hospital"
+    """Map of every stage (``hospital``, ``empty_room``, ``layout:<seed>``, a YAML path)."""
+    n_pedestrians: int = 12
+    """People walking room to room."""
+    torch_threads: int = 0
+    """CPU threads for torch (0 = torch's default)."""
+    device: str = "auto"
+    """Torch device of the training (``auto``, ``cpu``, ``cuda``)."""
+    progress: bool = True
+    """Show progress bars."""
+
+
+# ---------------------------------------------------------------------------- stage markers
+def _marker(out: Path, stage: str) -> Path:
+    return out / "stages" / f"{stage}.json"
+
+
+def _read_marker(out: Path, stage: str) -> dict[str, Any] | None:
+    path = _marker(out, stage)
+    if not path.is_file():
+        return None
+    return dict(json.loads(path.read_text()))
+
+
+def _write_marker(out: Path, stage: str, data: Mapping[str, Any]) -> None:
+    from nav_core_trainer.report import write_json
+
+    write_json(data, _marker(out, stage))
+
+
+def _check_same_setup(cfg: ReproduceConfig) -> None:
+    """Refuse to continue a folder made with another preset / seed / map."""
+    from nav_core_trainer.report import write_json
+
+    setup = {
+        "preset": cfg.preset,
+        "seed": cfg.seed,
+        "map": cfg.map,
+        "n_pedestrians": cfg.n_pedestrians,
+        "budgets": asdict(PRESETS[cfg.preset]),
+    }
+    path = Path(cfg.out) / "reproduce.json"
+    if path.is_file():
+        saved = json.loads(path.read_text())
+        diff = sorted(k for k in setup if saved.get(k) != json.loads(json.dumps(setup[k])))
+        if diff:
+            raise ConfigError(
+                f"{cfg.out} holds a reproduction with a different setup ({', '.join(diff)}: "
+                f"{ {k: saved.get(k) for k in diff} }); use another --out or the same settings"
+            )
+    else:
+        write_json(setup, path)
+
+
+# ---------------------------------------------------------------------------- stages
+def _train_stage(cfg: ReproduceConfig, algo: str) -> dict[str, Any]:
+    from nav_core_trainer.train import TrainConfig, train
+
+    p = PRESETS[cfg.preset]
+    tcfg = TrainConfig(
+        algo=algo,  # type: ignore[arg-type]
+        reward="sparse",
+        total_steps=p.train_steps,
+        seed=cfg.seed,
+        num_envs=p.train_envs,
+        out=Path(cfg.out) / "train",
+        prefill_steps=p.prefill_steps,
+        utd=p.utd,
+        eval_every=p.train_eval_every,
+        eval_episodes=p.train_eval_episodes,
+        checkpoint_every=p.checkpoint_every,
+        batch_size=p.batch_size,
+        map=None if cfg.map == "hospital" else cfg.map,
+        n_pedestrians=cfg.n_pedestrians,
+        torch_threads=cfg.torch_threads,
+        device=cfg.device,
+        progress=cfg.progress,
+    )
+    # A stopped run left a checkpoint: continue it instead of starting over.
+    try:
+        from nav_core_trainer.train import _find_run_dir
+
+        _find_run_dir(replace(tcfg, resume=True))
+        tcfg = replace(tcfg, resume=True)
+    except ConfigError:
+        pass
+    result = train(tcfg)
+    if result.interrupted:
+        raise KeyboardInterrupt
+    return {
+        "algo": algo,
+        "run_dir": str(result.run_dir),
+        "export": str(result.export),
+        "global_step": result.global_step,
+        "episodes": result.episodes,
+        "updates": result.updates,
+        "final_eval": result.final_eval,
+        "resumed": tcfg.resume,
+    }
+
+
+def _tune_stage(cfg: ReproduceConfig, policy: str) -> dict[str, Any]:
+    try:
+        from nav_core_trainer.tune import TuneConfig, tune
+    except ImportError as err:
+        raise NavCoreError(
+            f"the tune stage needs nav_core_trainer.tune (TuneConfig, tune), which cannot be "
+            f"imported ({err}); the training stages are done and kept in {cfg.out}: rerun "
+            f"`nav-core reproduce --out {cfg.out}` once the tuner is installed"
+        ) from err
+    p = PRESETS[cfg.preset]
+    result = tune(
+        TuneConfig(
+            policy=policy,
+            generations=p.tune_generations,
+            population=p.tune_population,
+            episodes_per_eval=p.tune_episodes_per_eval,
+            split="train",
+            map=cfg.map,
+            n_pedestrians=cfg.n_pedestrians,
+            seed=cfg.seed,
+            eval_episodes=p.tune_eval_episodes,
+            out=Path(cfg.out) / "tune",
+            workers=cfg.torch_threads,
+            progress=cfg.progress,
+        )
+    )
+    return {
+        "supervisor": str(result.files["supervisor"]),
+        "ga": str(result.files.get("ga", "")),
+        "chosen": result.chosen.to_dict(),
+        "chosen_objectives": list(result.chosen_objectives),
+        "before_after": result.before_after,
+    }
+
+
+def _evaluate_stage(cfg: ReproduceConfig, rl: str, rl_dwa: str, supervisor: str) -> dict[str, Any]:
+    from nav_core_trainer.evaluate import EvalConfig, evaluate
+
+    p = PRESETS[cfg.preset]
+    result = evaluate(
+        EvalConfig(
+            algos=("dwa", "rl", "rl+dwa", "rl+dwa+supervisor"),
+            rl_policy=Path(rl),
+            rl_dwa_policy=Path(rl_dwa),
+            supervisor=Path(supervisor),
+            steps=p.eval_steps,
+            num_envs=p.eval_envs,
+            split="test",
+            n_pedestrians=cfg.n_pedestrians,
+            map=cfg.map,
+            reward="sparse",
+            seed=cfg.seed,
+            out=Path(cfg.out) / "eval",
+            progress=cfg.progress,
+        )
+    )
+    return {
+        "results_json": str(result.results_json),
+        "table_md": str(result.table_md),
+        "plot": str(result.plot),
+        "recordings": {a: [str(f) for f in fs] for a, fs in result.recordings.items()},
+    }
+
+
+def render_episode_gif(
+    episode_file: Path, out: Path, *, map_spec: str = "hospital", max_frames: int = 400
+) -> Path:
+    """A GIF of a recorded episode (robot, people, goal, planned path, supervisor mode)."""
+    import numpy as np
+
+    from nav_core.env import resolve_map
+    from nav_core.errors import PlanningError
+    from nav_core.recording import Mode, load_episode
+    from nav_core.render import draw_scene, map_image, save_animation
+    from nav_core.world import static_map
+
+    ep = load_episode(episode_file)
+    grid_map = resolve_map(int(map_spec) if map_spec.isdigit() else map_spec)
+    background = map_image(grid_map)
+    try:
+        path, _cost, _n = static_map(grid_map).plan(tuple(ep.pose[0, :2]), tuple(ep.goal))
+    except PlanningError:
+        path = None
+    ped_r = float(ep.meta.extra.get("pedestrian_radius", 0.25))
+    names = {Mode.POLICY: "policy", Mode.SAFE: "safe", Mode.BACKOFF: "backoff"}
+    frames = []
+    for k in range(min(ep.n_steps, max_frames)):
+        peds = ep.pedestrians[k]
+        peds = peds[np.all(np.isfinite(peds), axis=1)]
+        frame = draw_scene(
+            grid_map,
+            robot_pose=ep.pose[k],
+            robot_radius=ep.meta.robot_radius,
+            pedestrians=peds,
+            pedestrian_radius=ped_r,
+            path=path,
+            goal=ep.goal,
+            mode=names[Mode(int(ep.mode[k]))],
+            background=background,
+        )
+        frames.append(frame[::2, ::2])
+    return save_animation(frames, out)
+
+
+def check_claims(agg: Mapping[str, Mapping[str, Any]]) -> list[dict[str, Any]]:
+    """The paper's three simulation claims, tested on our aggregates.
+
+    Each entry: ``claim``, ``holds`` (means ordered as claimed), ``significant`` (the 95 %
+    intervals do not overlap) and the numbers compared.
+    """
+
+    def m(a: str, k: str) -> tuple[float, float]:
+        x = agg[a][k]
+        return float(x.mean), float(x.ci95)
+
+    def apart(x: tuple[float, float], y: tuple[float, float]) -> bool:
+        if not all(math.isfinite(v) for v in (*x, *y)):
+            return False
+        return abs(x[0] - y[0]) > x[1] + y[1]
+
+    rows = []
+    r, rd, d = m("rl", "total_reward"), m("rl+dwa", "total_reward"), m("dwa", "total_reward")
+    rows.append(
+        {
+            "claim": "RL+DWA beats RL and DWA on total reward",
+            "holds": rd[0] > r[0] and rd[0] > d[0],
+            "significant": rd[0] > r[0] and rd[0] > d[0] and apart(rd, r) and apart(rd, d),
+            "numbers": {"rl+dwa": rd, "rl": r, "dwa": d},
+        }
+    )
+    mr, mrd = m("rl", "mse_expert_pct"), m("rl+dwa", "mse_expert_pct")
+    rows.append(
+        {
+            "claim": "RL+DWA stays closer to DWA than RL (MSE(dwa, pi))",
+            "holds": mrd[0] < mr[0],
+            "significant": mrd[0] < mr[0] and apart(mrd, mr),
+            "numbers": {"rl+dwa": mrd, "rl": mr},
+        }
+    )
+    cs, crd, cd = (
+        m("rl+dwa+supervisor", "critical_pct"),
+        m("rl+dwa", "critical_pct"),
+        m("dwa", "critical_pct"),
+    )
+    rows.append(
+        {
+            "claim": "the supervisor brings Critical % below RL+DWA and DWA",
+            "holds": cs[0] < crd[0] and cs[0] < cd[0],
+            "significant": cs[0] < crd[0] and cs[0] < cd[0] and apart(cs, crd) and apart(cs, cd),
+            "numbers": {"rl+dwa+supervisor": cs, "rl+dwa": crd, "dwa": cd},
+        }
+    )
+    return rows
+
+
+def _report_stage(
+    cfg: ReproduceConfig, done: Mapping[str, Mapping[str, Any]], wall: float
+) -> dict[str, Any]:
+    import platform
+
+    from nav_core_trainer import report
+    from nav_core_trainer.metrics import Aggregate
+    from nav_core_trainer.plots import load_runs, plot_rewards
+
+    out = Path(cfg.out) / "report"
+    out.mkdir(parents=True, exist_ok=True)
+    results = json.loads(Path(done["evaluate"]["results_json"]).read_text())
+    agg = {
+        algo: {
+            k: Aggregate(*(math.nan if v is None else v for v in (a["mean"], a["ci95"])), a["n"])
+            for k, a in res.items()
+        }
+        for algo, res in results["aggregates"].items()
+    }
+    files: dict[str, str] = {}
+    curves = load_runs([Path(cfg.out) / "train"])
+    files["learning_curves"] = str(plot_rewards(curves, out / "learning_curves.png", bins=20))
+    ga = done["tune"].get("ga")
+    if ga and Path(ga).is_file():
+        files["ga"] = str(shutil.copyfile(ga, out / "ga.png"))
+    files["metrics"] = str(shutil.copyfile(done["evaluate"]["plot"], out / "metrics.png"))
+    files["table"] = str(
+        shutil.copyfile(done["evaluate"]["table_md"], out / "table_all_metrics.md")
+    )
+    p = PRESETS[cfg.preset]
+    for algo, name in (("dwa", "dwa"), ("rl+dwa+supervisor", "rl_dwa_supervisor")):
+        recs = done["evaluate"]["recordings"].get(algo) or []
+        if recs:
+            files[f"gif_{name}"] = str(
+                render_episode_gif(
+                    Path(recs[0]), out / f"{name}.gif", map_spec=cfg.map, max_frames=p.gif_frames
+                )
+            )
+    claims = check_claims(agg)
+    stamp = time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())
+    lines = [
+        f"# Reproduction of Table I — preset `{cfg.preset}`",
+        "",
+        f"Date {stamp}; machine: {platform.node() or 'unknown'} ({platform.machine()}, "
+        f"{_cpu_count()} CPU cores), Python {platform.python_version()}; wall time of the "
+        f"stages so far {wall / 60:.1f} min. Seed {cfg.seed}, map {cfg.map}, "
+        f"{cfg.n_pedestrians} pedestrians, sparse reward, held-out (test) routes.",
+        f"Budgets: {json.dumps(asdict(p))}",
+        "",
+        "## Table I (ours: mean ± 95 % CI over episodes; paper: as printed)",
+        "",
+        report.table_i_markdown(agg),
+        "MSE(dwa, pi): actions normalised to [0, 1] by the action bounds before squaring "
+        "(our normalisation; the paper does not give one). Full metrics: table_all_metrics.md.",
+        "",
+        "## The paper's claims on our numbers",
+        "",
+    ]
+    for c in claims:
+        verdict = "holds" if c["holds"] else "does NOT hold"
+        sig = (
+            " (95 % intervals apart)"
+            if c["significant"]
+            else (" (but the 95 % intervals overlap)" if c["holds"] else "")
+        )
+        nums = ", ".join(f"{k} {v[0]:.1f} ± {v[1]:.1f}" for k, v in c["numbers"].items())
+        lines.append(f"- {c['claim']}: **{verdict}**{sig} — {nums}")
+    lines += [
+        "",
+        "## Figures",
+        "",
+        "- learning_curves.png — total reward per training episode, RL vs RL + DWA",
+        "- ga.png — NSGA-II objectives per generation (switch events, critical steps)",
+        "- metrics.png — every metric, mean ± 95 % CI",
+        "- dwa.gif, rl_dwa_supervisor.gif — the first evaluation episode of each (same route)",
+        "",
+    ]
+    files["report"] = str(report._atomic_write(out / "README.md", "\n".join(lines)))
+    files["table_i"] = str(report._atomic_write(out / "table_i.md", report.table_i_markdown(agg)))
+    report.write_json({"claims": claims}, out / "claims.json")
+    return {"files": files, "claims": claims}
+
+
+def _cpu_count() -> int:
+    import os
+
+    return (
+        len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
+    )
+
+
+# ---------------------------------------------------------------------------- pipeline
+def reproduce(
+    cfg: ReproduceConfig, *, log: Callable[[str], None] = print
+) -> dict[str, dict[str, Any]]:
+    """Run (or continue) every stage; returns each stage's marker contents."""
+    if cfg.preset not in PRESETS:
+        raise ConfigError(f"preset must be one of {sorted(PRESETS)}, got {cfg.preset!r}")
+    out = Path(cfg.out)
+    out.mkdir(parents=True, exist_ok=True)
+    _check_same_setup(cfg)
+    done: dict[str, dict[str, Any]] = {}
+    wall = sum(float((_read_marker(out, s) or {}).get("seconds", 0.0)) for s in STAGES)
+    for stage in STAGES:
+        marker = _read_marker(out, stage)
+        if marker is not None:
+            log(f"[reproduce] {stage}: done earlier ({_marker(out, stage)}), skipped")
+            done[stage] = marker
+            continue
+        log(f"[reproduce] {stage}: running")
+        t0 = time.perf_counter()
+        if stage == "train_rl":
+            data = _train_stage(cfg, "td3")
+        elif stage == "train_rl_dwa":
+            data = _train_stage(cfg, "e2td3")
+        elif stage == "tune":
+            data = _tune_stage(cfg, done["train_rl_dwa"]["export"])
+        elif stage == "evaluate":
+            data = _evaluate_stage(
+                cfg,
+                done["train_rl"]["export"],
+                done["train_rl_dwa"]["export"],
+                done["tune"]["supervisor"],
+            )
+        else:
+            data = _report_stage(cfg, done, wall + time.perf_counter() - t0)
+        seconds = time.perf_counter() - t0
+        wall += seconds
+        data["seconds"] = seconds
+        _write_marker(out, stage, data)
+        done[stage] = data
+        log(f"[reproduce] {stage}: done in {seconds / 60:.1f} min")
+    log(f"[reproduce] all stages done; report: {out / 'report' / 'README.md'}")
+    return done
+
+
+def cli_reproduce(argv: Sequence[str] | None = None) -> int:
+    """``nav-core reproduce`` entry point (tyro)."""
+    import tyro
+
+    cfg = tyro.cli(
+        ReproduceConfig, args=None if argv is None else list(argv), prog="nav-core reproduce"
+    )
+    reproduce(cfg)
+    return 0

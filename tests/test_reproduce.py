@@ -1,0 +1,129 @@
+"""nav-core reproduce: every stage runs (tiny budgets), writes its marker, and a rerun skips it."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+from pathlib import Path
+
+import pytest
+
+pytest.importorskip("torch")
+pytest.importorskip("nav_core._core")
+
+from nav_core.errors import ConfigError  # noqa: E402
+from nav_core_trainer import reproduce as rp  # noqa: E402
+
+TINY = rp.Preset(
+    train_steps=192,
+    prefill_steps=96,
+    utd=0.25,
+    train_envs=2,
+    train_eval_every=0,
+    train_eval_episodes=2,
+    checkpoint_every=96,
+    batch_size=16,
+    tune_population=2,
+    tune_generations=1,
+    tune_episodes_per_eval=2,
+    tune_eval_episodes=0,
+    eval_steps=60,
+    eval_envs=2,
+    gif_frames=5,
+)
+
+
+def _cfg(out: Path) -> rp.ReproduceConfig:
+    return rp.ReproduceConfig(
+        preset="quick", out=out, map="empty_room", n_pedestrians=2, torch_threads=1, progress=False
+    )
+
+
+@pytest.fixture
+def tiny_preset(monkeypatch: pytest.MonkeyPatch) -> dict[str, int]:
+    """The quick preset shrunk to seconds, with a call counter around every real stage."""
+    monkeypatch.setitem(rp.PRESETS, "quick", TINY)
+    calls: dict[str, int] = {}
+    for name in ("_train_stage", "_tune_stage", "_evaluate_stage", "_report_stage"):
+        real = getattr(rp, name)
+
+        def counted(*args, _real=real, _name=name, **kwargs):
+            calls[_name] = calls.get(_name, 0) + 1
+            return _real(*args, **kwargs)
+
+        monkeypatch.setattr(rp, name, counted)
+    return calls
+
+
+def test_reproduce_runs_every_stage_then_skips_them(
+    tmp_path: Path, tiny_preset: dict[str, int]
+) -> None:
+    out = tmp_path / "repro"
+    done = rp.reproduce(_cfg(out), log=lambda s: None)
+    assert list(done) == list(rp.STAGES)
+    assert tiny_preset == {
+        "_train_stage": 2, "_tune_stage": 1, "_evaluate_stage": 1, "_report_stage": 1
+    }  # fmt: skip
+    for stage in rp.STAGES:
+        assert (out / "stages" / f"{stage}.json").is_file()
+    # the two trainings really ran with the tiny budget and exported a policy
+    assert done["train_rl"]["global_step"] == TINY.train_steps
+    assert Path(done["train_rl_dwa"]["export"], "actor.pt2").is_file()
+    report = out / "report"
+    for name in ("README.md", "table_i.md", "learning_curves.png", "metrics.png", "dwa.gif",
+                 "rl_dwa_supervisor.gif", "claims.json"):  # fmt: skip
+        assert (report / name).is_file(), name
+    table = (report / "table_i.md").read_text()
+    assert "RL+DWA+Supervisor" in table and "64.8 ± 30.9" in table  # the paper's row beside ours
+    claims = json.loads((report / "claims.json").read_text())["claims"]
+    assert len(claims) == 3 and all(isinstance(c["holds"], bool) for c in claims)
+
+    logs: list[str] = []
+    tiny_preset.clear()
+    again = rp.reproduce(_cfg(out), log=logs.append)
+    assert tiny_preset == {}  # nothing re-ran
+    assert sum("skipped" in line for line in logs) == len(rp.STAGES)
+    assert again["evaluate"] == done["evaluate"] | {"seconds": again["evaluate"]["seconds"]}
+
+
+def test_reproduce_continues_after_a_removed_marker(
+    tmp_path: Path, tiny_preset: dict[str, int]
+) -> None:
+    out = tmp_path / "repro"
+    rp.reproduce(_cfg(out), log=lambda s: None)
+    (out / "stages" / "report.json").unlink()
+    (out / "stages" / "evaluate.json").unlink()
+    tiny_preset.clear()
+    rp.reproduce(_cfg(out), log=lambda s: None)
+    assert tiny_preset == {"_evaluate_stage": 1, "_report_stage": 1}
+
+
+def test_reproduce_refuses_a_folder_of_another_setup(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    out = tmp_path / "repro"
+    out.mkdir()
+    (out / "reproduce.json").write_text(json.dumps({"preset": "paper", "seed": 0}))
+    monkeypatch.setattr(rp, "_train_stage", lambda *a, **k: pytest.fail("must not train"))
+    with pytest.raises(ConfigError, match="different setup"):
+        rp.reproduce(_cfg(out), log=lambda s: None)
+
+
+def test_tune_stage_without_tuner_fails_clearly(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import sys
+
+    from nav_core.errors import NavCoreError
+
+    monkeypatch.setitem(sys.modules, "nav_core_trainer.tune", None)  # import now fails
+    with pytest.raises(NavCoreError, match="tune stage needs nav_core_trainer.tune"):
+        rp._tune_stage(_cfg(tmp_path), "dwa")
+
+
+def test_presets_document_the_budgets() -> None:
+    quick, paper = rp.PRESETS["quick"], rp.PRESETS["paper"]
+    assert quick.tune_population == 6 and quick.tune_generations == 3
+    assert paper.tune_population == 16 and paper.tune_generations == 16
+    assert paper.eval_steps == 10_000
+    assert dataclasses.asdict(quick).keys() == dataclasses.asdict(paper).keys()
