@@ -41,7 +41,6 @@ Command: ``nav-core tune-supervisor --policy dwa --out runs/tune`` (``--help`` f
 
 from __future__ import annotations
 
-import csv
 import dataclasses
 import json
 import math
@@ -56,7 +55,6 @@ from typing import Any
 
 import numpy as np
 import numpy.typing as npt
-
 from pymoo.algorithms.moo.nsga2 import NSGA2
 from pymoo.config import Config as PymooConfig
 from pymoo.core.problem import Problem
@@ -218,8 +216,10 @@ def validate(cfg: TuneConfig) -> None:
     _check_int("workers", cfg.workers, 0)
     _check_int("seed", cfg.seed, 0)
     noise = cfg.action_noise
-    if isinstance(noise, bool) or not isinstance(noise, int | float) or not (
-        math.isfinite(noise) and noise >= 0
+    if (
+        isinstance(noise, bool)
+        or not isinstance(noise, int | float)
+        or not (math.isfinite(noise) and noise >= 0)
     ):
         raise ConfigError(
             f"TuneConfig.action_noise must be a finite number >= 0 (std in action half-ranges, "
@@ -263,7 +263,9 @@ def _config_dict(cfg: TuneConfig) -> dict[str, Any]:
 def params_from_genome(x: Sequence[float]) -> SupervisorParams:
     """SupervisorParams with the four sigmas of ``x`` (clipped to the tuning bounds)."""
     lo, hi = SIGMA_TUNING_BOUNDS
-    return SupervisorParams(**{n: float(np.clip(v, lo, hi)) for n, v in zip(SIGMA_NAMES, x)})
+    return SupervisorParams(
+        **{n: float(np.clip(v, lo, hi)) for n, v in zip(SIGMA_NAMES, x, strict=True)}
+    )
 
 
 def pareto_mask(f: npt.ArrayLike) -> npt.NDArray[np.bool_]:
@@ -354,7 +356,9 @@ def run_episodes(
     )  # (T, E, 2)
     obs, info = env.reset(seed=[int(s) for _ in range(n_sets) for s in episode_seeds])
     done = np.zeros(n, bool)
-    out = {k: np.zeros(n, np.int64) for k in ("sw", "crit", "steps", "wall", "person", "safe", "back")}
+    out = {
+        k: np.zeros(n, np.int64) for k in ("sw", "crit", "steps", "wall", "person", "safe", "back")
+    }
     success = np.zeros(n, bool)
     for t in range(max_steps + 1):
         noisy = policy(obs, info).reshape(n_sets, n_ep, 2) + noise[t][None]
@@ -602,10 +606,14 @@ def tune(cfg: TuneConfig) -> TuneResult:
         algorithm.tell(infills=pop)
         x, f = pop.get("X"), pop.get("F")
         history.append({**_generation_summary(gen, f), "seconds": time.perf_counter() - t0})
-        for xi, fi in zip(x, f):
+        for xi, fi in zip(x, f, strict=True):
             archive.append(
-                {"generation": gen, **dict(zip(SIGMA_NAMES, map(float, xi))),
-                 "switches": float(fi[0]), "critical": float(fi[1])}
+                {
+                    "generation": gen,
+                    **dict(zip(SIGMA_NAMES, map(float, xi), strict=True)),
+                    "switches": float(fi[0]),
+                    "critical": float(fi[1]),
+                }
             )
         state.update(algorithm=algorithm, generation=gen)
         _atomic_write(cfg.out / CHECKPOINT, pickle.dumps(state))
@@ -627,7 +635,7 @@ def _finish(
     files: dict[str, Path] = {}
     f_all = np.array([[a["switches"], a["critical"]] for a in archive])
     mask = pareto_mask(f_all)
-    front = [a for a, m in zip(archive, mask) if m]
+    front = [a for a, m in zip(archive, mask, strict=True) if m]
     # One row per distinct genome (the same point may have been re-evaluated identically).
     unique: dict[tuple[float, ...], dict[str, Any]] = {}
     for a in front:
@@ -670,8 +678,13 @@ def _finish(
         sets: list[SupervisorParams | None] = [SupervisorParams(), chosen, None]
         env = _make_env(cfg, len(sets) * len(seeds))
         stats = run_episodes(
-            env, sets, seeds, policy,
-            action_noise=cfg.action_noise, max_steps=cfg.max_steps, noise_seed=cfg.seed,
+            env,
+            sets,
+            seeds,
+            policy,
+            action_noise=cfg.action_noise,
+            max_steps=cfg.max_steps,
+            noise_seed=cfg.seed,
         )
         before_after = {
             "default": {"params": SupervisorParams().to_dict(), **stats[0].summary()},
@@ -713,7 +726,9 @@ def cli_tune(argv: Sequence[str] | None = None) -> int:
     s, c = result.chosen_objectives
     print(f"wrote {result.out}: {', '.join(p.name for p in result.files.values())}")
     print(f"pareto front: {len(result.pareto_params)} points; chosen (knee) {result.chosen}")
-    print(f"chosen on the tuning episodes: {s:.2f} switches/episode, {c:.1f} critical steps/episode")
+    print(
+        f"chosen on the tuning episodes: {s:.2f} switches/episode, {c:.1f} critical steps/episode"
+    )
     if result.before_after:
         for name, row in result.before_after.items():
             print(

@@ -1,0 +1,192 @@
+"""Tests of the NSGA-II supervisor tuning (nav_core_trainer.tune) on tiny budgets."""
+
+from __future__ import annotations
+
+import csv
+import json
+import pickle
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from nav_core.errors import ConfigError
+from nav_core.supervisor import SIGMA_TUNING_BOUNDS, SupervisorParams
+from nav_core_trainer.tune import (
+    CHECKPOINT,
+    SIGMA_NAMES,
+    ClipToBounds,
+    TuneConfig,
+    TuneResult,
+    _make_env,
+    knee_point,
+    make_policy,
+    pareto_mask,
+    run_episodes,
+    tune,
+)
+
+FILES = (
+    "config.json",
+    CHECKPOINT,
+    "history.json",
+    "pareto.csv",
+    "pareto.json",
+    "supervisor.json",
+    "ga.png",
+    "before_after.json",
+)
+
+
+def _tiny(out: Path, **kw: object) -> TuneConfig:
+    base: dict[str, object] = {
+        "population": 4,
+        "generations": 2,
+        "episodes_per_eval": 2,
+        "max_steps": 40,
+        "n_pedestrians": 2,
+        "eval_episodes": 2,
+        "seed": 3,
+        "out": out,
+        "progress": False,
+    }
+    base.update(kw)
+    return TuneConfig(**base)  # type: ignore[arg-type]
+
+
+@pytest.fixture(scope="module")
+def tiny_run(tmp_path_factory: pytest.TempPathFactory) -> TuneResult:
+    return tune(_tiny(tmp_path_factory.mktemp("tune") / "run"))
+
+
+def test_tiny_run_writes_every_file(tiny_run: TuneResult) -> None:
+    for name in FILES:
+        assert (tiny_run.out / name).is_file(), name
+    assert (tiny_run.out / "ga.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    history = json.loads((tiny_run.out / "history.json").read_text())
+    assert [g["generation"] for g in history["generations"]] == [1, 2]
+    for g in history["generations"]:
+        assert {"switches_mean", "switches_std", "critical_mean", "critical_std"} <= set(g)
+    assert len(history["evaluations"]) == 2 * 4
+    ba = json.loads((tiny_run.out / "before_after.json").read_text())
+    for name in ("default", "chosen", "no_supervisor"):
+        assert ba[name]["episodes"] == 2
+        assert 0.0 <= ba[name]["critical_percent"] <= 100.0
+        assert 0.0 <= ba[name]["success_rate"] <= 1.0
+    assert ba["no_supervisor"]["switches_per_episode"] == 0.0
+    assert ba["default"]["params"] == SupervisorParams().to_dict()
+
+
+def test_every_evaluated_sigma_respects_the_bounds(tiny_run: TuneResult) -> None:
+    lo, hi = SIGMA_TUNING_BOUNDS
+    history = json.loads((tiny_run.out / "history.json").read_text())
+    x = np.array([[e[n] for n in SIGMA_NAMES] for e in history["evaluations"]])
+    assert np.all((x >= lo) & (x <= hi))
+    for p in tiny_run.pareto_params:
+        assert all(lo <= s <= hi for s in p.sigmas)
+
+
+def test_chosen_point_is_on_the_pareto_front_and_loads(tiny_run: TuneResult) -> None:
+    chosen = SupervisorParams.load(tiny_run.out / "supervisor.json")
+    assert chosen == tiny_run.chosen
+    assert chosen in tiny_run.pareto_params
+    history = json.loads((tiny_run.out / "history.json").read_text())
+    f_all = np.array([[e["switches"], e["critical"]] for e in history["evaluations"]])
+    # No evaluated individual dominates the chosen point.
+    c = np.array(tiny_run.chosen_objectives)
+    assert not np.any(np.all(f_all <= c, axis=1) & np.any(f_all < c, axis=1))
+    # pareto.csv marks exactly the knee, and it lists the same front.
+    with (tiny_run.out / "pareto.csv").open() as f:
+        rows = list(csv.DictReader(f))
+    assert len(rows) == len(tiny_run.pareto_params)
+    marked = [r for r in rows if r["chosen"] == "1"]
+    assert len(marked) == 1
+    assert SupervisorParams(**{n: float(marked[0][n]) for n in SIGMA_NAMES}) == chosen
+    pareto = json.loads((tiny_run.out / "pareto.json").read_text())
+    assert sum(p["chosen"] for p in pareto["points"]) == 1
+
+
+def test_resume_continues_from_the_last_finished_generation(
+    tiny_run: TuneResult, tmp_path: Path
+) -> None:
+    out = tmp_path / "resumed"
+    tune(_tiny(out, generations=1, eval_episodes=0))
+    state = pickle.loads((out / CHECKPOINT).read_bytes())
+    assert state["generation"] == 1
+    assert not (out / "before_after.json").exists()
+    resumed = tune(_tiny(out, generations=2, eval_episodes=0))
+    assert [g["generation"] for g in resumed.history] == [1, 2]
+    # Same seed, same episodes: the interrupted run equals the uninterrupted one.
+    ours = json.loads((out / "history.json").read_text())["evaluations"]
+    theirs = json.loads((tiny_run.out / "history.json").read_text())["evaluations"]
+    assert ours == theirs
+    assert resumed.chosen == tiny_run.chosen
+    # Nothing left to do: a third call re-evaluates nothing and keeps the same answer.
+    again = tune(_tiny(out, generations=2, eval_episodes=0))
+    assert len(json.loads((out / "history.json").read_text())["evaluations"]) == 8
+    assert again.chosen == tiny_run.chosen
+
+
+def test_resume_with_a_different_config_is_refused(tmp_path: Path) -> None:
+    out = tmp_path / "run"
+    tune(_tiny(out, generations=1, eval_episodes=0, max_steps=10))
+    with pytest.raises(ConfigError, match="action_noise"):
+        tune(_tiny(out, generations=2, eval_episodes=0, max_steps=10, action_noise=0.1))
+
+
+@pytest.mark.parametrize(
+    ("field", "value", "match"),
+    [
+        ("population", 1, "population"),
+        ("generations", 0, "generations"),
+        ("episodes_per_eval", 1, "episodes_per_eval"),
+        ("max_steps", 0, "max_steps"),
+        ("action_noise", -0.1, "action_noise"),
+        ("action_noise", float("nan"), "action_noise"),
+        ("split", "validation", "split"),
+        ("n_pedestrians", -1, "n_pedestrians"),
+        ("policy", "/nonexistent/actor", "policy"),
+        ("workers", -2, "workers"),
+    ],
+)
+def test_bad_config_raises_config_error(
+    tmp_path: Path, field: str, value: object, match: str
+) -> None:
+    with pytest.raises(ConfigError, match=match):
+        tune(_tiny(tmp_path / "bad", **{field: value}))
+    assert not (tmp_path / "bad" / CHECKPOINT).exists()
+
+
+def test_same_params_on_the_same_episodes_score_the_same() -> None:
+    # Common random numbers: individuals are compared on identical episodes and noise.
+    cfg = _tiny(Path("unused"), max_steps=30)
+    p = SupervisorParams(sigma_r_small=0.2)
+    env = _make_env(cfg, 3 * 2)
+    a, _other, c = run_episodes(
+        env, [p, SupervisorParams(), p], [5, 6], make_policy("dwa"), action_noise=0.3, max_steps=30
+    )
+    for key in ("switches", "critical", "steps", "safe_steps", "backoff_steps"):
+        np.testing.assert_array_equal(getattr(a, key), getattr(c, key))
+    assert np.all(a.steps <= 30)
+    assert np.all(a.switches <= a.safe_steps + a.backoff_steps)  # events, not steps
+
+
+def test_run_episodes_checks_the_number_of_worlds() -> None:
+    env = _make_env(_tiny(Path("unused"), max_steps=10), 3)
+    with pytest.raises(ConfigError, match="worlds"):
+        run_episodes(env, [None], [0, 1], make_policy("dwa"), action_noise=0.0, max_steps=10)
+
+
+def test_pareto_mask_and_knee() -> None:
+    f = np.array([[0.0, 10.0], [1.0, 1.0], [10.0, 0.0], [2.0, 2.0], [1.0, 1.0], [0.0, 11.0]])
+    np.testing.assert_array_equal(pareto_mask(f), [True, True, True, False, True, False])
+    front = f[pareto_mask(f)]
+    assert knee_point(front) == 1  # (1, 1): normalised (0.1, 0.1), nearest the utopia
+    assert knee_point(np.array([[3.0, 5.0]])) == 0
+    assert knee_point(np.array([[1.0, 2.0], [1.0, 1.0]])) == 1  # constant objective -> 0
+
+
+def test_repair_clips_into_the_tuning_bounds() -> None:
+    lo, hi = SIGMA_TUNING_BOUNDS
+    x = np.array([[-1.0, 0.0, 0.7, 9.0]])
+    np.testing.assert_array_equal(ClipToBounds()._do(None, x), [[lo, lo, 0.7, hi]])
