@@ -289,37 +289,47 @@ impl AStar {
             self.generation = 0;
         }
         self.generation = self.generation.wrapping_add(1);
-        if self.generation == 0 {
+        if self.generation == 0 || self.generation >= (1 << 31) {
             self.stamp.fill(0);
             self.generation = 1;
         }
         let gen = self.generation;
-        let (gr, gc) = ((goal / grid.width) as f32, (goal % grid.width) as f32);
+        let width = grid.width;
+        let (gr, gc) = ((goal / width) as f32, (goal % width) as f32);
         let res = grid.resolution;
-        // Octile distance in metres: admissible, since every move costs at least its length.
-        let h = |i: usize| -> f32 {
+        // Octile distance in metres from (row, col): admissible, since every move costs at
+        // least its length.
+        let h = |r: usize, c: usize| -> f32 {
             if !use_heuristic {
                 return 0.0;
             }
-            let dr = ((i / grid.width) as f32 - gr).abs();
-            let dc = ((i % grid.width) as f32 - gc).abs();
+            let dr = (r as f32 - gr).abs();
+            let dc = (c as f32 - gc).abs();
             let (lo, hi) = if dr < dc { (dr, dc) } else { (dc, dr) };
             (hi + (std::f32::consts::SQRT_2 - 1.0) * lo) * res
         };
+        // Closed cells are marked with the generation's high bit in `stamp`.
+        const CLOSED: u32 = 1 << 31;
+        let open_gen = gen & !CLOSED;
+        let closed_gen = open_gen | CLOSED;
         self.heap.clear();
-        self.stamp[start] = gen;
+        self.stamp[start] = open_gen;
         self.g[start] = 0.0;
         self.parent[start] = u32::MAX;
-        self.heap.push(Reverse((h(start).to_bits(), start as u32)));
+        self.heap.push(Reverse((
+            h(start / width, start % width).to_bits(),
+            start as u32,
+        )));
         let mut expansions = 0;
-        // `stamp == gen` means "g valid this search"; closed cells get gen | CLOSED via a second
-        // array would cost memory, so we skip stale heap entries by comparing f instead.
-        while let Some(Reverse((fbits, i))) = self.heap.pop() {
+        let (h_rows, w_cols) = (grid.height, width);
+        let diag_len = std::f32::consts::SQRT_2;
+        while let Some(Reverse((_, i))) = self.heap.pop() {
             let i = i as usize;
-            let gi = self.g[i];
-            if f32::from_bits(fbits) > gi + h(i) {
-                continue; // stale entry
+            if self.stamp[i] == closed_gen {
+                continue; // stale entry of an already expanded cell
             }
+            self.stamp[i] = closed_gen;
+            let gi = self.g[i];
             expansions += 1;
             if i == goal {
                 let mut cells = vec![goal];
@@ -331,21 +341,50 @@ impl AStar {
                 cells.reverse();
                 return Some((cells, gi, expansions));
             }
-            let (g_vec, parent, stamp, heap) = (
-                &mut self.g,
-                &mut self.parent,
-                &mut self.stamp,
-                &mut self.heap,
-            );
-            grid.for_each_neighbour(i, |j, len| {
-                let cand = gi + grid.move_cost(j, len);
-                if stamp[j] != gen || cand < g_vec[j] {
-                    stamp[j] = gen;
-                    g_vec[j] = cand;
-                    parent[j] = i as u32;
-                    heap.push(Reverse(((cand + h(j)).to_bits(), j as u32)));
+            let (r, c) = (i / width, i % width);
+            // Passability of the 4 orthogonal neighbours, reused by the diagonal corner checks.
+            let up = r + 1 < h_rows && grid.passable(i + width);
+            let down = r > 0 && grid.passable(i - width);
+            let right = c + 1 < w_cols && grid.passable(i + 1);
+            let left = c > 0 && grid.passable(i - 1);
+            let mut relax = |j: usize, rr: usize, cc: usize, len: f32| {
+                let st = self.stamp[j];
+                if st == closed_gen {
+                    return;
                 }
-            });
+                let cand = gi + grid.move_cost(j, len);
+                if st != open_gen || cand < self.g[j] {
+                    self.stamp[j] = open_gen;
+                    self.g[j] = cand;
+                    self.parent[j] = i as u32;
+                    self.heap
+                        .push(Reverse(((cand + h(rr, cc)).to_bits(), j as u32)));
+                }
+            };
+            if up {
+                relax(i + width, r + 1, c, 1.0);
+            }
+            if down {
+                relax(i - width, r - 1, c, 1.0);
+            }
+            if right {
+                relax(i + 1, r, c + 1, 1.0);
+            }
+            if left {
+                relax(i - 1, r, c - 1, 1.0);
+            }
+            if up && right && grid.passable(i + width + 1) {
+                relax(i + width + 1, r + 1, c + 1, diag_len);
+            }
+            if up && left && grid.passable(i + width - 1) {
+                relax(i + width - 1, r + 1, c - 1, diag_len);
+            }
+            if down && right && grid.passable(i - width + 1) {
+                relax(i - width + 1, r - 1, c + 1, diag_len);
+            }
+            if down && left && grid.passable(i - width - 1) {
+                relax(i - width - 1, r - 1, c - 1, diag_len);
+            }
         }
         None
     }
