@@ -11,8 +11,8 @@ import pytest
 pytest.importorskip("torch")
 pytest.importorskip("nav_core._core")
 
-from nav_core.errors import ConfigError  # noqa: E402
-from nav_core_trainer import reproduce as rp  # noqa: E402
+from nav_core.errors import ConfigError
+from nav_core_trainer import reproduce as rp
 
 TINY = rp.Preset(
     train_steps=192,
@@ -74,9 +74,11 @@ def test_reproduce_runs_every_stage_then_skips_them(
                  "rl_dwa_supervisor.gif", "claims.json"):  # fmt: skip
         assert (report / name).is_file(), name
     table = (report / "table_i.md").read_text()
-    assert "RL+DWA+Supervisor" in table and "64.8 ± 30.9" in table  # the paper's row beside ours
+    assert "RL+DWA+Supervisor" in table
+    assert "64.8 ± 30.9" in table
     claims = json.loads((report / "claims.json").read_text())["claims"]
-    assert len(claims) == 3 and all(isinstance(c["holds"], bool) for c in claims)
+    assert len(claims) == 3
+    assert all(isinstance(c["holds"], bool) for c in claims)
 
     logs: list[str] = []
     tiny_preset.clear()
@@ -117,13 +119,15 @@ def test_tune_stage_without_tuner_fails_clearly(
     from nav_core.errors import NavCoreError
 
     monkeypatch.setitem(sys.modules, "nav_core_trainer.tune", None)  # import now fails
-    with pytest.raises(NavCoreError, match="tune stage needs nav_core_trainer.tune"):
+    with pytest.raises(NavCoreError, match=r"tune stage needs nav_core_trainer\.tune"):
         rp._tune_stage(_cfg(tmp_path), "dwa")
 
 
 def test_presets_document_the_budgets() -> None:
     quick, paper = rp.PRESETS["quick"], rp.PRESETS["paper"]
-    assert quick.tune_population == 6 and quick.tune_generations == 3
-    assert paper.tune_population == 16 and paper.tune_generations == 16
+    assert quick.tune_population == 6
+    assert quick.tune_generations == 3
+    assert paper.tune_population == 16
+    assert paper.tune_generations == 16
     assert paper.eval_steps == 10_000
     assert dataclasses.asdict(quick).keys() == dataclasses.asdict(paper).keys()

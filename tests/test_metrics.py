@@ -1,0 +1,146 @@
+"""Metrics from recordings: a hand-made episode against hand-computed values, and the 95 % CI."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from nav_core.recording import EpisodeRecorder, Mode, load_episode
+from nav_core_trainer.metrics import (
+    METRICS,
+    PERSONAL_SPACE,
+    aggregate,
+    ci95,
+    episode_metrics,
+    jerk_rms,
+    person_distances,
+)
+
+NAN = math.nan
+
+
+def _recorder(**extra: object) -> EpisodeRecorder:
+    return EpisodeRecorder(goal=(1.0, 1.0), source="sim", seed=3, dt=0.1, extra=dict(extra))
+
+
+def _hand_made(**extra: object) -> EpisodeRecorder:
+    """Four steps whose every metric is worked out by hand in the test below."""
+    rec = _recorder(**extra)
+    far = [5.0, 5.0, 0.0, 0.0]
+    rows = [
+        # t, pose, v, action, expert, mode, distance, reward, r_collision, wall, person, peds
+        (0.0, (0.0, 0.0, 0.0), 0.0, (1.0, 0.0), (1.0, 0.0), Mode.POLICY, 0.50, -0.5, 0.0,
+         False, False, [[2.0, 0.0, 0.0, 0.0], [NAN] * 4]),
+        (0.1, (0.1, 0.0, 0.0), 0.5, (0.5, 1.5), (0.5, 0.0), Mode.SAFE, 0.20, -0.5, -2.0,
+         True, False, [[0.1, 0.9, 0.0, 0.0], far]),
+        (0.2, (0.1, 0.2, 0.0), 1.0, (-0.5, -1.5), None, Mode.POLICY, 0.29, 9.5, -1.5,
+         True, False, [[0.1, 1.2, 0.0, 0.0], far]),
+        (0.3, (0.4, 0.6, 0.0), 0.8, (1.5, 0.0), (-0.5, 0.0), Mode.BACKOFF, 0.31, -0.5, 0.0,
+         False, True, [[NAN] * 4, [NAN] * 4]),
+    ]  # fmt: skip
+    for t, pose, v, a, e, mode, d, r, rc, cw, cp, peds in rows:
+        rec.append(
+            t=t, pose=pose, velocity=(v, 0.0), action=a, expert_action=e, mode=mode,
+            min_obstacle_distance=d, reward=r, r_collision=rc, contact_wall=cw,
+            contact_person=cp, pedestrians=np.array(peds, np.float32),
+        )  # fmt: skip
+    return rec
+
+
+def test_every_metric_of_a_hand_made_episode(tmp_path: Path) -> None:
+    path = _hand_made().save(tmp_path / "ep.npz", terminated=True, success=True)
+    m = episode_metrics(load_episode(path))  # from the file, as evaluation does
+    assert set(m) == set(METRICS)
+    expected = {
+        "total_reward": -0.5 - 0.5 + 9.5 - 0.5,
+        "total_r_collision": -3.5,
+        "timesteps": 4,
+        # normalised differences: step 0 (0, 0); step 1 (0, 1.5/3); step 2 expert unknown;
+        # step 3 (2/2, 0) -> mean of per-step means (0 + 0.125 + 0.5) / 3, in %
+        "mse_expert_pct": 100 * (0.0 + 0.125 + 0.5) / 3,
+        "critical_pct": 50.0,  # 0.20 and 0.29 m are below 0.3 m
+        "success": 1.0,
+        "timeout": 0.0,
+        "contact_person_any": 1.0,
+        "contact_wall_any": 1.0,
+        "contact_person_steps": 1,
+        "contact_wall_steps": 2,
+        "path_length": 0.1 + 0.2 + 0.5,
+        "time_to_goal": 0.4,  # 0.3 s of records + the last 0.1 s command
+        # footprint distances (robot 0.25 m, person 0.25 m): 1.5, 0.4, 0.5, none
+        "min_person_distance": 0.4,
+        "intrusion_pct": 100 / 3,  # 0.4 < 0.45 m at one of the three steps with people
+        # a = (5, 5, -2) m/s^2 at the midpoints, jerk (0, -70) m/s^3
+        "jerk_rms": math.sqrt((0 + 70**2) / 2),
+        "safe_pct": 25.0,
+        "backoff_pct": 25.0,
+        "switch_events": 2,  # POLICY->SAFE and POLICY->BACKOFF
+    }
+    for key, value in expected.items():
+        assert m[key] == pytest.approx(value, abs=1e-5), key
+
+
+def test_person_radius_from_the_recording_and_a_different_space() -> None:
+    ep = _hand_made(pedestrian_radius=0.35).to_episode()
+    d = person_distances(ep)
+    np.testing.assert_allclose(d[:3], [1.4, 0.3, 0.4], atol=1e-6)
+    assert math.isnan(d[3])
+    assert PERSONAL_SPACE == 0.45
+    assert episode_metrics(ep)["intrusion_pct"] == pytest.approx(200 / 3)  # 0.3 and 0.4 m
+
+
+def test_failed_episode_has_no_time_to_goal_and_counts_a_timeout() -> None:
+    m = episode_metrics(_hand_made().to_episode(truncated=True))
+    assert math.isnan(m["time_to_goal"])
+    assert m["timeout"] == 1.0
+    assert m["success"] == 0.0
+
+
+def test_robot_recording_without_people_or_rewards() -> None:
+    rec = EpisodeRecorder(goal=(0.0, 0.0), source="robot", extra={"time_to_goal": 12.5})
+    for k in range(3):
+        rec.append(t=0.2 * k, pose=(0.0, 0.3 * k, 0.0), velocity=(0.3 * k**2, 0.0),
+                   action=(0.5, 0.0))  # fmt: skip
+    m = episode_metrics(rec.to_episode(success=True))
+    assert m["time_to_goal"] == 12.5  # measured by the trial logger
+    assert math.isnan(m["total_reward"])
+    assert math.isnan(m["mse_expert_pct"])
+    assert math.isnan(m["min_person_distance"])
+    assert math.isnan(m["intrusion_pct"])
+    assert math.isnan(m["critical_pct"])  # distance unknown
+    assert m["path_length"] == pytest.approx(0.6)
+    # v = 0, 0.3, 1.2 at 0.2 s: a = 1.5, 4.5 m/s^2 -> jerk 15 m/s^3
+    assert m["jerk_rms"] == pytest.approx(15.0)
+
+
+def test_jerk_uses_uneven_sample_times() -> None:
+    # v = t^2 sampled unevenly: acceleration 2t at the midpoints, jerk exactly 2
+    t = np.array([0.0, 0.1, 0.3, 0.35, 0.6])
+    assert jerk_rms(t, t**2) == pytest.approx(2.0)
+    assert math.isnan(jerk_rms([0.0, 0.1], [0.0, 1.0]))
+
+
+def test_ci95_equals_the_student_t_value() -> None:
+    agg = ci95([1.0, 2.0, 3.0, 4.0, 5.0])
+    # t_{0.975, 4} = 2.776445 (tables); s = sqrt(2.5); n = 5
+    assert agg.mean == 3.0
+    assert agg.ci95 == pytest.approx(2.776445 * math.sqrt(2.5) / math.sqrt(5), rel=1e-6)
+    assert agg.n == 5
+    two = ci95([0.0, 2.0, NAN])  # NaN left out; t_{0.975, 1} = 12.7062
+    assert (two.mean, two.n) == (1.0, 2)
+    assert two.ci95 == pytest.approx(12.7062 * math.sqrt(2.0) / math.sqrt(2.0), rel=1e-5)
+    one = ci95([7.0])
+    assert one.mean == 7.0
+    assert math.isnan(one.ci95)
+    assert ci95([]).n == 0
+
+
+def test_aggregate_turns_episode_rates_into_percent() -> None:
+    per = [{"success": 1.0, "total_reward": 10.0}, {"success": 0.0, "total_reward": 20.0}]
+    agg = aggregate(per)
+    assert agg["success"].mean == 50.0
+    assert agg["total_reward"].mean == 15.0
+    assert agg["time_to_goal"].n == 0  # absent everywhere -> undefined, not zero
