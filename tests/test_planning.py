@@ -210,12 +210,6 @@ def test_goal_deep_inside_a_wall_raises_planning_error() -> None:
         nav_core.plan(sealed_box_map(), (3.0, 1.0), (1.5, 1.5))
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="engine bug: a goal inside a thin wall is snapped to a free cell and planned to, "
-    "although nav_core.plan documents PlanningError for an end in an obstacle; the returned "
-    "path then ends inside the wall",
-)
 def test_goal_inside_a_thin_wall_raises_planning_error(room_6x4: nav_core.GridMap) -> None:
     assert not room_6x4.is_free(6.3, 2.0)  # east wall, x in [6.2, 6.4]
     with pytest.raises(PlanningError):

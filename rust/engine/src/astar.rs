@@ -135,31 +135,6 @@ impl CostGrid {
         self.penalty[idx].is_finite()
     }
 
-    /// The 8 neighbours of `idx` reachable in one move (no corner cutting), with move lengths
-    /// in cells (1 or sqrt 2).
-    #[inline]
-    fn for_each_neighbour(&self, idx: usize, mut f: impl FnMut(usize, f32)) {
-        let (r, c) = ((idx / self.width) as isize, (idx % self.width) as isize);
-        let (h, w) = (self.height as isize, self.width as isize);
-        let ok = |rr: isize, cc: isize| -> bool {
-            rr >= 0
-                && cc >= 0
-                && rr < h
-                && cc < w
-                && self.passable(rr as usize * self.width + cc as usize)
-        };
-        for (dr, dc) in [(0isize, 1isize), (0, -1), (1, 0), (-1, 0)] {
-            if ok(r + dr, c + dc) {
-                f(((r + dr) * w + c + dc) as usize, 1.0);
-            }
-        }
-        for (dr, dc) in [(1isize, 1isize), (1, -1), (-1, 1), (-1, -1)] {
-            if ok(r + dr, c + dc) && ok(r + dr, c) && ok(r, c + dc) {
-                f(((r + dr) * w + c + dc) as usize, std::f32::consts::SQRT_2);
-            }
-        }
-    }
-
     /// Cost [m-equivalent] of moving into cell `to` over `len` cells.
     #[inline]
     fn move_cost(&self, to: usize, len: f32) -> f32 {
