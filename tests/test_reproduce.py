@@ -55,6 +55,7 @@ def tiny_preset(monkeypatch: pytest.MonkeyPatch) -> dict[str, int]:
     return calls
 
 
+@pytest.mark.slow
 def test_reproduce_runs_every_stage_then_skips_them(
     tmp_path: Path, tiny_preset: dict[str, int]
 ) -> None:
@@ -87,15 +88,9 @@ def test_reproduce_runs_every_stage_then_skips_them(
     assert sum("skipped" in line for line in logs) == len(rp.STAGES)
     assert again["evaluate"] == done["evaluate"] | {"seconds": again["evaluate"]["seconds"]}
 
-
-def test_reproduce_continues_after_a_removed_marker(
-    tmp_path: Path, tiny_preset: dict[str, int]
-) -> None:
-    out = tmp_path / "repro"
-    rp.reproduce(_cfg(out), log=lambda s: None)
+    # a run stopped after training and tuning continues with the missing stages only
     (out / "stages" / "report.json").unlink()
     (out / "stages" / "evaluate.json").unlink()
-    tiny_preset.clear()
     rp.reproduce(_cfg(out), log=lambda s: None)
     assert tiny_preset == {"_evaluate_stage": 1, "_report_stage": 1}
 

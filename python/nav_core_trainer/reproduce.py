@@ -326,7 +326,7 @@ def render_episode_gif(
             pedestrians=peds,
             pedestrian_radius=ped_r,
             path=path,
-            goal=ep.goal,
+            goal=(float(ep.goal[0]), float(ep.goal[1])),
             mode=names[Mode(int(ep.mode[k]))],
             background=background,
         )
@@ -397,11 +397,13 @@ def _report_stage(
     out = Path(cfg.out) / "report"
     out.mkdir(parents=True, exist_ok=True)
     results = json.loads(Path(done["evaluate"]["results_json"]).read_text())
+
+    def from_json(a: Mapping[str, Any]) -> Aggregate:  # results.json writes NaN as null
+        mean, half = (math.nan if a[k] is None else float(a[k]) for k in ("mean", "ci95"))
+        return Aggregate(mean, half, int(a["n"]))
+
     agg = {
-        algo: {
-            k: Aggregate(*(math.nan if v is None else v for v in (a["mean"], a["ci95"])), a["n"])
-            for k, a in res.items()
-        }
+        algo: {k: from_json(a) for k, a in res.items()}
         for algo, res in results["aggregates"].items()
     }
     files: dict[str, str] = {}
