@@ -1,0 +1,92 @@
+"""Environment throughput: steps/s of the single env and of the batched env, DWA at every step.
+
+Every step of either env runs the world (robot, 12 pedestrians, rapier2d, 720-beam lidar,
+60x60 costmap), the rewards, and DWA + pure pursuit + back-off for the new state (the expert
+action the E2TD3 regulariser needs). The action fed back is DWA's own, so episodes are
+realistic (people, doors, goals reached and autoreset).
+
+    python benchmarks/bench_env.py                # both cores
+    taskset -c 0 python benchmarks/bench_env.py   # one core
+
+Prints a markdown table and writes benchmarks/results/env.json.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import subprocess
+import time
+from pathlib import Path
+
+import numpy as np
+
+import nav_core
+
+RESULTS = Path(__file__).with_name("results")
+
+
+def cpu_seconds() -> float:
+    t = os.times()
+    return t.user + t.system
+
+
+def bench_single(steps: int, seed: int) -> dict[str, float]:
+    env = nav_core.HospitalNavEnv(split="train")
+    _obs, info = env.reset(seed=seed)
+    t0, c0 = time.perf_counter(), cpu_seconds()
+    for _ in range(steps):
+        _obs, _r, term, trunc, info = env.step(info["expert_action"])
+        if term or trunc:
+            _obs, info = env.reset()
+    wall, cpu = time.perf_counter() - t0, cpu_seconds() - c0
+    return {"steps_per_s": steps / wall, "cpu_s_per_s": cpu / wall}
+
+
+def bench_batched(num_envs: int, batch_steps: int, seed: int) -> dict[str, float]:
+    env = nav_core.make_vector_env(num_envs, split="train", seed=seed)
+    _obs, info = env.reset(seed=seed)
+    t0, c0 = time.perf_counter(), cpu_seconds()
+    for _ in range(batch_steps):
+        _obs, _r, _term, _trunc, info = env.step(info["expert_action"])
+    wall, cpu = time.perf_counter() - t0, cpu_seconds() - c0
+    return {"steps_per_s": num_envs * batch_steps / wall, "cpu_s_per_s": cpu / wall}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--steps", type=int, default=3000, help="single-env steps")
+    parser.add_argument("--batch-steps", type=int, default=400, help="batched steps (x num_envs)")
+    parser.add_argument("--num-envs", type=int, default=16)
+    parser.add_argument("--seed", type=int, default=0)
+    args = parser.parse_args()
+    single = bench_single(args.steps, args.seed)
+    batched = bench_batched(args.num_envs, args.batch_steps, args.seed)
+    load = os.getloadavg()
+    result = {
+        "date": time.strftime("%Y-%m-%d %H:%M:%S UTC", time.gmtime()),
+        "machine": f"{platform.processor() or platform.machine()}, {os.cpu_count()} CPUs",
+        "affinity": sorted(os.sched_getaffinity(0)),
+        "load_average": load,
+        "git": subprocess.run(
+            ["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True
+        ).stdout.strip(),
+        "single": single,
+        "batched": {"num_envs": args.num_envs, **batched},
+    }
+    RESULTS.mkdir(exist_ok=True)
+    (RESULTS / "env.json").write_text(json.dumps(result, indent=2))
+    print("| env | steps/s | CPU-s per s |\n|---|---|---|")
+    s = single
+    print(f"| single (DWA expert every step) | {s['steps_per_s']:.0f} | {s['cpu_s_per_s']:.2f} |")
+    print(
+        f"| batched x{args.num_envs} (DWA expert every step) | {batched['steps_per_s']:.0f} | "
+        f"{batched['cpu_s_per_s']:.2f} |"
+    )
+    print(f"\nload average {np.round(load, 2).tolist()} on {os.cpu_count()} CPUs, {result['date']}")
+
+
+if __name__ == "__main__":
+    main()
