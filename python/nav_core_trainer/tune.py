@@ -189,7 +189,7 @@ class TuneResult:
     """``(n, 2)`` their (switches, critical) per episode."""
     history: list[dict[str, Any]]
     """Per generation: mean and std of both objectives over its evaluated individuals."""
-    before_after: dict[str, dict[str, float]] | None
+    before_after: dict[str, dict[str, Any]] | None
     """Held-out summaries of ``default``, ``chosen`` and ``no_supervisor`` (or None)."""
     files: dict[str, Path] = field(default_factory=dict)
     """Every file written, by role."""
@@ -672,7 +672,7 @@ def _finish(
     _write_json(files["history"], {"generations": history, "evaluations": archive})
     files["ga"] = plot_ga(history, cfg.out / "ga.png")
 
-    before_after = None
+    before_after: dict[str, dict[str, Any]] | None = None
     if cfg.eval_episodes > 0:
         seeds = [cfg.seed + EVAL_SEED_OFFSET + e for e in range(cfg.eval_episodes)]
         sets: list[SupervisorParams | None] = [SupervisorParams(), chosen, None]
