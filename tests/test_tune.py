@@ -190,3 +190,17 @@ def test_repair_clips_into_the_tuning_bounds() -> None:
     lo, hi = SIGMA_TUNING_BOUNDS
     x = np.array([[-1.0, 0.0, 0.7, 9.0]])
     np.testing.assert_array_equal(ClipToBounds()._do(None, x), [[lo, lo, 0.7, hi]])
+
+
+def test_cli_command_runs_and_reports_bad_config(tmp_path: Path) -> None:
+    from nav_core.cli import main
+
+    out = tmp_path / "cli"
+    args = ["--population", "2", "--generations", "1", "--max-steps", "5", "--n-pedestrians", "0"]
+    args += ["--eval-episodes", "0", "--no-progress", "--out", str(out)]
+    assert main(["tune-supervisor", *args]) == 0
+    assert SupervisorParams.load(out / "supervisor.json") in [
+        SupervisorParams(**{n: e[n] for n in SIGMA_NAMES})
+        for e in json.loads((out / "history.json").read_text())["evaluations"]
+    ]
+    assert main(["tune-supervisor", "--episodes-per-eval", "1", "--out", str(tmp_path / "x")]) == 2
