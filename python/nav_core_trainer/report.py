@@ -219,7 +219,8 @@ def plot_metrics(
             range(len(algos)), [label(a) for a in algos], rotation=30, ha="right", fontsize=7
         )
         info = METRICS[key]
-        ax.set_title(info.label + (f" [{info.unit}]" if info.unit else ""), fontsize=9)
+        unit = f" [{info.unit}]" if info.unit and not info.label.endswith(info.unit) else ""
+        ax.set_title(info.label + unit, fontsize=9)
         ax.grid(axis="y", alpha=0.3)
     for ax in list(axes.flat)[len(keys) :]:
         ax.axis("off")

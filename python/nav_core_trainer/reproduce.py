@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import shutil
 import time
 from collections.abc import Callable, Mapping, Sequence
@@ -431,7 +432,8 @@ def _report_stage(
         f"# Reproduction of Table I — preset `{cfg.preset}`",
         "",
         f"Date {stamp}; machine: {platform.node() or 'unknown'} ({platform.machine()}, "
-        f"{_cpu_count()} CPU cores), Python {platform.python_version()}; wall time of the "
+        f"{_cpu_count()} of {os.cpu_count()} CPU cores usable by this process, torch "
+        f"{_torch_version()}), Python {platform.python_version()}; wall time of the "
         f"stages so far {wall / 60:.1f} min. Seed {cfg.seed}, map {cfg.map}, "
         f"{cfg.n_pedestrians} pedestrians, sparse reward, held-out (test) routes.",
         f"Budgets: {json.dumps(asdict(p))}",
@@ -470,9 +472,13 @@ def _report_stage(
     return {"files": files, "claims": claims}
 
 
-def _cpu_count() -> int:
-    import os
+def _torch_version() -> str:
+    import torch
 
+    return str(torch.__version__)
+
+
+def _cpu_count() -> int:
     return (
         len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
     )
