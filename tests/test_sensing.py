@@ -224,15 +224,16 @@ def test_orientation_front_is_row_0_and_left_is_col_0() -> None:
 
 
 def test_inflation_follows_costmap_2d() -> None:
-    """254 at the hit, 253 within the robot radius, exponential decay, 0 beyond 0.5 m."""
+    """254 at the hit, 253 within robot radius + footprint padding (0.25 + 0.05 m),
+    exponential decay, 0 beyond the inflation radius (0.6 m)."""
     img = nav_core.costmap_from_scan(*single_beam(0.6, 2.06))
     (r0, c0) = np.argwhere(img == 254)[0]
     rows, cols = np.mgrid[0:S, 0:S]
     d = np.hypot(rows - r0, cols - c0) * CM_RES  # centre-to-centre distance [m]
-    assert np.all(img[(d > 0) & (d <= 0.25 - 1e-6)] == 253)
-    assert np.all(img[d > 0.5 + 1e-6] == 0)
-    ring = (d > 0.25 + 1e-6) & (d < 0.5 - 1e-6)
-    expected = 252 * np.exp(-10.0 * (d[ring] - 0.25))
+    assert np.all(img[(d > 0) & (d <= 0.30 - 1e-6)] == 253)
+    assert np.all(img[d > 0.6 + 1e-6] == 0)
+    ring = (d > 0.30 + 1e-6) & (d < 0.6 - 1e-6)
+    expected = 252 * np.exp(-10.0 * (d[ring] - 0.30))
     assert np.all(np.abs(img[ring].astype(float) - expected) <= 1.0)
     assert np.all(img[ring] < 253)
     # Bigger robot: more inscribed cells.

@@ -18,13 +18,18 @@ from typing import Any
 __all__ = [
     "AgentConfig",
     "E2TD3Agent",
+    "EvalConfig",
     "ReplayBuffer",
+    "ReproduceConfig",
     "TrainConfig",
     "TrainResult",
+    "cli_evaluate",
     "cli_plot",
+    "cli_reproduce",
     "cli_train",
+    "evaluate",
     "export_actor",
-    "load_policy",
+    "reproduce",
     "train",
 ]
 
@@ -37,8 +42,13 @@ _WHERE = {
     "cli_train": "train",
     "train": "train",
     "export_actor": "export",
-    "load_policy": "policy",
     "cli_plot": "plots",
+    "EvalConfig": "evaluate",
+    "evaluate": "evaluate",
+    "cli_evaluate": "evaluate",
+    "ReproduceConfig": "reproduce",
+    "reproduce": "reproduce",
+    "cli_reproduce": "reproduce",
 }
 
 
