@@ -9,10 +9,10 @@ import numpy as np
 import pytest
 import torch
 
+from nav_core.policy import load_policy
 from nav_core_trainer.agent import AgentConfig, E2TD3Agent
 from nav_core_trainer.export import export_actor
 from nav_core_trainer.networks import Actor, Critic
-from nav_core.policy import load_policy
 from nav_core_trainer.replay import Batch
 
 LOW = np.array([-0.5, -1.5], dtype=np.float32)
