@@ -128,7 +128,7 @@ COMMANDS: dict[str, tuple[Callable[[Sequence[str]], int], str]] = {
     "demo": (_demo_cli, "picture of the built-in hospital and a DWA episode GIF"),
     "train": (_train_cli, "train E2TD3 or TD3 (needs the [train] extra)"),
     "plot-rewards": (_plot_cli, "the paper's reward figure from training runs"),
-    "tune-supervisor": (_tune_cli, "NSGA-II tuning of the supervisor sigmas (needs [train])"),
+    "tune-supervisor": (_tune_cli, "NSGA-II tuning of the fuzzy supervisor sigmas"),
     "evaluate": (_evaluate_cli, "evaluate DWA / RL / RL+DWA (+supervisor) into tables and plots"),
     "reproduce": (_reproduce_cli, "the paper's simulation study end to end (--preset quick|paper)"),
 }
