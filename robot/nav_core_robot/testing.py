@@ -1,7 +1,7 @@
 """Helpers for tests and benchmarks that run the nodes as processes over loopback.
 
 * :func:`ros_env` -- environment for a child process: its own ``ROS_DOMAIN_ID``, Fast DDS,
-  discovery limited to this machine, ``PYTHONPATH`` reaching nav_core and this package.
+  discovery limited to this machine, ``PYTHONPATH`` reaching this package (nav_core is installed).
 * :class:`NodeProcess` -- one node (``python -m nav_core_robot.<node>``) with a params file,
   stopped with SIGINT/SIGTERM and a bounded wait; its log is kept for failure messages.
 * :class:`Peer` -- an rclpy node in the calling process, in its own context and domain, with
@@ -44,7 +44,9 @@ def next_domain_id() -> int:
 def ros_env(domain_id: int, extra: Mapping[str, str] | None = None) -> dict[str, str]:
     """Environment for a node process: its domain, Fast DDS, localhost-only discovery."""
     env = dict(os.environ)
-    paths = [str(_REPO / "python"), str(_REPO / "robot")]
+    # nav_core itself comes from the installed package (its compiled extension lives there,
+    # not in python/ after a non-editable install); only this package is taken from the tree.
+    paths = [str(_REPO / "robot")]
     if env.get("PYTHONPATH"):
         paths.append(env["PYTHONPATH"])
     env.update(
