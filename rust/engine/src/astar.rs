@@ -365,6 +365,98 @@ impl AStar {
     }
 }
 
+/// Cost-to-go from every cell to `source` (Dijkstra on the same moves and costs as A*;
+/// `INFINITY` where unreachable). Descending it from any cell follows a shortest path, so
+/// agents that go to fixed places can share one field per place instead of running A*.
+pub fn cost_to_go(grid: &CostGrid, source: [f32; 2]) -> Option<Vec<f32>> {
+    let s = grid.snap(grid.cell_of(source)?, 1.0)?;
+    let (w, h) = (grid.width, grid.height);
+    let mut dist = vec![f32::INFINITY; w * h];
+    let mut heap = BinaryHeap::new();
+    dist[s] = 0.0;
+    heap.push(Reverse((0f32.to_bits(), s as u32)));
+    while let Some(Reverse((dbits, i))) = heap.pop() {
+        let i = i as usize;
+        let d = f32::from_bits(dbits);
+        if d > dist[i] {
+            continue;
+        }
+        for (j, len) in moves(grid, i) {
+            // Moving i -> j costs what entering j costs; the field is walked backwards
+            // (from j toward the source), so use the cost of entering i from j.
+            let nd = d + grid.move_cost(i, len);
+            if nd < dist[j] {
+                dist[j] = nd;
+                heap.push(Reverse((nd.to_bits(), j as u32)));
+            }
+        }
+    }
+    Some(dist)
+}
+
+/// The legal moves out of cell `i`: 8-connected, no corner cutting, (cell, length in cells).
+fn moves(grid: &CostGrid, i: usize) -> impl Iterator<Item = (usize, f32)> + '_ {
+    let (w, h) = (grid.width as isize, grid.height as isize);
+    let (r, c) = ((i / grid.width) as isize, (i % grid.width) as isize);
+    let ok = move |rr: isize, cc: isize| {
+        rr >= 0 && cc >= 0 && rr < h && cc < w && grid.passable((rr * w + cc) as usize)
+    };
+    const STEPS: [(isize, isize); 8] = [
+        (0, 1),
+        (0, -1),
+        (1, 0),
+        (-1, 0),
+        (1, 1),
+        (1, -1),
+        (-1, 1),
+        (-1, -1),
+    ];
+    STEPS.into_iter().filter_map(move |(dr, dc)| {
+        let (rr, cc) = (r + dr, c + dc);
+        let diagonal = dr != 0 && dc != 0;
+        let legal = ok(rr, cc) && (!diagonal || (ok(r + dr, c) && ok(r, c + dc)));
+        legal.then(|| {
+            (
+                (rr * w + cc) as usize,
+                if diagonal {
+                    std::f32::consts::SQRT_2
+                } else {
+                    1.0
+                },
+            )
+        })
+    })
+}
+
+/// Follows a cost-to-go field downhill from `start` to its source: cell centres [m], ending
+/// at `goal`. `None` when `start` cannot reach the source.
+pub fn descend(
+    grid: &CostGrid,
+    field: &[f32],
+    start: [f32; 2],
+    goal: [f32; 2],
+) -> Option<Vec<[f32; 2]>> {
+    let mut i = grid.snap(grid.cell_of(start)?, 1.0)?;
+    if !field[i].is_finite() {
+        return None;
+    }
+    let mut points = vec![start];
+    while field[i] > 0.0 {
+        // The next cell on a shortest path minimises (cost of the move) + (cost to go).
+        let next = moves(grid, i)
+            .map(|(j, len)| (j, grid.move_cost(j, len) + field[j]))
+            .min_by(|a, b| a.1.total_cmp(&b.1))?
+            .0;
+        if field[next] >= field[i] {
+            break; // numerical plateau at the source
+        }
+        i = next;
+        points.push(grid.center(i));
+    }
+    points.push(goal);
+    Some(points)
+}
+
 /// Index and point of the first path point at least `lookahead` [m] ahead along the path of
 /// the path point nearest to `position`, searching from `from_index` on (progress is
 /// monotone). Returns the last point when the path ends sooner.
@@ -488,6 +580,49 @@ mod tests {
             .plan(&grid, [-1.0, 1.5], [8.5, 8.5], 0.5)
             .unwrap_err();
         assert!(matches!(err, EngineError::Planning(_)));
+    }
+
+    #[test]
+    fn descending_the_cost_to_go_field_is_a_shortest_path() {
+        for seed in 0..30u64 {
+            let grid = random_grid(40, 30, seed, 20);
+            let free: Vec<usize> = (0..grid.penalty.len())
+                .filter(|&i| grid.passable(i))
+                .collect();
+            let (s, g) = (
+                free[(seed as usize * 13) % free.len()],
+                free[(seed as usize * 7 + 3) % free.len()],
+            );
+            let Some(field) = cost_to_go(&grid, grid.center(g)) else {
+                continue;
+            };
+            let dijkstra = AStar::new().search(&grid, s, g, false).map(|(_, c, _)| c);
+            match (
+                descend(&grid, &field, grid.center(s), grid.center(g)),
+                dijkstra,
+            ) {
+                (Some(points), Some(cost)) => {
+                    // Cost along the descended cells equals the exact shortest-path cost.
+                    let cells: Vec<usize> = points[1..points.len() - 1]
+                        .iter()
+                        .map(|p| grid.cell_of(*p).unwrap())
+                        .collect();
+                    let mut sum = 0.0;
+                    let mut prev = s;
+                    for &c in &cells {
+                        let diag = (prev / 40 != c / 40) && (prev % 40 != c % 40);
+                        sum += grid.move_cost(c, if diag { std::f32::consts::SQRT_2 } else { 1.0 });
+                        prev = c;
+                    }
+                    assert!(
+                        (sum - cost).abs() < 1e-3 * cost.max(1.0),
+                        "seed {seed}: {sum} vs {cost}"
+                    );
+                }
+                (None, None) => {}
+                (a, b) => panic!("seed {seed}: field {:?} vs Dijkstra {:?}", a.is_some(), b),
+            }
+        }
     }
 
     #[test]

@@ -197,6 +197,8 @@ pub struct StaticMap {
     pub crowd_costs: CostGrid,
     /// Named places pedestrians walk between (world [m]).
     pub places: Vec<[f32; 2]>,
+    /// Per place, the pedestrians' cost-to-go field on `crowd_costs` (shortest paths to it).
+    pub crowd_fields: Vec<Option<Vec<f32>>>,
 }
 
 impl StaticMap {
@@ -223,6 +225,10 @@ impl StaticMap {
             ..cfg.planner
         };
         let crowd_costs = coarse_costs(&grid, &crowd_cfg, cfg.crowd.planning_resolution)?;
+        let crowd_fields = places
+            .iter()
+            .map(|p| crate::astar::cost_to_go(&crowd_costs, *p))
+            .collect();
         Ok(Self {
             grid,
             rects,
@@ -230,6 +236,7 @@ impl StaticMap {
             robot_costs,
             crowd_costs,
             places,
+            crowd_fields,
         })
     }
 }
@@ -634,9 +641,24 @@ impl World {
             if (goal[0] - pos[0]).powi(2) + (goal[1] - pos[1]).powi(2) < 4.0 {
                 continue;
             }
-            if let Ok(path) = self.planner.plan(&self.map.crowd_costs, pos, goal, 0.6) {
+            // Shortest path: down the place's shared cost-to-go field, else A*.
+            let path = match self
+                .map
+                .places
+                .iter()
+                .position(|p| *p == goal)
+                .and_then(|k| self.map.crowd_fields[k].as_ref())
+            {
+                Some(field) => crate::astar::descend(&self.map.crowd_costs, field, pos, goal),
+                None => self
+                    .planner
+                    .plan(&self.map.crowd_costs, pos, goal, 0.6)
+                    .ok()
+                    .map(|p| p.points),
+            };
+            if let Some(points) = path {
                 let ped = &mut self.peds[i];
-                ped.path = path.points;
+                ped.path = points;
                 ped.path_index = 0;
                 ped.stuck_steps = 0;
                 ped.best_distance = f32::INFINITY;

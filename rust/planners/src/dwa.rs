@@ -495,6 +495,7 @@ struct Wave {
     seeds: Vec<usize>,
     best: Vec<u32>,
     lists: [Vec<u32>; 8],
+    free: Vec<bool>,
 }
 
 /// Sorted, de-duplicated samples of `[lo, hi]`: `n` evenly spaced values, zero if inside, and
@@ -874,17 +875,33 @@ fn wavefront(map: &CostmapView, wave: &mut Wave, dist: &mut [f32]) {
     const DIAGONAL: u32 = 7;
     const NB: usize = 8; // > DIAGONAL: a circular bucket array suffices
     let n = map.size;
-    let Wave { seeds, best, lists } = wave;
+    // A padded copy (one blocked cell all round) needs no bounds checks in the inner loop.
+    let p = n + 2;
+    let Wave {
+        seeds,
+        best,
+        lists,
+        free,
+    } = wave;
+    free.clear();
+    free.resize(p * p, false);
+    for r in 0..n {
+        let row = &map.data[r * n..(r + 1) * n];
+        for (c, &v) in row.iter().enumerate() {
+            free[(r + 1) * p + c + 1] = v < INSCRIBED;
+        }
+    }
     for l in lists.iter_mut() {
         l.clear();
     }
     best.clear();
-    best.resize(n * n, u32::MAX);
+    best.resize(p * p, u32::MAX);
     for &c in seeds.iter() {
-        best[c] = 0;
-        lists[0].push(c as u32);
+        let pc = (c / n + 1) * p + c % n + 1;
+        best[pc] = 0;
+        lists[0].push(pc as u32);
     }
-    let free = |j: usize| map.data[j] < INSCRIBED;
+    let straight = [p.wrapping_neg(), p, usize::MAX, 1]; // up, down, left, right (wrapping adds)
     let mut cost = 0u32;
     let mut pending = seeds.len();
     while pending > 0 {
@@ -895,35 +912,25 @@ fn wavefront(map: &CostmapView, wave: &mut Wave, dist: &mut [f32]) {
             if best[c] != cost {
                 continue; // stale entry
             }
-            let (r, col) = ((c / n) as isize, (c % n) as isize);
-            let ok = |rr: isize, cc: isize| {
-                rr >= 0
-                    && cc >= 0
-                    && rr < n as isize
-                    && cc < n as isize
-                    && free(rr as usize * n + cc as usize)
-            };
-            for (dr, dc) in [
-                (-1isize, 0isize),
-                (1, 0),
-                (0, -1),
-                (0, 1),
-                (-1, -1),
-                (-1, 1),
-                (1, -1),
-                (1, 1),
-            ] {
-                let (rr, cc) = (r + dr, col + dc);
-                if !ok(rr, cc) {
+            let mut open = [false; 4];
+            for (k, off) in straight.iter().enumerate() {
+                let j = c.wrapping_add(*off);
+                open[k] = free[j];
+                let nc = cost + STRAIGHT;
+                if open[k] && nc < best[j] {
+                    best[j] = nc;
+                    lists[nc as usize % NB].push(j as u32);
+                    pending += 1;
+                }
+            }
+            // Diagonals only between two open orthogonal neighbours (no corner cutting).
+            for (a, b) in [(0usize, 2usize), (0, 3), (1, 2), (1, 3)] {
+                if !(open[a] && open[b]) {
                     continue;
                 }
-                let diagonal = dr != 0 && dc != 0;
-                if diagonal && !(ok(r + dr, col) && ok(r, col + dc)) {
-                    continue;
-                }
-                let j = rr as usize * n + cc as usize;
-                let nc = cost + if diagonal { DIAGONAL } else { STRAIGHT };
-                if nc < best[j] {
+                let j = c.wrapping_add(straight[a]).wrapping_add(straight[b]);
+                let nc = cost + DIAGONAL;
+                if free[j] && nc < best[j] {
                     best[j] = nc;
                     lists[nc as usize % NB].push(j as u32);
                     pending += 1;
@@ -932,12 +939,15 @@ fn wavefront(map: &CostmapView, wave: &mut Wave, dist: &mut [f32]) {
         }
         cost += 1;
     }
-    for (d, b) in dist.iter_mut().zip(best.iter()) {
-        *d = if *b == u32::MAX {
-            f32::MAX
-        } else {
-            *b as f32 / STRAIGHT as f32
-        };
+    for r in 0..n {
+        for c in 0..n {
+            let b = best[(r + 1) * p + c + 1];
+            dist[r * n + c] = if b == u32::MAX {
+                f32::MAX
+            } else {
+                b as f32 / STRAIGHT as f32
+            };
+        }
     }
 }
 
