@@ -3,6 +3,9 @@
     nav-core demo            picture of the built-in hospital + a DWA episode as a GIF
     nav-core train           E2TD3 / TD3 training (nav_core_trainer; needs the [train] extra)
     nav-core plot-rewards    the paper's reward figure from training runs
+    nav-core tune-supervisor NSGA-II tuning of the supervisor
+    nav-core evaluate        DWA / RL / RL+DWA (+supervisor) into tables and plots
+    nav-core reproduce       the paper's simulation study end to end (--preset quick|paper)
 
 Each subcommand parses its own flags (``nav-core <cmd> --help``).
 """
