@@ -35,6 +35,18 @@ impl Default for PlannerConfig {
 }
 
 impl PlannerConfig {
+    /// Traversal penalty of a cell whose centre is `d` [m] from the nearest obstacle:
+    /// impassable inside the lethal radius, exponential decay out to the cost radius.
+    pub fn penalty(&self, d: f32) -> f32 {
+        if d < self.lethal_radius {
+            f32::INFINITY
+        } else if d < self.cost_radius {
+            self.cost_weight * (-self.cost_decay * (d - self.lethal_radius)).exp()
+        } else {
+            0.0
+        }
+    }
+
     /// Checks every field's range.
     pub fn validate(&self) -> Result<()> {
         check_range("planner.lethal_radius", self.lethal_radius, 0.0, 5.0)?;
@@ -73,13 +85,7 @@ impl CostGrid {
                     continue;
                 }
                 let d = grid.obstacle_distance(grid.cell_center(row, col));
-                penalty[i] = if d < cfg.lethal_radius {
-                    f32::INFINITY
-                } else if d < cfg.cost_radius {
-                    cfg.cost_weight * (-cfg.cost_decay * (d - cfg.lethal_radius)).exp()
-                } else {
-                    0.0
-                };
+                penalty[i] = cfg.penalty(d);
             }
         }
         Ok(Self {

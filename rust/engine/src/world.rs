@@ -284,13 +284,7 @@ fn coarse_costs(grid: &Grid, cfg: &PlannerConfig, resolution: f32) -> Result<Cos
             } else {
                 grid.obstacle_distance(p)
             };
-            penalty[r * w + c] = if d < cfg.lethal_radius {
-                f32::INFINITY
-            } else if d < cfg.cost_radius {
-                cfg.cost_weight * (-cfg.cost_decay * (d - cfg.lethal_radius)).exp()
-            } else {
-                0.0
-            };
+            penalty[r * w + c] = cfg.penalty(d);
         }
     }
     CostGrid::from_penalties(w, h, res, grid.origin, penalty)
