@@ -216,6 +216,16 @@ impl CostmapConfig {
             self.inscribed_radius + self.footprint_padding,
             10.0,
         )?;
+        let reach = (self.inflation_radius / self.resolution).ceil();
+        if reach > 90.0 {
+            return Err(config_error(
+                "costmap.inflation_radius",
+                format!(
+                    "inflation_radius / resolution = {reach} cells; expected at most 90 \
+                     (raise the resolution or shrink the inflation)"
+                ),
+            ));
+        }
         check_range("costmap.cost_scaling", self.cost_scaling, 0.0, 1e3)
     }
 
@@ -234,39 +244,56 @@ impl CostmapConfig {
     }
 }
 
-/// Builds costmap images from scans; holds the precomputed inflation stamp.
+/// Builds costmap images from scans.
+///
+/// A cell's cost depends only on its distance to the nearest lethal (hit) cell, and falls with
+/// it, so inflating is "cost of the distance to the nearest hit". The squared distance is
+/// found exactly by two separable passes limited to the inflation reach (row pass: nearest
+/// hit in the row; column pass: `min over dr of dr² + row result`), then looked up in a table
+/// of costs by squared distance. This equals costmap_2d's max-of-stamps inflation cell for
+/// cell, in time independent of the number of hits.
 #[derive(Debug, Clone)]
 pub struct CostmapBuilder {
     cfg: CostmapConfig,
     size: usize,
-    /// (d_row, d_col, cost) of every cell within the inflation radius of a lethal cell.
-    stamp: Vec<(i32, i32, u8)>,
-    marked: Vec<u32>,
+    /// Inflation reach [cells]: cells farther than this from every hit cost 0.
+    reach: usize,
+    /// Cost by squared cell distance `0..=2 reach²`, then one 0 for "farther".
+    cost_by_d2: Vec<u8>,
+    /// 0 at hits, FAR elsewhere: `size` rows of `size + 2 reach` columns (padded left and
+    /// right).
+    hits: Vec<i16>,
+    /// Squared distance to the nearest hit in the same row (capped), `size + 2 reach` rows of
+    /// `size` columns (padded above and below).
+    row_d2: Vec<i16>,
+    col_d2: Vec<i16>,
+    /// Beam directions (cos, sin) for the last (angle_min, angle_increment, beams).
+    beams: (f32, f32, Vec<[f32; 2]>),
 }
 
 impl CostmapBuilder {
-    /// Precomputes the inflation stamp.
+    /// Far: larger than every in-reach squared distance (2 reach² <= 16200), small enough that
+    /// `FAR + 2 reach²` fits an i16 (signed: SSE2 has a vector min for i16, not for u16).
+    const FAR: i16 = 0x4000;
+
+    /// Precomputes the cost table.
     pub fn new(cfg: CostmapConfig) -> Result<Self> {
         cfg.validate()?;
         let size = cfg.pixels();
-        let reach = (cfg.inflation_radius / cfg.resolution).ceil() as i32;
-        let mut stamp = Vec::new();
-        for dr in -reach..=reach {
-            for dc in -reach..=reach {
-                let d = ((dr * dr + dc * dc) as f32).sqrt() * cfg.resolution;
-                let cost = cfg.cost_at(d);
-                if cost > 0 {
-                    stamp.push((dr, dc, cost));
-                }
-            }
-        }
-        // Highest costs first so that the max-stamp can stop early on saturated cells.
-        stamp.sort_by_key(|&(_, _, c)| std::cmp::Reverse(c));
+        let reach = (cfg.inflation_radius / cfg.resolution).ceil() as usize;
+        let cost_by_d2 = (0..=2 * reach * reach)
+            .map(|d2| cfg.cost_at((d2 as f32).sqrt() * cfg.resolution))
+            .chain([0])
+            .collect();
         Ok(Self {
             cfg,
             size,
-            stamp,
-            marked: Vec::new(),
+            reach,
+            cost_by_d2,
+            hits: Vec::new(),
+            row_d2: Vec::new(),
+            col_d2: Vec::new(),
+            beams: (f32::NAN, f32::NAN, Vec::new()),
         })
     }
 
@@ -283,40 +310,63 @@ impl CostmapBuilder {
     /// Writes the costmap (row 0 = front, col 0 = left; see docs/conventions.md) of a scan taken
     /// at the robot centre. Non-finite and negative ranges are ignored.
     pub fn build(&mut self, ranges: &[f32], angle_min: f32, angle_increment: f32, out: &mut [u8]) {
-        let s = self.size;
+        let (s, reach) = (self.size, self.reach);
         debug_assert_eq!(out.len(), s * s);
-        out.fill(0);
+        let padded = s + 2 * reach;
+        let (a0, inc, dirs) = &mut self.beams;
+        if *a0 != angle_min || *inc != angle_increment || dirs.len() != ranges.len() {
+            dirs.clear();
+            dirs.extend((0..ranges.len()).map(|k| {
+                let a = angle_min + k as f32 * angle_increment;
+                [a.cos(), a.sin()]
+            }));
+            (*a0, *inc) = (angle_min, angle_increment);
+        }
+        self.hits.clear();
+        self.hits.resize(s * padded, Self::FAR);
         let half = s as f32 / 2.0;
         let inv = 1.0 / self.cfg.resolution;
-        self.marked.clear();
-        for (k, &r) in ranges.iter().enumerate() {
+        let sf = s as f32;
+        for (&r, d) in ranges.iter().zip(dirs.iter()) {
             if !(r.is_finite() && r >= 0.0) {
                 continue;
             }
-            let a = angle_min + k as f32 * angle_increment;
-            let (x, y) = (r * a.cos(), r * a.sin());
-            let row = (half - x * inv).floor();
-            let col = (half - y * inv).floor();
-            if row < 0.0 || col < 0.0 || row >= s as f32 || col >= s as f32 {
-                continue;
-            }
-            let idx = row as usize * s + col as usize;
-            if out[idx] != LETHAL {
-                out[idx] = LETHAL;
-                self.marked.push(idx as u32);
+            let row = half - r * d[0] * inv;
+            let col = half - r * d[1] * inv;
+            // Also false for NaN; inside, truncation is the floor.
+            if row >= 0.0 && col >= 0.0 && row < sf && col < sf {
+                self.hits[row as usize * padded + col as usize + reach] = 0;
             }
         }
-        for &idx in &self.marked {
-            let (r0, c0) = ((idx as usize / s) as i32, (idx as usize % s) as i32);
-            for &(dr, dc, cost) in &self.stamp {
-                let (r, c) = (r0 + dr, c0 + dc);
-                if r < 0 || c < 0 || r >= s as i32 || c >= s as i32 {
-                    continue;
+        // Row pass.
+        self.row_d2.clear();
+        self.row_d2.resize(padded * s, Self::FAR);
+        for r in 0..s {
+            let hits = &self.hits[r * padded..(r + 1) * padded];
+            let out_row = &mut self.row_d2[(r + reach) * s..(r + reach + 1) * s];
+            for dc in 0..=2 * reach {
+                let d2 = ((dc as i32 - reach as i32).pow(2)) as i16;
+                for (o, &h) in out_row.iter_mut().zip(&hits[dc..dc + s]) {
+                    *o = (*o).min(h + d2);
                 }
-                let cell = &mut out[r as usize * s + c as usize];
-                if *cell < cost {
-                    *cell = cost;
+            }
+        }
+        // Column pass and cost lookup.
+        self.col_d2.clear();
+        self.col_d2.resize(s, Self::FAR);
+        let last = (self.cost_by_d2.len() - 1) as i16;
+        for r in 0..s {
+            let acc = &mut self.col_d2[..];
+            acc.fill(Self::FAR);
+            for dr in 0..=2 * reach {
+                let d2 = ((dr as i32 - reach as i32).pow(2)) as i16;
+                let src = &self.row_d2[(r + dr) * s..(r + dr + 1) * s];
+                for (a, &v) in acc.iter_mut().zip(src) {
+                    *a = (*a).min(v + d2);
                 }
+            }
+            for (o, &d2) in out[r * s..(r + 1) * s].iter_mut().zip(acc.iter()) {
+                *o = self.cost_by_d2[d2.min(last) as usize];
             }
         }
     }
@@ -419,5 +469,72 @@ mod tests {
         assert!(img[14 * 60 + 34] > 0 && img[14 * 60 + 34] < INSCRIBED); // 0.4 m: decaying
         assert!(img[14 * 60 + 35] < img[14 * 60 + 34]);
         assert_eq!(img.iter().filter(|&&v| v == LETHAL).count(), 1);
+    }
+
+    /// costmap_2d's inflation by stamping a disc of costs around every hit (the reference).
+    fn build_by_stamping(cfg: &CostmapConfig, ranges: &[f32], angle_min: f32, inc: f32) -> Vec<u8> {
+        let s = cfg.pixels();
+        let mut out = vec![0u8; s * s];
+        let reach = (cfg.inflation_radius / cfg.resolution).ceil() as i32;
+        let half = s as f32 / 2.0;
+        for (k, &r) in ranges.iter().enumerate() {
+            if !(r.is_finite() && r >= 0.0) {
+                continue;
+            }
+            let a = angle_min + k as f32 * inc;
+            let inv = 1.0 / cfg.resolution;
+            let (x, y) = (r * a.cos(), r * a.sin());
+            let row = (half - x * inv).floor();
+            let col = (half - y * inv).floor();
+            if row < 0.0 || col < 0.0 || row >= s as f32 || col >= s as f32 {
+                continue;
+            }
+            for dr in -reach..=reach {
+                for dc in -reach..=reach {
+                    let (rr, cc) = (row as i32 + dr, col as i32 + dc);
+                    if rr < 0 || cc < 0 || rr >= s as i32 || cc >= s as i32 {
+                        continue;
+                    }
+                    let d = ((dr * dr + dc * dc) as f32).sqrt() * cfg.resolution;
+                    let cell = &mut out[rr as usize * s + cc as usize];
+                    *cell = (*cell).max(cfg.cost_at(d));
+                }
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn costmap_equals_stamped_inflation() {
+        let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(7);
+        let configs = [
+            CostmapConfig::default(),
+            CostmapConfig {
+                inflation_radius: 1.0,
+                resolution: 0.05,
+                ..CostmapConfig::default()
+            },
+        ];
+        for cfg in configs {
+            let mut b = CostmapBuilder::new(cfg).unwrap();
+            let s = cfg.pixels();
+            let mut img = vec![0u8; s * s];
+            for trial in 0..200 {
+                let n = 1 + rng.random_range(0..720);
+                let inc = 2.0 * std::f32::consts::PI / n as f32;
+                let angle_min = rng.random_range(-3.2f32..0.0);
+                let ranges: Vec<f32> = (0..n)
+                    .map(|_| match rng.random_range(0..20) {
+                        0 => f32::NAN,
+                        1 => f32::INFINITY,
+                        2 => -1.0,
+                        _ => rng.random_range(0.0f32..5.0),
+                    })
+                    .collect();
+                b.build(&ranges, angle_min, inc, &mut img);
+                let want = build_by_stamping(&cfg, &ranges, angle_min, inc);
+                assert_eq!(img, want, "trial {trial}");
+            }
+        }
     }
 }

@@ -195,7 +195,7 @@ impl NavTask {
     /// Starts an episode from `start = (x, y, theta)` to `goal`, planning the global path.
     pub fn reset(&mut self, start: [f32; 3], goal: [f32; 2], seed: Option<u64>) -> Result<()> {
         self.world.reset(start, goal, seed)?;
-        self.path = self.world.plan([start[0], start[1]], goal)?.points;
+        self.path = self.world.plan_route([start[0], start[1]], goal)?.points;
         self.goal = goal;
         self.path_index = 0;
         self.steps = 0;

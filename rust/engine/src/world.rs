@@ -1,7 +1,8 @@
 //! The simulated hospital: rapier2d bodies for walls, the differential-drive robot and the
 //! pedestrians, stepped at the control period with social forces and acceleration limits.
 
-use std::sync::Arc;
+use std::collections::HashMap;
+use std::sync::{Arc, Mutex};
 
 use rand::{Rng, SeedableRng};
 use rand_distr::{Distribution, Normal};
@@ -199,7 +200,13 @@ pub struct StaticMap {
     pub places: Vec<[f32; 2]>,
     /// Per place, the pedestrians' cost-to-go field on `crowd_costs` (shortest paths to it).
     pub crowd_fields: Vec<Option<Vec<f32>>>,
+    /// Episode plans by (start, goal, snap radius) bits: episodes run between the map's
+    /// places, so the same routes are planned again and again (see [`StaticMap::plan_route`]).
+    route_cache: Mutex<HashMap<[u32; 5], crate::astar::Path>>,
 }
+
+/// Most routes [`StaticMap::plan_route`] keeps (a few MB at most).
+const ROUTE_CACHE_CAPACITY: usize = 2048;
 
 impl StaticMap {
     /// Derives colliders and planning grids. `places` are the destinations pedestrians walk
@@ -237,6 +244,7 @@ impl StaticMap {
             crowd_costs,
             places,
             crowd_fields,
+            route_cache: Mutex::new(HashMap::new()),
         })
     }
 }
@@ -260,6 +268,29 @@ impl StaticMap {
             }
         }
         planner.plan(&self.robot_costs, start, goal, snap_radius)
+    }
+
+    /// [`StaticMap::plan`], remembered for the next time the same route is asked for (A* is
+    /// deterministic, so the answer is the same). For episode routes, not for replans from
+    /// wherever the robot happens to be.
+    pub fn plan_route(
+        &self,
+        planner: &mut AStar,
+        start: [f32; 2],
+        goal: [f32; 2],
+        snap_radius: f32,
+    ) -> Result<crate::astar::Path> {
+        let key = [start[0], start[1], goal[0], goal[1], snap_radius].map(f32::to_bits);
+        let cache = || self.route_cache.lock().unwrap_or_else(|e| e.into_inner());
+        if let Some(path) = cache().get(&key) {
+            return Ok(path.clone());
+        }
+        let path = self.plan(planner, start, goal, snap_radius)?;
+        let mut cache = cache();
+        if cache.len() < ROUTE_CACHE_CAPACITY {
+            cache.insert(key, path.clone());
+        }
+        Ok(path)
     }
 }
 
@@ -942,6 +973,12 @@ impl World {
     pub fn plan(&mut self, start: [f32; 2], goal: [f32; 2]) -> Result<crate::astar::Path> {
         self.map
             .plan(&mut self.planner, start, goal, self.cfg.planner.snap_radius)
+    }
+
+    /// [`World::plan`] for an episode's route, cached per map ([`StaticMap::plan_route`]).
+    pub fn plan_route(&mut self, start: [f32; 2], goal: [f32; 2]) -> Result<crate::astar::Path> {
+        self.map
+            .plan_route(&mut self.planner, start, goal, self.cfg.planner.snap_radius)
     }
 
     /// Teleports pedestrian `i` and sets its velocity and desired speed (tests, scripted scenes).

@@ -3,6 +3,9 @@
 //! * `boxed_in`: a ring of obstacles 0.9 m around the robot at 0.8 m/s, where every trajectory
 //!   is illegal and all of them must be simulated (the worst case).
 //!
+//! * `hospital_scenes`: 100 decisions recorded inside the hospital env (12 pedestrians, DWA
+//!   driving; `benchmarks/record_dwa_scenes.py`), one iteration = all 100 (divide by 100).
+//!
 //! `dwa_decision_*` is the production path (`DwaPlanner::plan`), `dwa_exhaustive_*` scores every
 //! sample (`plan_exhaustive`, the work a vectorised numpy DWA does), `dwa_pictures_*` also keeps
 //! every point of every trajectory (`plan_with_trajectories`).
@@ -58,5 +61,36 @@ fn bench_dwa(c: &mut Criterion) {
     }
 }
 
-criterion_group!(benches, bench_dwa);
+fn bench_recorded(c: &mut Criterion) {
+    let (scenes, size, res) = support::recorded_scenes();
+    let maps: Vec<_> = scenes
+        .iter()
+        .map(|s| CostmapView::new(&s.costmap, size, res).unwrap())
+        .collect();
+    let mut planner = DwaPlanner::new(DwaConfig::default()).unwrap();
+    c.bench_function("dwa_decision_hospital_scenes_x100", |b| {
+        b.iter(|| {
+            for (s, map) in scenes.iter().zip(&maps) {
+                black_box(
+                    planner
+                        .plan(map, black_box(&s.path), s.goal, s.velocity)
+                        .unwrap(),
+                );
+            }
+        })
+    });
+    c.bench_function("dwa_exhaustive_hospital_scenes_x100", |b| {
+        b.iter(|| {
+            for (s, map) in scenes.iter().zip(&maps) {
+                black_box(
+                    planner
+                        .plan_exhaustive(map, black_box(&s.path), s.goal, s.velocity)
+                        .unwrap(),
+                );
+            }
+        })
+    });
+}
+
+criterion_group!(benches, bench_dwa, bench_recorded);
 criterion_main!(benches);

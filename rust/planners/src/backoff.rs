@@ -86,20 +86,26 @@ pub fn backoff(
     check_positive("robot_radius", robot_radius, "finite and > 0 [m]")?;
     let r = robot_radius;
     let sector_range = r + cfg.rear_clearance;
+    // |angle from the back| <= half angle  <=>  cos(a - pi) = -cos(a) >= cos(half angle).
+    let cos_half = cfg.rear_half_angle.cos();
     let mut rear_blocked = false;
-    let mut nearest: Option<(f32, f32)> = None; // (range, angle)
+    let mut nearest: Option<(f32, f32)> = None; // (range, sin of its angle)
+    // Beam directions by rotating one increment at a time, re-anchored every 64 beams.
+    let (si, ci) = angle_increment.sin_cos();
+    let (mut sa, mut ca) = (0.0f32, 1.0f32);
     for (i, &range) in ranges.iter().enumerate() {
+        if i % 64 == 0 {
+            (sa, ca) = (angle_min + i as f32 * angle_increment).sin_cos();
+        } else {
+            (sa, ca) = (sa * ci + ca * si, ca * ci - sa * si);
+        }
         if !(range.is_finite() && range > 0.0) {
             continue;
         }
-        let a = angle_min + i as f32 * angle_increment;
-        let (sa, ca) = a.sin_cos();
         if nearest.is_none_or(|(d, _)| range < d) {
-            nearest = Some((range, a));
+            nearest = Some((range, sa));
         }
-        // Angle from the back, wrapped to [-pi, pi].
-        let from_back = (a - PI).sin().atan2((a - PI).cos());
-        let in_sector = from_back.abs() <= cfg.rear_half_angle && range < sector_range;
+        let in_sector = -ca >= cos_half && range < sector_range;
         let (px, py) = (range * ca, range * sa);
         let in_strip =
             px < 0.0 && py.abs() < r && -px - (r * r - py * py).sqrt() < cfg.rear_clearance;
@@ -108,8 +114,7 @@ pub fn backoff(
     match nearest {
         _ if !rear_blocked => Ok([-cfg.speed, 0.0]),
         Some((d, _)) if d <= r => Ok([0.0, 0.0]),
-        Some((_, a)) => {
-            let side = a.sin();
+        Some((_, side)) => {
             Ok([
                 0.0,
                 if side > 0.0 {

@@ -482,20 +482,13 @@ struct Scratch {
     end_x: Vec<f32>,
     end_y: Vec<f32>,
     end_cost: Vec<f32>,
-    /// Grid distances [cells] to the path and to the local goal (ROS MapGrid), `f32::MAX`
-    /// where unreachable, and the BFS queue that fills them.
-    path_dist: Vec<f32>,
-    goal_dist: Vec<f32>,
+    /// Per end/forward point: its map cell, `None` off the map.
+    end_cell: Vec<Option<usize>>,
+    /// Wave distances (padded grid, 5 per cell) to the path and to the local goal (ROS
+    /// MapGrid), and the wave that fills them.
+    path_dist: Vec<u32>,
+    goal_dist: Vec<u32>,
     wave: Wave,
-}
-
-/// Reusable buffers of [`wavefront`].
-#[derive(Debug, Default, Clone)]
-struct Wave {
-    seeds: Vec<usize>,
-    best: Vec<u32>,
-    lists: [Vec<u32>; 8],
-    free: Vec<bool>,
 }
 
 /// Sorted, de-duplicated samples of `[lo, hi]`: `n` evenly spaced values, zero if inside, and
@@ -720,35 +713,32 @@ fn plan_impl(
     // breadth-first wave from the path cells and one from the local goal cell, not entering
     // lethal or inscribed cells). Straight-line distances would pull trajectories toward
     // goals behind wall corners, where DWA then stalls.
-    let cells = map.size * map.size;
-    s.path_dist.clear();
-    s.path_dist.resize(cells, f32::MAX);
-    s.goal_dist.clear();
-    s.goal_dist.resize(cells, f32::MAX);
-    s.wave.seeds.clear();
-    s.wave
-        .seeds
+    s.end_cell.clear();
+    s.end_cell.extend((0..m).map(|i| map.cell_index([s.end_x[i], s.end_y[i]])));
+    let w = &mut s.wave;
+    w.prepare(map, s.end_cell.iter().flatten().copied());
+    w.seeds.clear();
+    w.seeds
         .extend(s.path.iter().filter_map(|p| map.cell_index(*p)));
-    wavefront(map, &mut s.wave, &mut s.path_dist);
-    s.wave.seeds.clear();
-    s.wave.seeds.extend(map.cell_index(local_goal));
-    wavefront(map, &mut s.wave, &mut s.goal_dist);
+    w.run(&mut s.path_dist);
+    w.seeds.clear();
+    w.seeds.extend(map.cell_index(local_goal));
+    w.run(&mut s.goal_dist);
     s.end_cost.clear();
     s.end_cost.resize(m, f32::INFINITY);
     {
         let kp = 0.5 * cfg.path_distance_bias * map.resolution;
         let kg = 0.5 * cfg.goal_distance_bias * map.resolution;
         for i in 0..m {
-            let p = [s.end_x[i], s.end_y[i]];
-            s.end_cost[i] = match map.cell_index(p) {
-                Some(c) if s.path_dist[c] < f32::MAX && s.goal_dist[c] < f32::MAX => {
-                    kp * s.path_dist[c] + kg * s.goal_dist[c]
-                }
-                // Unreachable from the path or goal (walled off): never chosen.
-                Some(_) => f32::INFINITY,
+            s.end_cost[i] = match s.end_cell[i].map(|c| w.padded(c)) {
+                Some(c) => match (Wave::cells(s.path_dist[c]), Wave::cells(s.goal_dist[c])) {
+                    (Some(dp), Some(dg)) => kp * dp + kg * dg,
+                    // Unreachable from the path or goal (walled off): never chosen.
+                    _ => f32::INFINITY,
+                },
                 // Off the map: fall back to straight-line distance to the goal.
                 None => {
-                    let (gx, gy) = (p[0] - local_goal[0], p[1] - local_goal[1]);
+                    let (gx, gy) = (s.end_x[i] - local_goal[0], s.end_y[i] - local_goal[1]);
                     kg / map.resolution * (gx * gx + gy * gy).sqrt()
                 }
             };
@@ -865,88 +855,139 @@ fn plan_impl(
     })
 }
 
-/// Grid distances [cells] from `seeds` over cells below INSCRIBED (seeds always count),
+/// Grid distances from seed cells over cells below INSCRIBED (seeds always count),
 /// 8-connected without corner cutting, with integer step costs 5 (straight) and 7 (diagonal)
 /// so that Dial's bucket queue computes them in linear time. ROS' MapGrid uses 4-connected
 /// steps; the diagonal moves keep the metric close to Euclidean (within 1 %), so trajectories
 /// that turn toward a path at 45 degrees are not penalised by 41 %.
-fn wavefront(map: &CostmapView, wave: &mut Wave, dist: &mut [f32]) {
+///
+/// Works on a padded copy of the map (one blocked cell all round, so the inner loop needs no
+/// bounds checks), shared by the decision's two waves. Only the distances at the query cells
+/// (trajectory end and forward points) are read, so a wave stops once all of them are final.
+#[derive(Debug, Default, Clone)]
+struct Wave {
+    /// Side of the padded grid.
+    side: usize,
+    /// Side of the map.
+    size: usize,
+    free: Vec<bool>,
+    /// Query cells (padded indices, distinct) and their membership mask.
+    queries: Vec<u32>,
+    is_query: Vec<bool>,
+    seeds: Vec<usize>,
+    lists: [Vec<u32>; 8],
+}
+
+impl Wave {
     const STRAIGHT: u32 = 5;
     const DIAGONAL: u32 = 7;
-    const NB: usize = 8; // > DIAGONAL: a circular bucket array suffices
-    let n = map.size;
-    // A padded copy (one blocked cell all round) needs no bounds checks in the inner loop.
-    let p = n + 2;
-    let Wave {
-        seeds,
-        best,
-        lists,
-        free,
-    } = wave;
-    free.clear();
-    free.resize(p * p, false);
-    for r in 0..n {
-        let row = &map.data[r * n..(r + 1) * n];
-        for (c, &v) in row.iter().enumerate() {
-            free[(r + 1) * p + c + 1] = v < INSCRIBED;
-        }
+    /// Bucket count, > DIAGONAL: a circular bucket array suffices.
+    const NB: usize = 8;
+
+    /// Padded index of map cell `c`.
+    #[inline]
+    fn padded(&self, c: usize) -> usize {
+        (c / self.size + 1) * self.side + c % self.size + 1
     }
-    for l in lists.iter_mut() {
-        l.clear();
+
+    /// A wave distance in cells, `None` where the wave did not reach.
+    #[inline]
+    fn cells(d: u32) -> Option<f32> {
+        (d != u32::MAX).then(|| d as f32 / Self::STRAIGHT as f32)
     }
-    best.clear();
-    best.resize(p * p, u32::MAX);
-    for &c in seeds.iter() {
-        let pc = (c / n + 1) * p + c % n + 1;
-        best[pc] = 0;
-        lists[0].push(pc as u32);
-    }
-    let straight = [p.wrapping_neg(), p, usize::MAX, 1]; // up, down, left, right (wrapping adds)
-    let mut cost = 0u32;
-    let mut pending = seeds.len();
-    while pending > 0 {
-        let slot = (cost as usize) % NB;
-        while let Some(c) = lists[slot].pop() {
-            pending -= 1;
-            let c = c as usize;
-            if best[c] != cost {
-                continue; // stale entry
-            }
-            let mut open = [false; 4];
-            for (k, off) in straight.iter().enumerate() {
-                let j = c.wrapping_add(*off);
-                open[k] = free[j];
-                let nc = cost + STRAIGHT;
-                if open[k] && nc < best[j] {
-                    best[j] = nc;
-                    lists[nc as usize % NB].push(j as u32);
-                    pending += 1;
-                }
-            }
-            // Diagonals only between two open orthogonal neighbours (no corner cutting).
-            for (a, b) in [(0usize, 2usize), (0, 3), (1, 2), (1, 3)] {
-                if !(open[a] && open[b]) {
-                    continue;
-                }
-                let j = c.wrapping_add(straight[a]).wrapping_add(straight[b]);
-                let nc = cost + DIAGONAL;
-                if free[j] && nc < best[j] {
-                    best[j] = nc;
-                    lists[nc as usize % NB].push(j as u32);
-                    pending += 1;
-                }
+
+    /// Builds the free mask of `map` and the query set (map cell indices).
+    fn prepare(&mut self, map: &CostmapView, queries: impl Iterator<Item = usize>) {
+        let n = map.size;
+        let p = n + 2;
+        (self.size, self.side) = (n, p);
+        self.free.clear();
+        self.free.resize(p * p, false);
+        for (r, row) in map.data.chunks_exact(n).enumerate() {
+            let out = &mut self.free[(r + 1) * p + 1..(r + 1) * p + 1 + n];
+            for (f, &v) in out.iter_mut().zip(row) {
+                *f = v < INSCRIBED;
             }
         }
-        cost += 1;
+        self.is_query.clear();
+        self.is_query.resize(p * p, false);
+        self.queries.clear();
+        for c in queries {
+            let pc = self.padded(c);
+            if !self.is_query[pc] {
+                self.is_query[pc] = true;
+                self.queries.push(pc as u32);
+            }
+        }
     }
-    for r in 0..n {
-        for c in 0..n {
-            let b = best[(r + 1) * p + c + 1];
-            dist[r * n + c] = if b == u32::MAX {
-                f32::MAX
-            } else {
-                b as f32 / STRAIGHT as f32
-            };
+
+    /// Fills `best` (padded, `u32::MAX` = not reached) from `self.seeds` (map cell indices),
+    /// exact at every query cell.
+    fn run(&mut self, best: &mut Vec<u32>) {
+        let p = self.side;
+        best.clear();
+        best.resize(p * p, u32::MAX);
+        for l in self.lists.iter_mut() {
+            l.clear();
+        }
+        for i in 0..self.seeds.len() {
+            let pc = self.padded(self.seeds[i]);
+            if best[pc] != 0 {
+                best[pc] = 0;
+                self.lists[0].push(pc as u32);
+            }
+        }
+        // Query cells the wave can settle: free ones and seeds (walled-off ones keep it going
+        // to the end, which is still correct).
+        let free = &self.free;
+        let mut remaining = self
+            .queries
+            .iter()
+            .filter(|&&q| free[q as usize] || best[q as usize] == 0)
+            .count();
+        let is_query = &self.is_query;
+        let lists = &mut self.lists;
+        let straight = [p.wrapping_neg(), p, usize::MAX, 1]; // up, down, left, right (wrapping adds)
+        let mut cost = 0u32;
+        let mut pending: usize = lists[0].len();
+        while pending > 0 && remaining > 0 {
+            let slot = (cost as usize) % Self::NB;
+            while let Some(c) = lists[slot].pop() {
+                pending -= 1;
+                let c = c as usize;
+                if best[c] != cost {
+                    continue; // stale entry
+                }
+                // Cells leave the queue in cost order, so this one's distance is final.
+                if is_query[c] {
+                    remaining -= 1;
+                }
+                let mut open = [false; 4];
+                for (k, off) in straight.iter().enumerate() {
+                    let j = c.wrapping_add(*off);
+                    open[k] = free[j];
+                    let nc = cost + Self::STRAIGHT;
+                    if open[k] && nc < best[j] {
+                        best[j] = nc;
+                        lists[nc as usize % Self::NB].push(j as u32);
+                        pending += 1;
+                    }
+                }
+                // Diagonals only between two open orthogonal neighbours (no corner cutting).
+                for (a, b) in [(0usize, 2usize), (0, 3), (1, 2), (1, 3)] {
+                    if !(open[a] && open[b]) {
+                        continue;
+                    }
+                    let j = c.wrapping_add(straight[a]).wrapping_add(straight[b]);
+                    let nc = cost + Self::DIAGONAL;
+                    if free[j] && nc < best[j] {
+                        best[j] = nc;
+                        lists[nc as usize % Self::NB].push(j as u32);
+                        pending += 1;
+                    }
+                }
+            }
+            cost += 1;
         }
     }
 }
@@ -1084,4 +1125,86 @@ mod tests {
         );
         assert!(DwaConfig::default().validate().is_ok());
     }
+
+    /// Reference: Dijkstra with a binary heap over the same moves.
+    fn reference_distances(data: &[u8], n: usize, seeds: &[usize]) -> Vec<u32> {
+        use std::cmp::Reverse;
+        let free = |r: i64, c: i64| {
+            r >= 0 && c >= 0 && r < n as i64 && c < n as i64 && data[r as usize * n + c as usize] < INSCRIBED
+        };
+        let mut d = vec![u32::MAX; n * n];
+        let mut heap = std::collections::BinaryHeap::new();
+        for &s in seeds {
+            d[s] = 0;
+            heap.push(Reverse((0u32, s)));
+        }
+        while let Some(Reverse((k, i))) = heap.pop() {
+            if k > d[i] {
+                continue;
+            }
+            let (r, c) = ((i / n) as i64, (i % n) as i64);
+            for dr in -1i64..=1 {
+                for dc in -1i64..=1 {
+                    let diagonal = dr != 0 && dc != 0;
+                    if (dr, dc) == (0, 0) || !free(r + dr, c + dc) {
+                        continue;
+                    }
+                    if diagonal && !(free(r + dr, c) && free(r, c + dc)) {
+                        continue;
+                    }
+                    let j = (r + dr) as usize * n + (c + dc) as usize;
+                    let nk = k + if diagonal { 7 } else { 5 };
+                    if nk < d[j] {
+                        d[j] = nk;
+                        heap.push(Reverse((nk, j)));
+                    }
+                }
+            }
+        }
+        d
+    }
+
+    #[test]
+    fn wave_distances_equal_dijkstra_at_every_query_cell() {
+        let mut state = 0x2545_f491_4f6c_dd1du64;
+        let mut next = move |m: u64| {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            state % m
+        };
+        let n = 24;
+        let mut wave = Wave::default();
+        let mut best = Vec::new();
+        for trial in 0..300 {
+            let density = 1 + next(5);
+            let data: Vec<u8> = (0..n * n)
+                .map(|_| match next(10) {
+                    k if k < density => LETHAL_FOR_TEST,
+                    k if k == density => INSCRIBED,
+                    _ => next(INSCRIBED as u64) as u8,
+                })
+                .collect();
+            let map = CostmapView::new(&data, n, 0.1).unwrap();
+            let seeds: Vec<usize> = (0..1 + next(6)).map(|_| next((n * n) as u64) as usize).collect();
+            // Few queries (early exit) in some trials, every cell in others.
+            let queries: Vec<usize> = if trial % 3 == 0 {
+                (0..n * n).collect()
+            } else {
+                (0..1 + next(20)).map(|_| next((n * n) as u64) as usize).collect()
+            };
+            wave.prepare(&map, queries.iter().copied());
+            wave.seeds.clear();
+            wave.seeds.extend(&seeds);
+            wave.run(&mut best);
+            let want = reference_distances(&data, n, &seeds);
+            for &q in &queries {
+                let seed = seeds.contains(&q);
+                let expected = if data[q] < INSCRIBED || seed { want[q] } else { u32::MAX };
+                assert_eq!(best[wave.padded(q)], expected, "trial {trial}, cell {q}");
+            }
+        }
+    }
+
+    const LETHAL_FOR_TEST: u8 = 254;
 }

@@ -147,3 +147,51 @@ pub fn corridor_scene() -> (Grid, Vec<u8>, Vec<[f32; 2]>) {
     }
     (g, data, path)
 }
+
+/// One DWA decision recorded inside the hospital env (`benchmarks/record_dwa_scenes.py`).
+#[derive(Debug, Clone)]
+pub struct Scene {
+    pub velocity: [f32; 2],
+    pub goal: [f32; 2],
+    pub path: Vec<[f32; 2]>,
+    pub costmap: Vec<u8>,
+}
+
+/// The recorded scenes and the costmap (size, resolution) they share.
+pub fn recorded_scenes() -> (Vec<Scene>, usize, f32) {
+    let file = concat!(env!("CARGO_MANIFEST_DIR"), "/../../benchmarks/data/dwa_scenes.bin");
+    let bytes = std::fs::read(file).unwrap_or_else(|e| panic!("reading {file}: {e}"));
+    assert_eq!(&bytes[..8], b"DWASCN01", "{file}: not a DWA scene file");
+    let mut at = 8;
+    let mut take = |n: usize| {
+        let s = &bytes[at..at + n];
+        at += n;
+        s
+    };
+    let u32_of = |b: &[u8]| u32::from_le_bytes(b.try_into().unwrap());
+    let f32s = |b: &[u8]| -> Vec<f32> {
+        b.chunks_exact(4)
+            .map(|c| f32::from_le_bytes(c.try_into().unwrap()))
+            .collect()
+    };
+    let n = u32_of(take(4)) as usize;
+    let size = u32_of(take(4)) as usize;
+    let res = f32s(take(4))[0];
+    let scenes = (0..n)
+        .map(|_| {
+            let n_path = u32_of(take(4)) as usize;
+            let head = f32s(take(16));
+            let path = f32s(take(8 * n_path))
+                .chunks_exact(2)
+                .map(|p| [p[0], p[1]])
+                .collect();
+            Scene {
+                velocity: [head[0], head[1]],
+                goal: [head[2], head[3]],
+                path,
+                costmap: take(size * size).to_vec(),
+            }
+        })
+        .collect();
+    (scenes, size, res)
+}
