@@ -192,6 +192,9 @@ pub struct StaticMap {
     pub rects: Vec<Rect>,
     /// The same rectangles binned for the lidar.
     pub walls: RectIndex,
+    /// The same rectangles as one compound shape, shared by every world's wall collider:
+    /// one broad-phase leaf per world instead of hundreds (`None` without walls).
+    pub wall_shape: Option<SharedShape>,
     /// The robot's planning costs.
     pub robot_costs: CostGrid,
     /// The pedestrians' coarse planning costs.
@@ -226,6 +229,18 @@ impl StaticMap {
             grid.height as f32 * grid.resolution,
         ];
         let walls = RectIndex::new(rects.clone(), grid.origin, extent, 1.0);
+        let parts: Vec<_> = rects
+            .iter()
+            .map(|r| {
+                let centre = Vector::new((r.x0 + r.x1) * 0.5, (r.y0 + r.y1) * 0.5);
+                let half = [(r.x1 - r.x0) * 0.5, (r.y1 - r.y0) * 0.5];
+                (
+                    Pose::from_translation(centre),
+                    SharedShape::cuboid(half[0], half[1]),
+                )
+            })
+            .collect();
+        let wall_shape = (!parts.is_empty()).then(|| SharedShape::compound(parts));
         let robot_costs = CostGrid::from_grid(&grid, &cfg.planner)?;
         let crowd_cfg = PlannerConfig {
             lethal_radius: cfg.crowd.radius + 0.05,
@@ -240,6 +255,7 @@ impl StaticMap {
             grid,
             rects,
             walls,
+            wall_shape,
             robot_costs,
             crowd_costs,
             places,
@@ -358,18 +374,28 @@ struct Physics {
     walls: RigidBodyHandle,
     robot: RigidBodyHandle,
     robot_collider: ColliderHandle,
+    /// Whether bodies use continuous collision detection (see `Physics::new`).
+    use_ccd: bool,
 }
 
 impl Physics {
     fn new(map: &StaticMap, cfg: &WorldConfig, dt: f32) -> Self {
+        // Continuous collision detection only where a body could tunnel: a ball that moves
+        // less than its radius per substep keeps its centre on its own side of any wall, so
+        // the contact pushes it back. With the defaults (2.6 m/s at most, 0.05 s substeps,
+        // 0.25 m balls) it is off; it cost a quarter of the world step.
+        let fastest = cfg
+            .robot
+            .v_max
+            .abs()
+            .max(cfg.robot.v_min.abs())
+            .max(cfg.crowd.forces.vmax_factor * cfg.crowd.speed_max);
+        let ccd = fastest * dt >= cfg.robot.radius.min(cfg.crowd.radius);
         let mut bodies = RigidBodySet::new();
         let mut colliders = ColliderSet::new();
         let walls = bodies.insert(RigidBodyBuilder::fixed().build());
-        for r in &map.rects {
-            let co = ColliderBuilder::cuboid((r.x1 - r.x0) * 0.5, (r.y1 - r.y0) * 0.5)
-                .translation(Vector::new((r.x0 + r.x1) * 0.5, (r.y0 + r.y1) * 0.5))
-                .friction(0.0)
-                .build();
+        if let Some(shape) = &map.wall_shape {
+            let co = ColliderBuilder::new(shape.clone()).friction(0.0).build();
             colliders.insert_with_parent(co, walls, &mut bodies);
         }
         // Its motors hold the robot: people bump into it but cannot shove it (dominance).
@@ -377,7 +403,7 @@ impl Physics {
             RigidBodyBuilder::dynamic()
                 .lock_rotations()
                 .can_sleep(false)
-                .ccd_enabled(true)
+                .ccd_enabled(ccd)
                 .dominance_group(1)
                 .build(),
         );
@@ -409,6 +435,7 @@ impl Physics {
             walls,
             robot,
             robot_collider,
+            use_ccd: ccd,
         }
     }
 
@@ -418,7 +445,7 @@ impl Physics {
                 .translation(Vector::new(pos[0], pos[1]))
                 .lock_rotations()
                 .can_sleep(false)
-                .ccd_enabled(true)
+                .ccd_enabled(self.use_ccd)
                 .build(),
         );
         let area = std::f32::consts::PI * cfg.radius * cfg.radius;

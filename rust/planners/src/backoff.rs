@@ -90,7 +90,7 @@ pub fn backoff(
     let cos_half = cfg.rear_half_angle.cos();
     let mut rear_blocked = false;
     let mut nearest: Option<(f32, f32)> = None; // (range, sin of its angle)
-    // Beam directions by rotating one increment at a time, re-anchored every 64 beams.
+                                                // Beam directions by rotating one increment at a time, re-anchored every 64 beams.
     let (si, ci) = angle_increment.sin_cos();
     let (mut sa, mut ca) = (0.0f32, 1.0f32);
     for (i, &range) in ranges.iter().enumerate() {
@@ -114,16 +114,14 @@ pub fn backoff(
     match nearest {
         _ if !rear_blocked => Ok([-cfg.speed, 0.0]),
         Some((d, _)) if d <= r => Ok([0.0, 0.0]),
-        Some((_, side)) => {
-            Ok([
-                0.0,
-                if side > 0.0 {
-                    -cfg.turn_rate
-                } else {
-                    cfg.turn_rate
-                },
-            ])
-        }
+        Some((_, side)) => Ok([
+            0.0,
+            if side > 0.0 {
+                -cfg.turn_rate
+            } else {
+                cfg.turn_rate
+            },
+        ]),
         None => Ok([-cfg.speed, 0.0]),
     }
 }

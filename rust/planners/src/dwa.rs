@@ -714,7 +714,8 @@ fn plan_impl(
     // lethal or inscribed cells). Straight-line distances would pull trajectories toward
     // goals behind wall corners, where DWA then stalls.
     s.end_cell.clear();
-    s.end_cell.extend((0..m).map(|i| map.cell_index([s.end_x[i], s.end_y[i]])));
+    s.end_cell
+        .extend((0..m).map(|i| map.cell_index([s.end_x[i], s.end_y[i]])));
     let w = &mut s.wave;
     w.prepare(map, s.end_cell.iter().flatten().copied());
     w.seeds.clear();
@@ -1130,7 +1131,11 @@ mod tests {
     fn reference_distances(data: &[u8], n: usize, seeds: &[usize]) -> Vec<u32> {
         use std::cmp::Reverse;
         let free = |r: i64, c: i64| {
-            r >= 0 && c >= 0 && r < n as i64 && c < n as i64 && data[r as usize * n + c as usize] < INSCRIBED
+            r >= 0
+                && c >= 0
+                && r < n as i64
+                && c < n as i64
+                && data[r as usize * n + c as usize] < INSCRIBED
         };
         let mut d = vec![u32::MAX; n * n];
         let mut heap = std::collections::BinaryHeap::new();
@@ -1186,12 +1191,16 @@ mod tests {
                 })
                 .collect();
             let map = CostmapView::new(&data, n, 0.1).unwrap();
-            let seeds: Vec<usize> = (0..1 + next(6)).map(|_| next((n * n) as u64) as usize).collect();
+            let seeds: Vec<usize> = (0..1 + next(6))
+                .map(|_| next((n * n) as u64) as usize)
+                .collect();
             // Few queries (early exit) in some trials, every cell in others.
             let queries: Vec<usize> = if trial % 3 == 0 {
                 (0..n * n).collect()
             } else {
-                (0..1 + next(20)).map(|_| next((n * n) as u64) as usize).collect()
+                (0..1 + next(20))
+                    .map(|_| next((n * n) as u64) as usize)
+                    .collect()
             };
             wave.prepare(&map, queries.iter().copied());
             wave.seeds.clear();
@@ -1200,7 +1209,11 @@ mod tests {
             let want = reference_distances(&data, n, &seeds);
             for &q in &queries {
                 let seed = seeds.contains(&q);
-                let expected = if data[q] < INSCRIBED || seed { want[q] } else { u32::MAX };
+                let expected = if data[q] < INSCRIBED || seed {
+                    want[q]
+                } else {
+                    u32::MAX
+                };
                 assert_eq!(best[wave.padded(q)], expected, "trial {trial}, cell {q}");
             }
         }

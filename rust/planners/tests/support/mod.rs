@@ -159,7 +159,10 @@ pub struct Scene {
 
 /// The recorded scenes and the costmap (size, resolution) they share.
 pub fn recorded_scenes() -> (Vec<Scene>, usize, f32) {
-    let file = concat!(env!("CARGO_MANIFEST_DIR"), "/../../benchmarks/data/dwa_scenes.bin");
+    let file = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../benchmarks/data/dwa_scenes.bin"
+    );
     let bytes = std::fs::read(file).unwrap_or_else(|e| panic!("reading {file}: {e}"));
     assert_eq!(&bytes[..8], b"DWASCN01", "{file}: not a DWA scene file");
     let mut at = 8;
