@@ -184,6 +184,36 @@ fn corridor_scene_picks_a_legal_trajectory_matching_exhaustive_scoring() {
 }
 
 #[test]
+fn recorded_hospital_scenes_match_exhaustive_scoring() {
+    // 100 decisions recorded in the hospital env (benchmarks/record_dwa_scenes.py): the pruned
+    // search and the early-stopping waves must pick what scoring every trajectory picks.
+    let (scenes, size, res) = support::recorded_scenes();
+    let mut planner = DwaPlanner::new(DwaConfig::default()).unwrap();
+    let mut legal = 0;
+    for (i, s) in scenes.iter().enumerate() {
+        let map = CostmapView::new(&s.costmap, size, res).unwrap();
+        let r = planner.plan(&map, &s.path, s.goal, s.velocity).unwrap();
+        let (r_all, all) = planner
+            .plan_with_trajectories(&map, &s.path, s.goal, s.velocity)
+            .unwrap();
+        assert_eq!(r, r_all, "scene {i}");
+        if r.legal {
+            legal += 1;
+            let best = all
+                .iter()
+                .filter(|t| t.legal)
+                .map(|t| t.cost)
+                .fold(f32::INFINITY, f32::min);
+            assert_eq!(r.best_cost, best, "scene {i}");
+        } else {
+            // No legal trajectory ends where the path and goal can be reached.
+            assert!(all.iter().all(|t| !t.legal || t.cost.is_infinite()), "scene {i}");
+        }
+    }
+    assert!(legal >= 50, "only {legal} of {} scenes legal", scenes.len());
+}
+
+#[test]
 fn bad_inputs_are_errors_not_panics() {
     let data = vec![0u8; 60 * 60];
     let map = CostmapView {
