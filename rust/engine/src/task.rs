@@ -281,9 +281,16 @@ impl NavTask {
         };
         self.done = terminated || truncated;
         if !self.done && dist(pos, self.path[near]) > c.replan_distance {
-            // Pushed off the path (back-off, a detour round people): plan again from here.
-            if let Ok(p) = self.world.plan(pos, self.goal) {
-                self.path = p.points;
+            // Pushed off the path (back-off, a detour round people): plan back onto it a
+            // little ahead (a short search, the static map has not changed), or all the way
+            // to the goal when that fails.
+            let (k, rejoin) = waypoint_ahead(&self.path, pos, REJOIN_AHEAD, near);
+            let new_path = match self.world.plan(pos, rejoin) {
+                Ok(p) => Some([&p.points[..], &self.path[k + 1..]].concat()),
+                Err(_) => self.world.plan(pos, self.goal).ok().map(|p| p.points),
+            };
+            if let Some(path) = new_path {
+                self.path = path;
                 self.path_index = 0;
                 let (k, _) = waypoint_ahead(&self.path, pos, c.waypoint_lookahead, 0);
                 self.waypoint_index = k;
@@ -433,6 +440,9 @@ impl NavTask {
         self.goal
     }
 }
+
+/// How far ahead along the path [m] a robot pushed off it plans to rejoin it.
+const REJOIN_AHEAD: f32 = 3.0;
 
 #[inline]
 fn dist(a: [f32; 2], b: [f32; 2]) -> f32 {

@@ -66,6 +66,12 @@ impl<'a> CostmapView<'a> {
     /// Row-major index of the cell holding robot-frame point `p` \[m\], `None` off the map.
     #[inline]
     pub fn cell_index(&self, p: [f32; 2]) -> Option<usize> {
+        self.cell_of(p).map(|(r, c)| r * self.size + c)
+    }
+
+    /// `(row, col)` of the cell holding robot-frame point `p` \[m\], `None` off the map.
+    #[inline]
+    pub fn cell_of(&self, p: [f32; 2]) -> Option<(usize, usize)> {
         let half = 0.5 * self.size as f32;
         let inv_res = 1.0 / self.resolution;
         let r = half - p[0] * inv_res;
@@ -73,11 +79,10 @@ impl<'a> CostmapView<'a> {
         // `r >= 0.0` is false for NaN, so NaN points are off the map.
         let s = self.size as f32;
         if r >= 0.0 && r < s && c >= 0.0 && c < s {
-            let (r, c) = (
+            Some((
                 (r as usize).min(self.size - 1),
                 (c as usize).min(self.size - 1),
-            );
-            Some(r * self.size + c)
+            ))
         } else {
             None
         }

@@ -713,17 +713,18 @@ fn plan_impl(
     // breadth-first wave from the path cells and one from the local goal cell, not entering
     // lethal or inscribed cells). Straight-line distances would pull trajectories toward
     // goals behind wall corners, where DWA then stalls.
+    let w = &mut s.wave;
+    w.resize(map.size);
     s.end_cell.clear();
     s.end_cell
-        .extend((0..m).map(|i| map.cell_index([s.end_x[i], s.end_y[i]])));
-    let w = &mut s.wave;
-    w.prepare(map, s.end_cell.iter().flatten().copied());
+        .extend((0..m).map(|i| Wave::padded_cell(map, [s.end_x[i], s.end_y[i]])));
+    w.prepare(map, &s.end_cell);
     w.seeds.clear();
     w.seeds
-        .extend(s.path.iter().filter_map(|p| map.cell_index(*p)));
+        .extend(s.path.iter().filter_map(|p| Wave::padded_cell(map, *p)));
     w.run(&mut s.path_dist);
     w.seeds.clear();
-    w.seeds.extend(map.cell_index(local_goal));
+    w.seeds.extend(Wave::padded_cell(map, local_goal));
     w.run(&mut s.goal_dist);
     s.end_cost.clear();
     s.end_cost.resize(m, f32::INFINITY);
@@ -731,7 +732,7 @@ fn plan_impl(
         let kp = 0.5 * cfg.path_distance_bias * map.resolution;
         let kg = 0.5 * cfg.goal_distance_bias * map.resolution;
         for i in 0..m {
-            s.end_cost[i] = match s.end_cell[i].map(|c| w.padded(c)) {
+            s.end_cost[i] = match s.end_cell[i] {
                 Some(c) => match (Wave::cells(s.path_dist[c]), Wave::cells(s.goal_dist[c])) {
                     (Some(dp), Some(dg)) => kp * dp + kg * dg,
                     // Unreachable from the path or goal (walled off): never chosen.
@@ -885,10 +886,15 @@ impl Wave {
     /// Bucket count, > DIAGONAL: a circular bucket array suffices.
     const NB: usize = 8;
 
-    /// Padded index of map cell `c`.
+    /// Sizes the wave for maps of side `size`.
+    fn resize(&mut self, size: usize) {
+        (self.size, self.side) = (size, size + 2);
+    }
+
+    /// Padded index of the map cell holding robot-frame point `p`, `None` off the map.
     #[inline]
-    fn padded(&self, c: usize) -> usize {
-        (c / self.size + 1) * self.side + c % self.size + 1
+    fn padded_cell(map: &CostmapView, p: [f32; 2]) -> Option<usize> {
+        map.cell_of(p).map(|(r, c)| (r + 1) * (map.size + 2) + c + 1)
     }
 
     /// A wave distance in cells, `None` where the wave did not reach.
@@ -897,11 +903,9 @@ impl Wave {
         (d != u32::MAX).then(|| d as f32 / Self::STRAIGHT as f32)
     }
 
-    /// Builds the free mask of `map` and the query set (map cell indices).
-    fn prepare(&mut self, map: &CostmapView, queries: impl Iterator<Item = usize>) {
-        let n = map.size;
-        let p = n + 2;
-        (self.size, self.side) = (n, p);
+    /// Builds the free mask of `map` and the query set (padded indices; `None` is skipped).
+    fn prepare(&mut self, map: &CostmapView, queries: &[Option<usize>]) {
+        let (n, p) = (self.size, self.side);
         self.free.clear();
         self.free.resize(p * p, false);
         for (r, row) in map.data.chunks_exact(n).enumerate() {
@@ -913,8 +917,7 @@ impl Wave {
         self.is_query.clear();
         self.is_query.resize(p * p, false);
         self.queries.clear();
-        for c in queries {
-            let pc = self.padded(c);
+        for &pc in queries.iter().flatten() {
             if !self.is_query[pc] {
                 self.is_query[pc] = true;
                 self.queries.push(pc as u32);
@@ -922,7 +925,7 @@ impl Wave {
         }
     }
 
-    /// Fills `best` (padded, `u32::MAX` = not reached) from `self.seeds` (map cell indices),
+    /// Fills `best` (padded, `u32::MAX` = not reached) from `self.seeds` (padded indices),
     /// exact at every query cell.
     fn run(&mut self, best: &mut Vec<u32>) {
         let p = self.side;
@@ -931,8 +934,7 @@ impl Wave {
         for l in self.lists.iter_mut() {
             l.clear();
         }
-        for i in 0..self.seeds.len() {
-            let pc = self.padded(self.seeds[i]);
+        for &pc in &self.seeds {
             if best[pc] != 0 {
                 best[pc] = 0;
                 self.lists[0].push(pc as u32);
@@ -1202,9 +1204,12 @@ mod tests {
                     .map(|_| next((n * n) as u64) as usize)
                     .collect()
             };
-            wave.prepare(&map, queries.iter().copied());
+            let padded = |c: usize| (c / n + 1) * (n + 2) + c % n + 1;
+            wave.resize(n);
+            let padded_queries: Vec<_> = queries.iter().map(|&q| Some(padded(q))).collect();
+            wave.prepare(&map, &padded_queries);
             wave.seeds.clear();
-            wave.seeds.extend(&seeds);
+            wave.seeds.extend(seeds.iter().map(|&c| padded(c)));
             wave.run(&mut best);
             let want = reference_distances(&data, n, &seeds);
             for &q in &queries {
@@ -1214,7 +1219,7 @@ mod tests {
                 } else {
                     u32::MAX
                 };
-                assert_eq!(best[wave.padded(q)], expected, "trial {trial}, cell {q}");
+                assert_eq!(best[padded(q)], expected, "trial {trial}, cell {q}");
             }
         }
     }
