@@ -36,7 +36,7 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from nav_core import _core
-from nav_core.errors import ConfigError, PlanningError
+from nav_core.errors import ConfigError
 from nav_core.layouts import empty_room, generate_layout
 from nav_core.maps import GridMap, hospital_map, load_map
 from nav_core.world import static_map
@@ -99,22 +99,27 @@ _ROUTE_CACHE: dict[tuple[int, float], tuple[GridMap, list[Route]]] = {}
 
 
 def _feasible_routes(grid_map: GridMap, names: list[str], max_length: float) -> list[Route]:
-    """Ordered pairs of `names` whose planned path is 2 m to `max_length` long (cached per map)."""
+    """Ordered pairs of `names` whose planned path is 2 m to `max_length` long (cached per map).
+
+    Both directions of every pair are planned, in parallel, into the engine's route cache, so
+    the episodes on these routes start without waiting for A*."""
     key = (id(grid_map), max_length)
     hit = _ROUTE_CACHE.get(key)
     if hit is not None and hit[0] is grid_map:
         return hit[1]
-    sm = static_map(grid_map)
+    pairs = [(a, b) for i, a in enumerate(names) for b in names[i + 1 :]]
+    ends = [(grid_map.places[a], grid_map.places[b]) for a, b in pairs]
+    ends += [(g, s) for s, g in ends]
+    starts = np.asarray([s for s, _ in ends], np.float32).reshape(-1, 2)
+    goals = np.asarray([g for _, g in ends], np.float32).reshape(-1, 2)
+    paths = static_map(grid_map).plan_routes(starts, goals)[: len(pairs)]
     routes: list[Route] = []
-    for i, a in enumerate(names):
-        for b in names[i + 1 :]:
-            try:
-                path, _cost, _n = sm.plan(grid_map.places[a], grid_map.places[b])
-            except PlanningError:
-                continue
-            length = float(np.sum(np.linalg.norm(np.diff(path, axis=0), axis=1)))
-            if 2.0 <= length <= max_length:
-                routes += [(a, b), (b, a)]
+    for (a, b), path in zip(pairs, paths, strict=True):
+        if path is None:
+            continue
+        length = float(np.sum(np.linalg.norm(np.diff(path, axis=0), axis=1)))
+        if 2.0 <= length <= max_length:
+            routes += [(a, b), (b, a)]
     _ROUTE_CACHE[key] = (grid_map, routes)
     return routes
 

@@ -144,11 +144,41 @@ impl StaticMap {
                     &mut engine::AStar::new(),
                     [start.0, start.1],
                     [goal.0, goal.1],
-                    0.6,
+                    inner.snap_radius,
                 )
             })
             .py()?;
         Ok((points_to_py(py, &path.points), path.cost, path.expansions))
+    }
+
+    /// A* paths of many routes at once, in parallel (and remembered for the episodes that
+    /// drive them): `starts` and `goals` are (N, 2) arrays; one (M, 2) path or None (no path)
+    /// per route.
+    fn plan_routes<'py>(
+        &self,
+        py: Python<'py>,
+        starts: PyReadonlyArray2<'py, f32>,
+        goals: PyReadonlyArray2<'py, f32>,
+    ) -> PyResult<Vec<Option<Bound<'py, PyArray2<f32>>>>> {
+        let s = points_from_py("starts", &starts)?;
+        let g = points_from_py("goals", &goals)?;
+        if s.len() != g.len() {
+            return Err(config_error(
+                "goals",
+                format!(
+                    "got {} starts and {} goals; expected as many of each",
+                    s.len(),
+                    g.len()
+                ),
+            ));
+        }
+        let routes: Vec<_> = s.into_iter().zip(g).collect();
+        let inner = self.inner.clone();
+        let paths = py.detach(|| inner.plan_routes(&routes));
+        Ok(paths
+            .into_iter()
+            .map(|p| p.ok().map(|p| points_to_py(py, &p.points)))
+            .collect())
     }
 
     /// Distance [m] from a point to the nearest static obstacle.
@@ -170,6 +200,21 @@ fn points_to_py<'py>(py: Python<'py>, pts: &[[f32; 2]]) -> Bound<'py, PyArray2<f
     Array2::from_shape_vec((pts.len(), 2), v)
         .expect("shape")
         .into_pyarray(py)
+}
+
+/// Rows of an (N, 2) array of finite numbers.
+fn points_from_py(field: &str, a: &PyReadonlyArray2<'_, f32>) -> PyResult<Vec<[f32; 2]>> {
+    let a = a.as_array();
+    if a.ncols() != 2 {
+        return Err(config_error(
+            field,
+            format!("shape {:?}, expected (N, 2)", a.shape()),
+        ));
+    }
+    if a.iter().any(|v| !v.is_finite()) {
+        return Err(config_error(field, "expected finite numbers".into()));
+    }
+    Ok(a.rows().into_iter().map(|r| [r[0], r[1]]).collect())
 }
 
 fn finite_pair(field: &str, p: (f32, f32)) -> PyResult<[f32; 2]> {

@@ -5,6 +5,7 @@ use std::collections::HashMap;
 use std::sync::{Arc, Mutex};
 
 use rand::{Rng, SeedableRng};
+use rayon::prelude::*;
 use rand_distr::{Distribution, Normal};
 use rand_pcg::Pcg64Mcg;
 use rapier2d::prelude::*;
@@ -203,6 +204,9 @@ pub struct StaticMap {
     pub places: Vec<[f32; 2]>,
     /// Per place, the pedestrians' cost-to-go field on `crowd_costs` (shortest paths to it).
     pub crowd_fields: Vec<Option<Vec<f32>>>,
+    /// How far [m] plan ends inside an obstacle's inflation are moved to a passable cell (the
+    /// planner config this map was built with).
+    pub snap_radius: f32,
     /// Episode plans by (start, goal, snap radius) bits: episodes run between the map's
     /// places, so the same routes are planned again and again (see [`StaticMap::plan_route`]).
     route_cache: Mutex<HashMap<[u32; 5], crate::astar::Path>>,
@@ -260,6 +264,7 @@ impl StaticMap {
             crowd_costs,
             places,
             crowd_fields,
+            snap_radius: cfg.planner.snap_radius,
             route_cache: Mutex::new(HashMap::new()),
         })
     }
@@ -307,6 +312,18 @@ impl StaticMap {
             cache.insert(key, path.clone());
         }
         Ok(path)
+    }
+
+    /// [`StaticMap::plan_route`] for many `(start, goal)` routes at once, in parallel, with
+    /// this map's snap radius: an env plans all its routes up front (to know their lengths),
+    /// which also fills the cache its episodes then hit.
+    pub fn plan_routes(&self, routes: &[([f32; 2], [f32; 2])]) -> Vec<Result<crate::astar::Path>> {
+        routes
+            .par_iter()
+            .map_init(AStar::new, |planner, (s, g)| {
+                self.plan_route(planner, *s, *g, self.snap_radius)
+            })
+            .collect()
     }
 }
 
