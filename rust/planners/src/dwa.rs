@@ -482,8 +482,8 @@ struct Scratch {
     end_x: Vec<f32>,
     end_y: Vec<f32>,
     end_cost: Vec<f32>,
-    /// Per end/forward point: its map cell, `None` off the map.
-    end_cell: Vec<Option<usize>>,
+    /// Per end/forward point: its padded map cell, `Wave::OFF_MAP` off the map.
+    end_cell: Vec<u32>,
     /// Wave distances (padded grid, 5 per cell) to the path and to the local goal (ROS
     /// MapGrid), and the wave that fills them.
     path_dist: Vec<u32>,
@@ -715,9 +715,7 @@ fn plan_impl(
     // goals behind wall corners, where DWA then stalls.
     let w = &mut s.wave;
     w.resize(map.size);
-    s.end_cell.clear();
-    s.end_cell
-        .extend((0..m).map(|i| Wave::padded_cell(map, [s.end_x[i], s.end_y[i]])));
+    Wave::padded_cells(map, &s.end_x, &s.end_y, &mut s.end_cell);
     w.prepare(map, &s.end_cell);
     w.seeds.clear();
     w.seeds
@@ -732,7 +730,7 @@ fn plan_impl(
         let kp = 0.5 * cfg.path_distance_bias * map.resolution;
         let kg = 0.5 * cfg.goal_distance_bias * map.resolution;
         for i in 0..m {
-            s.end_cost[i] = match s.end_cell[i] {
+            s.end_cost[i] = match Wave::cell(s.end_cell[i]) {
                 Some(c) => match (Wave::cells(s.path_dist[c]), Wave::cells(s.goal_dist[c])) {
                     (Some(dp), Some(dg)) => kp * dp + kg * dg,
                     // Unreachable from the path or goal (walled off): never chosen.
@@ -897,14 +895,41 @@ impl Wave {
         map.cell_of(p).map(|(r, c)| (r + 1) * (map.size + 2) + c + 1)
     }
 
+    /// Marks a point off the map in [`Wave::padded_cells`].
+    const OFF_MAP: u32 = u32::MAX;
+
+    /// [`Wave::padded_cell`] of every point `(xs[i], ys[i])`, `OFF_MAP` for points off the
+    /// map; branch-free, so that it vectorises.
+    fn padded_cells(map: &CostmapView, xs: &[f32], ys: &[f32], out: &mut Vec<u32>) {
+        let half = 0.5 * map.size as f32;
+        let inv_res = 1.0 / map.resolution;
+        let (s, last, side) = (map.size as f32, map.size as i32 - 1, map.size as i32 + 2);
+        out.clear();
+        out.resize(xs.len(), Self::OFF_MAP);
+        for ((o, &x), &y) in out.iter_mut().zip(xs).zip(ys) {
+            let r = half - x * inv_res;
+            let c = half - y * inv_res;
+            // False for NaN too; the clamps only guard the arithmetic of off-map points.
+            let inside = r >= 0.0 && r < s && c >= 0.0 && c < s;
+            let idx = ((r as i32).clamp(0, last) + 1) * side + (c as i32).clamp(0, last) + 1;
+            *o = if inside { idx as u32 } else { Self::OFF_MAP };
+        }
+    }
+
+    /// The padded cell of an entry of [`Wave::padded_cells`].
+    #[inline]
+    fn cell(c: u32) -> Option<usize> {
+        (c != Self::OFF_MAP).then_some(c as usize)
+    }
+
     /// A wave distance in cells, `None` where the wave did not reach.
     #[inline]
     fn cells(d: u32) -> Option<f32> {
         (d != u32::MAX).then(|| d as f32 / Self::STRAIGHT as f32)
     }
 
-    /// Builds the free mask of `map` and the query set (padded indices; `None` is skipped).
-    fn prepare(&mut self, map: &CostmapView, queries: &[Option<usize>]) {
+    /// Builds the free mask of `map` and the query set (padded indices; `OFF_MAP` is skipped).
+    fn prepare(&mut self, map: &CostmapView, queries: &[u32]) {
         let (n, p) = (self.size, self.side);
         self.free.clear();
         self.free.resize(p * p, false);
@@ -917,7 +942,7 @@ impl Wave {
         self.is_query.clear();
         self.is_query.resize(p * p, false);
         self.queries.clear();
-        for &pc in queries.iter().flatten() {
+        for pc in queries.iter().filter_map(|&c| Self::cell(c)) {
             if !self.is_query[pc] {
                 self.is_query[pc] = true;
                 self.queries.push(pc as u32);
@@ -1206,7 +1231,7 @@ mod tests {
             };
             let padded = |c: usize| (c / n + 1) * (n + 2) + c % n + 1;
             wave.resize(n);
-            let padded_queries: Vec<_> = queries.iter().map(|&q| Some(padded(q))).collect();
+            let padded_queries: Vec<_> = queries.iter().map(|&q| padded(q) as u32).collect();
             wave.prepare(&map, &padded_queries);
             wave.seeds.clear();
             wave.seeds.extend(seeds.iter().map(|&c| padded(c)));
