@@ -1,22 +1,25 @@
-"""Vectorised numpy DWA with the same sampling and cost as ``nav_core_planners`` (Rust).
+"""Vectorised numpy DWA with the same sampling and scoring as ``nav_core_planners`` (Rust).
 
 A fair reference for the Rust planner: the same dynamic window, the same velocity samples
 (window ends, zero, the current velocity), the same point spacing (``sim_dt``,
 ``sim_granularity`` at the window's fastest ``|v|``, ``angular_sim_granularity``), the same
-ROS-scaled cost
-``0.5 * path_distance_bias * d_path + 0.5 * goal_distance_bias * d_goal
-+ resolution * occdist_scale * max_cost`` and the same legality rule (a point on a cell >= 253
-is illegal; points off the map are ignored). Every trajectory is simulated at once with
-broadcasting (the natural numpy way); the Rust planner instead simulates only the samples whose
-end-point cost can still win, and its ``plan_exhaustive`` simulates all of them.
+ROS-scaled cost ``0.5 * path_distance_bias * d_path + 0.5 * goal_distance_bias * d_goal
++ resolution * occdist_scale * max_cost`` scored at each trajectory's end and at its forward
+point, with ``d_path`` and ``d_goal`` grid distances that go around obstacles (8-connected,
+steps 5 and 7 per cell, no corner cutting: ROS MapGrid's wavefront), and the same legality rule
+(a point on a cell >= 253 is illegal; points off the map are ignored). Every trajectory is
+simulated at once with broadcasting and the grid distances come from a vectorised relaxation
+repeated until nothing changes (the natural numpy ways); the Rust planner simulates only the
+samples whose end-point cost can still win and stops its waves once every queried cell is final.
 
-The scene is the Rust benchmark's (``rust/planners/tests/support/mod.rs``): a 2 m corridor that
-bends left by 30 degrees, two people, a curved path, 60 x 60 cells at 0.1 m.
+The scenes are the 100 decisions recorded inside the hospital env
+(``benchmarks/data/dwa_scenes.bin``, written by ``benchmarks/record_dwa_scenes.py``), the
+same ones criterion's ``dwa_decision_hospital_scenes_x100`` times.
 
 Usage (one core, as the Rust benchmark)::
 
     taskset -c 0 python benchmarks/dwa_numpy.py                 # reads criterion's estimates
-    taskset -c 0 python benchmarks/dwa_numpy.py --rust-us 17.0  # or give the Rust time [us]
+    taskset -c 0 python benchmarks/dwa_numpy.py --rust-us 60.0  # or give the Rust time [us]
 """
 
 from __future__ import annotations
@@ -56,6 +59,7 @@ class DwaConfig:
     path_distance_bias: float = 32.0
     goal_distance_bias: float = 24.0
     occdist_scale: float = 0.01
+    forward_point_distance: float = 0.325  # [m]
 
 
 def window(x: float, dx: float, lo: float, hi: float) -> tuple[float, float]:
@@ -108,6 +112,49 @@ def local_path(costmap: np.ndarray, res: float, path: np.ndarray, goal: np.ndarr
     return np.asarray(kept, dtype=F)
 
 
+UNREACHED = np.iinfo(np.int32).max // 2
+
+
+def cells(size: int, res: float, pts: np.ndarray) -> np.ndarray:
+    """Flat indices of the map cells holding the on-map points of ``pts``."""
+    r = np.floor(F(0.5 * size) - pts[:, 0] / F(res))
+    c = np.floor(F(0.5 * size) - pts[:, 1] / F(res))
+    on = (r >= 0) & (r < size) & (c >= 0) & (c < size)
+    return (r[on] * size + c[on]).astype(np.intp)
+
+
+def wave(costmap: np.ndarray, seeds: np.ndarray) -> np.ndarray:
+    """Grid distances (5 per straight step, 7 per diagonal step) from ``seeds`` over cells below
+    253, 8-connected without corner cutting; ``UNREACHED`` where no path leads. Relaxes every
+    cell from its 8 neighbours at once, until nothing changes (Bellman-Ford on the grid)."""
+    size = costmap.shape[0]
+    free = np.zeros((size + 2, size + 2), dtype=bool)
+    free[1:-1, 1:-1] = costmap < INSCRIBED
+    d = np.full((size + 2, size + 2), UNREACHED, dtype=np.int32)
+    d[1 + seeds // size, 1 + seeds % size] = 0
+    inner = free[1:-1, 1:-1]
+
+    def at(a: np.ndarray, dr: int, dc: int) -> np.ndarray:
+        """``a`` at (r + dr, c + dc) for every inner cell (r, c)."""
+        return a[1 + dr : size + 1 + dr, 1 + dc : size + 1 + dc]
+
+    moves = [(dr, dc) for dr in (-1, 0, 1) for dc in (-1, 0, 1) if (dr, dc) != (0, 0)]
+    # A diagonal step from the neighbour needs both cells beside it free (no corner cutting).
+    allowed = {
+        (dr, dc): inner if 0 in (dr, dc) else inner & at(free, dr, 0) & at(free, 0, dc)
+        for dr, dc in moves
+    }
+    while True:
+        best = d[1:-1, 1:-1].copy()
+        for dr, dc in moves:
+            step = 5 if 0 in (dr, dc) else 7
+            cand = np.where(allowed[(dr, dc)], at(d, dr, dc) + step, UNREACHED)
+            np.minimum(best, cand, out=best)
+        if np.array_equal(best, d[1:-1, 1:-1]):
+            return best
+        d[1:-1, 1:-1] = best
+
+
 def dwa_numpy(
     costmap: np.ndarray,
     res: float,
@@ -115,8 +162,10 @@ def dwa_numpy(
     goal: np.ndarray,
     velocity: tuple[float, float],
     cfg: DwaConfig,
+    scores: list[np.ndarray] | None = None,
 ) -> tuple[float, float, bool, float]:
-    """One DWA decision: ``(v [m/s], w [rad/s], legal, best_cost)``."""
+    """One DWA decision: ``(v [m/s], w [rad/s], legal, best_cost)``. With ``scores`` (a list)
+    it also receives ``[v, w, total]`` of every sample (``inf`` when illegal)."""
     size = costmap.shape[0]
     pts = local_path(costmap, res, path, goal)
     local_goal = pts[-1]
@@ -157,25 +206,37 @@ def dwa_numpy(
     legal = ~(cost >= INSCRIBED).any(axis=1)
     max_cost = cost.max(axis=1).astype(F)
 
-    # End-point terms: distance to the local path polyline and to the local goal.
-    ex, ey = arc(t_end, v, w)
-    seg_a = pts[:-1] if len(pts) > 1 else pts
-    seg_d = (pts[1:] - pts[:-1]) if len(pts) > 1 else np.zeros_like(pts)
-    l2 = np.sum(seg_d**2, axis=1)
-    inv_l2 = np.where(l2 > 0, 1.0 / np.where(l2 > 0, l2, 1.0), 0.0).astype(F)
-    qx = ex[:, None] - seg_a[None, :, 0]
-    qy = ey[:, None] - seg_a[None, :, 1]
-    u = np.clip((qx * seg_d[None, :, 0] + qy * seg_d[None, :, 1]) * inv_l2[None, :], 0.0, 1.0)
-    rx = qx - u * seg_d[None, :, 0]
-    ry = qy - u * seg_d[None, :, 1]
-    d_path = np.sqrt((rx * rx + ry * ry).min(axis=1))
-    d_goal = np.hypot(ex - local_goal[0], ey - local_goal[1])
-    total = (
-        F(0.5 * cfg.path_distance_bias) * d_path
-        + F(0.5 * cfg.goal_distance_bias) * d_goal
-        + F(res * cfg.occdist_scale) * max_cost
-    )
+    # End-point terms at the end pose and at its forward point, from grid distances.
+    half_end = F(0.5) * w * t_end
+    sa, ca = np.sin(half_end), np.cos(half_end)
+    small = np.abs(half_end) < F(1e-3)
+    sinc = np.where(small, F(1) - half_end * half_end / F(6), sa / np.where(small, F(1), half_end))
+    r_end = v * t_end * sinc
+    ex, ey = r_end * ca, r_end * sa
+    fwd = F(cfg.forward_point_distance)
+    fx, fy = ex + fwd * (ca * ca - sa * sa), ey + fwd * (F(2) * ca * sa)
+    d_path = wave(costmap, cells(size, res, pts))
+    d_goal = wave(costmap, cells(size, res, local_goal[None, :]))
+    kp, kg = F(0.5 * cfg.path_distance_bias * res), F(0.5 * cfg.goal_distance_bias * res)
+
+    def end_cost(x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        rr = np.floor(F(0.5 * size) - x / F(res))
+        cc = np.floor(F(0.5 * size) - y / F(res))
+        on = (rr >= 0) & (rr < size) & (cc >= 0) & (cc < size)
+        i = np.where(on, rr * size + cc, 0).astype(np.intp)
+        dp, dg = d_path.reshape(-1)[i], d_goal.reshape(-1)[i]
+        grid = np.where(
+            (dp < UNREACHED) & (dg < UNREACHED),
+            kp * (dp / F(5)) + kg * (dg / F(5)),
+            np.inf,
+        )
+        straight = kg / F(res) * np.hypot(x - local_goal[0], y - local_goal[1])
+        return np.where(on, grid, straight).astype(F)
+
+    total = end_cost(ex, ey) + end_cost(fx, fy) + F(res * cfg.occdist_scale) * max_cost
     total = np.where(legal, total, np.inf)
+    if scores is not None:
+        scores[:] = [v, w, total]
     best = int(np.argmin(total))  # first minimum: the tie-breaking order
     if np.isfinite(total[best]):
         return float(v[best]), float(w[best]), True, float(total[best])
@@ -191,55 +252,38 @@ def dwa_numpy(
     return 0.0, float(w_cmd), False, float("inf")
 
 
-# --- the benchmark scene (as rust/planners/tests/support/mod.rs) -----------------------------
+# --- the recorded scenes ------------------------------------------------------------------
+
+SCENES = Path(__file__).with_name("data") / "dwa_scenes.bin"
 
 
-def corridor_scene(size: int = 60, res: float = 0.1) -> tuple[np.ndarray, np.ndarray]:
-    """``(costmap uint8 (S, S), path (N, 2) float32)`` of the bending corridor with two people."""
-    lethal = np.zeros((size, size), dtype=bool)
-    half = 0.5 * size
+@dataclass(frozen=True)
+class Scene:
+    """One DWA decision recorded in the hospital env."""
 
-    def hit(x: float, y: float) -> None:
-        r, c = np.floor(half - x / res), np.floor(half - y / res)
-        if 0 <= r < size and 0 <= c < size:
-            lethal[int(r), int(c)] = True
+    costmap: np.ndarray  # (S, S) uint8
+    path: np.ndarray  # (N, 2) float32, robot frame [m]
+    goal: np.ndarray  # (2,) float32, robot frame [m]
+    velocity: tuple[float, float]  # (v, w)
 
-    def wall(a: tuple[float, float], b: tuple[float, float]) -> None:
-        n = int(np.ceil(np.hypot(b[0] - a[0], b[1] - a[1]) / (0.5 * res))) + 1
-        for i in range(n + 1):
-            s = i / n
-            hit(a[0] + s * (b[0] - a[0]), a[1] + s * (b[1] - a[1]))
 
-    def ring(cx: float, cy: float, radius: float) -> None:
-        n = int(np.ceil(2 * np.pi * radius / (0.5 * res))) + 4
-        for i in range(n):
-            a = i / n * 2 * np.pi
-            hit(cx + radius * np.cos(a), cy + radius * np.sin(a))
-
-    bend = np.deg2rad(30.0)
-    c, s = np.cos(bend), np.sin(bend)
-    wall((-3.0, 1.0), (1.5, 1.0))
-    wall((1.5, 1.0), (1.5 + 3 * c, 1.0 + 3 * s))
-    wall((-3.0, -1.0), (1.5, -1.0))
-    wall((1.5, -1.0), (1.5 + 3 * c, -1.0 + 3 * s))
-    ring(1.2, -0.45, 0.2)
-    ring(2.4, 0.9, 0.2)
-
-    rr, cc = np.meshgrid(np.arange(size), np.arange(size), indexing="ij")
-    centres = np.stack([(half - rr - 0.5) * res, (half - cc - 0.5) * res], axis=-1).reshape(-1, 2)
-    hits = centres[lethal.reshape(-1)]
-    d = np.sqrt(((centres[:, None, :] - hits[None, :, :]) ** 2).sum(-1)).min(axis=1)
-    cost = np.where(d <= 0.5, 252.0 * np.exp(-10.0 * (d - 0.25)), 0.0).astype(np.uint8)
-    cost[d <= 0.25] = 253
-    cost[lethal.reshape(-1)] = 254
-
-    dist = np.arange(61) * 0.1
-    path = np.where(
-        (dist <= 1.5)[:, None],
-        np.stack([dist, 0.25 * np.sin(np.pi * dist / 1.5)], axis=1),
-        np.stack([1.5 + (dist - 1.5) * c, (dist - 1.5) * s], axis=1),
-    )
-    return cost.reshape(size, size), path.astype(F)
+def load_scenes(path: Path = SCENES) -> tuple[list[Scene], float]:
+    """The scenes of ``path`` (layout in ``record_dwa_scenes.py``) and their resolution [m]."""
+    raw = path.read_bytes()
+    if raw[:8] != b"DWASCN01":
+        raise ValueError(f"{path}: not a DWA scene file (bad magic {raw[:8]!r})")
+    n, size = np.frombuffer(raw, "<u4", 2, 8)
+    res = float(np.frombuffer(raw, "<f4", 1, 16)[0])
+    at, scenes = 20, []
+    for _ in range(int(n)):
+        k = int(np.frombuffer(raw, "<u4", 1, at)[0])
+        head = np.frombuffer(raw, "<f4", 4, at + 4)
+        pts = np.frombuffer(raw, "<f4", 2 * k, at + 20).reshape(k, 2)
+        at += 20 + 8 * k
+        costmap = np.frombuffer(raw, np.uint8, int(size) * int(size), at).reshape(size, size)
+        at += int(size) * int(size)
+        scenes.append(Scene(costmap, pts, head[2:4].copy(), (float(head[0]), float(head[1]))))
+    return scenes, res
 
 
 def criterion_us(target_dir: Path, name: str) -> float | None:
@@ -251,7 +295,7 @@ def criterion_us(target_dir: Path, name: str) -> float | None:
 
 
 def main() -> None:
-    """Times the numpy DWA on the benchmark scene and prints the ratio to the Rust time."""
+    """Times the numpy DWA on the recorded scenes and prints the ratio to the Rust time."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--rust-us", type=float, default=None, help="Rust time per decision [us]")
     ap.add_argument(
@@ -260,46 +304,50 @@ def main() -> None:
         default=Path(os.environ.get("CARGO_TARGET_DIR", "target")),
         help="cargo target dir holding criterion/ (default $CARGO_TARGET_DIR or ./target)",
     )
-    ap.add_argument("--repeats", type=int, default=200, help="decisions timed per velocity")
-    ap.add_argument(
-        "--costmap",
-        type=Path,
-        default=None,
-        help="raw 60x60 uint8 costmap to use instead of this script's scene (e.g. one dumped by "
-        "the Rust side, for a bit-exact cross-check of the decisions)",
-    )
+    ap.add_argument("--repeats", type=int, default=3, help="passes over the scenes")
     args = ap.parse_args()
 
-    costmap, path = corridor_scene()
-    if args.costmap is not None:
-        costmap = np.fromfile(args.costmap, dtype=np.uint8).reshape(60, 60)
-    goal = path[20]
+    from nav_core import _core  # the Rust planner, for the cross-check
+
+    scenes, res = load_scenes()
     cfg = DwaConfig()
-    print(f"numpy {np.__version__}, scene 60x60 @ 0.1 m, {cfg.v_samples}x{cfg.w_samples} samples")
-    for name, vel in [("corridor_cruise", (0.8, 0.1)), ("corridor_start", (0.0, 0.0))]:
-        result = dwa_numpy(costmap, 0.1, path, goal, vel, cfg)
-        times = []
-        for _ in range(args.repeats):
-            t0 = time.perf_counter()
-            dwa_numpy(costmap, 0.1, path, goal, vel, cfg)
-            times.append(time.perf_counter() - t0)
-        ms = 1e3 * float(np.median(times))
-        print(
-            f"{name} v0={vel}: (v, w, legal, cost) = "
-            f"({result[0]:.4f}, {result[1]:.4f}, {result[2]}, {result[3]:.4f}); "
-            f"numpy median {ms:.3f} ms/decision (min {1e3 * min(times):.3f})"
-        )
-        for kind in ("decision", "exhaustive"):
-            rust = args.rust_us
-            source = "--rust-us"
-            if rust is None:
-                rust = criterion_us(args.target_dir, f"dwa_{kind}_{name}")
-                source = f"criterion dwa_{kind}_{name}"
-            if rust is not None:
-                ratio = ms * 1e3 / rust
-                print(f"    Rust {rust:.2f} us ({source}): numpy / Rust = {ratio:.0f}x")
-            if args.rust_us is not None:
-                break
+    same = ties = 0
+    for sc in scenes:
+        scores: list[np.ndarray] = []
+        mine = dwa_numpy(sc.costmap, res, sc.path, sc.goal, sc.velocity, cfg, scores)
+        rust = _core.dwa_plan(sc.costmap, sc.path, tuple(sc.goal), sc.velocity, resolution=res)
+        if abs(mine[0] - rust[0]) < 1e-5 and abs(mine[1] - rust[1]) < 1e-5:
+            same += 1
+            continue
+        # A different choice counts as a tie when numpy scores Rust's choice the same, up to
+        # f32 rounding of the sums (costs are sums of quantised grid distances).
+        v, w, total = scores
+        j = int(np.argmin(np.abs(v - rust[0]) + np.abs(w - rust[1])))
+        ties += bool(np.isclose(total[j], mine[3], rtol=1e-5, atol=1e-5))
+    times = []
+    for _ in range(args.repeats):
+        t0 = time.perf_counter()
+        for sc in scenes:
+            dwa_numpy(sc.costmap, res, sc.path, sc.goal, sc.velocity, cfg)
+        times.append((time.perf_counter() - t0) / len(scenes))
+    ms = 1e3 * min(times)
+    print(
+        f"numpy {np.__version__}, {len(scenes)} recorded hospital scenes, "
+        f"{cfg.v_samples}x{cfg.w_samples} samples: same (v, w) as Rust in {same}/{len(scenes)}, "
+        f"an equal-cost tie in {ties}; "
+        f"numpy {ms:.2f} ms/decision (best of {args.repeats} passes)"
+    )
+    for kind in ("decision", "exhaustive"):
+        rust_us = args.rust_us
+        source = "--rust-us"
+        if rust_us is None:
+            est = criterion_us(args.target_dir, f"dwa_{kind}_hospital_scenes_x100")
+            rust_us = None if est is None else est / 100.0
+            source = f"criterion dwa_{kind}_hospital_scenes_x100 / 100"
+        if rust_us is not None:
+            print(f"    Rust {rust_us:.1f} us ({source}): numpy / Rust = {ms * 1e3 / rust_us:.0f}x")
+        if args.rust_us is not None:
+            break
 
 
 if __name__ == "__main__":

@@ -16,12 +16,12 @@
 //!    heading. The start pose is not scored (it cannot be changed); points `1..=n` are.
 //! 4. **Scoring** (ROS `DWAPlanner::reconfigure` scales, which keep ROS' numbers meaningful):
 //!    `cost = 0.5 * path_distance_bias * d_path + 0.5 * goal_distance_bias * d_goal +
-//!    resolution * occdist_scale * max_cost`. ROS measures `d_path`/`d_goal` in cells and
-//!    multiplies the biases by `0.5 * resolution`; we measure in metres, which is the same number
-//!    without the grid's quantisation. `d_path` is the Euclidean distance of the trajectory end
-//!    to the local path polyline, `d_goal` the distance of the end to the local goal (ROS uses
-//!    4-connected grid distances that go around obstacles; ours is straight-line). `max_cost` is
-//!    the largest cell value along the trajectory.
+//!    resolution * occdist_scale * max_cost`, with `d_path`/`d_goal` in cells times the
+//!    resolution (ROS' MapGrid units). `d_path` is the grid distance of the trajectory's end
+//!    cell to the local path's cells, `d_goal` to the local goal's cell: waves that go around
+//!    obstacles (never entering inscribed or lethal cells), 8-connected with steps of 1 and 1.4
+//!    cells (ROS uses 4-connected steps). `max_cost` is the largest cell value along the
+//!    trajectory.
 //! 5. **Legality**: a point on a lethal (254) or inscribed (253) cell makes the trajectory
 //!    illegal (the robot centre in an inscribed cell means the footprint touches an obstacle).
 //!    Points off the costmap are ignored (unknown space), unless `off_map_illegal` is set (ROS
@@ -39,9 +39,10 @@
 //! behaviours beyond the rotate-or-stop escape.
 //!
 //! Speed: the end-point terms do not need the simulation, so they are computed for all samples
-//! first (vectorised), and only samples whose end-point cost can still beat the best legal total
-//! (the obstacle term adds at most `resolution * occdist_scale * 252`) are simulated, nearest
-//! candidates first. This returns exactly the trajectory that exhaustive scoring picks
+//! first, and only samples whose end-point cost can still beat the best legal total (the
+//! obstacle term adds at most `resolution * occdist_scale * 252`) are simulated, nearest
+//! candidates first. The two waves stop as soon as every queried cell (trajectory end and
+//! forward points) is final. This returns exactly the trajectory that exhaustive scoring picks
 //! ([`DwaPlanner::plan_exhaustive`] and [`DwaPlanner::plan_with_trajectories`] score all).
 
 use std::cell::RefCell;

@@ -1,0 +1,66 @@
+"""The Rust DWA against the independent numpy DWA of benchmarks/dwa_numpy.py, on the 100
+decisions recorded inside the hospital env (benchmarks/data/dwa_scenes.bin)."""
+
+from __future__ import annotations
+
+import importlib.util
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from nav_core import _core
+
+BENCHMARKS = Path(__file__).resolve().parents[1] / "benchmarks"
+
+
+@pytest.fixture(scope="module")
+def dwa_numpy():
+    spec = importlib.util.spec_from_file_location("dwa_numpy", BENCHMARKS / "dwa_numpy.py")
+    assert spec is not None
+    assert spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_recorded_scenes_load(dwa_numpy) -> None:
+    scenes, res = dwa_numpy.load_scenes()
+    assert len(scenes) == 100
+    assert res == pytest.approx(0.1)
+    for sc in scenes:
+        assert sc.costmap.shape == (60, 60)
+        assert sc.costmap.dtype == np.uint8
+        assert sc.path.ndim == 2
+        assert sc.path.shape[1] == 2
+        assert np.isfinite(sc.path).all()
+
+
+def test_rust_and_numpy_dwa_choose_alike(dwa_numpy) -> None:
+    """Same (v, w), or an equal-cost tie that f32 rounding broke the other way."""
+    scenes, res = dwa_numpy.load_scenes()
+    cfg = dwa_numpy.DwaConfig()
+    same = 0
+    for i, sc in enumerate(scenes):
+        scores: list[np.ndarray] = []
+        v, w, legal, cost = dwa_numpy.dwa_numpy(
+            sc.costmap, res, sc.path, sc.goal, sc.velocity, cfg, scores
+        )
+        rv, rw, rlegal = _core.dwa_plan(
+            sc.costmap, sc.path, tuple(sc.goal), sc.velocity, resolution=res
+        )
+        assert legal == rlegal, f"scene {i}"
+        if abs(v - rv) < 1e-5 and abs(w - rw) < 1e-5:
+            same += 1
+            continue
+        vs, ws, total = scores
+        j = int(np.argmin(np.abs(vs - rv) + np.abs(ws - rw)))
+        assert total[j] == pytest.approx(cost, rel=1e-5, abs=1e-5), f"scene {i}"
+    assert same >= 90
+
+
+def test_bad_scene_file_is_a_clear_error(dwa_numpy, tmp_path: Path) -> None:
+    bad = tmp_path / "scenes.bin"
+    bad.write_bytes(b"NOTSCENE" + bytes(12))
+    with pytest.raises(ValueError, match="not a DWA scene file"):
+        dwa_numpy.load_scenes(bad)
