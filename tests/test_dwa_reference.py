@@ -4,6 +4,7 @@ decisions recorded inside the hospital env (benchmarks/data/dwa_scenes.bin)."""
 from __future__ import annotations
 
 import importlib.util
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -20,6 +21,7 @@ def dwa_numpy():
     assert spec is not None
     assert spec.loader is not None
     module = importlib.util.module_from_spec(spec)
+    sys.modules["dwa_numpy"] = module  # dataclasses look their module up while being made
     spec.loader.exec_module(module)
     return module
 
