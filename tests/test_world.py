@@ -96,6 +96,29 @@ def test_two_pedestrians_pass_head_on_without_overlapping(corridor: nav_core.Gri
     assert min_gap < 1.5  # they really met (and passed in the 2.4 m corridor)
 
 
+@pytest.mark.parametrize("evasion", [1.0, 0.0])
+def test_a_pedestrian_steps_round_a_parked_robot_on_its_right(
+    room_20x20: nav_core.GridMap, evasion: float
+) -> None:
+    """Walking straight at the robot, a pedestrian sidesteps (to its right) and gets past;
+    with radial repulsion alone (no evasion) it stands facing the robot instead."""
+    w = nav_core.World(room_20x20, n_pedestrians=1, seed=0, config={"crowd.robot_evasion": evasion})
+    w.reset((10.0, 10.2, 0.0), (11.0, 10.2))
+    w.set_pedestrian(0, (5.0, 10.2), (0.0, 0.0), goal=(15.0, 10.2), desired_speed=1.2)
+    passed = False
+    for _ in range(150):  # 15 s
+        w.step(0.0, 0.0)
+        x, y, *_ = w.pedestrians()[0]
+        passed = x > 11.0
+        if passed:
+            break
+    if evasion > 0:
+        assert passed, f"stuck at ({x:.2f}, {y:.2f})"
+        assert y < 10.2  # walking east, its right is -y
+    else:
+        assert not passed
+
+
 @pytest.mark.parametrize(
     ("n_pedestrians", "robot_drives"), [(12, False), (30, False), (30, True)],
     ids=["12-parked", "30-parked", "30-robot-pushing"],

@@ -158,6 +158,8 @@ pub struct NavTask {
     /// Robot positions of the last `stuck_steps` steps (ring buffer).
     recent: Vec<[f32; 2]>,
     recovery_left: u32,
+    /// Direction (+1 / -1, 0 = none yet) of the current back-off's turn in place.
+    backoff_turn: f32,
 }
 
 impl NavTask {
@@ -184,6 +186,7 @@ impl NavTask {
             local_path: Vec::with_capacity(128),
             recent: Vec::new(),
             recovery_left: 0,
+            backoff_turn: 0.0,
         })
     }
 
@@ -202,6 +205,7 @@ impl NavTask {
         self.done = false;
         self.recent.clear();
         self.recovery_left = 0;
+        self.backoff_turn = 0.0;
         let (k, _) = waypoint_ahead(
             &self.path,
             [start[0], start[1]],
@@ -384,9 +388,20 @@ impl NavTask {
         // move_base's recovery behaviours do.
         self.dwa_legal = r.legal;
         self.expert = if r.legal && self.recovery_left == 0 {
+            self.backoff_turn = 0.0;
             [r.v, r.w]
         } else {
-            self.backoff
+            // Keep turning one way while the back-off lasts: the side of the nearest return
+            // flips as the robot turns, and following it would rock the robot in place.
+            let [v, w] = self.backoff;
+            if v == 0.0 && w != 0.0 {
+                if self.backoff_turn == 0.0 {
+                    self.backoff_turn = w.signum();
+                }
+                [0.0, w.abs() * self.backoff_turn]
+            } else {
+                self.backoff
+            }
         };
         Ok(())
     }

@@ -5,10 +5,10 @@ use std::collections::HashMap;
 use std::sync::{Arc, Mutex};
 
 use rand::{Rng, SeedableRng};
-use rayon::prelude::*;
 use rand_distr::{Distribution, Normal};
 use rand_pcg::Pcg64Mcg;
 use rapier2d::prelude::*;
+use rayon::prelude::*;
 
 use crate::astar::{AStar, CostGrid, PlannerConfig};
 use crate::error::{check_range, config_error, EngineError, Result};
@@ -76,6 +76,11 @@ pub struct CrowdConfig {
     /// The robot's repulsion on pedestrians, as a multiple of another pedestrian's (people
     /// give a moving machine a wider berth than each other, as pedsim's robot force).
     pub robot_repulsion: f32,
+    /// Sidestep from the robot, as a fraction of its repulsion: a push across the walking
+    /// direction, away from the side the robot is on (to the right when it is dead ahead).
+    /// Radial repulsion alone lets a pedestrian whose path runs through the robot stand
+    /// facing it for good, in a doorway or a corridor; people step aside. 0 disables.
+    pub robot_evasion: f32,
     /// The force model.
     pub forces: SocialForceConfig,
 }
@@ -93,6 +98,7 @@ impl Default for CrowdConfig {
             goal_tolerance: 0.6,
             planning_resolution: 0.2,
             robot_repulsion: 3.0,
+            robot_evasion: 1.0,
             forces: SocialForceConfig::default(),
         }
     }
@@ -177,6 +183,7 @@ impl WorldConfig {
             2.0,
         )?;
         check_range("crowd.robot_repulsion", c.robot_repulsion, 0.0, 100.0)?;
+        check_range("crowd.robot_evasion", c.robot_evasion, 0.0, 100.0)?;
         c.forces.validate()?;
         self.lidar.validate()?;
         self.costmap.validate()?;
@@ -886,6 +893,22 @@ impl World {
                 force[0] += wgt * fr[0];
                 force[1] += wgt * fr[1];
             }
+            let evasion = self.cfg.crowd.robot_evasion;
+            let to_robot = [robot_agent.pos[0] - a.pos[0], robot_agent.pos[1] - a.pos[1]];
+            let ahead = to_robot[0] * e[0] + to_robot[1] * e[1];
+            if evasion > 0.0 && ahead > 0.0 && to_robot[0].hypot(to_robot[1]) < f.cutoff {
+                // Across the walking direction, away from the robot's side (right if dead ahead).
+                let robot_on_right = e[0] * to_robot[1] - e[1] * to_robot[0] < -1e-3;
+                let side = if robot_on_right {
+                    [-e[1], e[0]]
+                } else {
+                    [e[1], -e[0]]
+                };
+                let fr = agent_repulsion(&f, &a, &robot_agent);
+                let mag = evasion * robot_k * fr[0].hypot(fr[1]);
+                force[0] += mag * side[0];
+                force[1] += mag * side[1];
+            }
             let v = integrate_velocity(&f, a.vel, desired, force, dt, f.vmax_factor * v0);
             let body = self.peds[i].body;
             self.physics.bodies[body].set_linvel(Vector::new(v[0], v[1]), true);
@@ -1103,6 +1126,7 @@ macro_rules! config_fields {
             "crowd.goal_tolerance" => crowd.goal_tolerance: f32,
             "crowd.planning_resolution" => crowd.planning_resolution: f32,
             "crowd.robot_repulsion" => crowd.robot_repulsion: f32,
+            "crowd.robot_evasion" => crowd.robot_evasion: f32,
             "crowd.tau" => crowd.forces.tau: f32,
             "crowd.v0" => crowd.forces.v0: f32,
             "crowd.sigma" => crowd.forces.sigma: f32,

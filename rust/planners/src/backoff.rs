@@ -17,6 +17,10 @@ pub struct BackoffConfig {
     pub rear_half_angle: f32,
     /// Angular speed of the turn in place \[rad/s\]. Default 0.5.
     pub turn_rate: f32,
+    /// Reversing also counts as blocked by returns this close beside the swept strip \[m\]
+    /// (the costmap's footprint padding): a robot reversing while almost parallel to a wall a
+    /// centimetre from its side would otherwise graze it. Default 0.05.
+    pub side_margin: f32,
 }
 
 impl Default for BackoffConfig {
@@ -26,6 +30,7 @@ impl Default for BackoffConfig {
             rear_clearance: 0.3,
             rear_half_angle: PI / 6.0,
             turn_rate: 0.5,
+            side_margin: 0.05,
         }
     }
 }
@@ -48,7 +53,8 @@ impl BackoffConfig {
             PI,
             "in [0, pi] [rad]",
         )?;
-        check_positive("turn_rate", self.turn_rate, "finite and > 0 [rad/s]")
+        check_positive("turn_rate", self.turn_rate, "finite and > 0 [rad/s]")?;
+        check_range("side_margin", self.side_margin, 0.0, 1.0, "in [0, 1] [m]")
     }
 }
 
@@ -61,7 +67,8 @@ impl BackoffConfig {
 ///
 /// The rear is blocked when a return lies in the rear sector (`±rear_half_angle` around the
 /// back) closer than `robot_radius + rear_clearance`, or when one lies in the strip the footprint
-/// sweeps while reversing `rear_clearance` (which catches close returns outside the sector).
+/// (widened by `side_margin`) sweeps while reversing `rear_clearance` (which catches close
+/// returns outside the sector, and walls grazing the side).
 /// Rear clear: `[-speed, 0]`. Rear blocked: `[0, ∓turn_rate]`, turning the front away from the
 /// side of the nearest return; `[0, 0]` when that return is within `robot_radius` (touching).
 pub fn backoff(
@@ -107,8 +114,10 @@ pub fn backoff(
         }
         let in_sector = -ca >= cos_half && range < sector_range;
         let (px, py) = (range * ca, range * sa);
-        let in_strip =
-            px < 0.0 && py.abs() < r && -px - (r * r - py * py).sqrt() < cfg.rear_clearance;
+        let wide = r + cfg.side_margin;
+        let in_strip = px < 0.0
+            && py.abs() < wide
+            && -px - (wide * wide - py * py).sqrt() < cfg.rear_clearance;
         rear_blocked |= in_sector || in_strip;
     }
     match nearest {

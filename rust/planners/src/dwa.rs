@@ -893,7 +893,8 @@ impl Wave {
     /// Padded index of the map cell holding robot-frame point `p`, `None` off the map.
     #[inline]
     fn padded_cell(map: &CostmapView, p: [f32; 2]) -> Option<usize> {
-        map.cell_of(p).map(|(r, c)| (r + 1) * (map.size + 2) + c + 1)
+        map.cell_of(p)
+            .map(|(r, c)| (r + 1) * (map.size + 2) + c + 1)
     }
 
     /// Marks a point off the map in [`Wave::padded_cells`].

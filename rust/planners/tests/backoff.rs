@@ -99,3 +99,43 @@ fn bad_parameters_are_errors() {
     let msg = backoff(&scan, -PI, INC, R, &cfg).unwrap_err().to_string();
     assert!(msg.contains("`speed`"), "{msg}");
 }
+
+/// A straight wall parallel to the robot's heading, `gap` [m] from its left side.
+fn wall_on_the_left(gap: f32) -> Vec<f32> {
+    let y = R + gap;
+    (0..N)
+        .map(|i| {
+            let a = -PI + i as f32 * INC;
+            if a.sin() > 1e-3 {
+                y / a.sin()
+            } else {
+                f32::INFINITY
+            }
+        })
+        .collect()
+}
+
+#[test]
+fn a_wall_grazing_the_side_blocks_reversing() {
+    // A narrow rear sector, so that only the side margin can see the wall.
+    let cfg = BackoffConfig {
+        rear_half_angle: PI / 9.0,
+        ..BackoffConfig::default()
+    };
+    let decide = |scan: &[f32], cfg: &BackoffConfig| backoff(scan, -PI, INC, R, cfg).unwrap();
+    // 1 cm from the side: reversing at the slightest angle would scrape it, so turn instead.
+    let [v, w] = decide(&wall_on_the_left(0.01), &cfg);
+    assert_eq!(v, 0.0);
+    assert!(
+        w < 0.0,
+        "front should swing right, away from the wall: w = {w}"
+    );
+    // Without the margin it would reverse along the wall.
+    let no_margin = BackoffConfig {
+        side_margin: 0.0,
+        ..cfg.clone()
+    };
+    assert_eq!(decide(&wall_on_the_left(0.01), &no_margin), [-0.15, 0.0]);
+    // 10 cm away (beyond the 5 cm side margin): reversing is fine.
+    assert_eq!(decide(&wall_on_the_left(0.10), &cfg), [-0.15, 0.0]);
+}

@@ -207,7 +207,10 @@ fn recorded_hospital_scenes_match_exhaustive_scoring() {
             assert_eq!(r.best_cost, best, "scene {i}");
         } else {
             // No legal trajectory ends where the path and goal can be reached.
-            assert!(all.iter().all(|t| !t.legal || t.cost.is_infinite()), "scene {i}");
+            assert!(
+                all.iter().all(|t| !t.legal || t.cost.is_infinite()),
+                "scene {i}"
+            );
         }
     }
     assert!(legal >= 50, "only {legal} of {} scenes legal", scenes.len());
