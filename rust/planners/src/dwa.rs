@@ -997,7 +997,8 @@ impl Wave {
                     let j = c.wrapping_add(*off);
                     open[k] = free[j];
                     let nc = cost + Self::STRAIGHT;
-                    if open[k] && nc < best[j] {
+                    // `&` not `&&`: one branch, not two hard-to-predict ones.
+                    if open[k] & (nc < best[j]) {
                         best[j] = nc;
                         lists[nc as usize % Self::NB].push(j as u32);
                         pending += 1;
@@ -1005,12 +1006,9 @@ impl Wave {
                 }
                 // Diagonals only between two open orthogonal neighbours (no corner cutting).
                 for (a, b) in [(0usize, 2usize), (0, 3), (1, 2), (1, 3)] {
-                    if !(open[a] && open[b]) {
-                        continue;
-                    }
                     let j = c.wrapping_add(straight[a]).wrapping_add(straight[b]);
                     let nc = cost + Self::DIAGONAL;
-                    if free[j] && nc < best[j] {
+                    if open[a] & open[b] & free[j] & (nc < best[j]) {
                         best[j] = nc;
                         lists[nc as usize % Self::NB].push(j as u32);
                         pending += 1;
