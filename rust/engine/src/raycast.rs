@@ -58,8 +58,10 @@ impl RectIndex {
         let inv = [1.0 / dir[0], 1.0 / dir[1]];
         let gx = (p[0] - self.origin[0]) / self.bin;
         let gy = (p[1] - self.origin[1]) / self.bin;
-        let mut col = gx.floor() as isize;
-        let mut row = gy.floor() as isize;
+        // Truncation is the floor for the usual start inside the box (and skips a libm call).
+        let cell = |g: f32| if g >= 0.0 { g as isize } else { g.floor() as isize };
+        let mut col = cell(gx);
+        let mut row = cell(gy);
         let step_c: isize = if dir[0] >= 0.0 { 1 } else { -1 };
         let step_r: isize = if dir[1] >= 0.0 { 1 } else { -1 };
         let dt_x = (self.bin * inv[0]).abs();
