@@ -8,7 +8,9 @@ realistic (people, doors, goals reached and autoreset).
     python benchmarks/bench_env.py                # both cores
     taskset -c 0 python benchmarks/bench_env.py   # one core
 
-Prints a markdown table and writes benchmarks/results/env.json.
+Each figure is the median of `--repeats` timed runs (this shared VM's speed drifts by tens of
+per cent between runs; the range is printed too). Prints a markdown table and writes
+benchmarks/results/env.json.
 """
 
 from __future__ import annotations
@@ -33,26 +35,45 @@ def cpu_seconds() -> float:
     return t.user + t.system
 
 
-def bench_single(steps: int, seed: int) -> dict[str, float]:
+def summary(runs: list[tuple[float, float]]) -> dict[str, float]:
+    """Median steps/s (and its run's CPU-s per s) and the range over `runs` of (steps/s, CPU)."""
+    ordered = sorted(runs)
+    rate, cpu = ordered[len(ordered) // 2]
+    return {
+        "steps_per_s": rate,
+        "cpu_s_per_s": cpu,
+        "min_steps_per_s": ordered[0][0],
+        "max_steps_per_s": ordered[-1][0],
+        "runs": len(runs),
+    }
+
+
+def bench_single(steps: int, seed: int, repeats: int) -> dict[str, float]:
     env = nav_core.HospitalNavEnv(split="train")
     _obs, info = env.reset(seed=seed)
-    t0, c0 = time.perf_counter(), cpu_seconds()
-    for _ in range(steps):
-        _obs, _r, term, trunc, info = env.step(info["expert_action"])
-        if term or trunc:
-            _obs, info = env.reset()
-    wall, cpu = time.perf_counter() - t0, cpu_seconds() - c0
-    return {"steps_per_s": steps / wall, "cpu_s_per_s": cpu / wall}
+    runs = []
+    for _ in range(repeats):
+        t0, c0 = time.perf_counter(), cpu_seconds()
+        for _ in range(steps):
+            _obs, _r, term, trunc, info = env.step(info["expert_action"])
+            if term or trunc:
+                _obs, info = env.reset()
+        wall, cpu = time.perf_counter() - t0, cpu_seconds() - c0
+        runs.append((steps / wall, cpu / wall))
+    return summary(runs)
 
 
-def bench_batched(num_envs: int, batch_steps: int, seed: int) -> dict[str, float]:
+def bench_batched(num_envs: int, batch_steps: int, seed: int, repeats: int) -> dict[str, float]:
     env = nav_core.make_vector_env(num_envs, split="train", seed=seed)
     _obs, info = env.reset(seed=seed)
-    t0, c0 = time.perf_counter(), cpu_seconds()
-    for _ in range(batch_steps):
-        _obs, _r, _term, _trunc, info = env.step(info["expert_action"])
-    wall, cpu = time.perf_counter() - t0, cpu_seconds() - c0
-    return {"steps_per_s": num_envs * batch_steps / wall, "cpu_s_per_s": cpu / wall}
+    runs = []
+    for _ in range(repeats):
+        t0, c0 = time.perf_counter(), cpu_seconds()
+        for _ in range(batch_steps):
+            _obs, _r, _term, _trunc, info = env.step(info["expert_action"])
+        wall, cpu = time.perf_counter() - t0, cpu_seconds() - c0
+        runs.append((num_envs * batch_steps / wall, cpu / wall))
+    return summary(runs)
 
 
 def main() -> None:
@@ -61,9 +82,10 @@ def main() -> None:
     parser.add_argument("--batch-steps", type=int, default=400, help="batched steps (x num_envs)")
     parser.add_argument("--num-envs", type=int, default=16)
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--repeats", type=int, default=5, help="timed runs per figure")
     args = parser.parse_args()
-    single = bench_single(args.steps, args.seed)
-    batched = bench_batched(args.num_envs, args.batch_steps, args.seed)
+    single = bench_single(args.steps, args.seed, args.repeats)
+    batched = bench_batched(args.num_envs, args.batch_steps, args.seed, args.repeats)
     load = os.getloadavg()
     result = {
         "date": time.strftime("%Y-%m-%d %H:%M:%S UTC", time.gmtime()),
@@ -78,13 +100,12 @@ def main() -> None:
     }
     RESULTS.mkdir(exist_ok=True)
     (RESULTS / "env.json").write_text(json.dumps(result, indent=2))
-    print("| env | steps/s | CPU-s per s |\n|---|---|---|")
-    s = single
-    print(f"| single (DWA expert every step) | {s['steps_per_s']:.0f} | {s['cpu_s_per_s']:.2f} |")
-    print(
-        f"| batched x{args.num_envs} (DWA expert every step) | {batched['steps_per_s']:.0f} | "
-        f"{batched['cpu_s_per_s']:.2f} |"
-    )
+    print("| env | steps/s (median) | range | CPU-s per s |\n|---|---|---|---|")
+    for name, r in [("single", single), (f"batched x{args.num_envs}", batched)]:
+        print(
+            f"| {name} (DWA expert every step) | {r['steps_per_s']:.0f} | "
+            f"{r['min_steps_per_s']:.0f}-{r['max_steps_per_s']:.0f} | {r['cpu_s_per_s']:.2f} |"
+        )
     print(f"\nload average {np.round(load, 2).tolist()} on {os.cpu_count()} CPUs, {result['date']}")
 
 
