@@ -59,7 +59,13 @@ impl RectIndex {
         let gx = (p[0] - self.origin[0]) / self.bin;
         let gy = (p[1] - self.origin[1]) / self.bin;
         // Truncation is the floor for the usual start inside the box (and skips a libm call).
-        let cell = |g: f32| if g >= 0.0 { g as isize } else { g.floor() as isize };
+        let cell = |g: f32| {
+            if g >= 0.0 {
+                g as isize
+            } else {
+                g.floor() as isize
+            }
+        };
         let mut col = cell(gx);
         let mut row = cell(gy);
         let step_c: isize = if dir[0] >= 0.0 { 1 } else { -1 };
