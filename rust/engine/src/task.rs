@@ -158,7 +158,7 @@ pub struct NavTask {
     /// Robot positions of the last `stuck_steps` steps (ring buffer).
     recent: Vec<[f32; 2]>,
     recovery_left: u32,
-    /// Direction (+1 / -1, 0 = none yet) of the current back-off's turn in place.
+    /// Direction (+1 / -1, 0 = not turning) of the back-off's current turn in place.
     backoff_turn: f32,
 }
 
@@ -376,32 +376,33 @@ impl NavTask {
             .plan(&view, &self.local_path, goal, self.world.robot_velocity())?;
         self.safe = pure_pursuit(&self.local_path, &self.cfg.pure_pursuit)?;
         let l = self.world.config().lidar;
-        self.backoff = backoff(
+        let [v, w] = backoff(
             self.world.scan(),
             l.angle_min,
             l.angle_increment,
             self.world.config().robot.radius,
             &self.cfg.backoff,
         )?;
+        // A turn in place keeps its first direction while the rear stays blocked: the side of
+        // the nearest return flips as the robot turns, and following it would rock the robot
+        // in place (beside a door jamb, say) instead of turning it away.
+        self.backoff = if v == 0.0 && w != 0.0 {
+            if self.backoff_turn == 0.0 {
+                self.backoff_turn = w.signum();
+            }
+            [0.0, w.abs() * self.backoff_turn]
+        } else {
+            self.backoff_turn = 0.0;
+            [v, w]
+        };
         // With no legal trajectory the robot is inside an inscribed cell: DWA's own escape
         // (rotate or stop) would stop it for good, so the expert backs off instead, as
         // move_base's recovery behaviours do.
         self.dwa_legal = r.legal;
         self.expert = if r.legal && self.recovery_left == 0 {
-            self.backoff_turn = 0.0;
             [r.v, r.w]
         } else {
-            // Keep turning one way while the back-off lasts: the side of the nearest return
-            // flips as the robot turns, and following it would rock the robot in place.
-            let [v, w] = self.backoff;
-            if v == 0.0 && w != 0.0 {
-                if self.backoff_turn == 0.0 {
-                    self.backoff_turn = w.signum();
-                }
-                [0.0, w.abs() * self.backoff_turn]
-            } else {
-                self.backoff
-            }
+            self.backoff
         };
         Ok(())
     }
