@@ -286,6 +286,31 @@ def load_scenes(path: Path = SCENES) -> tuple[list[Scene], float]:
     return scenes, res
 
 
+def compare_with_rust(scenes: list[Scene], res: float, cfg: DwaConfig) -> list[str]:
+    """Per scene, how the numpy decision compares with the Rust planner's (``nav_core``):
+    ``"same"`` (v, w), an equal-cost ``"tie"`` broken the other way (numpy scores Rust's choice
+    the same up to f32 rounding of sums of quantised grid distances), or ``"differs"``."""
+    from nav_core import _core  # the Rust planner
+
+    verdicts = []
+    for sc in scenes:
+        scores: list[np.ndarray] = []
+        v, w, legal, cost = dwa_numpy(sc.costmap, res, sc.path, sc.goal, sc.velocity, cfg, scores)
+        rv, rw, rlegal = _core.dwa_plan(
+            sc.costmap, sc.path, tuple(sc.goal), sc.velocity, resolution=res
+        )
+        if legal != rlegal:
+            verdicts.append("differs")
+        elif abs(v - rv) < 1e-5 and abs(w - rw) < 1e-5:
+            verdicts.append("same")
+        else:
+            vs, ws, total = scores
+            j = int(np.argmin(np.abs(vs - rv) + np.abs(ws - rw)))
+            tie = np.isclose(total[j], cost, rtol=1e-5, atol=1e-5)
+            verdicts.append("tie" if tie else "differs")
+    return verdicts
+
+
 def criterion_us(target_dir: Path, name: str) -> float | None:
     """Mean time [us] of criterion benchmark ``name``, or None if it has not been run."""
     est = target_dir / "criterion" / name / "new" / "estimates.json"
@@ -307,23 +332,10 @@ def main() -> None:
     ap.add_argument("--repeats", type=int, default=3, help="passes over the scenes")
     args = ap.parse_args()
 
-    from nav_core import _core  # the Rust planner, for the cross-check
-
     scenes, res = load_scenes()
     cfg = DwaConfig()
-    same = ties = 0
-    for sc in scenes:
-        scores: list[np.ndarray] = []
-        mine = dwa_numpy(sc.costmap, res, sc.path, sc.goal, sc.velocity, cfg, scores)
-        rust = _core.dwa_plan(sc.costmap, sc.path, tuple(sc.goal), sc.velocity, resolution=res)
-        if abs(mine[0] - rust[0]) < 1e-5 and abs(mine[1] - rust[1]) < 1e-5:
-            same += 1
-            continue
-        # A different choice counts as a tie when numpy scores Rust's choice the same, up to
-        # f32 rounding of the sums (costs are sums of quantised grid distances).
-        v, w, total = scores
-        j = int(np.argmin(np.abs(v - rust[0]) + np.abs(w - rust[1])))
-        ties += bool(np.isclose(total[j], mine[3], rtol=1e-5, atol=1e-5))
+    verdicts = compare_with_rust(scenes, res, cfg)
+    same, ties = verdicts.count("same"), verdicts.count("tie")
     times = []
     for _ in range(args.repeats):
         t0 = time.perf_counter()

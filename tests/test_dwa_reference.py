@@ -10,8 +10,6 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from nav_core import _core
-
 BENCHMARKS = Path(__file__).resolve().parents[1] / "benchmarks"
 
 
@@ -41,24 +39,10 @@ def test_recorded_scenes_load(dwa_numpy) -> None:
 def test_rust_and_numpy_dwa_choose_alike(dwa_numpy) -> None:
     """Same (v, w), or an equal-cost tie that f32 rounding broke the other way."""
     scenes, res = dwa_numpy.load_scenes()
-    cfg = dwa_numpy.DwaConfig()
-    same = 0
-    for i, sc in enumerate(scenes):
-        scores: list[np.ndarray] = []
-        v, w, legal, cost = dwa_numpy.dwa_numpy(
-            sc.costmap, res, sc.path, sc.goal, sc.velocity, cfg, scores
-        )
-        rv, rw, rlegal = _core.dwa_plan(
-            sc.costmap, sc.path, tuple(sc.goal), sc.velocity, resolution=res
-        )
-        assert legal == rlegal, f"scene {i}"
-        if abs(v - rv) < 1e-5 and abs(w - rw) < 1e-5:
-            same += 1
-            continue
-        vs, ws, total = scores
-        j = int(np.argmin(np.abs(vs - rv) + np.abs(ws - rw)))
-        assert total[j] == pytest.approx(cost, rel=1e-5, abs=1e-5), f"scene {i}"
-    assert same >= 90
+    verdicts = dwa_numpy.compare_with_rust(scenes, res, dwa_numpy.DwaConfig())
+    differ = [i for i, v in enumerate(verdicts) if v == "differs"]
+    assert not differ, f"scenes {differ}"
+    assert verdicts.count("same") >= 90
 
 
 def test_bad_scene_file_is_a_clear_error(dwa_numpy, tmp_path: Path) -> None:

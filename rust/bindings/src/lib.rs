@@ -160,8 +160,13 @@ impl StaticMap {
         starts: PyReadonlyArray2<'py, f32>,
         goals: PyReadonlyArray2<'py, f32>,
     ) -> PyResult<Vec<Option<Bound<'py, PyArray2<f32>>>>> {
-        let s = points_from_py("starts", &starts)?;
-        let g = points_from_py("goals", &goals)?;
+        let (s, g) = (rows2(&starts, "starts")?, rows2(&goals, "goals")?);
+        if s.iter().chain(&g).flatten().any(|v| !v.is_finite()) {
+            return Err(config_error(
+                "plan_routes",
+                "expected finite numbers".into(),
+            ));
+        }
         if s.len() != g.len() {
             return Err(config_error(
                 "goals",
@@ -200,21 +205,6 @@ fn points_to_py<'py>(py: Python<'py>, pts: &[[f32; 2]]) -> Bound<'py, PyArray2<f
     Array2::from_shape_vec((pts.len(), 2), v)
         .expect("shape")
         .into_pyarray(py)
-}
-
-/// Rows of an (N, 2) array of finite numbers.
-fn points_from_py(field: &str, a: &PyReadonlyArray2<'_, f32>) -> PyResult<Vec<[f32; 2]>> {
-    let a = a.as_array();
-    if a.ncols() != 2 {
-        return Err(config_error(
-            field,
-            format!("shape {:?}, expected (N, 2)", a.shape()),
-        ));
-    }
-    if a.iter().any(|v| !v.is_finite()) {
-        return Err(config_error(field, "expected finite numbers".into()));
-    }
-    Ok(a.rows().into_iter().map(|r| [r[0], r[1]]).collect())
 }
 
 fn finite_pair(field: &str, p: (f32, f32)) -> PyResult<[f32; 2]> {

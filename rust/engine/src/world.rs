@@ -876,38 +876,40 @@ impl World {
             let v0 = self.peds[i].desired_speed;
             let desired = [e[0] * v0, e[1] * v0];
             let mut force = wall_repulsion(&f, &self.map.grid, a.pos);
-            let robot_k = self.cfg.crowd.robot_repulsion;
-            let others = agents
-                .iter()
-                .enumerate()
-                .filter(|&(j, _)| j != i)
-                .map(|(_, b)| (b, 1.0))
-                .chain(std::iter::once((&robot_agent, robot_k)));
-            for (b, k) in others {
-                let d2 = (a.pos[0] - b.pos[0]).powi(2) + (a.pos[1] - b.pos[1]).powi(2);
-                if d2 > cutoff2 {
+            let near = |b: &Agent| {
+                (a.pos[0] - b.pos[0]).powi(2) + (a.pos[1] - b.pos[1]).powi(2) <= cutoff2
+            };
+            for (j, b) in agents.iter().enumerate() {
+                if j == i || !near(b) {
                     continue;
                 }
                 let fr = agent_repulsion(&f, &a, b);
-                let wgt = k * view_weight(&f, e, a.pos, b.pos);
+                let wgt = view_weight(&f, e, a.pos, b.pos);
                 force[0] += wgt * fr[0];
                 force[1] += wgt * fr[1];
             }
-            let evasion = self.cfg.crowd.robot_evasion;
-            let to_robot = [robot_agent.pos[0] - a.pos[0], robot_agent.pos[1] - a.pos[1]];
-            let ahead = to_robot[0] * e[0] + to_robot[1] * e[1];
-            if evasion > 0.0 && ahead > 0.0 && to_robot[0].hypot(to_robot[1]) < f.cutoff {
-                // Across the walking direction, away from the robot's side (right if dead ahead).
-                let robot_on_right = e[0] * to_robot[1] - e[1] * to_robot[0] < -1e-3;
-                let side = if robot_on_right {
-                    [-e[1], e[0]]
-                } else {
-                    [e[1], -e[0]]
-                };
+            if near(&robot_agent) {
+                let robot_k = self.cfg.crowd.robot_repulsion;
                 let fr = agent_repulsion(&f, &a, &robot_agent);
-                let mag = evasion * robot_k * fr[0].hypot(fr[1]);
-                force[0] += mag * side[0];
-                force[1] += mag * side[1];
+                let wgt = robot_k * view_weight(&f, e, a.pos, robot_agent.pos);
+                force[0] += wgt * fr[0];
+                force[1] += wgt * fr[1];
+                let to_robot = [robot_agent.pos[0] - a.pos[0], robot_agent.pos[1] - a.pos[1]];
+                let ahead = to_robot[0] * e[0] + to_robot[1] * e[1];
+                let evasion = self.cfg.crowd.robot_evasion;
+                if evasion > 0.0 && ahead > 0.0 {
+                    // Across the walking direction, away from the robot's side (right if dead
+                    // ahead).
+                    let robot_on_right = e[0] * to_robot[1] - e[1] * to_robot[0] < -1e-3;
+                    let side = if robot_on_right {
+                        [-e[1], e[0]]
+                    } else {
+                        [e[1], -e[0]]
+                    };
+                    let mag = evasion * robot_k * fr[0].hypot(fr[1]);
+                    force[0] += mag * side[0];
+                    force[1] += mag * side[1];
+                }
             }
             let v = integrate_velocity(&f, a.vel, desired, force, dt, f.vmax_factor * v0);
             let body = self.peds[i].body;
