@@ -1,20 +1,26 @@
-"""E2TD3 learner throughput and replay memory.
+"""E2TD3 learner throughput, both network families side by side, and replay memory.
 
-Measures, with the default networks on 60x60 costmaps:
+Measures, in ONE run so the figures compare on the same machine and load:
 
-* gradient updates per second at batch 256 (one update = a critic step, plus the actor and
-  target step every second update, as TD3 does), on CPU with 2 threads by default;
+* gradient updates per second (one update = a critic step, plus the actor and target step
+  every second update, as TD3 does) of the ``paper`` and the ``fast`` network, at batch 128
+  and 256, on 1 and 2 torch threads (CPU by default);
+* behaviour-cloning steps per second of each actor (the E2TD3 warm start);
 * batched action selection (``act``) latency;
 * replay-buffer bytes per row and per transition (one extra row per finished episode).
 
-    PYTHONPATH=python:trainer python benchmarks/bench_updates.py [--threads 2] [--device cpu]
+    python benchmarks/bench_updates.py [--threads 1 2] [--batch-sizes 128 256] [--json PATH]
 """
 
 from __future__ import annotations
 
+import json
+import os
+import platform
 import statistics
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 import torch
@@ -27,20 +33,24 @@ from nav_core_trainer.replay import ReplayBuffer
 class BenchConfig:
     """Options of the benchmark."""
 
-    threads: int = 2
-    """torch CPU threads."""
+    networks: tuple[str, ...] = ("paper", "fast")
+    """Network families to compare."""
+    threads: tuple[int, ...] = (1, 2)
+    """torch CPU thread counts."""
+    batch_sizes: tuple[int, ...] = (128, 256)
+    """Mini-batch sizes."""
     device: str = "cpu"
     """Torch device (``cpu``, ``cuda``, ``auto``)."""
-    batch_size: int = 256
-    """Mini-batch size."""
-    updates: int = 20
-    """Timed updates per repeat."""
+    seconds: float = 4.0
+    """Timed seconds per repeat (at least 5 updates)."""
     repeats: int = 3
     """Repeats (the median is reported)."""
-    channels: tuple[int, int] = (16, 32)
-    """Conv channels of the two image stages (the trainer's ``net_channels``)."""
     episode_length: int = 225
     """Typical episode length [steps] for the per-transition memory figure (paper Table I)."""
+    json: Path | None = Path("benchmarks/results/updates.json")
+    """Where to write the figures (None: print only)."""
+    notes: list[str] = field(default_factory=list)
+    """Free text stored with the results (load, what else ran)."""
 
 
 def _fill(buf: ReplayBuffer, steps: int, rng: np.random.Generator) -> None:
@@ -56,50 +66,82 @@ def _fill(buf: ReplayBuffer, steps: int, rng: np.random.Generator) -> None:
                 done, np.zeros(n, bool), obs)  # fmt: skip
 
 
+def _rate(fn, batches: list, seconds: float, sync) -> float:
+    """Calls of ``fn`` per second over ``batches`` (cycled) for about ``seconds``."""
+    fn(batches[0])  # warm-up
+    sync()
+    n, t0 = 0, time.perf_counter()
+    while n < 5 or time.perf_counter() - t0 < seconds:
+        fn(batches[n % len(batches)])
+        n += 1
+    sync()
+    return n / (time.perf_counter() - t0)
+
+
 def main(cfg: BenchConfig) -> None:
-    """Run the measurements and print them."""
-    torch.set_num_threads(cfg.threads)
+    """Run the measurements, print them, and write them to ``cfg.json``."""
     rng = np.random.default_rng(0)
     buf = ReplayBuffer(20_000, num_envs=8, image_size=60)
     _fill(buf, 400, rng)
-    agent = E2TD3Agent(AgentConfig(device=cfg.device, net_kwargs={"channels": cfg.channels}))
-    print(f"device {agent.device}, torch {torch.__version__}, threads {torch.get_num_threads()}")
-    print(f"parameters: actor {sum(p.numel() for p in agent.actor.parameters()):,}, "
-          f"critic {sum(p.numel() for p in agent.critic.parameters()):,}")  # fmt: skip
+    results: dict = {
+        "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
+        "cpu": _cpu_model(),
+        "load_before": os.getloadavg(),
+        "torch": torch.__version__,
+        "device": cfg.device,
+        "notes": cfg.notes,
+        "updates_per_s": {},
+        "bc_steps_per_s": {},
+        "parameters": {},
+    }
+    print(f"{results['cpu']}, torch {torch.__version__}, load {results['load_before']}")
+    for network in cfg.networks:
+        torch.manual_seed(0)
+        agent = E2TD3Agent(AgentConfig(device=cfg.device, network=network))
+        sync = torch.cuda.synchronize if agent.device.type == "cuda" else (lambda: None)
+        n_actor = sum(p.numel() for p in agent.actor.parameters())
+        n_critic = sum(p.numel() for p in agent.critic.parameters())
+        results["parameters"][network] = {"actor": n_actor, "critic": n_critic}
+        print(f"{network}: actor {n_actor:,} parameters, critic {n_critic:,}")
+        for threads in cfg.threads:
+            torch.set_num_threads(threads)
+            for bs in cfg.batch_sizes:
+                batches = [buf.sample(bs, agent.device) for _ in range(8)]
+                ups = [_rate(agent.update, batches, cfg.seconds, sync) for _ in range(cfg.repeats)]
+                bcs = [_rate(agent.bc_update, batches, cfg.seconds / 2, sync)]
+                key = f"{network}/threads={threads}/batch={bs}"
+                results["updates_per_s"][key] = {"median": statistics.median(ups), "runs": ups}
+                results["bc_steps_per_s"][key] = bcs[0]
+                print(
+                    f"  {threads} thread(s), batch {bs:3d}: {statistics.median(ups):7.1f} "
+                    f"updates/s (runs {', '.join(f'{r:.1f}' for r in ups)}); "
+                    f"BC {bcs[0]:.1f} steps/s"
+                )
+    ratios = {}
+    for threads in cfg.threads:
+        for bs in cfg.batch_sizes:
+            k = f"threads={threads}/batch={bs}"
+            if {"fast", "paper"} <= set(cfg.networks):
+                fast = results["updates_per_s"][f"fast/{k}"]["median"]
+                paper = results["updates_per_s"][f"paper/{k}"]["median"]
+                ratios[k] = fast / paper
+                print(f"fast / paper at {k}: {fast / paper:.1f} x")
+    results["fast_over_paper"] = ratios
 
-    for _ in range(4):  # warm-up
-        agent.update(buf.sample(cfg.batch_size, agent.device))
-    rates = []
-    for _ in range(cfg.repeats):
-        batches = [buf.sample(cfg.batch_size, agent.device) for _ in range(cfg.updates)]
-        if agent.device.type == "cuda":
-            torch.cuda.synchronize()
-        t0 = time.perf_counter()
-        for b in batches:
-            agent.update(b)
-        if agent.device.type == "cuda":
-            torch.cuda.synchronize()
-        rates.append(cfg.updates / (time.perf_counter() - t0))
-    t0 = time.perf_counter()
-    for _ in range(cfg.updates):
-        buf.sample(cfg.batch_size, agent.device)
-    sample_ms = (time.perf_counter() - t0) / cfg.updates * 1e3
-    print(
-        f"updates/s at batch {cfg.batch_size}: median {statistics.median(rates):.1f} "
-        f"(runs: {', '.join(f'{r:.1f}' for r in rates)}); sampling a batch: {sample_ms:.2f} ms"
-    )
-
-    obs8 = {k: np.asarray(v[:8]) for k, v in {
+    torch.set_num_threads(max(cfg.threads))
+    obs8 = {
         "costmap": rng.integers(0, 256, size=(8, 60, 60), dtype=np.uint8),
         "velocity": rng.normal(size=(8, 2)).astype(np.float32),
         "waypoint": rng.normal(size=(8, 2)).astype(np.float32),
-    }.items()}  # fmt: skip
+    }
     for _ in range(5):
         agent.act(obs8, 0.1)
     t0 = time.perf_counter()
     for _ in range(50):
         agent.act(obs8, 0.1)
-    print(f"act on 8 observations: {(time.perf_counter() - t0) / 50 * 1e3:.2f} ms")
+    act_ms = (time.perf_counter() - t0) / 50 * 1e3
+    results["act_8_obs_ms"] = act_ms
+    print(f"act on 8 observations ({cfg.networks[-1]} network): {act_ms:.2f} ms")
 
     big = ReplayBuffer(200_000, num_envs=8, image_size=60)
     row = big.bytes_per_row()
@@ -110,6 +152,22 @@ def main(cfg: BenchConfig) -> None:
         f"(obs + next obs as float64, as the original code stored them: "
         f"{2e5 * 2 * 3600 * 8 / 1e9:.1f} GB for the 60x60 images alone)"
     )
+    results["replay_bytes_per_row"] = row
+    results["load_after"] = os.getloadavg()
+    if cfg.json is not None:
+        cfg.json.parent.mkdir(parents=True, exist_ok=True)
+        cfg.json.write_text(json.dumps(results, indent=2) + "\n")
+        print(f"wrote {cfg.json}")
+
+
+def _cpu_model() -> str:
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or platform.machine()
 
 
 if __name__ == "__main__":

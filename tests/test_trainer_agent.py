@@ -12,7 +12,13 @@ import torch
 from nav_core.policy import load_policy
 from nav_core_trainer.agent import AgentConfig, E2TD3Agent
 from nav_core_trainer.export import export_actor
-from nav_core_trainer.networks import Actor, Critic
+from nav_core_trainer.networks import (
+    NETWORKS,
+    FastActor,
+    FastCritic,
+    LeanCostmapEncoder,
+    make_networks,
+)
 from nav_core_trainer.replay import Batch
 
 LOW = np.array([-0.5, -1.5], dtype=np.float32)
@@ -29,9 +35,9 @@ def _one_torch_thread() -> Any:
     torch.set_num_threads(before)
 
 
-def _agent(**kw: object) -> E2TD3Agent:
+def _agent(network: str = "fast", **kw: object) -> E2TD3Agent:
     torch.manual_seed(0)
-    cfg = AgentConfig(device="cpu", net_kwargs=dict(SMALL), **kw)  # type: ignore[arg-type]
+    cfg = AgentConfig(device="cpu", network=network, net_kwargs=dict(SMALL), **kw)  # type: ignore[arg-type]
     return E2TD3Agent(cfg)
 
 
@@ -69,9 +75,12 @@ def _norm(a: torch.Tensor) -> torch.Tensor:
     return (a - low) / (high - low) * 2.0 - 1.0
 
 
-def test_critic_heads_return_one_value_each_and_actor_respects_bounds() -> None:
+@pytest.mark.parametrize("network", NETWORKS)
+def test_critic_heads_return_one_value_each_and_actor_respects_bounds(network: str) -> None:
     torch.manual_seed(0)
-    actor, critic = Actor(LOW, HIGH, **SMALL).eval(), Critic(LOW, HIGH, **SMALL).eval()
+    actor, critic = make_networks(network, action_low=LOW, action_high=HIGH, **SMALL)
+    actor.eval()
+    critic.eval()
     o = {k: torch.from_numpy(v) for k, v in _obs(5, 0).items()}
     q1, q2 = critic(o["costmap"], o["velocity"], o["waypoint"], torch.zeros(5, 2))
     assert q1.shape == (5, 1)
@@ -85,7 +94,7 @@ def test_critic_heads_return_one_value_each_and_actor_respects_bounds() -> None:
 
 
 def test_act_uses_eval_mode_and_leaves_batchnorm_stats_alone() -> None:
-    agent = _agent()
+    agent = _agent("paper")
     bn = agent.actor.encoder.costmap.net[2]
     before = bn.running_mean.clone(), bn.running_var.clone(), int(bn.num_batches_tracked)
     obs = _obs(4, 1)
@@ -116,9 +125,12 @@ def test_exploration_noise_is_added_and_clipped_to_bounds() -> None:
     assert np.all(wild <= HIGH)
 
 
-@pytest.mark.parametrize(("lam", "normalize"), [(0.0, False), (1.0, False), (2.5, True)])
-def test_actor_loss_is_minus_q1_plus_lambda_mse(lam: float, normalize: bool) -> None:
-    agent = _agent(lam=lam, normalize_lambda=normalize)
+@pytest.mark.parametrize("network", NETWORKS)
+@pytest.mark.parametrize(
+    ("lam", "normalize"), [(0.0, False), (0.0, True), (1.0, False), (2.5, True)]
+)
+def test_actor_loss_is_minus_q1_plus_lambda_mse(lam: float, normalize: bool, network: str) -> None:
+    agent = _agent(network, lam=lam, normalize_lambda=normalize)
     batch = _batch()
     agent.actor.train()
     agent.critic.eval()
@@ -128,9 +140,9 @@ def test_actor_loss_is_minus_q1_plus_lambda_mse(lam: float, normalize: bool) -> 
     pi = _norm(agent.actor(o["costmap"], o["velocity"], o["waypoint"]))
     q = agent.critic.q1(o["costmap"], o["velocity"], o["waypoint"], pi)
     q_term = -q.mean()
-    if normalize:
+    if normalize and lam > 0:  # TD3 (lam = 0) is never rescaled
         q_term = q_term / q.abs().mean()
-    mse = ((pi - _norm(batch.expert_action)) ** 2).mean()
+    mse = ((pi - _norm(batch.expert_action).clamp(-0.98, 0.98)) ** 2).mean()
     expected = q_term + lam * mse
     assert loss.item() == pytest.approx(expected.item(), rel=1e-5, abs=1e-6)
     assert metrics["bc_mse"] == pytest.approx(mse.item(), rel=1e-5)
@@ -190,8 +202,9 @@ def test_target_smoothing_noise_is_clipped() -> None:
     torch.testing.assert_close(quiet.smoothed_target_action(nx), b0, rtol=1e-5, atol=1e-6)
 
 
-def test_policy_delay_and_modes_after_update() -> None:
-    agent = _agent()
+@pytest.mark.parametrize("network", NETWORKS)
+def test_policy_delay_and_modes_after_update(network: str) -> None:
+    agent = _agent(network)
     batch = _batch(8)
     actor0 = [p.clone() for p in agent.actor.parameters()]
     target0 = [p.clone() for p in agent.critic_target.parameters()]
@@ -206,6 +219,8 @@ def test_policy_delay_and_modes_after_update() -> None:
     assert not all(torch.equal(a, b) for a, b in zip(actor0, agent.actor.parameters(), strict=True))
     for net in (agent.actor, agent.critic, agent.actor_target, agent.critic_target):
         assert not net.training
+    if network != "paper":
+        return
     # BatchNorm running stats of the targets follow the online nets by Polyak averaging
     bn_t = agent.critic_target.enc1.costmap.net[2]
     bn = agent.critic.enc1.costmap.net[2]
@@ -213,14 +228,15 @@ def test_policy_delay_and_modes_after_update() -> None:
     assert not torch.equal(bn_t.running_mean, bn.running_mean)
 
 
-def test_save_load_continues_identically(tmp_path: Path) -> None:
-    a = _agent()
+@pytest.mark.parametrize("network", NETWORKS)
+def test_save_load_continues_identically(tmp_path: Path, network: str) -> None:
+    a = _agent(network)
     batch = _batch(8)
     for _ in range(3):
         a.update(batch)
     a.act(_obs(2, 3), noise_std=0.1)
     a.save(tmp_path / "agent.pt")
-    b = _agent()
+    b = _agent(network)
     b.load(tmp_path / "agent.pt")
     np.testing.assert_array_equal(a.act(_obs(4, 4), 0.1), b.act(_obs(4, 4), 0.1))
     ma, mb = a.update(batch), b.update(batch)
@@ -229,8 +245,9 @@ def test_save_load_continues_identically(tmp_path: Path) -> None:
         assert torch.equal(pa, pb)
 
 
-def test_export_gives_the_training_actors_actions(tmp_path: Path) -> None:
-    agent = _agent()
+@pytest.mark.parametrize("network", NETWORKS)
+def test_export_gives_the_training_actors_actions(tmp_path: Path, network: str) -> None:
+    agent = _agent(network)
     for _ in range(4):
         agent.update(_batch(8))  # move BatchNorm statistics off their initial values
     folder = export_actor(agent.actor, tmp_path / "export", extra={"algo": "e2td3"})
@@ -248,3 +265,133 @@ def test_export_gives_the_training_actors_actions(tmp_path: Path) -> None:
         policy({**single, "costmap": np.zeros((30, 30), np.uint8)})
     with pytest.raises(FileNotFoundError, match=r"actor\.pt2"):
         load_policy(tmp_path)
+
+
+# ---------------------------------------------------------------------------- fast network
+def test_fast_network_shapes_range_and_one_shared_critic_encoder() -> None:
+    torch.manual_seed(0)
+    actor, critic = FastActor(LOW, HIGH), FastCritic(LOW, HIGH)  # default sizes
+    o = {k: torch.from_numpy(v) for k, v in _obs(9, 5).items()}
+    a = actor(o["costmap"], o["velocity"], o["waypoint"])
+    assert a.shape == (9, 2)
+    assert a.dtype == torch.float32
+    assert torch.all(a >= torch.from_numpy(LOW))
+    assert torch.all(a <= torch.from_numpy(HIGH))
+    assert torch.all(actor.normalized(o["costmap"], o["velocity"], o["waypoint"]).abs() <= 1.0)
+    q1, q2 = critic(o["costmap"], o["velocity"], o["waypoint"], torch.zeros(9, 2))
+    assert q1.shape == (9, 1)
+    assert q2.shape == (9, 1)
+    assert not torch.equal(q1, q2)  # two heads, two values
+    encoders = [m for m in critic.modules() if isinstance(m, LeanCostmapEncoder)]
+    assert len(encoders) == 1  # the twin heads share ONE image encoder
+    assert not any(isinstance(m, torch.nn.BatchNorm2d) for m in critic.modules())
+    assert not any(isinstance(m, torch.nn.BatchNorm2d) for m in actor.modules())
+    # the split interface gives what the plain call gives
+    feats = critic.features(o["costmap"], o["velocity"], o["waypoint"])
+    torch.testing.assert_close(critic.heads(feats, torch.zeros(9, 2))[1], q2)
+
+
+def test_fast_encoder_max_pools_the_raw_costmap_to_half_resolution() -> None:
+    """A single lethal cell anywhere in a 2x2 block reaches the 30x30 image (doors stay open)."""
+    enc = LeanCostmapEncoder(60)
+    seen = []
+    enc.conv.register_forward_hook(lambda m, inp, out: seen.append(inp[0]))
+    costmap = torch.zeros(1, 60, 60, dtype=torch.uint8)
+    costmap[0, 11, 40] = 254
+    enc(costmap)
+    pooled = seen[0][0, 0]
+    assert pooled.shape == (30, 30)
+    assert pooled[5, 20].item() == pytest.approx(254 / 255)
+    assert pooled.sum().item() == pytest.approx(254 / 255)
+    with pytest.raises(ValueError, match="even costmap side"):
+        LeanCostmapEncoder(59)
+
+
+def test_fast_update_reuses_the_critic_features_for_the_actor_step() -> None:
+    """The actor loss from the critic step's detached features equals the recomputed one."""
+    agent = _agent("fast", lam=1.0)
+    batch = _batch(12)
+    o = batch.obs
+    with torch.no_grad():
+        feats = agent.critic.features(o["costmap"], o["velocity"], o["waypoint"])
+    recomputed, _ = agent.actor_loss(batch)
+    reused, _ = agent.actor_loss(batch, feats)
+    assert reused.item() == pytest.approx(recomputed.item(), rel=1e-6)
+
+
+def test_normalised_actor_loss_on_a_known_batch() -> None:
+    """Q fixed at -200 everywhere and a constant policy: loss = 1 + lam * MSE exactly."""
+    agent = _agent("fast", lam=0.5, normalize_lambda=True)
+    with torch.no_grad():
+        for head in (agent.critic.head1, agent.critic.head2):
+            head[-1].weight.zero_()
+            head[-1].bias.fill_(-200.0)
+        agent.actor.head[-1].weight.zero_()
+        agent.actor.head[-1].bias.copy_(torch.atanh(torch.tensor([0.5, -0.25])))
+    batch = _batch(10)
+    batch.expert_action[:] = torch.tensor([1.0, 0.0])  # normalised (0.5, 0.0)
+    loss, metrics = agent.actor_loss(batch)
+    mse = ((0.5 - 0.5) ** 2 + (-0.25 - 0.0) ** 2) / 2
+    assert metrics["q_pi"] == pytest.approx(-200.0)
+    assert metrics["bc_mse"] == pytest.approx(mse, abs=1e-6)
+    assert loss.item() == pytest.approx(1.0 + 0.5 * mse, abs=1e-5)  # -(-200) / 200 = 1
+    raw = _agent("fast", lam=0.5, normalize_lambda=False)
+    raw.critic.load_state_dict(agent.critic.state_dict())
+    raw.actor.load_state_dict(agent.actor.state_dict())
+    assert raw.actor_loss(batch)[0].item() == pytest.approx(200.0 + 0.5 * mse, abs=1e-3)
+
+
+def test_bc_targets_are_clipped_inside_the_tanh_range() -> None:
+    agent = _agent(bc_target_clip=0.98)
+    expert = torch.tensor([[1.5, -1.5], [-0.5, 1.5], [0.5, 0.0]])  # limits, limits, middle
+    torch.testing.assert_close(
+        agent.bc_target(expert), torch.tensor([[0.98, -0.98], [-0.98, 0.98], [0.0, 0.0]])
+    )
+    with pytest.raises(ValueError, match="bc_target_clip"):
+        _agent(bc_target_clip=1.5)
+
+
+@pytest.mark.parametrize("network", NETWORKS)
+def test_bc_warm_start_lowers_the_mse_to_the_expert_on_a_fixed_batch(network: str) -> None:
+    agent = _agent(network, actor_lr=3e-3)
+    batch = _batch(32)
+    agent.actor.eval()
+    first = agent.actor_loss(batch)[1]["bc_mse"]
+    critic0 = [p.clone() for p in agent.critic.parameters()]
+    for _ in range(60):
+        metrics = agent.bc_update(batch)
+    agent.actor.eval()
+    assert agent.actor_loss(batch)[1]["bc_mse"] < 0.3 * first
+    assert metrics["bc_mse"] < 0.3 * first
+    assert all(torch.equal(a, b) for a, b in zip(critic0, agent.critic.parameters(), strict=True))
+    assert not agent.actor.training
+
+
+def test_critic_warm_start_fits_the_value_and_leaves_the_actor_alone() -> None:
+    """Critic-only TD steps on a terminal batch regress Q onto the rewards; sync copies."""
+    agent = _agent(critic_lr=3e-3)
+    batch = _batch(16)
+    batch.terminated[:] = 1.0  # y = r: a plain regression
+    actor0 = [p.clone() for p in agent.actor.parameters()]
+    first = agent.critic_update(batch)["critic_loss"]
+    for _ in range(150):
+        last = agent.critic_update(batch)["critic_loss"]
+    assert last < 0.2 * first
+    assert all(torch.equal(a, b) for a, b in zip(actor0, agent.actor.parameters(), strict=True))
+    agent.sync_targets()
+    for a, b in zip(agent.critic.parameters(), agent.critic_target.parameters(), strict=True):
+        assert torch.equal(a, b)
+    for a, b in zip(agent.actor.parameters(), agent.actor_target.parameters(), strict=True):
+        assert torch.equal(a, b)
+
+
+def test_reward_scale_scales_the_td_target() -> None:
+    batch = _batch(6)
+    batch.terminated[:] = 1.0
+    agent = _agent(reward_scale=0.1)
+    torch.testing.assert_close(agent.critic_target_value(batch), 0.1 * batch.reward)
+
+
+def test_unknown_network_is_refused() -> None:
+    with pytest.raises(ValueError, match="unknown network 'resnet'"):
+        _agent("resnet")

@@ -239,7 +239,7 @@ def test_tyro_parses_the_train_config() -> None:
     assert (cfg.algo, cfg.num_envs, cfg.map, cfg.resume) == ("td3", 2, "empty_room", True)
     assert cfg.net_channels == (8, 16)
     assert cfg.prefill_steps == 8_000
-    assert cfg.batch_size == 256
+    assert cfg.batch_size == 128
 
 
 def test_e2td3_learns_the_toy_task(tmp_path: Path) -> None:

@@ -3,6 +3,7 @@
     nav-core demo            picture of the built-in hospital + a DWA episode as a GIF
     nav-core train           E2TD3 / TD3 training (nav_core_trainer; needs the [train] extra)
     nav-core plot-rewards    the paper's reward figure from training runs
+    nav-core learning-curves held-out return, success and distance vs env steps, with AUC
     nav-core tune-supervisor NSGA-II tuning of the supervisor
     nav-core evaluate        DWA / RL / RL+DWA (+supervisor) into tables and plots
     nav-core reproduce       the paper's simulation study end to end (--preset quick|paper)
@@ -109,6 +110,12 @@ def _plot_cli(argv: Sequence[str]) -> int:
     return cli_plot(list(argv))
 
 
+def _curves_cli(argv: Sequence[str]) -> int:
+    from nav_core_trainer.curves import cli_curves
+
+    return cli_curves(list(argv))
+
+
 def _evaluate_cli(argv: Sequence[str]) -> int:
     from nav_core_trainer.evaluate import cli_evaluate
 
@@ -131,6 +138,7 @@ COMMANDS: dict[str, tuple[Callable[[Sequence[str]], int], str]] = {
     "demo": (_demo_cli, "picture of the built-in hospital and a DWA episode GIF"),
     "train": (_train_cli, "train E2TD3 or TD3 (needs the [train] extra)"),
     "plot-rewards": (_plot_cli, "the paper's reward figure from training runs"),
+    "learning-curves": (_curves_cli, "held-out return, success, distance vs env steps, AUC"),
     "tune-supervisor": (_tune_cli, "NSGA-II tuning of the fuzzy supervisor sigmas"),
     "evaluate": (_evaluate_cli, "evaluate DWA / RL / RL+DWA (+supervisor) into tables and plots"),
     "reproduce": (_reproduce_cli, "the paper's simulation study end to end (--preset quick|paper)"),

@@ -202,6 +202,9 @@ class _Core:
         self.episode_routes: list[Route] = [("", "")] * num_envs
         self.robot_radius = float(cfg.get("robot.radius", 0.25))
         self.max_steps = int(tcfg.get("task.max_steps", 400))
+        self.control_period = float(
+            cfg.get("timing.control_period", _core.default_config()["timing.control_period"])
+        )
 
     def seed(self, i: int, seed: int | None) -> None:
         self.rngs[i] = np.random.default_rng(seed)
@@ -309,6 +312,11 @@ class HospitalNavEnv(gym.Env):
     @property
     def grid_map(self) -> GridMap:
         return self._core.grid_map
+
+    @property
+    def control_period(self) -> float:
+        """[s] time between two steps (the engine's ``timing.control_period``)."""
+        return self._core.control_period
 
     @property
     def route(self) -> Route:

@@ -3,9 +3,22 @@
 E2TD3 changes TD3 in two places: the replay buffer is pre-filled with the expert's noisy
 actions (done by the trainer), and the actor loss gets a regulariser towards the expert:
 
-    actor_loss = -Q1(s, pi(s)).mean() + lam * MSE(pi(s), a_e)
+    actor_loss = -Q1(s, pi(s)).mean() / mean|Q1| + lam * MSE(pi(s), clip(a_e))
 
-with both actions in normalised ``[-1, 1]`` units. ``lam = 0`` is plain TD3.
+with both actions in normalised ``[-1, 1]`` units and the expert's action clipped inside the
+``tanh`` range (DWA often commands a limit, which ``tanh`` reaches only at infinity). Dividing
+the Q term by its (detached) mean magnitude, as TD3+BC does, keeps ``lam`` a relative weight:
+without it the MSE (at most a few tenths) is swamped once |Q| grows to tens or hundreds.
+``normalize_lambda=False`` gives the paper's raw ``-Q + lam * MSE``; ``lam = 0`` is plain TD3
+(the Q term is then never rescaled).
+
+The expert action stored with every transition is DWA's action *at the state visited*, also
+for the agent's own transitions, so the regulariser relabels the learner's states with the
+expert's choice, as DAgger does.
+
+Warm start (E2TD3, before the first RL update): :meth:`bc_update` clones the expert on the
+pre-fill, :meth:`critic_update` fits the critic to the cloned policy by TD, and
+:meth:`sync_targets` copies both into their targets.
 
 Everything that depends on the action's scale is done in normalised units (``[-1, 1]`` per
 dimension, the affine image of ``[low, high]``): exploration noise, target policy smoothing
@@ -13,10 +26,12 @@ dimension, the affine image of ``[low, high]``): exploration noise, target polic
 half-range), the critic's action input and the MSE. Actions that leave or enter the agent
 (``act``, the replay buffer) are in env units.
 
-Train/eval mode (BatchNorm): all four networks stay in eval mode, except that ``update`` puts
-the critic in train mode for its regression step and the actor in train mode for its policy
-step. Targets and action selection always run in eval mode. Target networks are updated by
-Polyak averaging of parameters AND BatchNorm running statistics.
+Train/eval mode (the ``paper`` network's BatchNorm): all four networks stay in eval mode,
+except that ``update`` puts the critic in train mode for its regression step and the actor in
+train mode for its policy step. Targets and action selection always run in eval mode. Target
+networks are updated by Polyak averaging of parameters AND BatchNorm running statistics. The
+``fast`` network has no BatchNorm, and its actor step reuses the image features of the critic
+step (detached) instead of encoding the batch a second time.
 """
 
 from __future__ import annotations
@@ -32,7 +47,7 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
-from nav_core_trainer.networks import Actor, Critic, unscale_action
+from nav_core_trainer.networks import NETWORKS, make_networks, unscale_action
 from nav_core_trainer.replay import Batch
 
 __all__ = ["AgentConfig", "E2TD3Agent", "resolve_device"]
@@ -73,14 +88,21 @@ class AgentConfig:
     """Actor and target updates happen every ``policy_delay`` critic updates."""
     lam: float = 1.0
     """Weight of the expert MSE in the actor loss; 0 gives plain TD3."""
-    normalize_lambda: bool = False
-    """TD3+BC-style scaling: divide the Q term by mean |Q| (detached), so ``lam`` is relative."""
+    normalize_lambda: bool = True
+    """TD3+BC-style scaling: divide the Q term by mean |Q| (detached), so ``lam`` is relative.
+    Applies only when ``lam > 0``."""
+    bc_target_clip: float = 0.98
+    """Expert actions are clipped to ``[-clip, clip]`` (normalised units) as MSE targets."""
+    reward_scale: float = 1.0
+    """Rewards are multiplied by this inside the critic's TD target (returns shrink alike)."""
+    network: str = "fast"
+    """Network family: ``fast`` (CPU default) or ``paper`` (the authors' network)."""
     device: str = "auto"
     """Torch device: ``"auto"`` (cuda if available, else cpu), ``"cpu"``, ``"cuda"``, ..."""
     seed: int = 0
     """Seeds the exploration-noise and smoothing-noise generators (weights: see trainer)."""
     net_kwargs: dict[str, Any] = field(default_factory=dict)
-    """Extra keyword arguments for :class:`Actor` / :class:`Critic` (channels, hidden, ...)."""
+    """Extra keyword arguments of the networks (channels, hidden, ...; see ``make_networks``)."""
 
 
 def _soft_update(target: nn.Module, source: nn.Module, tau: float) -> None:
@@ -100,6 +122,10 @@ class E2TD3Agent:
 
     def __init__(self, config: AgentConfig) -> None:
         self.config = config
+        if config.network not in NETWORKS:
+            raise ValueError(f"unknown network {config.network!r}; expected one of {NETWORKS}")
+        if not 0.0 < config.bc_target_clip <= 1.0:
+            raise ValueError(f"bc_target_clip must be in (0, 1], got {config.bc_target_clip}")
         self.device = resolve_device(config.device)
         kw = dict(
             action_low=config.action_low,
@@ -108,8 +134,9 @@ class E2TD3Agent:
             waypoint_scale=config.waypoint_scale,
             **config.net_kwargs,
         )
-        self.actor = Actor(**kw).to(self.device)
-        self.critic = Critic(**kw).to(self.device)
+        actor, critic = make_networks(config.network, **kw)
+        self.actor = actor.to(self.device)
+        self.critic = critic.to(self.device)
         self.actor_target = copy.deepcopy(self.actor)
         self.critic_target = copy.deepcopy(self.critic)
         for net in (self.actor, self.critic, self.actor_target, self.critic_target):
@@ -189,23 +216,36 @@ class E2TD3Agent:
         nxt = batch.next_obs
         a_next = self.smoothed_target_action(nxt)
         q1, q2 = self.critic_target(nxt["costmap"], nxt["velocity"], nxt["waypoint"], a_next)
-        return batch.reward + cfg.gamma * (1.0 - batch.terminated) * torch.min(q1, q2)
+        reward = batch.reward * cfg.reward_scale
+        return reward + cfg.gamma * (1.0 - batch.terminated) * torch.min(q1, q2)
 
-    def actor_loss(self, batch: Batch) -> tuple[torch.Tensor, dict[str, float]]:
+    def bc_target(self, expert_action: torch.Tensor) -> torch.Tensor:
+        """Expert actions (env units) -> normalised MSE targets inside the ``tanh`` range."""
+        clip = self.config.bc_target_clip
+        return self.normalize(expert_action).clamp(-clip, clip)
+
+    def actor_loss(
+        self, batch: Batch, critic_features: torch.Tensor | None = None
+    ) -> tuple[torch.Tensor, dict[str, float]]:
         """E2TD3 actor loss on ``batch`` with the networks in their current modes.
 
         ``-Q1(s, pi(s)).mean() + lam * MSE(pi(s), a_e)`` (normalised actions); with
-        ``normalize_lambda`` the Q term is divided by ``mean |Q1|`` (detached).
+        ``normalize_lambda`` (and ``lam > 0``) the Q term is divided by ``mean |Q1|``
+        (detached). ``critic_features``: the critic's (detached) features of ``batch.obs``,
+        to score ``pi(s)`` without encoding the images again (``fast`` network only).
         """
         cfg = self.config
         o = batch.obs
         pi = self.actor.normalized(o["costmap"], o["velocity"], o["waypoint"])
-        q = self.critic.q1(o["costmap"], o["velocity"], o["waypoint"], pi)
+        if critic_features is not None:
+            q = self.critic.q1_from_features(critic_features, pi)
+        else:
+            q = self.critic.q1(o["costmap"], o["velocity"], o["waypoint"], pi)
         q_term = -q.mean()
-        if cfg.normalize_lambda:
+        if cfg.normalize_lambda and cfg.lam > 0.0:
             q_term = q_term / q.abs().mean().detach().clamp_min(1e-6)
         # --- E2TD3: the expert regulariser (lam = 0 is TD3) -------------------------------
-        bc_mse = F.mse_loss(pi, self.normalize(batch.expert_action))
+        bc_mse = F.mse_loss(pi, self.bc_target(batch.expert_action))
         loss = q_term + cfg.lam * bc_mse
         # -----------------------------------------------------------------------------------
         return loss, {
@@ -214,16 +254,18 @@ class E2TD3Agent:
             "bc_mse": bc_mse.item(),
         }
 
-    def update(self, batch: Batch) -> dict[str, float]:
-        """One TD3 iteration: a critic step, and every ``policy_delay`` an actor + target step."""
-        cfg = self.config
-        self.total_updates += 1
+    def _critic_step(self, batch: Batch) -> tuple[dict[str, float], torch.Tensor | None]:
+        """One critic regression step; returns metrics and the batch's features (fast net)."""
         y = self.critic_target_value(batch)
-
         self.critic.train()
         o = batch.obs
         a = self.normalize(batch.action)
-        q1, q2 = self.critic(o["costmap"], o["velocity"], o["waypoint"], a)
+        features = None
+        if self.critic.shares_features:
+            features = self.critic.features(o["costmap"], o["velocity"], o["waypoint"])
+            q1, q2 = self.critic.heads(features, a)
+        else:
+            q1, q2 = self.critic(o["costmap"], o["velocity"], o["waypoint"], a)
         critic_loss = F.mse_loss(q1, y) + F.mse_loss(q2, y)
         self.critic_opt.zero_grad(set_to_none=True)
         critic_loss.backward()
@@ -234,11 +276,17 @@ class E2TD3Agent:
             "q1": q1.mean().item(),
             "target_q": y.mean().item(),
         }
+        return metrics, None if features is None else features.detach()
 
+    def update(self, batch: Batch) -> dict[str, float]:
+        """One TD3 iteration: a critic step, and every ``policy_delay`` an actor + target step."""
+        cfg = self.config
+        self.total_updates += 1
+        metrics, features = self._critic_step(batch)
         if self.total_updates % cfg.policy_delay == 0:
             self.actor.train()  # critic stays in eval mode: it only scores pi(s)
             self.critic.requires_grad_(False)  # gradients flow through it, not into it
-            loss, actor_metrics = self.actor_loss(batch)
+            loss, actor_metrics = self.actor_loss(batch, features)
             self.actor_opt.zero_grad(set_to_none=True)
             loss.backward()
             self.actor_opt.step()
@@ -248,6 +296,31 @@ class E2TD3Agent:
             _soft_update(self.actor_target, self.actor, cfg.tau)
             metrics.update(actor_metrics)
         return metrics
+
+    # ------------------------------------------------------------------ warm start
+    def bc_update(self, batch: Batch) -> dict[str, float]:
+        """One behaviour-cloning step of the actor: ``MSE(pi(s), clip(a_e))``, normalised."""
+        self.actor.train()
+        o = batch.obs
+        pi = self.actor.normalized(o["costmap"], o["velocity"], o["waypoint"])
+        loss = F.mse_loss(pi, self.bc_target(batch.expert_action))
+        self.actor_opt.zero_grad(set_to_none=True)
+        loss.backward()
+        self.actor_opt.step()
+        self.actor.eval()
+        return {"bc_mse": loss.item()}
+
+    def critic_update(self, batch: Batch) -> dict[str, float]:
+        """One critic step toward the current target actor's value (policy evaluation), then
+        a Polyak step of the critic target; the actor is left alone."""
+        metrics, _ = self._critic_step(batch)
+        _soft_update(self.critic_target, self.critic, self.config.tau)
+        return metrics
+
+    def sync_targets(self) -> None:
+        """Copy the actor and the critic into their targets (after a warm start)."""
+        self.actor_target.load_state_dict(self.actor.state_dict())
+        self.critic_target.load_state_dict(self.critic.state_dict())
 
     # ------------------------------------------------------------------ checkpoints
     def state_dict(self) -> dict[str, Any]:

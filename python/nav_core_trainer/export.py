@@ -14,16 +14,18 @@ from pathlib import Path
 from typing import Any
 
 import torch
+from torch import nn
 
 from nav_core.policy import METADATA_FILE, POLICY_FILE
-from nav_core_trainer.networks import Actor
 
 __all__ = ["export_actor"]
 
 MAX_BATCH = 65_536
 
 
-def export_actor(actor: Actor, out_dir: str | Path, extra: Mapping[str, Any] | None = None) -> Path:
+def export_actor(
+    actor: nn.Module, out_dir: str | Path, extra: Mapping[str, Any] | None = None
+) -> Path:
     """Write ``out_dir/actor.pt2`` and ``out_dir/policy.json``; returns the folder.
 
     Args:
@@ -35,7 +37,7 @@ def export_actor(actor: Actor, out_dir: str | Path, extra: Mapping[str, Any] | N
     out.mkdir(parents=True, exist_ok=True)
     # plain (NCHW) weights: torch.export's serialiser warns on channels_last storages
     model = copy.deepcopy(actor).cpu().eval().to(memory_format=torch.contiguous_format)
-    size = model.encoder.costmap.image_size
+    size = int(model.image_size)
     example = (
         torch.zeros(2, size, size, dtype=torch.uint8),
         torch.zeros(2, 2, dtype=torch.float32),

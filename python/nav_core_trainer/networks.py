@@ -1,6 +1,6 @@
-"""Actor and twin-Q critic for E2TD3 (paper Fig. 3; DESIGN.md "networks").
+"""Actors and twin-Q critics for E2TD3: the paper's network and a lean one for CPUs.
 
-Both networks read the raw observation exactly as the environment returns it:
+Every network reads the raw observation exactly as the environment returns it:
 
 * ``costmap``  ``uint8 (B, S, S)``, robot-centred, heading up (``docs/conventions.md``),
 * ``velocity`` ``float32 (B, 2)``, measured ``(v [m/s], w [rad/s])``,
@@ -9,11 +9,22 @@ Both networks read the raw observation exactly as the environment returns it:
 Input scaling lives inside the modules (``uint8 / 255``, velocity divided by the action
 bounds, waypoint divided by ``waypoint_scale``), so an exported actor needs no preprocessing.
 
-The image goes through two conv layers with BatchNorm, ReLU and max-pool; velocity and
-waypoint (and the action, in the critic) each go through a small MLP branch; everything is
-concatenated and passed through FC 128 -> 64 -> output. Each critic head returns ONE Q value
-(the authors' critic returned two). BatchNorm makes train/eval mode matter: the agent keeps
-every network in eval mode except the one being trained inside ``update``.
+Two families, chosen by name with :func:`make_networks`:
+
+* ``paper`` (:class:`Actor`, :class:`Critic`), the authors' network (paper Fig. 3): the image
+  goes through two conv layers with BatchNorm, ReLU and max-pool; velocity and waypoint (and
+  the action, in the critic) each go through a small MLP branch; everything is concatenated
+  and passed through FC 128 -> 64 -> output. Each twin head has its own image encoder.
+  BatchNorm makes train/eval mode matter: the agent keeps every network in eval mode except
+  the one being trained inside ``update``.
+* ``fast`` (:class:`FastActor`, :class:`FastCritic`), the CPU default: the costmap is
+  max-pooled to half resolution (60x60 at 0.1 m -> 30x30 at 0.2 m, still 6 x 6 m; a 1.2 m door
+  stays 6 cells wide and max-pooling keeps every lethal cell), two strided convs (no pooling,
+  no BatchNorm) and one linear layer with LayerNorm make a compact feature vector. The twin
+  critic heads share ONE image encoder (DrQ-v2's layout); the actor keeps a small encoder of
+  its own, so behaviour cloning can shape it and an exported actor stands alone.
+
+Each critic head returns ONE Q value (the authors' critic returned two).
 
 Actions: the actor ends in ``tanh``; :meth:`Actor.normalized` returns that ``[-1, 1]`` value
 and :meth:`Actor.forward` maps it affinely onto ``[low, high]`` in env units. The critic takes
@@ -23,11 +34,26 @@ actions in the normalised ``[-1, 1]`` space.
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import Any
 
 import torch
 from torch import nn
 
-__all__ = ["Actor", "CostmapEncoder", "Critic", "scale_action", "unscale_action"]
+__all__ = [
+    "NETWORKS",
+    "Actor",
+    "CostmapEncoder",
+    "Critic",
+    "FastActor",
+    "FastCritic",
+    "LeanCostmapEncoder",
+    "make_networks",
+    "scale_action",
+    "unscale_action",
+]
+
+NETWORKS = ("fast", "paper")
+"""Network families known to :func:`make_networks`."""
 
 
 def scale_action(a_norm: torch.Tensor, low: torch.Tensor, high: torch.Tensor) -> torch.Tensor:
@@ -170,6 +196,7 @@ class Actor(nn.Module):
         vel_scale = torch.maximum(low.abs(), high.abs())
         self.encoder = _ObsEncoder(image_size, vel_scale, waypoint_scale, channels, branch_dim)
         self.head = _head(self.encoder.out_dim, hidden, 2)
+        self.image_size = int(image_size)
 
     def normalized(
         self, costmap: torch.Tensor, velocity: torch.Tensor, waypoint: torch.Tensor
@@ -212,6 +239,9 @@ class Critic(nn.Module):
         self.act2 = _branch(2, branch_dim)
         self.head2 = _head(self.enc2.out_dim + branch_dim, hidden, 1)
 
+    #: BatchNorm inside: the actor step must re-run the critic in eval mode (see the agent).
+    shares_features = False
+
     def q1(
         self,
         costmap: torch.Tensor,
@@ -246,3 +276,209 @@ class Critic(nn.Module):
             self.q1(costmap, velocity, waypoint, action_norm),
             self.q2(costmap, velocity, waypoint, action_norm),
         )
+
+
+# ---------------------------------------------------------------------------- fast network
+class LeanCostmapEncoder(nn.Module):
+    """``uint8 (B, S, S)`` costmap -> ``float32 (B, feature_dim)``, cheap on a CPU.
+
+    Max-pool 2x2 on the raw ``uint8`` image (``S`` -> ``S/2``: any lethal cell survives; done
+    as two strided maxima, many times faster on a CPU than ``MaxPool2d`` on floats), then
+    conv ``c1`` @ 4x4 stride 2, ReLU,
+    conv ``c2`` @ 3x3 stride 2, ReLU, flatten, linear to ``feature_dim``, LayerNorm, tanh
+    (DrQ-v2's trunk: a bounded, normalised feature for the MLP heads). For ``S = 60``:
+    30x30 -> 14x14 -> 6x6. The default sizes were chosen by measured update speed on a
+    2-core CPU (``benchmarks/bench_updates.py``).
+    """
+
+    def __init__(
+        self, image_size: int = 60, channels: Sequence[int] = (8, 16), feature_dim: int = 64
+    ) -> None:
+        super().__init__()
+        c1, c2 = int(channels[0]), int(channels[1])
+        if image_size < 16 or image_size % 2:
+            raise ValueError(
+                f"the fast encoder needs an even costmap side of at least 16, got {image_size}"
+            )
+        self.conv = nn.Sequential(
+            nn.Conv2d(1, c1, kernel_size=4, stride=2),
+            nn.ReLU(),
+            nn.Conv2d(c1, c2, kernel_size=3, stride=2),
+            nn.ReLU(),
+            nn.Flatten(),
+        )
+        with torch.no_grad():
+            flat = int(self.conv(torch.zeros(1, 1, image_size // 2, image_size // 2)).shape[1])
+        self.trunk = nn.Sequential(
+            nn.Linear(flat, int(feature_dim)), nn.LayerNorm(int(feature_dim)), nn.Tanh()
+        )
+        self.image_size = int(image_size)
+        self.out_dim = int(feature_dim)
+
+    def forward(self, costmap: torch.Tensor) -> torch.Tensor:
+        """``uint8 (B, S, S)`` (any dtype accepted) -> ``float32 (B, out_dim)``."""
+        rows = torch.maximum(costmap[:, 0::2], costmap[:, 1::2])
+        pooled = torch.maximum(rows[:, :, 0::2], rows[:, :, 1::2])
+        x = (pooled.to(torch.float32) / 255.0).unsqueeze(1)
+        return self.trunk(self.conv(x))
+
+
+class _Scales(nn.Module):
+    """Velocity and waypoint divided by fixed scales, concatenated: ``(B, 4)``."""
+
+    velocity_scale: torch.Tensor
+    waypoint_scale: torch.Tensor
+
+    def __init__(self, velocity_scale: torch.Tensor, waypoint_scale: float) -> None:
+        super().__init__()
+        self.register_buffer("velocity_scale", velocity_scale.clone().to(torch.float32))
+        self.register_buffer("waypoint_scale", torch.tensor(float(waypoint_scale)))
+
+    def forward(self, velocity: torch.Tensor, waypoint: torch.Tensor) -> torch.Tensor:
+        v = velocity.to(torch.float32) / self.velocity_scale
+        w = waypoint.to(torch.float32) / self.waypoint_scale
+        return torch.cat([v, w], dim=1)
+
+
+def _mlp(in_dim: int, hidden: Sequence[int], out_dim: int) -> nn.Sequential:
+    layers: list[nn.Module] = []
+    for h in hidden:
+        layers += [nn.Linear(in_dim, int(h)), nn.ReLU()]
+        in_dim = int(h)
+    layers.append(nn.Linear(in_dim, out_dim))
+    return nn.Sequential(*layers)
+
+
+class FastActor(nn.Module):
+    """The CPU default policy: :class:`LeanCostmapEncoder` + MLP over (image, v, w, waypoint).
+
+    Same interface as :class:`Actor` (``normalized``, ``forward``, ``action_low``/``high``,
+    ``image_size``). Args as :class:`Actor`; ``feature_dim`` is the encoder's output width.
+    """
+
+    action_low: torch.Tensor
+    action_high: torch.Tensor
+
+    def __init__(
+        self,
+        action_low: Sequence[float],
+        action_high: Sequence[float],
+        image_size: int = 60,
+        waypoint_scale: float = 3.0,
+        channels: Sequence[int] = (8, 16),
+        feature_dim: int = 64,
+        hidden: Sequence[int] = (128, 128),
+    ) -> None:
+        super().__init__()
+        low, high = _bounds(action_low, action_high)
+        self.register_buffer("action_low", low)
+        self.register_buffer("action_high", high)
+        self.costmap = LeanCostmapEncoder(image_size, channels, feature_dim)
+        self.scales = _Scales(torch.maximum(low.abs(), high.abs()), waypoint_scale)
+        self.head = _mlp(self.costmap.out_dim + 4, hidden, 2)
+        self.image_size = int(image_size)
+
+    def normalized(
+        self, costmap: torch.Tensor, velocity: torch.Tensor, waypoint: torch.Tensor
+    ) -> torch.Tensor:
+        """The action in normalised units, ``tanh`` output in ``[-1, 1]``, shape ``(B, 2)``."""
+        z = torch.cat([self.costmap(costmap), self.scales(velocity, waypoint)], dim=1)
+        return torch.tanh(self.head(z))
+
+    def forward(
+        self, costmap: torch.Tensor, velocity: torch.Tensor, waypoint: torch.Tensor
+    ) -> torch.Tensor:
+        """The action in env units ``[low, high]``, shape ``(B, 2)``."""
+        a = self.normalized(costmap, velocity, waypoint)
+        return scale_action(a, self.action_low, self.action_high)
+
+
+class FastCritic(nn.Module):
+    """Twin Q heads over ONE shared :class:`LeanCostmapEncoder`; ``a`` in ``[-1, 1]`` units.
+
+    Besides :class:`Critic`'s interface (``q1``, ``q2``, ``forward``) it exposes the split
+    :meth:`features` / :meth:`heads`, so one update encodes each batch of images once: the
+    critic regression and the actor's ``Q1(s, pi(s))`` reuse the same (detached) features.
+    """
+
+    #: no BatchNorm: the actor step may reuse the critic step's features.
+    shares_features = True
+
+    def __init__(
+        self,
+        action_low: Sequence[float],
+        action_high: Sequence[float],
+        image_size: int = 60,
+        waypoint_scale: float = 3.0,
+        channels: Sequence[int] = (8, 16),
+        feature_dim: int = 64,
+        hidden: Sequence[int] = (128, 128),
+    ) -> None:
+        super().__init__()
+        low, high = _bounds(action_low, action_high)
+        self.costmap = LeanCostmapEncoder(image_size, channels, feature_dim)
+        self.scales = _Scales(torch.maximum(low.abs(), high.abs()), waypoint_scale)
+        in_dim = self.costmap.out_dim + 4 + 2
+        self.head1 = _mlp(in_dim, hidden, 1)
+        self.head2 = _mlp(in_dim, hidden, 1)
+
+    def features(
+        self, costmap: torch.Tensor, velocity: torch.Tensor, waypoint: torch.Tensor
+    ) -> torch.Tensor:
+        """The shared observation features, ``(B, feature_dim + 4)``."""
+        return torch.cat([self.costmap(costmap), self.scales(velocity, waypoint)], dim=1)
+
+    def heads(
+        self, features: torch.Tensor, action_norm: torch.Tensor
+    ) -> tuple[torch.Tensor, torch.Tensor]:
+        """Both Q values from :meth:`features` output, each ``(B, 1)``."""
+        z = torch.cat([features, action_norm], dim=1)
+        return self.head1(z), self.head2(z)
+
+    def q1_from_features(self, features: torch.Tensor, action_norm: torch.Tensor) -> torch.Tensor:
+        """First Q head from :meth:`features` output, ``(B, 1)``."""
+        return self.head1(torch.cat([features, action_norm], dim=1))
+
+    def q1(
+        self,
+        costmap: torch.Tensor,
+        velocity: torch.Tensor,
+        waypoint: torch.Tensor,
+        action_norm: torch.Tensor,
+    ) -> torch.Tensor:
+        """First Q head only, shape ``(B, 1)``."""
+        return self.q1_from_features(self.features(costmap, velocity, waypoint), action_norm)
+
+    def q2(
+        self,
+        costmap: torch.Tensor,
+        velocity: torch.Tensor,
+        waypoint: torch.Tensor,
+        action_norm: torch.Tensor,
+    ) -> torch.Tensor:
+        """Second Q head, shape ``(B, 1)``."""
+        return self.heads(self.features(costmap, velocity, waypoint), action_norm)[1]
+
+    def forward(
+        self,
+        costmap: torch.Tensor,
+        velocity: torch.Tensor,
+        waypoint: torch.Tensor,
+        action_norm: torch.Tensor,
+    ) -> tuple[torch.Tensor, torch.Tensor]:
+        """Both heads: ``(Q1, Q2)``, each ``(B, 1)``."""
+        return self.heads(self.features(costmap, velocity, waypoint), action_norm)
+
+
+def make_networks(network: str, **kwargs: Any) -> tuple[nn.Module, nn.Module]:
+    """``(actor, critic)`` of the named family (:data:`NETWORKS`) built with ``kwargs``.
+
+    ``kwargs``: ``action_low``, ``action_high``, ``image_size``, ``waypoint_scale`` and the
+    family's own sizes (``channels``, ``hidden``; ``feature_dim`` for ``fast``, ``branch_dim``
+    for ``paper``).
+    """
+    if network == "fast":
+        return FastActor(**kwargs), FastCritic(**kwargs)
+    if network == "paper":
+        return Actor(**kwargs), Critic(**kwargs)
+    raise ValueError(f"unknown network {network!r}; expected one of {list(NETWORKS)}")

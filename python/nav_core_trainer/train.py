@@ -50,7 +50,7 @@ EnvFactory = Callable[..., Any]
 EPISODE_FIELDS = ("global_step", "env", "return", "length", "success", "cut", "phase")
 EVAL_FIELDS = (
     "global_step", "episodes", "mean_return", "std_return", "success_rate", "mean_length",
-    "mse_expert_pct", "critical_pct",
+    "mean_distance", "mean_r_collision", "mse_expert_pct", "critical_pct",
 )  # fmt: skip
 
 
@@ -80,8 +80,26 @@ class TrainConfig:
     """Std of the Gaussian noise added to the expert during the e2td3 pre-fill (normalised)."""
     lam: float = 1.0
     """E2TD3 regulariser weight (paper: 1); ignored (forced to 0) for ``algo=td3``."""
-    normalize_lambda: bool = False
-    """Divide the actor's Q term by mean |Q| (TD3+BC style) so ``lam`` is a relative weight."""
+    normalize_lambda: bool = True
+    """Divide the actor's Q term by mean |Q| (TD3+BC style) so ``lam`` is a relative weight
+    (without it the MSE is swamped once |Q| grows); no effect on td3."""
+    bc_target_clip: float = 0.98
+    """Expert actions are clipped to +-this (normalised units) as regression targets."""
+    reward_scale: float = 1.0
+    """Rewards are multiplied by this in the critic's TD target."""
+    warm_start_bc_steps: int = 3_000
+    """e2td3: behaviour-cloning steps of the actor on the pre-fill before any RL update (and
+    again after the DAgger collection); 0 disables. Ignored for td3."""
+    dagger_steps: int = 0
+    """e2td3: env steps driven by the cloned actor (exploration noise on, no RL updates) after
+    the first cloning; their states carry DWA's labels, and cloning runs again on everything.
+    Ignored for td3."""
+    warm_start_critic_steps: int = 1_000
+    """e2td3: critic-only TD steps toward the cloned actor's value before the first RL update;
+    0 disables. Ignored for td3."""
+    network: Literal["fast", "paper"] = "fast"
+    """Networks: ``fast`` (CPU default: half-resolution strided encoder, one encoder shared by
+    the twin critics, no BatchNorm) or ``paper`` (the authors' conv + BatchNorm + pool)."""
     exploration_noise: float = 0.1
     """Std of the exploration noise, normalised units (0.1 = 0.1 * half-range per dim)."""
     policy_noise: float = 0.2
@@ -96,7 +114,7 @@ class TrainConfig:
     """Polyak rate of the target networks."""
     lr: float = 3e-4
     """Adam learning rate of actor and critic."""
-    batch_size: int = 256
+    batch_size: int = 128
     """Mini-batch size."""
     buffer_size: int = 200_000
     """Replay capacity [rows]; 60x60 costmaps take 3639 bytes per row."""
@@ -116,10 +134,12 @@ class TrainConfig:
     """Env map: None (built-in hospital), ``empty_room``, a map file path, or a layout seed."""
     n_pedestrians: int = 12
     """Pedestrians in each env."""
-    net_channels: tuple[int, int] = (16, 32)
-    """Conv channels of the two image stages (actor and critic)."""
-    net_hidden: tuple[int, int] = (128, 64)
-    """Widths of the two FC layers after concatenation."""
+    net_channels: tuple[int, int] | None = None
+    """Conv channels of the two image stages (None: the network's default, fast (8, 16),
+    paper (16, 32))."""
+    net_hidden: tuple[int, int] | None = None
+    """Widths of the two FC layers after the features (None: the network's default,
+    fast (128, 128), paper (128, 64))."""
     log_every: int = 1_000
     """Env steps between TensorBoard writes of the training losses."""
     progress: bool = True
@@ -256,6 +276,15 @@ def _check_spaces(env: Any, num_envs: int) -> tuple[np.ndarray, np.ndarray, int]
     return low, high, int(shape[0])
 
 
+def _net_kwargs(cfg: TrainConfig) -> dict[str, Any]:
+    kw: dict[str, Any] = {}
+    if cfg.net_channels is not None:
+        kw["channels"] = tuple(cfg.net_channels)
+    if cfg.net_hidden is not None:
+        kw["hidden"] = tuple(cfg.net_hidden)
+    return kw
+
+
 # ---------------------------------------------------------------------------- run dir, CSV
 def _validate(cfg: TrainConfig) -> None:
     problems = []
@@ -285,6 +314,10 @@ def _validate(cfg: TrainConfig) -> None:
         "policy_noise",
         "noise_clip",
         "lam",
+        "reward_scale",
+        "warm_start_bc_steps",
+        "dagger_steps",
+        "warm_start_critic_steps",
     ):
         if getattr(cfg, name) < 0:
             problems.append(f"{name} must be >= 0, got {getattr(cfg, name)}")
@@ -292,6 +325,10 @@ def _validate(cfg: TrainConfig) -> None:
         problems.append(f"tau must be in (0, 1], got {cfg.tau}")
     if not 0.0 <= cfg.gamma <= 1.0:
         problems.append(f"gamma must be in [0, 1], got {cfg.gamma}")
+    if not 0.0 < cfg.bc_target_clip <= 1.0:
+        problems.append(f"bc_target_clip must be in (0, 1], got {cfg.bc_target_clip}")
+    if cfg.network not in ("fast", "paper"):
+        problems.append(f"network must be 'fast' or 'paper', got {cfg.network!r}")
     if problems:
         raise ConfigError("invalid TrainConfig: " + "; ".join(problems))
 
@@ -377,6 +414,8 @@ class _LoopState:
     next_eval: int = 0
     next_checkpoint: int = 0
     next_log: int = 0
+    warm_stage: int = 0
+    """0: before cloning; 1: cloned, DAgger collection running; 2: warm start done."""
     episode_rows: int = 0
     eval_rows: int = 0
     final_eval: dict[str, float] = field(default_factory=dict)
@@ -461,7 +500,10 @@ def evaluate(agent: E2TD3Agent, env: Any, seed: int) -> dict[str, float]:
     ``mse_expert_pct``: mean over steps of the squared policy-minus-DWA action difference,
     each component first normalised to [0, 1] by the action bounds, in % (nav_core's
     definition; the paper does not give one). ``critical_pct``: share of steps in a critical
-    situation, in %.
+    situation, in %. ``mean_distance``: distance driven per episode [m], the measured speed
+    ``|v|`` times the control period summed over steps (standing still earns about what DWA
+    earns under the sparse reward, so success and distance belong beside the return).
+    ``mean_r_collision``: the proximity penalty summed per episode.
     """
     n = env.num_envs
     low = np.asarray(env.single_action_space.low, dtype=np.float64)
@@ -471,6 +513,9 @@ def evaluate(agent: E2TD3Agent, env: Any, seed: int) -> dict[str, float]:
     returns = np.zeros(n)
     lengths = np.zeros(n, dtype=np.int64)
     success = np.zeros(n, dtype=bool)
+    distance = np.zeros(n)
+    r_collision = np.zeros(n)
+    dt = float(getattr(env, "control_period", 0.1))
     sq_err, critical, steps = 0.0, 0, 0
     while not finished.all():
         action = agent.act(obs, noise_std=0.0)
@@ -481,6 +526,9 @@ def evaluate(agent: E2TD3Agent, env: Any, seed: int) -> dict[str, float]:
         done = np.asarray(term) | np.asarray(trunc)
         crit = step_info(info, "critical", done, False).astype(bool)
         returns[active] += np.asarray(reward)[active]
+        final = final_observations(info, obs, done)
+        distance[active] += np.abs(final["velocity"][active, 0]) * dt
+        r_collision[active] += step_info(info, "r_collision", done, 0.0)[active]
         lengths[active] += 1
         critical += int(crit[active].sum())
         steps += int(active.sum())
@@ -493,6 +541,8 @@ def evaluate(agent: E2TD3Agent, env: Any, seed: int) -> dict[str, float]:
         "std_return": float(returns.std()),
         "success_rate": float(success.mean()),
         "mean_length": float(lengths.mean()),
+        "mean_distance": float(distance.mean()),
+        "mean_r_collision": float(r_collision.mean()),
         "mse_expert_pct": 100.0 * sq_err / max(steps, 1),
         "critical_pct": 100.0 * critical / max(steps, 1),
     }
@@ -557,16 +607,26 @@ def train(cfg: TrainConfig, env_factory: EnvFactory | None = None) -> TrainResul
                 policy_delay=cfg.policy_delay,
                 lam=lam,
                 normalize_lambda=cfg.normalize_lambda,
+                bc_target_clip=cfg.bc_target_clip,
+                reward_scale=cfg.reward_scale,
+                network=cfg.network,
                 device=str(resolve_device(cfg.device)),
                 seed=seeds["agent"],
-                net_kwargs={"channels": tuple(cfg.net_channels), "hidden": tuple(cfg.net_hidden)},
+                net_kwargs=_net_kwargs(cfg),
             )
         )
         buffer = ReplayBuffer(cfg.buffer_size, cfg.num_envs, image_size, seed=seeds["buffer"])
         n = cfg.num_envs
-        learning_starts = max(cfg.prefill_steps, cfg.batch_size, 2 * n)
+        warm = cfg.algo == "e2td3"  # the warm start needs the expert's labels
+        dagger_steps = cfg.dagger_steps if warm and cfg.warm_start_bc_steps else 0
+        bc_starts = max(cfg.prefill_steps, cfg.batch_size, 2 * n)
+        learning_starts = max(bc_starts + dagger_steps, cfg.batch_size, 2 * n)
 
-        state = _LoopState(next_eval=cfg.eval_every, next_checkpoint=cfg.checkpoint_every)
+        state = _LoopState(
+            next_eval=cfg.eval_every,
+            next_checkpoint=cfg.checkpoint_every,
+            warm_stage=0 if warm else 2,
+        )
         resumed_kind = None
         if cfg.resume:
             state, resumed_kind = _load_checkpoint(run, agent, buffer, rng)
@@ -634,6 +694,31 @@ def train(cfg: TrainConfig, env_factory: EnvFactory | None = None) -> TrainResul
             state.episode_rows, state.eval_rows = episodes_csv.rows, evals_csv.rows
             return _save_checkpoint(run, agent, buffer, state, rng, kind)
 
+        def warm_steps(kind: str, steps: int) -> None:
+            """``steps`` warm-start gradient steps (``bc`` or ``critic``) on the buffer."""
+            step_fn = agent.bc_update if kind == "bc" else agent.critic_update
+            metrics: dict[str, float] = {}
+            for _ in tqdm(
+                range(steps), desc=f"warm start: {kind}", disable=not cfg.progress, leave=False
+            ):
+                metrics = step_fn(buffer.sample(cfg.batch_size, agent.device))
+            for k, v in metrics.items():
+                writer.add_scalar(f"warm_start/{kind}_{k}", v, state.global_step)
+            if metrics:
+                last_losses.update({f"warm_{kind}_{k}": v for k, v in metrics.items()})
+
+        def warm_start() -> None:
+            """E2TD3's warm start, run at fixed env steps so that resuming replays it exactly."""
+            if state.warm_stage == 0 and state.global_step >= bc_starts:
+                warm_steps("bc", cfg.warm_start_bc_steps)
+                state.warm_stage = 1
+            if state.warm_stage == 1 and state.global_step >= learning_starts:
+                if dagger_steps:
+                    warm_steps("bc", cfg.warm_start_bc_steps)  # the actor's states, relabelled
+                warm_steps("critic", cfg.warm_start_critic_steps)
+                agent.sync_targets()
+                state.warm_stage = 2
+
         def prefill_action(expert: np.ndarray) -> np.ndarray:
             if cfg.algo == "e2td3":  # E2TD3: expert (DWA) + Gaussian noise
                 half = 0.5 * (high - low)
@@ -658,6 +743,8 @@ def train(cfg: TrainConfig, env_factory: EnvFactory | None = None) -> TrainResul
         try:
             with _defer_sigint() as stop:
                 while state.global_step < cfg.total_steps:
+                    if state.warm_stage < 2:
+                        warm_start()
                     if state.global_step < cfg.prefill_steps:
                         action = prefill_action(expert)
                     else:
@@ -677,7 +764,7 @@ def train(cfg: TrainConfig, env_factory: EnvFactory | None = None) -> TrainResul
                             log_episode(int(i), bool(succ[i]), False)
 
                     # learning: keep updates at utd * (steps since learning started)
-                    if state.global_step >= learning_starts:
+                    if state.global_step >= learning_starts and state.warm_stage == 2:
                         target = int(cfg.utd * (state.global_step - learning_starts + n))
                         while state.updates < target:
                             last_losses = agent.update(buffer.sample(cfg.batch_size, agent.device))
