@@ -89,8 +89,8 @@ def test_every_algorithm_sees_the_same_episodes(tmp_path: Path) -> None:
 
 
 def test_rl_without_a_policy_and_unknown_algorithms_are_config_errors(tmp_path: Path) -> None:
-    with pytest.raises(ConfigError, match="rl-dwa-policy"):
-        evaluate(_cfg(tmp_path, ("rl+dwa",), steps=10))
+    with pytest.raises(ConfigError, match="rl-policy"):
+        evaluate(_cfg(tmp_path, ("rl",), steps=10))  # rl+dwa falls back on the bundled policy
     with pytest.raises(ConfigError, match="unknown algorithm"):
         evaluate(_cfg(tmp_path, ("ppo",), steps=10))
     with pytest.raises(ConfigError, match="duplicates"):

@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 import torch
 
+from nav_core.errors import PolicyError
 from nav_core.policy import load_policy
 from nav_core_trainer.agent import AgentConfig, E2TD3Agent
 from nav_core_trainer.export import export_actor
@@ -263,7 +264,7 @@ def test_export_gives_the_training_actors_actions(tmp_path: Path, network: str) 
     assert load_policy(folder / "actor.pt2").metadata == policy.metadata
     with pytest.raises(ValueError, match="costmap has shape"):
         policy({**single, "costmap": np.zeros((30, 30), np.uint8)})
-    with pytest.raises(FileNotFoundError, match=r"actor\.pt2"):
+    with pytest.raises(PolicyError, match=r"actor\.pt2"):
         load_policy(tmp_path)
 
 

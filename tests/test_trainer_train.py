@@ -51,6 +51,8 @@ def small_config(out: Path, **kw: Any) -> TrainConfig:
         checkpoint_every=96,
         net_channels=(4, 8),
         net_hidden=(32, 16),
+        warm_start_bc_steps=50,
+        warm_start_critic_steps=20,
         log_every=32,
         device="cpu",
         torch_threads=1,
@@ -285,29 +287,82 @@ def test_real_env_smoke_run(tmp_path: Path) -> None:
 
 @pytest.mark.slow
 def test_e2td3_learns_the_empty_room_of_nav_core(tmp_path: Path) -> None:
-    """On nav_core's own env (empty room, no pedestrians), E2TD3 reaches the goal (~2 min).
+    """On nav_core's own env (empty room, no pedestrians), E2TD3 with the default learner
+    (fast network, normalised regulariser lam = 5, BC + critic warm start, batch 128)
+    reaches the goal. Only the budgets are shrunk.
 
     Untrained or timed-out episodes score about -510 (400 steps); DWA scores about -50.
-    TD3+BC-style normalisation keeps this tiny-budget run stable (see the report).
     """
     factory = _real_env_factory()
-    cfg = small_config(
-        tmp_path,
-        total_steps=8_000,
-        num_envs=8,
+    defaults = TrainConfig()
+    cfg = TrainConfig(
+        algo="e2td3",
+        map="empty_room",
         n_pedestrians=0,
-        prefill_steps=1_600,
-        batch_size=32,
+        total_steps=6_000,
+        num_envs=8,
+        prefill_steps=2_000,
+        warm_start_bc_steps=1_000,
+        warm_start_critic_steps=300,
         buffer_size=40_000,
-        utd=0.5,
-        lr=1e-3,
-        lam=2.5,
-        normalize_lambda=True,
+        utd=0.25,
         eval_every=0,
         eval_episodes=16,
         checkpoint_every=100_000,
+        out=tmp_path,
+        device="cpu",
+        torch_threads=1,
+        progress=False,
     )
+    assert (cfg.network, cfg.lam, cfg.normalize_lambda, cfg.batch_size) == (
+        defaults.network, defaults.lam, defaults.normalize_lambda, defaults.batch_size,
+    )  # fmt: skip
     res = train(cfg, factory)
-    # seed 0 here: 100 % and about -49; seed 1 gave 81 % and -145
     assert res.final_eval["success_rate"] >= 0.6
     assert res.final_eval["mean_return"] > -250.0
+    assert res.final_eval["mean_distance"] > 1.0  # it drives, not stands
+
+
+def test_e2td3_warm_start_clones_the_expert_before_the_first_rl_update(tmp_path: Path) -> None:
+    """Right after the warm start (no RL update yet) the actor is close to the expert."""
+    cfg = small_config(tmp_path, total_steps=1_000, num_envs=8, prefill_steps=800,
+                       batch_size=64, buffer_size=4_000, warm_start_bc_steps=400,
+                       warm_start_critic_steps=50, lr=1e-3, eval_every=0, eval_episodes=8,
+                       checkpoint_every=10_000, utd=0.0)  # fmt: skip
+    cold = train(dataclasses.replace(cfg, warm_start_bc_steps=0, out=tmp_path / "cold"),
+                 make_toy_vector_env)  # fmt: skip
+    warm = train(cfg, make_toy_vector_env)
+    assert warm.updates == 0 and cold.updates == 0  # utd 0: only the warm start learned
+    assert "warm_bc_bc_mse" in warm.last_losses
+    assert "warm_critic_critic_loss" in warm.last_losses
+    assert warm.final_eval["mse_expert_pct"] < 0.5 * cold.final_eval["mse_expert_pct"]
+
+
+@pytest.mark.parametrize("leftover", ["partial_tmp", "swapped_out", "old_not_removed"])
+def test_resume_survives_every_state_an_interrupted_save_leaves(
+    tmp_path: Path, leftover: str
+) -> None:
+    """A kill inside the checkpoint save leaves one of three states; each resumes and saves."""
+    import shutil
+
+    cfg = small_config(tmp_path, total_steps=192, checkpoint_every=96, eval_every=0)
+    first = train(cfg, make_toy_vector_env)
+    run = first.run_dir
+    ckpt, tmp, old = run / "checkpoint", run / "checkpoint.tmp", run / "checkpoint.old"
+    if leftover == "partial_tmp":  # killed while writing the new checkpoint
+        tmp.mkdir()
+        (tmp / "agent.pt").write_bytes(b"trunc")
+    elif leftover == "swapped_out":  # killed between the two renames
+        shutil.copytree(ckpt, tmp)
+        ckpt.rename(old)
+    else:  # killed after the swap, before the old one was removed
+        shutil.copytree(ckpt, old)
+    resumed = train(
+        dataclasses.replace(cfg, resume=True, run_dir=run, total_steps=288), make_toy_vector_env
+    )
+    assert resumed.global_step == 288
+    assert (ckpt / "trainer.pt").is_file()
+    assert not tmp.exists()
+    assert not old.exists()
+    state = torch.load(ckpt / "trainer.pt", weights_only=True)
+    assert state["loop"]["global_step"] == 288

@@ -8,7 +8,7 @@ import gymnasium as _gym
 
 from nav_core._core import backoff, costmap_from_scan, dwa_plan, pure_pursuit, waypoint_ahead
 from nav_core.env import HospitalNavEnv, HospitalNavVectorEnv, make_vector_env
-from nav_core.errors import ConfigError, MapError, NavCoreError, PlanningError
+from nav_core.errors import ConfigError, MapError, NavCoreError, PlanningError, PolicyError
 from nav_core.layouts import empty_room, generate_layout
 from nav_core.maps import GridMap, hospital_map, load_map
 from nav_core.supervisor import (

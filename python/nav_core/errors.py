@@ -7,7 +7,7 @@ catch the whole family with one ``except``. The Rust extension raises these same
 
 from __future__ import annotations
 
-__all__ = ["ConfigError", "MapError", "NavCoreError", "PlanningError"]
+__all__ = ["ConfigError", "MapError", "NavCoreError", "PlanningError", "PolicyError"]
 
 
 class NavCoreError(Exception):
@@ -24,3 +24,7 @@ class PlanningError(NavCoreError):
 
 class ConfigError(NavCoreError, ValueError):
     """A configuration value is out of range, of the wrong type, or unknown."""
+
+
+class PolicyError(NavCoreError, ValueError):
+    """An exported policy folder or file is missing, truncated or not a nav_core policy."""

@@ -20,11 +20,37 @@ from typing import Any
 import numpy as np
 import torch
 
-__all__ = ["METADATA_FILE", "POLICY_FILE", "TorchPolicy", "load_policy"]
+from nav_core.errors import PolicyError
+
+__all__ = [
+    "BUNDLED_POLICIES",
+    "METADATA_FILE",
+    "POLICY_FILE",
+    "TorchPolicy",
+    "bundled_policy",
+    "load_policy",
+]
 
 POLICY_FILE = "actor.pt2"
 METADATA_FILE = "policy.json"
 _KEYS = ("costmap", "velocity", "waypoint")
+
+BUNDLED_POLICIES = {"e2td3": "e2td3_hospital"}
+"""Policies shipped with the package (``nav_core/data/policies/<folder>``), by name: ``e2td3``
+is the E2TD3 actor trained on the built-in hospital (see ``docs/learning.md``)."""
+
+
+def bundled_policy(name: str = "e2td3") -> Path:
+    """The folder of a policy shipped with nav_core (``actor.pt2`` + ``policy.json``)."""
+    if name not in BUNDLED_POLICIES:
+        raise PolicyError(f"no bundled policy {name!r}; bundled: {sorted(BUNDLED_POLICIES)}")
+    folder = Path(__file__).parent / "data" / "policies" / BUNDLED_POLICIES[name]
+    if not (folder / POLICY_FILE).is_file():
+        raise PolicyError(
+            f"the bundled {name!r} policy is missing from this installation ({folder}); "
+            "reinstall nav-core or pass the export folder of a `nav-core train` run"
+        )
+    return folder
 
 
 class TorchPolicy:
@@ -68,17 +94,35 @@ class TorchPolicy:
 
 
 def load_policy(path: str | Path) -> TorchPolicy:
-    """Load an exported policy from its folder (or from the ``actor.pt2`` file in it)."""
+    """Load an exported policy from its folder (or from the ``actor.pt2`` file in it), or a
+    bundled one by name (:data:`BUNDLED_POLICIES`, e.g. ``"e2td3"``)."""
+    if isinstance(path, str) and path in BUNDLED_POLICIES:
+        path = bundled_policy(path)
     p = Path(path)
+    hint = (
+        f"a policy export folder holds {POLICY_FILE} and {METADATA_FILE} (written by "
+        "`nav-core train` into <run>/export)"
+    )
+    if not p.exists():
+        raise PolicyError(f"policy {p} does not exist: {hint}")
     folder = p if p.is_dir() else p.parent
     program = folder / POLICY_FILE
     meta = folder / METADATA_FILE
     for f in (program, meta):
         if not f.is_file():
-            raise FileNotFoundError(
-                f"{f} not found: a policy export folder holds {POLICY_FILE} and {METADATA_FILE} "
-                "(written by nav_core_trainer.export.export_actor / `nav-core train`)"
-            )
-    metadata = json.loads(meta.read_text())
-    module = torch.export.load(str(program)).module()
+            raise PolicyError(f"{f} not found: {hint}")
+    try:
+        metadata = json.loads(meta.read_text())
+        TorchPolicy(None, metadata)  # the fields it needs are there
+    except (json.JSONDecodeError, UnicodeDecodeError) as err:
+        raise PolicyError(f"{meta} is not valid JSON (truncated?): {err}") from err
+    except (KeyError, TypeError, ValueError) as err:
+        raise PolicyError(f"{meta} lacks a field of a nav_core policy: {err!r}") from err
+    try:
+        module = torch.export.load(str(program)).module()
+    except Exception as err:  # torch raises zipfile, pickle and runtime errors alike
+        raise PolicyError(
+            f"{program} cannot be loaded as a torch.export program (truncated or not written "
+            f"by nav_core?): {type(err).__name__}: {err}"
+        ) from err
     return TorchPolicy(module, metadata)

@@ -86,8 +86,9 @@ class AgentConfig:
     """Clip of the smoothing noise, normalised action units."""
     policy_delay: int = 2
     """Actor and target updates happen every ``policy_delay`` critic updates."""
-    lam: float = 1.0
-    """Weight of the expert MSE in the actor loss; 0 gives plain TD3."""
+    lam: float = 5.0
+    """Weight of the expert MSE in the actor loss (relative, with ``normalize_lambda``); 0
+    gives plain TD3."""
     normalize_lambda: bool = True
     """TD3+BC-style scaling: divide the Q term by mean |Q| (detached), so ``lam`` is relative.
     Applies only when ``lam > 0``."""

@@ -46,7 +46,8 @@ class EvalConfig:
     rl_policy: Path | None = None
     """Exported actor folder of the RL (td3) policy (``{run}/export``); needed by ``rl``."""
     rl_dwa_policy: Path | None = None
-    """Exported actor folder of the RL+DWA (e2td3) policy; needed by ``rl+dwa``."""
+    """Exported actor folder of the RL+DWA (e2td3) policy used by ``rl+dwa``; None = the E2TD3
+    policy shipped with nav_core (trained on the built-in hospital)."""
     supervisor: Path | None = None
     """Supervisor parameter file (JSON/YAML, ``SupervisorParams.save``); None = the defaults."""
     steps: int = 10_000
@@ -122,6 +123,10 @@ def make_controller(algo: str, cfg: EvalConfig, num_envs: int) -> tuple[Controll
     elif base in ("rl", "rl+dwa"):
         path = cfg.rl_policy if base == "rl" else cfg.rl_dwa_policy
         flag = "rl_policy" if base == "rl" else "rl_dwa_policy"
+        if path is None and base == "rl+dwa":
+            from nav_core.policy import bundled_policy
+
+            path = bundled_policy("e2td3")
         if path is None:
             raise ConfigError(
                 f"algorithm {algo!r} needs --{flag.replace('_', '-')} <exported actor folder> "

@@ -39,6 +39,10 @@ TABLE_I_METRICS = (
 )
 """The columns of the paper's Table I, in its order."""
 
+TABLE_I_EXTRA = ("success", "path_length")
+"""Columns we add to Table I (the paper has none): standing still earns about what DWA earns
+under the sparse reward, so success and distance driven belong beside the return."""
+
 ALGO_LABELS = {
     "dwa": "DWA",
     "rl": "RL",
@@ -238,9 +242,11 @@ def table_i_markdown(results: Mapping[str, Mapping[str, Aggregate]]) -> str:
     head = (
         "| Algorithm | "
         + " | ".join(f"{METRICS[k].label} (ours) | (paper)" for k in TABLE_I_METRICS)
+        + " | "
+        + " | ".join(f"{METRICS[k].label} (ours)" for k in TABLE_I_EXTRA)
         + " |"
     )
-    lines = [head, "|---|" + "---:|---:|" * len(TABLE_I_METRICS)]
+    lines = [head, "|---|" + "---:|---:|" * len(TABLE_I_METRICS) + "---:|" * len(TABLE_I_EXTRA)]
     for algo, res in results.items():
         paper = PAPER_TABLE_I.get(algo, {})
         cells = []
@@ -250,5 +256,12 @@ def table_i_markdown(results: Mapping[str, Mapping[str, Aggregate]]) -> str:
             if k in ("mse_expert_pct", "critical_pct") and k in paper:
                 theirs += " %" if theirs != "n/a" else ""
             cells += [ours + (" %" if k.endswith("_pct") and ours != "n/a" else ""), theirs]
+        for k in TABLE_I_EXTRA:
+            if k not in res:
+                cells.append("—")
+            elif METRICS[k].percent:
+                cells.append(fmt(100.0 * res[k].mean, 100.0 * res[k].ci95) + " %")
+            else:
+                cells.append(fmt(res[k].mean, res[k].ci95))
         lines.append(f"| {label(algo)} | " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"

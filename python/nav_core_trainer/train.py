@@ -78,8 +78,10 @@ class TrainConfig:
     """Env steps before learning starts: expert + noise (e2td3) or uniform actions (td3)."""
     expert_noise_std: float = 0.2
     """Std of the Gaussian noise added to the expert during the e2td3 pre-fill (normalised)."""
-    lam: float = 1.0
-    """E2TD3 regulariser weight (paper: 1); ignored (forced to 0) for ``algo=td3``."""
+    lam: float = 5.0
+    """E2TD3 regulariser weight, relative to the normalised Q term (the paper's raw loss used
+    1; measured here with normalisation on the hospital: 1 lost every goal once RL updates
+    began, 5 and 20 kept 70-80 %); ignored (forced to 0) for ``algo=td3``."""
     normalize_lambda: bool = True
     """Divide the actor's Q term by mean |Q| (TD3+BC style) so ``lam`` is a relative weight
     (without it the MSE is swamped once |Q| grows); no effect on td3."""
@@ -450,12 +452,20 @@ def _save_checkpoint(
     rng: np.random.Generator,
     kind: str,
 ) -> Path:
-    """Write ``run/checkpoint`` atomically (``checkpoint.tmp`` then rename)."""
+    """Write ``run/checkpoint`` atomically: build ``checkpoint.tmp``, then swap it in.
+
+    A kill can leave any of these states, and every one is handled here and on load:
+    a partial ``checkpoint.tmp`` (discarded: ``checkpoint`` is still whole); ``checkpoint``
+    moved to ``checkpoint.old`` before the new one is in place (``.old`` is loaded); the new
+    ``checkpoint`` in place with ``checkpoint.old`` not yet removed (removed next time).
+    """
     final = run / "checkpoint"
     tmp = run / "checkpoint.tmp"
     old = run / "checkpoint.old"
     if tmp.exists():
         shutil.rmtree(tmp)
+    if old.exists() and final.is_dir():
+        shutil.rmtree(old)  # a save interrupted after its swap: checkpoint is the newest
     tmp.mkdir()
     agent.save(tmp / "agent.pt")
     buffer.save(str(tmp / "buffer.npz"))
@@ -480,7 +490,7 @@ def _load_checkpoint(
     run: Path, agent: E2TD3Agent, buffer: ReplayBuffer, rng: np.random.Generator
 ) -> tuple[_LoopState, str]:
     ckpt = run / "checkpoint"
-    if not ckpt.is_dir() and (run / "checkpoint.old").is_dir():
+    if not (ckpt / "trainer.pt").is_file() and (run / "checkpoint.old" / "trainer.pt").is_file():
         ckpt = run / "checkpoint.old"  # a crash between the two renames
     if not (ckpt / "trainer.pt").is_file():
         raise ConfigError(f"cannot resume {run}: no complete checkpoint in it")

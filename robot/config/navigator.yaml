@@ -17,7 +17,7 @@ navigator:
     base_frame: base_link
     use_twist_stamped: false          # Nav2 in Jazzy can be set to TwistStamped
     # controller
-    policy: dwa                       # "dwa" or the path of a TorchScript actor
+    policy: e2td3                     # "e2td3" (bundled), "dwa", or an exported actor folder
     supervisor_params: ""             # tuned SupervisorParams file; "" = defaults
     control_rate: 10.0                # [Hz]
     trigger: timer                    # timer | scan
@@ -26,7 +26,7 @@ navigator:
     min_valid_beam_fraction: 0.5      # share of beams that must hold a reading
     scan_angle_offset: 0.0            # [rad] lidar yaw in the base frame
     robot_radius: 0.25                # [m]
-    inflation_radius: 0.5             # [m]
+    inflation_radius: 0.6             # [m] (as the simulator the policy was trained in)
     costmap_size: 6.0                 # [m]
     costmap_resolution: 0.1           # [m/px] (the policy expects 60 x 60)
     waypoint_lookahead: 2.0           # [m]

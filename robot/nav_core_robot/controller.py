@@ -44,7 +44,7 @@ class ControllerConfig:
     robot_radius: float = 0.25  # [m] footprint circle
     costmap_size: float = 6.0  # [m] side of the robot-centred costmap
     costmap_resolution: float = 0.1  # [m/px]
-    inflation_radius: float = 0.5  # [m]
+    inflation_radius: float = 0.6  # [m] (the engine's costmap.inflation_radius)
     waypoint_lookahead: float = 2.0  # [m] waypoint distance ahead on the path
     safe_lookahead: float = 0.3  # [m] pure-pursuit lookahead of the safe policy
     safe_speed: float = 0.5  # [m/s] speed of the safe policy
@@ -116,19 +116,22 @@ def world_to_robot(
 
 
 def load_policy(spec: str) -> PolicyFn | None:
-    """``"dwa"`` -> None (the controller runs nav_core.dwa_plan); else a TorchScript actor path.
+    """``"dwa"`` -> None (the controller runs nav_core.dwa_plan); ``"e2td3"`` -> the E2TD3
+    actor shipped with nav_core; else the folder (or ``actor.pt2``) of an exported actor.
 
     The actor is loaded with ``nav_core.policy.load_policy`` (needs torch).
     """
     if spec.strip().lower() == "dwa":
         return None
     if not spec:
-        raise ConfigError("policy must be 'dwa' or the path of an exported TorchScript actor")
+        raise ConfigError(
+            "policy must be 'dwa', 'e2td3' (the bundled policy) or the path of an exported actor"
+        )
     try:
         from nav_core.policy import load_policy as _load
     except ImportError as exc:
         raise ConfigError(
-            f"policy {spec!r} is a file, which needs nav_core.policy and torch "
+            f"policy {spec!r} is a learned actor, which needs nav_core.policy and torch "
             f"(pip install 'nav-core[train]'), but importing it failed: {exc}; "
             "or set policy: dwa"
         ) from exc

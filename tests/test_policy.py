@@ -1,0 +1,86 @@
+"""Loading exported policies: the bundled E2TD3 actor, and clear errors for bad folders."""
+
+from __future__ import annotations
+
+import json
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+pytest.importorskip("torch")
+
+from nav_core.cli import main
+from nav_core.errors import NavCoreError, PolicyError
+from nav_core.policy import BUNDLED_POLICIES, bundled_policy, load_policy
+
+
+def _obs(n: int) -> dict[str, np.ndarray]:
+    rng = np.random.default_rng(0)
+    return {
+        "costmap": rng.integers(0, 256, size=(n, 60, 60), dtype=np.uint8),
+        "velocity": np.zeros((n, 2), np.float32),
+        "waypoint": np.tile(np.float32([2.0, 0.0]), (n, 1)),
+    }
+
+
+def test_the_bundled_e2td3_policy_loads_by_name_and_acts_within_bounds() -> None:
+    folder = bundled_policy("e2td3")
+    meta = json.loads((folder / "policy.json").read_text())
+    assert meta["algo"] == "e2td3"
+    assert (folder / "actor.pt2").stat().st_size < 5_000_000  # a small file
+    policy = load_policy("e2td3")
+    a = policy(_obs(5))
+    assert a.shape == (5, 2)
+    assert np.all(a >= policy.action_low)
+    assert np.all(a <= policy.action_high)
+    with pytest.raises(PolicyError, match="no bundled policy 'sac'"):
+        bundled_policy("sac")
+    assert set(BUNDLED_POLICIES) == {"e2td3"}
+
+
+def _copy_bundled(tmp_path: Path) -> Path:
+    dst = tmp_path / "export"
+    shutil.copytree(bundled_policy("e2td3"), dst)
+    return dst
+
+
+def test_a_missing_folder_is_named_as_given(tmp_path: Path) -> None:
+    missing = tmp_path / "no_such_run" / "export"
+    with pytest.raises(PolicyError, match=f"policy {missing} does not exist"):
+        load_policy(missing)
+
+
+@pytest.mark.parametrize(
+    ("victim", "match"), [("actor.pt2", "cannot be loaded"), ("policy.json", "not valid JSON")]
+)
+def test_truncated_files_give_a_policy_error_naming_the_file(
+    tmp_path: Path, victim: str, match: str
+) -> None:
+    folder = _copy_bundled(tmp_path)
+    data = (folder / victim).read_bytes()
+    (folder / victim).write_bytes(data[: len(data) // 2])
+    with pytest.raises(PolicyError, match=match) as info:
+        load_policy(folder)
+    assert victim in str(info.value)
+    assert isinstance(info.value, NavCoreError)
+
+
+def test_metadata_without_the_needed_fields_is_refused(tmp_path: Path) -> None:
+    folder = _copy_bundled(tmp_path)
+    (folder / "policy.json").write_text(json.dumps({"format": "nav_core.policy/1"}))
+    with pytest.raises(PolicyError, match="lacks a field"):
+        load_policy(folder)
+
+
+def test_evaluate_cli_reports_a_bad_policy_with_exit_code_2(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    missing = tmp_path / "gone"
+    rc = main(["evaluate", "--algos", "rl", "--rl-policy", str(missing), "--episodes", "1",
+               "--out", str(tmp_path / "eval"), "--no-progress"])  # fmt: skip
+    assert rc == 2
+    err = capsys.readouterr().err
+    assert "PolicyError" in err
+    assert str(missing) in err
