@@ -332,7 +332,8 @@ def test_e2td3_warm_start_clones_the_expert_before_the_first_rl_update(tmp_path:
     cold = train(dataclasses.replace(cfg, warm_start_bc_steps=0, out=tmp_path / "cold"),
                  make_toy_vector_env)  # fmt: skip
     warm = train(cfg, make_toy_vector_env)
-    assert warm.updates == 0 and cold.updates == 0  # utd 0: only the warm start learned
+    assert warm.updates == 0  # utd 0: only the warm start learned
+    assert cold.updates == 0
     assert "warm_bc_bc_mse" in warm.last_losses
     assert "warm_critic_critic_loss" in warm.last_losses
     assert warm.final_eval["mse_expert_pct"] < 0.5 * cold.final_eval["mse_expert_pct"]

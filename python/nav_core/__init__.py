@@ -39,6 +39,7 @@ __all__ = [
     "Mode",
     "NavCoreError",
     "PlanningError",
+    "PolicyError",
     "SupervisedPolicy",
     "Supervisor",
     "SupervisorParams",
