@@ -127,9 +127,15 @@ def test_smoke_run_writes_checkpoint_tensorboard_csv_and_export(tmp_path: Path) 
     assert len(rows) - 1 == res.episodes
     assert res.episodes > 4
     assert len(res.evals_csv.read_text().splitlines()) == 1 + 2  # step 128 and the end
-    assert set(res.final_eval) >= {"mean_return", "success_rate", "mse_expert_pct"}
+    assert set(res.final_eval) >= {"mean_return", "success_rate", "mse_expert_pct",
+                                    "mean_distance", "mean_r_collision"}  # fmt: skip
     assert 0.0 <= res.final_eval["success_rate"] <= 1.0
     assert "critic_loss" in res.last_losses
+    best = json.loads((res.run_dir / "export_best" / "policy.json").read_text())
+    assert best["global_step"] in (128, 200)  # the better of the two evaluations
+    assert best["eval"]["success_rate"] == max(
+        float(r.split(",")[4]) for r in res.evals_csv.read_text().splitlines()[1:]
+    )
     # the export is the trained actor (checkpoint weights, eval mode)
     from nav_core_trainer.agent import AgentConfig, E2TD3Agent
 

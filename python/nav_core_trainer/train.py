@@ -3,7 +3,8 @@
 ``train(cfg, env_factory=None) -> TrainResult`` runs one training job; ``cli_train(argv)`` is
 the command-line entry point (tyro). A run directory ``{out}/{env}__{algo}__{seed}__{time}``
 receives: ``config.json``, ``episodes.csv`` (one row per finished episode), ``evals.csv``,
-``tb/`` (TensorBoard), ``checkpoint/`` (the latest checkpoint) and ``export/`` (TorchScript actor).
+``tb/`` (TensorBoard), ``checkpoint/`` (the latest checkpoint), ``export/`` (the final actor,
+``torch.export``) and ``export_best/`` (the actor of the best evaluation: success, then return).
 
 Exactness on resume. The env's internal state cannot be saved, so at every periodic
 checkpoint step the trainer ends all open episodes (stored as truncations, which bootstrap)
@@ -416,6 +417,8 @@ class _LoopState:
     next_eval: int = 0
     next_checkpoint: int = 0
     next_log: int = 0
+    best_eval: list[float] = field(default_factory=list)
+    """(success rate, mean return) of the best evaluation so far (``export_best/``)."""
     warm_stage: int = 0
     """0: before cloning; 1: cloned, DAgger collection running; 2: warm start done."""
     episode_rows: int = 0
@@ -696,6 +699,17 @@ def train(cfg: TrainConfig, env_factory: EnvFactory | None = None) -> TrainResul
             evals_csv.flush()
             for k, v in metrics.items():
                 writer.add_scalar(f"eval/{k}", v, state.global_step)
+            # the best evaluation so far (success first, then return) is kept as export_best/
+            score = [metrics["success_rate"], metrics["mean_return"]]
+            if state.global_step > cfg.prefill_steps and (
+                not state.best_eval or score > state.best_eval
+            ):
+                state.best_eval = score
+                export_actor(agent.actor, run / "export_best", extra={
+                    "algo": cfg.algo, "reward": cfg.reward, "global_step": state.global_step,
+                    "seed": cfg.seed, "selected_by": "trainer eval (success, then return)",
+                    "eval": metrics,
+                })  # fmt: skip
 
         def checkpoint(kind: str) -> Path:
             episodes_csv.flush()
