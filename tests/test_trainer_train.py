@@ -204,7 +204,7 @@ def test_keyboard_interrupt_exception_also_checkpoints(tmp_path: Path) -> None:
 def test_resume_refuses_a_different_config(tmp_path: Path) -> None:
     cfg = small_config(tmp_path, total_steps=96)
     train(cfg, make_toy_vector_env)
-    with pytest.raises(ConfigError, match=r"lam: run has 1\.0, given 0\.5"):
+    with pytest.raises(ConfigError, match=r"lam: run has 5\.0, given 0\.5"):
         train(dataclasses.replace(cfg, resume=True, lam=0.5), make_toy_vector_env)
     with pytest.raises(ConfigError, match="found no run"):
         train(dataclasses.replace(cfg, resume=True, seed=3), make_toy_vector_env)
@@ -373,3 +373,18 @@ def test_resume_survives_every_state_an_interrupted_save_leaves(
     assert not old.exists()
     state = torch.load(ckpt / "trainer.pt", weights_only=True)
     assert state["loop"]["global_step"] == 288
+
+
+def test_out_under_a_plain_file_is_a_config_error(tmp_path: Path) -> None:
+    blocker = tmp_path / "plain_file"
+    blocker.write_text("not a folder")
+    with pytest.raises(ConfigError, match="cannot create the run directory"):
+        train(small_config(blocker / "runs"), make_toy_vector_env)
+
+
+def test_train_help_names_the_command(capsys: pytest.CaptureFixture[str]) -> None:
+    from nav_core_trainer.train import cli_train
+
+    with pytest.raises(SystemExit):
+        cli_train(["--help"])
+    assert capsys.readouterr().out.lstrip().startswith("usage: nav-core train")

@@ -189,7 +189,9 @@ def cli_plot(argv: Sequence[str] | None = None) -> int:
     """``nav-core plot-rewards`` entry point (tyro)."""
     import tyro
 
-    cfg = tyro.cli(PlotConfig, args=None if argv is None else list(argv))
+    cfg = tyro.cli(
+        PlotConfig, args=None if argv is None else list(argv), prog="nav-core plot-rewards"
+    )
     try:
         curves = load_runs(cfg.runs, skip_prefill=cfg.skip_prefill)
         path = plot_rewards(curves, cfg.out, bins=cfg.bins, band=cfg.band)

@@ -376,7 +376,13 @@ def _new_run_dir(cfg: TrainConfig) -> Path:
     while run.exists():
         run = base.with_name(f"{base.name}-{k}")
         k += 1
-    run.mkdir(parents=True)
+    try:
+        run.mkdir(parents=True)
+    except OSError as err:  # a plain file on the way, no permission, read-only disk, ...
+        raise ConfigError(
+            f"cannot create the run directory {run} under --out {cfg.out}: "
+            f"{err.strerror or err}; pass an --out folder you can write to"
+        ) from err
     return run
 
 
@@ -870,7 +876,7 @@ def cli_train(argv: Sequence[str] | None = None) -> int:
     """``nav-core train`` entry point: parse a :class:`TrainConfig` with tyro and train."""
     import tyro
 
-    cfg = tyro.cli(TrainConfig, args=None if argv is None else list(argv))
+    cfg = tyro.cli(TrainConfig, args=None if argv is None else list(argv), prog="nav-core train")
     try:
         result = train(cfg)
     except NavCoreError as err:
