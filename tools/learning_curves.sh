@@ -32,4 +32,4 @@ run_one() {
 }
 export -f run_one
 printf '%s\n' "${jobs[@]}" | xargs -P 2 -L 1 bash -c 'run_one "$0" "$1" '"$out $steps"
-nav-core learning-curves --runs "$out"/e2td3-* "$out"/td3-* --out "$out/report"
+nav-core learning-curves --runs "$out"/e2td3-[0-9] "$out"/td3-[0-9] --out "$out/report"

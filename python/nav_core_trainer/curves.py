@@ -196,7 +196,10 @@ def plot_learning_curves(summary: Mapping[str, Mapping], out: Path) -> Path:
             n = len(s["seeds"])
             label = f"{ALGO_LABELS.get(algo, algo)}, {n} seed{'s' * (n > 1)}"
             ax.plot(x, mean, color=color, label=label, marker=".")
-            ax.fill_between(x, mean - half, mean + half, color=color, alpha=0.25, linewidth=0)
+            lo, hi = mean - half, mean + half
+            if key == "success_rate":  # a rate's band stays inside [0, 1]
+                lo, hi = np.clip(lo, 0.0, 1.0), np.clip(hi, 0.0, 1.0)
+            ax.fill_between(x, lo, hi, color=color, alpha=0.25, linewidth=0)
         ax.set_xlabel("env steps")
         ax.set_ylabel(CURVE_METRICS[key])
         ax.grid(alpha=0.3)
