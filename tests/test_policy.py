@@ -84,3 +84,13 @@ def test_evaluate_cli_reports_a_bad_policy_with_exit_code_2(
     err = capsys.readouterr().err
     assert "PolicyError" in err
     assert str(missing) in err
+
+
+def test_the_robot_navigator_runs_the_bundled_policy_by_default() -> None:
+    from nav_core_robot.controller import load_policy as robot_load_policy
+
+    policy = robot_load_policy("e2td3")
+    assert policy is not None
+    np.testing.assert_array_equal(policy(_obs(3)), load_policy("e2td3")(_obs(3)))
+    navigator = pytest.importorskip("nav_core_robot.navigator")
+    assert navigator.PARAMETERS["policy"][0] == "e2td3"
