@@ -230,6 +230,22 @@ def test_invalid_parameter_exits_with_a_clear_message(tmp_path: Path) -> None:
     assert "trigger must be 'timer' or 'scan'" in nav.log()
 
 
+def test_sim_bridge_runs_with_no_parameters(tmp_path: Path) -> None:
+    """The bare command starts in the built-in hospital (lobby -> corridor) and steps."""
+    domain = next_domain_id()
+    states: list[dict[str, Any]] = []
+    with (
+        Peer(domain) as peer,
+        NodeProcess("sim_bridge", {}, domain_id=domain, workdir=tmp_path) as bridge,
+    ):
+        peer.node.create_subscription(
+            String, "/sim_state", lambda m: states.append(json.loads(m.data)), 50
+        )
+        assert peer.spin_until(lambda: len(states) >= 3, 60.0), bridge.log()
+        assert bridge.alive(), bridge.log()
+    assert "outside the map" not in bridge.log()
+
+
 def _short_route(grid_map: Any) -> tuple[str, str]:
     """Two places in one straight stretch of corridor, ~6.5 m apart (west -> centre)."""
     places = grid_map.places

@@ -4,10 +4,10 @@ sim_bridge:
     map: hospital                     # "hospital" or the path of a map yaml
     n_pedestrians: 12
     seed: 0
-    start_pose: [0.0, 0.0, 0.0]       # [m, m, rad], used when start_place is ""
+    start_pose: [6.025, 13.025, 0.0]  # [m, m, rad], used when start_place is "" (hospital lobby)
     start_place: ""                   # a name from the map's places
     start_yaw: 0.0                    # [rad] heading at start_place
-    goal: [0.0, 0.0]                  # [m], used when goal_place is ""
+    goal: [18.025, 12.525]            # [m], used when goal_place is "" (hospital corridor)
     goal_place: ""
     publish_goal: false               # publish the goal on goal_topic once a second
     step_rate: 10.0                   # [Hz wall] 10 = real time; 0 = no waiting
