@@ -1,0 +1,59 @@
+"""One value per setting: the engine's defaults, the robot controller, the navigator's ROS
+parameters, its YAML file and the docs must agree (a policy deployed on the robot must see
+what it saw in training)."""
+
+from __future__ import annotations
+
+import math
+import re
+from dataclasses import fields
+from pathlib import Path
+
+import pytest
+import yaml
+
+import nav_core
+
+ROOT = Path(__file__).resolve().parents[1]
+
+# engine key -> robot-side name (ControllerConfig field = navigator parameter)
+SHARED = {
+    "robot.radius": "robot_radius",
+    "costmap.size_m": "costmap_size",
+    "costmap.resolution": "costmap_resolution",
+    "costmap.inflation_radius": "inflation_radius",
+    "robot.v_min": "v_min",
+    "robot.v_max": "v_max",
+    "robot.w_max": "w_max",
+}
+
+
+def _docs_table(path: Path) -> dict[str, str]:
+    """``| `name` | `value` | ... |`` rows of a markdown file."""
+    rows = re.findall(r"^\| `([a-z_]+)` \| `([^`]*)` \|", path.read_text(), flags=re.M)
+    return dict(rows)
+
+
+def _close(a: float, b: float) -> bool:
+    return math.isclose(float(a), float(b), rel_tol=1e-6, abs_tol=1e-6)
+
+
+@pytest.mark.parametrize(("engine_key", "name"), sorted(SHARED.items()))
+def test_robot_defaults_equal_the_engine_defaults(engine_key: str, name: str) -> None:
+    from nav_core_robot.controller import ControllerConfig
+
+    navigator = pytest.importorskip("nav_core_robot.navigator")
+    engine = nav_core.default_config()[engine_key]
+    controller = {f.name: f.default for f in fields(ControllerConfig)}[name]
+    parameter = navigator.PARAMETERS[name][0]
+    params_file = yaml.safe_load((ROOT / "robot/config/navigator.yaml").read_text())
+    in_yaml = params_file["navigator"]["ros__parameters"][name]
+    in_docs = _docs_table(ROOT / "docs/robot.md")[name]
+    where = {
+        "ControllerConfig": controller,
+        "navigator PARAMETERS": parameter,
+        "robot/config/navigator.yaml": in_yaml,
+        "docs/robot.md": in_docs,
+    }
+    wrong = {k: v for k, v in where.items() if not _close(v, engine)}
+    assert not wrong, f"{name} differs from the engine's {engine_key} = {engine:g}: {wrong}"
