@@ -218,3 +218,21 @@ def test_bad_options_raise() -> None:
         nav_core.HospitalNavEnv(task={"task.no_such_field": 1})
     with pytest.raises(ConfigError):
         nav_core.HospitalNavEnv(map=3.5)  # type: ignore[arg-type]
+
+
+def test_envs_on_equal_maps_share_what_is_derived_from_the_map() -> None:
+    """hospital_map() returns a fresh copy per call; the static map and the routes are still
+    built once per process (content-keyed), and a changed map gets its own."""
+    import nav_core
+    from nav_core.world import map_fingerprint
+
+    a = nav_core.HospitalNavVectorEnv(1, n_pedestrians=0)
+    b = nav_core.HospitalNavVectorEnv(2, n_pedestrians=0, split="test")
+    assert a._core.static is b._core.static
+    m = nav_core.hospital_map()
+    m2 = nav_core.hospital_map()
+    assert map_fingerprint(m) == map_fingerprint(m2)
+    m2.places["extra"] = (20.0, 12.5)
+    assert map_fingerprint(m) != map_fingerprint(m2)
+    a.close()
+    b.close()

@@ -39,7 +39,7 @@ from nav_core import _core
 from nav_core.errors import ConfigError
 from nav_core.layouts import empty_room, generate_layout
 from nav_core.maps import GridMap, hospital_map, load_map
-from nav_core.world import static_map
+from nav_core.world import map_fingerprint, static_map
 
 __all__ = [
     "ACTION_HIGH",
@@ -95,18 +95,19 @@ Route = tuple[str, str]
 # 1 m/s, what DWA averages among people (at 32 m, 7 of 13 DWA failures in 100 episodes were
 # timeouts still under way).
 MAX_ROUTE_LENGTH = 28.0
-_ROUTE_CACHE: dict[tuple[int, float], tuple[GridMap, list[Route]]] = {}
+_ROUTE_CACHE: dict[tuple[str, float], list[Route]] = {}
 
 
 def _feasible_routes(grid_map: GridMap, names: list[str], max_length: float) -> list[Route]:
-    """Ordered pairs of `names` whose planned path is 2 m to `max_length` long (cached per map).
+    """Ordered pairs of `names` whose planned path is 2 m to `max_length` long (cached per map
+    content, so every env on an equal map in a process shares them).
 
     Both directions of every pair are planned, in parallel, into the engine's route cache, so
     the episodes on these routes start without waiting for A*."""
-    key = (id(grid_map), max_length)
+    key = (map_fingerprint(grid_map), max_length)
     hit = _ROUTE_CACHE.get(key)
-    if hit is not None and hit[0] is grid_map:
-        return hit[1]
+    if hit is not None:
+        return hit
     pairs = [(a, b) for i, a in enumerate(names) for b in names[i + 1 :]]
     ends = [(grid_map.places[a], grid_map.places[b]) for a, b in pairs]
     ends += [(g, s) for s, g in ends]
@@ -120,7 +121,9 @@ def _feasible_routes(grid_map: GridMap, names: list[str], max_length: float) -> 
         length = float(np.sum(np.linalg.norm(np.diff(path, axis=0), axis=1)))
         if 2.0 <= length <= max_length:
             routes += [(a, b), (b, a)]
-    _ROUTE_CACHE[key] = (grid_map, routes)
+    if len(_ROUTE_CACHE) > 32:
+        _ROUTE_CACHE.clear()
+    _ROUTE_CACHE[key] = routes
     return routes
 
 

@@ -7,6 +7,7 @@ configuration and shared by every world built on it.
 
 from __future__ import annotations
 
+import hashlib
 from collections.abc import Mapping, Sequence
 from typing import Any
 
@@ -41,19 +42,31 @@ def _check_config(config: Mapping[str, float] | None) -> dict[str, float]:
     return dict(config)
 
 
-_STATIC_CACHE: dict[tuple[int, tuple[tuple[str, float], ...]], tuple[GridMap, Any]] = {}
+_STATIC_CACHE: dict[tuple[str, tuple[tuple[str, float], ...]], Any] = {}
+
+
+def map_fingerprint(grid_map: GridMap) -> str:
+    """A digest of what the engine derives from a map (obstacles, resolution, origin, places):
+    equal maps share one static map and one route list per process, whichever object holds
+    them (``hospital_map()`` returns a fresh copy per call)."""
+    h = hashlib.blake2b(digest_size=16)
+    mask = np.ascontiguousarray(grid_map.obstacle_mask())
+    h.update(repr((mask.shape, float(grid_map.resolution), tuple(grid_map.origin))).encode())
+    h.update(mask.tobytes())
+    h.update(repr(sorted((k, tuple(v)) for k, v in grid_map.places.items())).encode())
+    return h.hexdigest()
 
 
 def static_map(grid_map: GridMap, config: Mapping[str, float] | None = None) -> Any:
-    """The engine's static map for `grid_map` (cached per map object and planning settings)."""
+    """The engine's static map for `grid_map` (cached per map content and planning settings)."""
     if not isinstance(grid_map, GridMap):
         raise ConfigError(f"grid_map must be a nav_core.GridMap, got {type(grid_map).__name__}")
     cfg = _check_config(config)
     static_cfg = {k: v for k, v in cfg.items() if k.startswith("planner.") or k in _STATIC_KEYS}
-    key = (id(grid_map), tuple(sorted(static_cfg.items())))
+    key = (map_fingerprint(grid_map), tuple(sorted(static_cfg.items())))
     hit = _STATIC_CACHE.get(key)
-    if hit is not None and hit[0] is grid_map:
-        return hit[1]
+    if hit is not None:
+        return hit
     ox, oy, _ = grid_map.origin
     places = [(float(x), float(y)) for x, y in grid_map.places.values()]
     sm = _core.StaticMap(
@@ -65,7 +78,7 @@ def static_map(grid_map: GridMap, config: Mapping[str, float] | None = None) -> 
     )
     if len(_STATIC_CACHE) > 32:
         _STATIC_CACHE.clear()
-    _STATIC_CACHE[key] = (grid_map, sm)
+    _STATIC_CACHE[key] = sm
     return sm
 
 
