@@ -164,7 +164,13 @@ def _observation_space(size: int) -> spaces.Dict:
 
 
 def _check_actions(actions: Any, n: int | None) -> np.ndarray:
-    a = np.asarray(actions, dtype=np.float32)
+    raw = np.asarray(actions)
+    if raw.dtype.kind not in "biuf":  # strings, objects, complex numbers: not velocities
+        raise ConfigError(
+            f"action must be real numbers (v [m/s], w [rad/s]), got dtype {raw.dtype} "
+            f"({actions!r:.60})"
+        )
+    a = raw.astype(np.float32)
     want = (2,) if n is None else (n, 2)
     if a.shape != want:
         raise ConfigError(

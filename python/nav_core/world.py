@@ -104,6 +104,42 @@ def _pair(p: Sequence[float], name: str) -> tuple[float, float]:
     return x, y
 
 
+_SEED_LIMIT = 2**64
+
+
+def _seed(value: Any, name: str = "seed") -> int:
+    """A seed as the engine takes it: an integer in [0, 2**64)."""
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+        raise ConfigError(f"{name} must be an integer in [0, 2**64), got {value!r}")
+    if not 0 <= int(value) < _SEED_LIMIT:
+        raise ConfigError(f"{name} must be an integer in [0, 2**64), got {value}")
+    return int(value)
+
+
+def _count(value: Any, name: str) -> int:
+    """A non-negative integer count (``True`` is not 1 pedestrian)."""
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 0:
+        raise ConfigError(f"{name} must be an integer >= 0, got {value!r}")
+    return int(value)
+
+
+def _index(value: Any, size: int, name: str) -> int:
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+        raise ConfigError(f"{name} must be an integer, got {value!r}")
+    if not 0 <= int(value) < size:
+        raise ConfigError(f"{name} must be in [0, {size}), got {value}")
+    return int(value)
+
+
+def _inside(grid_map: GridMap, xy: tuple[float, float], name: str) -> tuple[float, float]:
+    ox, oy, _ = grid_map.origin
+    h, w = np.asarray(grid_map.obstacle_mask()).shape
+    x1, y1 = ox + w * grid_map.resolution, oy + h * grid_map.resolution
+    if not (ox <= xy[0] < x1 and oy <= xy[1] < y1):
+        raise ConfigError(f"{name} {xy} is outside the map ([{ox:g}, {x1:g}) x [{oy:g}, {y1:g}) m)")
+    return xy
+
+
 class World:
     """One hospital world: walls, a differential-drive robot, social-force pedestrians, a lidar.
 
@@ -123,8 +159,8 @@ class World:
         config: Mapping[str, float] | None = None,
     ) -> None:
         cfg = _check_config(config)
-        if not isinstance(n_pedestrians, (int, np.integer)) or n_pedestrians < 0:
-            raise ConfigError(f"n_pedestrians must be an integer >= 0, got {n_pedestrians!r}")
+        n_pedestrians = _count(n_pedestrians, "n_pedestrians")
+        seed = _seed(seed)
         if cfg.get("crowd.n_pedestrians", n_pedestrians) != n_pedestrians:
             raise ConfigError(
                 f"n_pedestrians={n_pedestrians} contradicts config['crowd.n_pedestrians']="
@@ -141,7 +177,7 @@ class World:
     ) -> None:
         """Places the robot at rest at `robot_pose` (x, y, theta) and respawns the pedestrians."""
         x, y, th = (float(v) for v in robot_pose)
-        self._w.reset((x, y, th), _pair(goal, "goal"), seed)
+        self._w.reset((x, y, th), _pair(goal, "goal"), None if seed is None else _seed(seed))
 
     def step(self, v: float, w: float) -> None:
         """Advances one control period (0.1 s) with linear `v` [m/s] and angular `w` [rad/s]."""
@@ -211,10 +247,20 @@ class World:
         desired_speed: float | None = None,
     ) -> None:
         """Teleports pedestrian `index` (scripted scenes and tests)."""
-        g = None if goal is None else _pair(goal, "goal")
-        self._w.set_pedestrian(
-            int(index), _pair(position, "position"), _pair(velocity, "velocity"), g, desired_speed
-        )
+        index = _index(index, int(self.config["crowd.n_pedestrians"]), "pedestrian index")
+        pos = _inside(self.grid_map, _pair(position, "position"), "position")
+        g = None if goal is None else _inside(self.grid_map, _pair(goal, "goal"), "goal")
+        if desired_speed is not None:
+            try:
+                speed = float(desired_speed)
+            except (TypeError, ValueError):
+                raise ConfigError(
+                    f"desired_speed must be a number [m/s], got {desired_speed!r}"
+                ) from None
+            if not (np.isfinite(speed) and speed >= 0.0):
+                raise ConfigError(f"desired_speed must be finite and >= 0 m/s, got {speed}")
+            desired_speed = speed
+        self._w.set_pedestrian(index, pos, _pair(velocity, "velocity"), g, desired_speed)
 
     def desired_speeds(self) -> np.ndarray:
         """Each pedestrian's desired walking speed [m/s]."""
@@ -232,9 +278,10 @@ class BatchWorld:
         config: Mapping[str, float] | None = None,
     ) -> None:
         cfg = _check_config(config)
-        cfg["crowd.n_pedestrians"] = int(n_pedestrians)
+        cfg["crowd.n_pedestrians"] = _count(n_pedestrians, "n_pedestrians")
+        seeds = [_seed(s, f"seeds[{i}]") for i, s in enumerate(seeds)]
         self._static = static_map(grid_map, cfg)
-        self._b = _core.BatchWorld(self._static, [int(s) for s in seeds], cfg)
+        self._b = _core.BatchWorld(self._static, seeds, cfg)
 
     def __len__(self) -> int:
         return len(self._b)
@@ -248,7 +295,8 @@ class BatchWorld:
     ) -> None:
         """Resets world `index`."""
         x, y, th = (float(v) for v in robot_pose)
-        self._b.reset(int(index), (x, y, th), _pair(goal, "goal"), seed)
+        i = _index(index, len(self), "index")
+        self._b.reset(i, (x, y, th), _pair(goal, "goal"), None if seed is None else _seed(seed))
 
     def step(self, actions: np.ndarray) -> None:
         """Steps all worlds; `actions` is (N, 2) of (v, w)."""

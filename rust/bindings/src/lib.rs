@@ -549,6 +549,17 @@ fn waypoint_ahead(
 
 /// Reads task overrides: `reward` ("dense" | "sparse") and numeric `task.*`, `dwa.*`,
 /// `pure_pursuit.*`, `backoff.*` fields.
+/// An integer task field (a count of steps or samples) given as a Python number.
+fn task_count(key: &str, x: f64) -> PyResult<u32> {
+    if x.fract() != 0.0 || !(0.0..=f64::from(u32::MAX)).contains(&x) {
+        return Err(config_error(
+            key,
+            format!("expected an integer >= 0, got {x}"),
+        ));
+    }
+    Ok(x as u32)
+}
+
 fn parse_task(
     overrides: Option<&Bound<'_, PyDict>>,
     robot: &engine::RobotConfig,
@@ -589,7 +600,7 @@ fn parse_task(
                 .map_err(|_| config_error(&key, format!("expected a number, got {v}")))?;
             let f = x as f32;
             match key.as_str() {
-                "task.max_steps" => t.max_steps = x as u32,
+                "task.max_steps" => t.max_steps = task_count(&key, x)?,
                 "task.waypoint_lookahead" => t.waypoint_lookahead = f,
                 "task.waypoint_tolerance" => t.waypoint_tolerance = f,
                 "task.step_penalty" => t.step_penalty = f,
@@ -597,15 +608,15 @@ fn parse_task(
                 "task.collision_distance" => t.collision_distance = f,
                 "task.critical_distance" => t.critical_distance = f,
                 "task.replan_distance" => t.replan_distance = f,
-                "task.stuck_steps" => t.stuck_steps = x as u32,
+                "task.stuck_steps" => t.stuck_steps = task_count(&key, x)?,
                 "task.stuck_distance" => t.stuck_distance = f,
-                "task.recovery_steps" => t.recovery_steps = x as u32,
+                "task.recovery_steps" => t.recovery_steps = task_count(&key, x)?,
                 "dwa.v_min" => t.dwa.v_min = f,
                 "dwa.v_max" => t.dwa.v_max = f,
                 "dwa.w_max" => t.dwa.w_max = f,
                 "dwa.sim_time" => t.dwa.sim_time = f,
-                "dwa.v_samples" => t.dwa.v_samples = x as usize,
-                "dwa.w_samples" => t.dwa.w_samples = x as usize,
+                "dwa.v_samples" => t.dwa.v_samples = task_count(&key, x)? as usize,
+                "dwa.w_samples" => t.dwa.w_samples = task_count(&key, x)? as usize,
                 "dwa.path_distance_bias" => t.dwa.path_distance_bias = f,
                 "dwa.goal_distance_bias" => t.dwa.goal_distance_bias = f,
                 "dwa.occdist_scale" => t.dwa.occdist_scale = f,
