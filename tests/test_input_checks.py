@@ -47,9 +47,9 @@ def test_set_pedestrian_checks_index_speed_and_position(room: nav_core.GridMap) 
         w.set_pedestrian(-1, (4.0, 3.0), (0.0, 0.0))
     with pytest.raises(ConfigError, match="desired_speed must be finite and >= 0 m/s, got nan"):
         w.set_pedestrian(0, (4.0, 3.0), (0.0, 0.0), desired_speed=math.nan)
-    with pytest.raises(ConfigError, match="position .* is outside the map"):
+    with pytest.raises(ConfigError, match=r"position .* is outside the map"):
         w.set_pedestrian(0, (40.0, 3.0), (0.0, 0.0))
-    with pytest.raises(ConfigError, match="goal .* is outside the map"):
+    with pytest.raises(ConfigError, match=r"goal .* is outside the map"):
         w.set_pedestrian(0, (4.0, 3.0), (0.0, 0.0), goal=(4.0, -9.0))
     w.set_pedestrian(0, (4.0, 3.0), (0.0, 0.0), goal=(6.0, 3.0), desired_speed=1.0)
     for _ in range(10):
