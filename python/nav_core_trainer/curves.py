@@ -27,6 +27,7 @@ from pathlib import Path
 import numpy as np
 
 from nav_core.errors import ConfigError
+from nav_core_trainer.plots import run_dirs
 
 __all__ = [
     "CURVE_METRICS",
@@ -72,23 +73,10 @@ class CurvesConfig:
     """Output folder: ``learning_curves.png``, ``learning_curves.json``, ``learning_curves.md``."""
 
 
-def _run_dirs(paths: Iterable[Path]) -> list[Path]:
-    found: list[Path] = []
-    for p in paths:
-        p = Path(p)
-        if (p / "config.json").is_file():
-            found.append(p)
-        elif p.is_dir():
-            found.extend(sorted(q for q in p.iterdir() if (q / "config.json").is_file()))
-        else:
-            raise ConfigError(f"{p} is neither a run directory (with config.json) nor a folder")
-    return found
-
-
 def load_eval_curves(paths: Iterable[Path]) -> list[EvalCurve]:
     """Every run under ``paths`` with at least one evaluation row."""
     curves = []
-    for run in _run_dirs(paths):
+    for run in run_dirs(paths):
         evals = run / "evals.csv"
         if not evals.is_file():
             continue

@@ -20,7 +20,15 @@ import numpy as np
 
 from nav_core.errors import ConfigError
 
-__all__ = ["PlotConfig", "RunCurve", "cli_plot", "load_runs", "plot_rewards", "reward_curves"]
+__all__ = [
+    "PlotConfig",
+    "RunCurve",
+    "cli_plot",
+    "load_runs",
+    "plot_rewards",
+    "reward_curves",
+    "run_dirs",
+]
 
 ALGO_LABELS = {"td3": "RL", "e2td3": "RL + DWA"}
 REWARD_LABELS = {"dense": "reward (1): dense progress", "sparse": "reward (2): sparse waypoint"}
@@ -55,7 +63,8 @@ class PlotConfig:
     """Leave out the episodes of the buffer pre-fill (before learning starts)."""
 
 
-def _run_dirs(paths: Iterable[Path]) -> list[Path]:
+def run_dirs(paths: Iterable[Path]) -> list[Path]:
+    """Run directories (holding config.json) given directly or as sub-folders of ``paths``."""
     found: list[Path] = []
     for p in paths:
         p = Path(p)
@@ -71,7 +80,7 @@ def _run_dirs(paths: Iterable[Path]) -> list[Path]:
 def load_runs(paths: Iterable[Path], skip_prefill: bool = False) -> list[RunCurve]:
     """Read every run directory under ``paths`` (see :class:`PlotConfig`)."""
     curves = []
-    for run in _run_dirs(paths):
+    for run in run_dirs(paths):
         cfg = json.loads((run / "config.json").read_text())
         steps, returns = [], []
         episodes = run / "episodes.csv"
