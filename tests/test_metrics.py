@@ -144,3 +144,17 @@ def test_aggregate_turns_episode_rates_into_percent() -> None:
     assert agg["success"].mean == 50.0
     assert agg["total_reward"].mean == 15.0
     assert agg["time_to_goal"].n == 0  # absent everywhere -> undefined, not zero
+
+
+def test_table_i_adds_success_and_path_length_in_their_units() -> None:
+    from nav_core_trainer.metrics import Aggregate
+    from nav_core_trainer.report import TABLE_I_EXTRA, TABLE_I_METRICS, table_i_markdown
+
+    row = {k: Aggregate(1.0, 0.5, 10) for k in TABLE_I_METRICS}
+    row["success"] = Aggregate(80.0, 10.0, 10)  # aggregates hold shares in %
+    row["path_length"] = Aggregate(19.5, 1.25, 10)
+    table = table_i_markdown({"dwa": row})
+    assert TABLE_I_EXTRA == ("success", "path_length")
+    header, _, line = table.splitlines()
+    assert header.endswith("| Success (ours) | Path length (ours) |")
+    assert line.endswith("| 80.0 ± 10.0 % | 19.5 ± 1.2 |")

@@ -259,8 +259,8 @@ def table_i_markdown(results: Mapping[str, Mapping[str, Aggregate]]) -> str:
         for k in TABLE_I_EXTRA:
             if k not in res:
                 cells.append("—")
-            elif METRICS[k].percent:
-                cells.append(fmt(100.0 * res[k].mean, 100.0 * res[k].ci95) + " %")
+            elif METRICS[k].percent:  # aggregates hold shares in % already
+                cells.append(fmt(res[k].mean, res[k].ci95) + " %")
             else:
                 cells.append(fmt(res[k].mean, res[k].ci95))
         lines.append(f"| {label(algo)} | " + " | ".join(cells) + " |")

@@ -82,13 +82,13 @@ class Preset:
 
 PRESETS: dict[str, Preset] = {
     "quick": Preset(
-        train_steps=12_000,
-        prefill_steps=4_000,
+        train_steps=60_000,  # enough for E2TD3 to reach goals with the fast learner
+        prefill_steps=20_000,
         utd=0.25,
         train_envs=8,
-        train_eval_every=4_000,
+        train_eval_every=10_000,
         train_eval_episodes=4,
-        checkpoint_every=4_000,
+        checkpoint_every=20_000,
         batch_size=128,
         tune_population=6,
         tune_generations=3,
