@@ -1,4 +1,4 @@
-"""The fuzzy safety supervisor (paper Sec. IV "Supervisor"; DESIGN.md "supervisor", "safe policy").
+"""The fuzzy safety supervisor (paper Sec. IV "Supervisor"; docs/design.md, "safe policy").
 
 Every control step the supervisor chooses which of three actions the robot executes:
 

@@ -62,7 +62,7 @@ def resolve_device(device: str) -> torch.device:
 
 @dataclass
 class AgentConfig:
-    """Hyper-parameters of :class:`E2TD3Agent` (defaults: TD3 paper / DESIGN.md)."""
+    """Hyper-parameters of :class:`E2TD3Agent` (defaults: TD3 paper / docs/design.md)."""
 
     action_low: Sequence[float] = (-0.5, -1.5)
     """Lower action bounds ``(v [m/s], w [rad/s])``."""
@@ -173,7 +173,7 @@ class E2TD3Agent:
         Args:
             obs: observation dict, batched (leading ``N``) or single.
             noise_std: Gaussian exploration noise std in normalised units (fraction of each
-                dimension's half-range; DESIGN.md: 0.1). The noisy action is clipped to bounds.
+                dimension's half-range; docs/design.md: 0.1). The noisy action is clipped to bounds.
         """
         o, single = self._obs_to_torch(obs)
         self.actor.eval()

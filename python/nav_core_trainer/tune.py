@@ -1,4 +1,4 @@
-"""NSGA-II tuning of the fuzzy supervisor's four sigmas (paper Sec. V, DESIGN.md "NSGA-II").
+"""NSGA-II tuning of the fuzzy supervisor's four sigmas (paper Sec. V, docs/design.md "NSGA-II").
 
 The genome is :attr:`nav_core.supervisor.SupervisorParams.sigmas` =
 ``(sigma_v_low [m/s], sigma_v_high [m/s], sigma_r_small [m], sigma_r_big [m])``, each inside
@@ -20,7 +20,7 @@ seed (route, start heading, pedestrians) and the same noise sequence in every ge
 every individual (common random numbers), so individuals are compared on equal episodes; each
 world runs exactly one episode (at most ``max_steps`` steps).
 
-What the authors' code got wrong and this module does not (DESIGN.md): bounds are enforced
+What the authors' code got wrong and this module does not (docs/design.md): bounds are enforced
 (pymoo's ``xl``/``xu`` and a clipping repair after every variation), the mutation is narrow for
 the range (polynomial mutation with ``eta = 20``: the mean step is ``1 / (eta + 2)`` = 4.5 % of
 the 1.45 range, i.e. ~0.066 per mutated sigma, each sigma mutated with probability 1/4), every

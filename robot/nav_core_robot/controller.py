@@ -1,6 +1,6 @@
 """One control step of the navigation chain, free of ROS (the navigator node wires it up).
 
-The chain is the paper's (DESIGN.md, "One step of the system"): costmap from the scan,
+The chain is the paper's (docs/design.md, "One control step, end to end"): costmap from the scan,
 waypoint ``waypoint_lookahead`` metres ahead on the global path, the policy's action, the safe
 policy (pure pursuit), the back-off action, and the fuzzy supervisor's choice. All the maths
 is nav_core's; this module only moves arrays between frames and calls it.
@@ -39,7 +39,7 @@ class ControllerError(RuntimeError):
 
 @dataclass(frozen=True)
 class ControllerConfig:
-    """Parameters of the control chain (defaults from DESIGN.md)."""
+    """Parameters of the control chain (defaults from docs/design.md)."""
 
     robot_radius: float = 0.25  # [m] footprint circle
     costmap_size: float = 6.0  # [m] side of the robot-centred costmap

@@ -20,7 +20,7 @@ pub enum RewardKind {
     Sparse,
 }
 
-/// Episode and reward settings (defaults from the paper and DESIGN.md).
+/// Episode and reward settings (defaults from the paper and docs/design.md).
 #[derive(Debug, Clone, PartialEq)]
 pub struct TaskConfig {
     /// The reward function.

@@ -56,7 +56,7 @@ const MAX_LEGAL_COST: f32 = (INSCRIBED - 1) as f32;
 /// Most points one simulated trajectory may have (bounds the scratch memory).
 const MAX_STEPS: f32 = 10_000.0;
 
-/// Parameters of the DWA planner. Defaults are the project's (DESIGN.md) and ROS
+/// Parameters of the DWA planner. Defaults are the project's (docs/design.md) and ROS
 /// dwa_local_planner's.
 #[derive(Debug, Clone, PartialEq)]
 pub struct DwaConfig {
