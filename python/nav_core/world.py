@@ -43,6 +43,7 @@ def _check_config(config: Mapping[str, float] | None) -> dict[str, float]:
 
 
 _STATIC_CACHE: dict[tuple[str, tuple[tuple[str, float], ...]], Any] = {}
+_STATIC_BY_OBJECT: dict[tuple[int, tuple[tuple[str, float], ...]], tuple[GridMap, Any]] = {}
 
 
 def map_fingerprint(grid_map: GridMap) -> str:
@@ -63,9 +64,15 @@ def static_map(grid_map: GridMap, config: Mapping[str, float] | None = None) -> 
         raise ConfigError(f"grid_map must be a nav_core.GridMap, got {type(grid_map).__name__}")
     cfg = _check_config(config)
     static_cfg = {k: v for k, v in cfg.items() if k.startswith("planner.") or k in _STATIC_KEYS}
-    key = (map_fingerprint(grid_map), tuple(sorted(static_cfg.items())))
+    cfg_key = tuple(sorted(static_cfg.items()))
+    # the same map object again (nav_core.plan in a loop): skip hashing it (about 0.5 ms)
+    same = _STATIC_BY_OBJECT.get((id(grid_map), cfg_key))
+    if same is not None and same[0] is grid_map:
+        return same[1]
+    key = (map_fingerprint(grid_map), cfg_key)
     hit = _STATIC_CACHE.get(key)
     if hit is not None:
+        _remember_object(grid_map, cfg_key, hit)
         return hit
     ox, oy, _ = grid_map.origin
     places = [(float(x), float(y)) for x, y in grid_map.places.values()]
@@ -79,7 +86,15 @@ def static_map(grid_map: GridMap, config: Mapping[str, float] | None = None) -> 
     if len(_STATIC_CACHE) > 32:
         _STATIC_CACHE.clear()
     _STATIC_CACHE[key] = sm
+    _remember_object(grid_map, cfg_key, sm)
     return sm
+
+
+def _remember_object(grid_map: GridMap, cfg_key: tuple[tuple[str, float], ...], sm: Any) -> None:
+    """Identity fast path of :func:`static_map` (bounded: it holds the map objects)."""
+    if len(_STATIC_BY_OBJECT) > 32:
+        _STATIC_BY_OBJECT.clear()
+    _STATIC_BY_OBJECT[(id(grid_map), cfg_key)] = (grid_map, sm)
 
 
 def plan(grid_map: GridMap, start_xy: Sequence[float], goal_xy: Sequence[float]) -> np.ndarray:

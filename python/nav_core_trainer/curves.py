@@ -27,7 +27,7 @@ from pathlib import Path
 import numpy as np
 
 from nav_core.errors import ConfigError
-from nav_core_trainer.plots import run_dirs
+from nav_core_trainer.plots import ALGO_COLORS, run_dirs
 
 __all__ = [
     "CURVE_METRICS",
@@ -49,7 +49,6 @@ CURVE_METRICS: dict[str, str] = {
 """Columns of ``evals.csv`` drawn and summarised, with their axis labels."""
 
 ALGO_LABELS = {"td3": "TD3 (RL)", "e2td3": "E2TD3 (RL + DWA)"}
-ALGO_COLORS = {"td3": "tab:blue", "e2td3": "tab:orange"}
 
 
 @dataclass

@@ -545,8 +545,8 @@ def evaluate(agent: E2TD3Agent, env: Any, seed: int) -> dict[str, float]:
         done = np.asarray(term) | np.asarray(trunc)
         crit = step_info(info, "critical", done, False).astype(bool)
         returns[active] += np.asarray(reward)[active]
-        final = final_observations(info, obs, done)
-        distance[active] += np.abs(final["velocity"][active, 0]) * dt
+        velocity = final_observations(info, {"velocity": obs["velocity"]}, done)["velocity"]
+        distance[active] += np.abs(velocity[active, 0]) * dt
         r_collision[active] += step_info(info, "r_collision", done, 0.0)[active]
         lengths[active] += 1
         critical += int(crit[active].sum())
