@@ -50,6 +50,7 @@ def test_default_parameters_are_the_documented_ones() -> None:
         "sigma_r_big": 0.4,
         "critical_distance": 0.3,
         "hysteresis": 0.0,
+        "backoff_release": 0.05,
     }
 
 
@@ -188,6 +189,8 @@ def _distance(sup: Supervisor, spec: str) -> float:
         "zero": 0.0,
         "below_crit": 0.29,
         "crit": 0.3,  # not < 0.3: no back-off
+        "below_release": 0.3 + sup.params.backoff_release - 1e-9,
+        "release": 0.3 + sup.params.backoff_release,  # not < 0.3 + release: let go
         "between": 0.5 * (0.3 + r),
         "just_below_r": r - 1e-9,
         "r": r,  # not < r: policy (unless latched)
@@ -227,12 +230,27 @@ TRUTH_TABLE = [
 ]
 
 
-@pytest.mark.parametrize(("hysteresis", "prev", "distance", "expected"), TRUTH_TABLE)
+# With the back-off latch (the default 0.05 m): backing off continues up to 0.35 m.
+RELEASE_TABLE = [
+    (0.0, Mode.BACKOFF, "crit", Mode.BACKOFF),
+    (0.0, Mode.BACKOFF, "below_release", Mode.BACKOFF),
+    (0.0, Mode.BACKOFF, "release", Mode.SAFE),
+    (0.0, Mode.SAFE, "crit", Mode.SAFE),
+    (0.0, Mode.POLICY, "crit", Mode.SAFE),
+    (0.0, Mode.POLICY, "below_crit", Mode.BACKOFF),
+]
+
+
+@pytest.mark.parametrize(
+    ("hysteresis", "release", "prev", "distance", "expected"),
+    [(h, 0.0, p, d, e) for h, p, d, e in TRUTH_TABLE]
+    + [(h, 0.05, p, d, e) for h, p, d, e in RELEASE_TABLE],
+)
 @pytest.mark.parametrize("batched", [False, True], ids=["single", "batched"])
 def test_switching_truth_table(
-    hysteresis: float, prev: Mode, distance: str, expected: Mode, batched: bool
+    hysteresis: float, release: float, prev: Mode, distance: str, expected: Mode, batched: bool
 ) -> None:
-    sup = Supervisor(SupervisorParams(hysteresis=hysteresis))
+    sup = Supervisor(SupervisorParams(hysteresis=hysteresis, backoff_release=release))
     policy, safe, backoff = np.array([1.0, 0.1]), np.array([0.5, 0.2]), np.array([-0.2, 0.0])
     d_prev, d_now = _distance(sup, PREV_DISTANCE[prev]), _distance(sup, distance)
     if batched:

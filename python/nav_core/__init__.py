@@ -6,7 +6,14 @@ safety supervisor. See README.md and docs/.
 
 import gymnasium as _gym
 
-from nav_core._core import backoff, costmap_from_scan, dwa_plan, pure_pursuit, waypoint_ahead
+from nav_core._core import (
+    SafetyController,
+    backoff,
+    costmap_from_scan,
+    dwa_plan,
+    pure_pursuit,
+    waypoint_ahead,
+)
 from nav_core.env import HospitalNavEnv, HospitalNavVectorEnv, make_vector_env
 from nav_core.errors import ConfigError, MapError, NavCoreError, PlanningError, PolicyError
 from nav_core.layouts import empty_room, generate_layout
@@ -40,6 +47,7 @@ __all__ = [
     "NavCoreError",
     "PlanningError",
     "PolicyError",
+    "SafetyController",
     "SupervisedPolicy",
     "Supervisor",
     "SupervisorParams",

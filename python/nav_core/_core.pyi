@@ -4,6 +4,7 @@ Use the Python API (`nav_core.World`, `nav_core.HospitalNavEnv`, ...) rather tha
 classes directly; they take the engine's flat ``{"group.field": number}`` overrides.
 """
 
+from collections.abc import Mapping
 from typing import Any, final
 
 import numpy as np
@@ -67,6 +68,27 @@ def backoff(
     speed: float = 0.15,
     rear_clearance: float = 0.3,
 ) -> tuple[float, float]: ...
+
+@final
+class SafetyController:
+    def __new__(
+        cls, overrides: Mapping[str, float] | None = None, *, w_max: float = 1.5
+    ) -> SafetyController: ...
+    def reset(self) -> None: ...
+    @property
+    def escalated(self) -> bool: ...
+    def update(
+        self,
+        position: tuple[float, float],
+        path_robot: _F32,
+        costmap: npt.NDArray[np.uint8],
+        ranges: _F32,
+        angle_min: float,
+        angle_increment: float,
+        *,
+        resolution: float = 0.1,
+        robot_radius: float = 0.25,
+    ) -> tuple[tuple[float, float], tuple[float, float], bool]: ...
 
 @final
 class StaticMap:

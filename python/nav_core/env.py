@@ -24,6 +24,8 @@ r_collision, progress, contact_wall, contact_person, waypoint_reached, is_succes
 
 from __future__ import annotations
 
+import math
+
 import zlib
 from collections.abc import Mapping, Sequence
 from pathlib import Path
@@ -237,6 +239,8 @@ class _Core:
             self.episode_routes[i] = (a, b)
             (sx, sy), (gx, gy) = self.grid_map.places[a], self.grid_map.places[b]
             heading = float(rng.uniform(-np.pi, np.pi))
+            if options and "start_pose" in options:
+                sx, sy, heading = self._start_pose(options["start_pose"])
             starts.append((sx, sy, heading))
             goals.append((gx, gy))
             seeds.append(int(rng.integers(2**63)))
@@ -246,6 +250,23 @@ class _Core:
             np.asarray(goals, np.float32).reshape(-1, 2),
             seeds,
         )
+
+    def _start_pose(self, pose: Any) -> tuple[float, float, float]:
+        """A ``start_pose`` option, checked: (x, y, theta) [m, m, rad] inside the map."""
+        try:
+            x, y, theta = (float(v) for v in pose)
+        except (TypeError, ValueError):
+            raise ConfigError(
+                f"start_pose must be three numbers (x, y, theta) [m, m, rad], got {pose!r}"
+            ) from None
+        if not all(math.isfinite(v) for v in (x, y, theta)):
+            raise ConfigError(f"start_pose must be finite, got {pose!r}")
+        if not self.grid_map.is_free(x, y):
+            raise ConfigError(
+                f"start_pose ({x}, {y}) is outside the map or on an obstacle; give a free "
+                "position of the map's frame [m]"
+            )
+        return x, y, theta
 
     def observe(self) -> dict[str, np.ndarray]:
         return self.batch.observe()

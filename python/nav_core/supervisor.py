@@ -180,13 +180,17 @@ class SupervisorParams:
     hysteresis: float = 0.0
     """[m] latch: once in SAFE or BACKOFF, stay in SAFE until distance > radius + hysteresis.
     0 switches the latch off (plain thresholds, as in the paper)."""
+    backoff_release: float = 0.05
+    """[m] latch: once backing off, keep backing off until distance >= critical_distance +
+    backoff_release, so that the robot regains real clearance before the safe action takes
+    over (0: hand back as soon as distance >= critical_distance, as in the paper)."""
 
     def __post_init__(self) -> None:
         lo, hi = SIGMA_RANGE
         for name in ("sigma_v_low", "sigma_v_high", "sigma_r_small", "sigma_r_big"):
             value = _check_number(name, getattr(self, name), lo, hi, open_lo=False)
             object.__setattr__(self, name, value)
-        for name in ("critical_distance", "hysteresis"):
+        for name in ("critical_distance", "hysteresis", "backoff_release"):
             value = _check_number(name, getattr(self, name), *_DISTANCE_RANGE, open_lo=False)
             object.__setattr__(self, name, value)
 
@@ -464,8 +468,9 @@ class Supervisor:
     as one switch) and counters, see :attr:`stats`.
 
     Decision, with ``d`` the footprint distance [m] and ``r = radius(|v|)`` [m]:
-    ``d < critical_distance`` -> BACKOFF; elif ``d < r`` -> SAFE; elif hysteresis > 0 and the
-    previous mode was SAFE or BACKOFF and ``d <= r + hysteresis`` -> SAFE; else POLICY.
+    ``d < critical_distance`` (or the previous mode was BACKOFF and ``d < critical_distance +
+    backoff_release``) -> BACKOFF; elif ``d < r`` -> SAFE; elif hysteresis > 0 and the previous
+    mode was SAFE or BACKOFF and ``d <= r + hysteresis`` -> SAFE; else POLICY.
     """
 
     def __init__(self, params: SupervisorParams | None = None, num_worlds: int = 1) -> None:
@@ -546,7 +551,9 @@ class Supervisor:
             d = 0.0
         p = self.params
         prev = int(self._prev[world])
-        if d < p.critical_distance:
+        if d < p.critical_distance or (
+            prev == Mode.BACKOFF and d < p.critical_distance + p.backoff_release
+        ):
             mode = Mode.BACKOFF
         else:
             r = self.radius.scalar(float(speed))
@@ -586,6 +593,8 @@ class Supervisor:
         prev = self._prev
         # Written as negated >= so that a NaN distance backs off and counts as critical.
         backoff = ~(d >= p.critical_distance)
+        if p.backoff_release > 0.0:
+            backoff |= (prev == Mode.BACKOFF) & ~(d >= p.critical_distance + p.backoff_release)
         safe = d < r
         if p.hysteresis > 0.0:
             safe |= (prev != _POLICY) & (d <= r + p.hysteresis)

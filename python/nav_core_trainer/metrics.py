@@ -18,6 +18,10 @@ mse_expert_pct         MSE(dwa, pi) [%]: mean over steps of the squared differen
                        component first normalised to [0, 1] by the action bounds
                        [-0.5, 1.5] m/s x [-1.5, 1.5] rad/s, times 100 (normalisation: ours)
 critical_pct           share of steps with footprint obstacle distance < 0.3 m [%] (Table I)
+critical_centre_pct    the same measured from the robot centre, as the authors' code did (the
+                       lidar's nearest return): centre distance = footprint + robot radius
+total_r_collision_centre  r_collision with the 0.5 m measured from the robot centre, summed
+                       from the recorded states' distances and speeds
 success                1 if the final goal was reached, else 0
 timeout                1 if the episode was cut off (truncated) without reaching the goal
 contact_person_steps   steps whose footprint touched a person
@@ -50,6 +54,7 @@ from nav_core.recording import Episode, Mode
 __all__ = [
     "ACTION_HIGH",
     "ACTION_LOW",
+    "COLLISION_DISTANCE",
     "CRITICAL_DISTANCE",
     "DEFAULT_PEDESTRIAN_RADIUS",
     "METRICS",
@@ -70,6 +75,8 @@ ACTION_LOW = np.array([-0.5, -1.5])  # [m/s, rad/s] the env's action bounds (doc
 ACTION_HIGH = np.array([1.5, 1.5])
 CRITICAL_DISTANCE = 0.3
 """[m] critical situation: footprint distance to the nearest obstacle below this (paper)."""
+COLLISION_DISTANCE = 0.5
+"""[m] r_collision = -(|v| + 1) while the obstacle distance is below this (paper, reward)."""
 PERSONAL_SPACE = 0.45
 """[m] personal-space radius, footprint to footprint (robot disc edge to person disc edge).
 
@@ -99,6 +106,8 @@ METRICS: dict[str, MetricInfo] = {
     "timesteps": MetricInfo("Timesteps", "steps", paper=True),
     "mse_expert_pct": MetricInfo("MSE(dwa, pi) %", "%", paper=True),
     "critical_pct": MetricInfo("Critical %", "%", paper=True),
+    "critical_centre_pct": MetricInfo("Critical % (centre)", "%"),
+    "total_r_collision_centre": MetricInfo("Total r_collision (centre)", ""),
     "success": MetricInfo("Success", "%", percent=True),
     "timeout": MetricInfo("Timeout", "%", percent=True),
     "contact_person_any": MetricInfo("Episodes w/ person contact", "%", percent=True),
@@ -209,6 +218,10 @@ def episode_metrics(episode: Episode) -> dict[str, float]:
     switches = int(np.sum(policy[:-1] & ~policy[1:])) + int(n > 0 and not policy[0])
     reward = episode.reward
     success = bool(episode.meta.success)
+    # The authors measured from the lidar, at the robot centre: footprint + radius.
+    centre = d + episode.meta.robot_radius
+    speed = np.abs(episode.velocity[:, 0])
+    r_collision_centre = np.where(centre < COLLISION_DISTANCE, -(speed + 1.0), 0.0)
     return {
         "total_reward": float(np.nansum(reward)) if np.isfinite(reward).any() else math.nan,
         "total_r_collision": float(np.nansum(episode.r_collision))
@@ -217,6 +230,10 @@ def episode_metrics(episode: Episode) -> dict[str, float]:
         "timesteps": float(n),
         "mse_expert_pct": mse_expert_pct(episode.action, episode.expert_action),
         "critical_pct": _share_pct(d < CRITICAL_DISTANCE, known_d),
+        "critical_centre_pct": _share_pct(centre < CRITICAL_DISTANCE, known_d),
+        "total_r_collision_centre": float(np.sum(r_collision_centre[known_d]))
+        if known_d.any()
+        else math.nan,
         "success": float(success),
         "timeout": float(bool(episode.meta.truncated) and not success),
         "contact_person_any": float(episode.contact_person.any()),

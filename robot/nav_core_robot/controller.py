@@ -171,6 +171,12 @@ class NavigationController:
         self.supervisor = supervisor
         self.path: npt.NDArray[np.float32] | None = None
         self._progress = 0
+        # The safe and back-off actions with their memory: the env's own controller.
+        self._safety = self._call(
+            "SafetyController",
+            {"pure_pursuit.lookahead": config.safe_lookahead, "pure_pursuit.speed": config.safe_speed},
+            w_max=config.w_max,
+        )
 
     @property
     def goal(self) -> tuple[float, float] | None:
@@ -188,6 +194,7 @@ class NavigationController:
             raise ValueError("path points must be finite")
         self.path = path
         self._progress = 0
+        self._safety.reset()
         reset = getattr(self.supervisor, "reset", None)
         if callable(reset):
             reset()
@@ -289,26 +296,23 @@ class NavigationController:
             except Exception as exc:
                 raise ControllerError(f"policy failed: {type(exc).__name__}: {exc}") from exc
             policy_action = _pair(raw, "policy action")
-        safe_action = _pair(
-            self._call(
-                "pure_pursuit",
+        try:
+            safe, backoff, _escalated = self._safety.update(
+                (pose[0], pose[1]),
                 path_robot,
-                lookahead=cfg.safe_lookahead,
-                speed=cfg.safe_speed,
-                w_max=cfg.w_max,
-            ),
-            "pure_pursuit action",
-        )
-        backoff_action = _pair(
-            self._call(
-                "backoff",
+                costmap,
                 ranges,
                 scan.angle_min,
                 scan.angle_increment,
+                resolution=cfg.costmap_resolution,
                 robot_radius=cfg.robot_radius,
-            ),
-            "backoff action",
-        )
+            )
+        except Exception as exc:
+            raise ControllerError(
+                f"nav_core.SafetyController.update failed: {type(exc).__name__}: {exc}"
+            ) from exc
+        safe_action = _pair(safe, "safe action")
+        backoff_action = _pair(backoff, "backoff action")
         chosen, mode = self.supervisor.decide(
             policy_action, safe_action, backoff_action, min_distance, speed
         )

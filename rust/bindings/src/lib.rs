@@ -547,8 +547,8 @@ fn waypoint_ahead(
     Ok((k, (p[0], p[1])))
 }
 
-/// Reads task overrides: `reward` ("dense" | "sparse") and numeric `task.*`, `dwa.*`,
-/// `pure_pursuit.*`, `backoff.*` fields.
+/// Reads task overrides: `reward` ("dense" | "sparse"), `distance_reference` ("footprint" |
+/// "centre") and numeric `task.*`, `dwa.*`, `pure_pursuit.*`, `backoff.*`, `escalation.*` fields.
 /// An integer task field (a count of steps or samples) given as a Python number.
 fn task_count(key: &str, x: f64) -> PyResult<u32> {
     if x.fract() != 0.0 || !(0.0..=f64::from(u32::MAX)).contains(&x) {
@@ -570,7 +570,7 @@ fn parse_task(
     t.dwa.w_max = robot.w_max;
     t.dwa.acc_v = robot.acc_v;
     t.dwa.acc_w = robot.acc_w;
-    t.pure_pursuit.w_max = robot.w_max;
+    t.safety.pursuit.w_max = robot.w_max;
     if let Some(d) = overrides {
         for (k, v) in d.iter() {
             let key: String = k
@@ -590,6 +590,25 @@ fn parse_task(
                         return Err(config_error(
                             "reward",
                             format!("expected \"dense\" or \"sparse\", got {r:?}"),
+                        ))
+                    }
+                };
+                continue;
+            }
+            if key == "distance_reference" {
+                let r: String = v.extract().map_err(|_| {
+                    config_error(
+                        "distance_reference",
+                        format!("expected \"footprint\" or \"centre\", got {v}"),
+                    )
+                })?;
+                t.distance_reference = match r.as_str() {
+                    "footprint" => engine::DistanceReference::Footprint,
+                    "centre" | "center" => engine::DistanceReference::Centre,
+                    _ => {
+                        return Err(config_error(
+                            "distance_reference",
+                            format!("expected \"footprint\" or \"centre\", got {r:?}"),
                         ))
                     }
                 };
@@ -620,11 +639,19 @@ fn parse_task(
                 "dwa.path_distance_bias" => t.dwa.path_distance_bias = f,
                 "dwa.goal_distance_bias" => t.dwa.goal_distance_bias = f,
                 "dwa.occdist_scale" => t.dwa.occdist_scale = f,
-                "pure_pursuit.lookahead" => t.pure_pursuit.lookahead = f,
-                "pure_pursuit.speed" => t.pure_pursuit.speed = f,
-                "backoff.speed" => t.backoff.speed = f,
-                "backoff.rear_clearance" => t.backoff.rear_clearance = f,
-                _ => return Err(config_error(&key, "unknown task field; expected reward, task.*, dwa.*, pure_pursuit.*, backoff.* (see nav_core.env docs)".into())),
+                "pure_pursuit.lookahead" => t.safety.pursuit.lookahead = f,
+                "pure_pursuit.speed" => t.safety.pursuit.speed = f,
+                "pure_pursuit.w_max" => t.safety.pursuit.w_max = f,
+                "pure_pursuit.rejoin_margin" => t.safety.pursuit.rejoin_margin = f,
+                "pure_pursuit.turn_in_place_angle" => t.safety.pursuit.turn_in_place_angle = f,
+                "backoff.speed" => t.safety.backoff.speed = f,
+                "backoff.rear_clearance" => t.safety.backoff.rear_clearance = f,
+                "backoff.influence" => t.safety.backoff.influence = f,
+                "escalation.stuck_steps" => t.safety.escalation.stuck_steps = task_count(&key, x)?,
+                "escalation.stuck_distance" => t.safety.escalation.stuck_distance = f,
+                "escalation.detour_steps" => t.safety.escalation.detour_steps = task_count(&key, x)?,
+                "escalation.clearance_weight" => t.safety.escalation.clearance_weight = f,
+                _ => return Err(config_error(&key, "unknown task field; expected reward, distance_reference, task.*, dwa.*, pure_pursuit.*, backoff.*, escalation.* (see nav_core.env docs)".into())),
             }
         }
     }
@@ -818,6 +845,23 @@ impl BatchNavTask {
             Array1::from_iter(self.tasks.iter().map(|t| t.world.min_person_distance()))
                 .into_pyarray(py),
         )?;
+        // The authors' distance: the lidar's nearest return, measured from the robot centre.
+        d.set_item(
+            "min_obstacle_distance_centre",
+            Array1::from_iter(self.tasks.iter().map(|t| {
+                t.world
+                    .scan()
+                    .iter()
+                    .copied()
+                    .filter(|r| r.is_finite() && *r > 0.0)
+                    .fold(f32::INFINITY, f32::min)
+            }))
+            .into_pyarray(py),
+        )?;
+        d.set_item(
+            "safe_escalated",
+            Array1::from_iter(self.tasks.iter().map(|t| t.safe_escalated())).into_pyarray(py),
+        )?;
         d.set_item(
             "expert_legal",
             Array1::from_iter(self.tasks.iter().map(|t| t.expert_legal())).into_pyarray(py),
@@ -963,7 +1007,8 @@ fn pure_pursuit(
     Ok((a[0], a[1]))
 }
 
-/// Back-off: reverse slowly if the rear is clear, else turn away or stop: returns (v, w).
+/// Back-off: move slowly away from close returns (backward or forward, steering away) when
+/// the way is clear, else turn in place away or stop: returns (v, w).
 #[pyfunction]
 #[pyo3(signature = (ranges, angle_min, angle_increment, robot_radius=0.25, speed=0.15, rear_clearance=0.3))]
 fn backoff(
@@ -990,12 +1035,104 @@ fn backoff(
     Ok((a[0], a[1]))
 }
 
+/// The supervisor's safe and back-off actions with their memory (turn latch, escalation to a
+/// detour): the same controller the env's tasks run, for a robot node.
+#[pyclass(name = "SafetyController", module = "nav_core._core")]
+struct SafetyController {
+    inner: planners::SafetyController,
+}
+
+#[pymethods]
+impl SafetyController {
+    /// `overrides`: `pure_pursuit.*`, `backoff.*`, `escalation.*` fields as in the env's `task`.
+    #[new]
+    #[pyo3(signature = (overrides=None, *, w_max=1.5))]
+    fn new(overrides: Option<&Bound<'_, PyDict>>, w_max: f32) -> PyResult<Self> {
+        if let Some(d) = overrides {
+            for k in d.keys() {
+                let key: String = k.extract().unwrap_or_default();
+                if !["pure_pursuit.", "backoff.", "escalation."]
+                    .iter()
+                    .any(|p| key.starts_with(p))
+                {
+                    return Err(config_error(
+                        &key,
+                        "unknown safety field; expected pure_pursuit.*, backoff.* or escalation.*"
+                            .into(),
+                    ));
+                }
+            }
+        }
+        let robot = engine::RobotConfig {
+            w_max,
+            ..engine::RobotConfig::default()
+        };
+        let t = parse_task(overrides, &robot)?;
+        Ok(Self {
+            inner: planners::SafetyController::new(t.safety).map_err(|e| to_py(e.into()))?,
+        })
+    }
+
+    /// Forget the history (a new goal).
+    fn reset(&mut self) {
+        self.inner.reset();
+    }
+
+    /// Whether the safe action currently follows a detour.
+    #[getter]
+    fn escalated(&self) -> bool {
+        self.inner.escalated()
+    }
+
+    /// One control step: returns `((v, w) safe, (v, w) back-off, escalated)`.
+    #[pyo3(signature = (position, path_robot, costmap, ranges, angle_min, angle_increment, *, resolution=0.1, robot_radius=0.25))]
+    #[allow(clippy::too_many_arguments)]
+    fn update(
+        &mut self,
+        position: (f32, f32),
+        path_robot: PyReadonlyArray2<'_, f32>,
+        costmap: PyReadonlyArray2<'_, u8>,
+        ranges: PyReadonlyArray1<'_, f32>,
+        angle_min: f32,
+        angle_increment: f32,
+        resolution: f32,
+        robot_radius: f32,
+    ) -> PyResult<((f32, f32), (f32, f32), bool)> {
+        let path = rows2(&path_robot, "path_robot")?;
+        let c = costmap.as_array();
+        if c.nrows() != c.ncols() {
+            return Err(config_error(
+                "costmap",
+                format!("shape {:?}, expected a square (S, S) uint8 image", c.shape()),
+            ));
+        }
+        let data: Vec<u8> = c.iter().copied().collect();
+        let view = planners::CostmapView::new(&data, c.nrows(), resolution)
+            .map_err(|e| to_py(e.into()))?;
+        let scan = planners::Scan {
+            ranges: ranges.as_slice()?,
+            angle_min,
+            angle_increment,
+        };
+        let a = self
+            .inner
+            .update([position.0, position.1], &path, &view, scan, robot_radius)
+            .map_err(|e| to_py(e.into()))?;
+        Ok((
+            (a.safe[0], a.safe[1]),
+            (a.backoff[0], a.backoff[1]),
+            a.escalated,
+        ))
+    }
+}
+
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<StaticMap>()?;
     m.add_class::<World>()?;
     m.add_class::<BatchWorld>()?;
     m.add_class::<BatchNavTask>()?;
+    m.add_class::<SafetyController>()?;
     m.add_function(wrap_pyfunction!(dwa_plan, m)?)?;
     m.add_function(wrap_pyfunction!(pure_pursuit, m)?)?;
     m.add_function(wrap_pyfunction!(backoff, m)?)?;

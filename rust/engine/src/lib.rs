@@ -26,5 +26,5 @@ pub use error::{EngineError, Result};
 pub use grid::{Grid, Rect};
 pub use sensing::{CostmapBuilder, CostmapConfig, LidarConfig};
 pub use social_force::SocialForceConfig;
-pub use task::{NavTask, RewardKind, StepInfo, TaskConfig};
+pub use task::{DistanceReference, NavTask, RewardKind, StepInfo, TaskConfig};
 pub use world::{Contacts, CrowdConfig, RobotConfig, StaticMap, Timing, World, WorldConfig};

@@ -3,7 +3,7 @@
 //! state: DWA (the expert), pure pursuit (the safe policy) and back-off.
 
 use nav_core_planners::{
-    backoff, pure_pursuit, BackoffConfig, CostmapView, DwaConfig, DwaPlanner, PurePursuitConfig,
+    CostmapView, DwaConfig, DwaPlanner, SafetyActions, SafetyConfig, SafetyController, Scan,
 };
 use rayon::prelude::*;
 
@@ -18,6 +18,16 @@ pub enum RewardKind {
     Dense,
     /// (2): step penalty + r_collision + a bonus per waypoint reached.
     Sparse,
+}
+
+/// From where obstacle distances are measured for r_collision and the critical flag.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum DistanceReference {
+    /// From the footprint's edge (ours, the default): contact at 0 m.
+    Footprint,
+    /// From the robot centre, as the lidar measures (the authors' code): the footprint
+    /// distance plus the robot radius.
+    Centre,
 }
 
 /// Episode and reward settings (defaults from the paper and docs/design.md).
@@ -39,6 +49,8 @@ pub struct TaskConfig {
     pub collision_distance: f32,
     /// A step is critical when the footprint is closer than this [m].
     pub critical_distance: f32,
+    /// What `collision_distance` and `critical_distance` are measured from.
+    pub distance_reference: DistanceReference,
     /// Re-plan when the robot is farther than this from its path [m].
     pub replan_distance: f32,
     /// Recovery (move_base style): the robot counts as stuck when it moved less than
@@ -52,10 +64,8 @@ pub struct TaskConfig {
     pub recovery_steps: u32,
     /// DWA, the expert.
     pub dwa: DwaConfig,
-    /// Pure pursuit, the safe policy.
-    pub pure_pursuit: PurePursuitConfig,
-    /// Back-off.
-    pub backoff: BackoffConfig,
+    /// The safe policy (pure pursuit), the back-off and their escalation.
+    pub safety: SafetyConfig,
 }
 
 impl Default for TaskConfig {
@@ -69,13 +79,13 @@ impl Default for TaskConfig {
             waypoint_bonus: 10.0,
             collision_distance: 0.5,
             critical_distance: 0.3,
+            distance_reference: DistanceReference::Footprint,
             replan_distance: 1.0,
             stuck_steps: 30,
             stuck_distance: 0.15,
             recovery_steps: 10,
             dwa: DwaConfig::default(),
-            pure_pursuit: PurePursuitConfig::default(),
-            backoff: BackoffConfig::default(),
+            safety: SafetyConfig::default(),
         }
     }
 }
@@ -109,6 +119,7 @@ impl TaskConfig {
         check_range("task.critical_distance", self.critical_distance, 0.0, 10.0)?;
         check_range("task.replan_distance", self.replan_distance, 0.1, 100.0)?;
         self.dwa.validate()?;
+        self.safety.validate()?;
         Ok(())
     }
 }
@@ -151,15 +162,13 @@ pub struct NavTask {
     steps: u32,
     done: bool,
     expert: [f32; 2],
-    safe: [f32; 2],
-    backoff: [f32; 2],
+    safety: SafetyController,
+    actions: SafetyActions,
     dwa_legal: bool,
     local_path: Vec<[f32; 2]>,
     /// Robot positions of the last `stuck_steps` steps (ring buffer).
     recent: Vec<[f32; 2]>,
     recovery_left: u32,
-    /// Direction (+1 / -1, 0 = not turning) of the back-off's current turn in place.
-    backoff_turn: f32,
 }
 
 impl NavTask {
@@ -167,6 +176,7 @@ impl NavTask {
     pub fn new(world: World, cfg: TaskConfig) -> Result<Self> {
         cfg.validate()?;
         let dwa = DwaPlanner::new(cfg.dwa.clone())?;
+        let safety = SafetyController::new(cfg.safety.clone())?;
         let here = world.robot_pose();
         // Until the first reset the "path" is the robot's own position: never empty.
         Ok(Self {
@@ -180,13 +190,12 @@ impl NavTask {
             steps: 0,
             done: true,
             expert: [0.0, 0.0],
-            safe: [0.0, 0.0],
-            backoff: [0.0, 0.0],
+            safety,
+            actions: SafetyActions::default(),
             dwa_legal: true,
             local_path: Vec::with_capacity(128),
             recent: Vec::new(),
             recovery_left: 0,
-            backoff_turn: 0.0,
         })
     }
 
@@ -205,7 +214,7 @@ impl NavTask {
         self.done = false;
         self.recent.clear();
         self.recovery_left = 0;
-        self.backoff_turn = 0.0;
+        self.safety.reset();
         let (k, _) = waypoint_ahead(
             &self.path,
             [start[0], start[1]],
@@ -236,7 +245,11 @@ impl NavTask {
         let min_d = self.world.min_obstacle_distance();
         let speed = self.world.robot_velocity()[0].abs();
         let c = &self.cfg;
-        let r_collision = if min_d < c.collision_distance {
+        let measured = match c.distance_reference {
+            DistanceReference::Footprint => min_d,
+            DistanceReference::Centre => min_d + self.world.config().robot.radius,
+        };
+        let r_collision = if measured < c.collision_distance {
             -(speed + 1.0)
         } else {
             0.0
@@ -278,7 +291,7 @@ impl NavTask {
             terminated,
             truncated,
             waypoint_reached,
-            critical: min_d < c.critical_distance,
+            critical: measured < c.critical_distance,
             contact_wall: contacts.wall,
             contact_person: contacts.person,
             min_obstacle_distance: min_d,
@@ -374,27 +387,19 @@ impl NavTask {
         let r = self
             .dwa
             .plan(&view, &self.local_path, goal, self.world.robot_velocity())?;
-        self.safe = pure_pursuit(&self.local_path, &self.cfg.pure_pursuit)?;
         let l = self.world.config().lidar;
-        let [v, w] = backoff(
-            self.world.scan(),
-            l.angle_min,
-            l.angle_increment,
-            self.world.config().robot.radius,
-            &self.cfg.backoff,
-        )?;
-        // A turn in place keeps its first direction while the rear stays blocked: the side of
-        // the nearest return flips as the robot turns, and following it would rock the robot
-        // in place (beside a door jamb, say) instead of turning it away.
-        self.backoff = if v == 0.0 && w != 0.0 {
-            if self.backoff_turn == 0.0 {
-                self.backoff_turn = w.signum();
-            }
-            [0.0, w.abs() * self.backoff_turn]
-        } else {
-            self.backoff_turn = 0.0;
-            [v, w]
+        let scan = Scan {
+            ranges: self.world.scan(),
+            angle_min: l.angle_min,
+            angle_increment: l.angle_increment,
         };
+        self.actions = self.safety.update(
+            [pose[0], pose[1]],
+            &self.local_path,
+            &view,
+            scan,
+            self.world.config().robot.radius,
+        )?;
         // With no legal trajectory the robot is inside an inscribed cell: DWA's own escape
         // (rotate or stop) would stop it for good, so the expert backs off instead, as
         // move_base's recovery behaviours do.
@@ -402,7 +407,7 @@ impl NavTask {
         self.expert = if r.legal && self.recovery_left == 0 {
             [r.v, r.w]
         } else {
-            self.backoff
+            self.actions.backoff
         };
         Ok(())
     }
@@ -433,12 +438,17 @@ impl NavTask {
 
     /// Pure pursuit's action for the current state.
     pub fn safe_action(&self) -> [f32; 2] {
-        self.safe
+        self.actions.safe
     }
 
     /// The back-off action for the current state.
     pub fn backoff_action(&self) -> [f32; 2] {
-        self.backoff
+        self.actions.backoff
+    }
+
+    /// Whether the safe action follows a detour (escalated: the robot made no progress).
+    pub fn safe_escalated(&self) -> bool {
+        self.actions.escalated
     }
 
     /// The global path (world frame).

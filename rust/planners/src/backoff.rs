@@ -1,7 +1,12 @@
 //! Back-off: the supervisor's answer to a critical situation (an obstacle closer than 0.3 m).
 //!
-//! Reverse slowly, straight, when the rear is clear; otherwise turn in place so that the front
-//! swings away from the nearest obstacle; stop when the footprint already touches something.
+//! Move slowly *away* from what is close: the returns near the footprint push the robot (a
+//! repulsion vector); it drives backward when "away" lies behind it, forward when it lies
+//! ahead, and steers so that its direction of travel turns toward "away" (a robot beside a
+//! wall reverses in an arc off it, instead of straight along it). When the way it would go is
+//! blocked it turns in place, the front swinging away from the nearest return (a circular robot
+//! turning in place gets no closer to anything); touching something with the way blocked, it
+//! stops.
 
 use crate::error::{check_positive, check_range, PlannerError};
 use std::f32::consts::PI;
@@ -15,8 +20,11 @@ pub struct BackoffConfig {
     pub rear_clearance: f32,
     /// Half-width of the rear sector around the back \[rad\]. Default 30° (pi / 6).
     pub rear_half_angle: f32,
-    /// Angular speed of the turn in place \[rad/s\]. Default 0.5.
+    /// Largest angular speed, turning in place or steering while backing off \[rad/s\].
+    /// Default 0.5.
     pub turn_rate: f32,
+    /// Returns whose footprint distance is below this push the robot away \[m\]. Default 0.5.
+    pub influence: f32,
     /// Reversing also counts as blocked by returns this close beside the swept strip \[m\]
     /// (the costmap's footprint padding): a robot reversing while almost parallel to a wall a
     /// centimetre from its side would otherwise graze it. Default 0.05.
@@ -30,6 +38,7 @@ impl Default for BackoffConfig {
             rear_clearance: 0.3,
             rear_half_angle: PI / 6.0,
             turn_rate: 0.5,
+            influence: 0.5,
             side_margin: 0.05,
         }
     }
@@ -54,6 +63,7 @@ impl BackoffConfig {
             "in [0, pi] [rad]",
         )?;
         check_positive("turn_rate", self.turn_rate, "finite and > 0 [rad/s]")?;
+        check_range("influence", self.influence, 0.0, 5.0, "in [0, 5] [m]")?;
         check_range("side_margin", self.side_margin, 0.0, 1.0, "in [0, 1] [m]")
     }
 }
@@ -65,12 +75,16 @@ impl BackoffConfig {
 ///   (0 = forward, counter-clockwise).
 /// * `robot_radius` \[m\]: the circular footprint.
 ///
-/// The rear is blocked when a return lies in the rear sector (`±rear_half_angle` around the
-/// back) closer than `robot_radius + rear_clearance`, or when one lies in the strip the footprint
-/// (widened by `side_margin`) sweeps while reversing `rear_clearance` (which catches close
-/// returns outside the sector, and walls grazing the side).
-/// Rear clear: `[-speed, 0]`. Rear blocked: `[0, ∓turn_rate]`, turning the front away from the
-/// side of the nearest return; `[0, 0]` when that return is within `robot_radius` (touching).
+/// "Away" is the sum over returns whose footprint distance is below `influence` of unit vectors
+/// from the return to the robot, each weighted by how far inside `influence` it lies (with none
+/// that close: away from the nearest return; with no return at all: straight back). The robot
+/// drives at `speed` backward when away lies behind it (forward otherwise), steering its
+/// direction of travel toward away (`w` = the angle between them, clipped to `turn_rate`).
+/// The way is blocked when a return lies in the sector (`±rear_half_angle` around the direction
+/// of travel) closer than `robot_radius + rear_clearance`, or in the strip the footprint
+/// (widened by `side_margin`) sweeps over `rear_clearance`. Blocked: `[0, ∓turn_rate]`, turning
+/// the front away from the side of the nearest return; `[0, 0]` when that return is within
+/// `robot_radius` (touching).
 pub fn backoff(
     ranges: &[f32],
     angle_min: f32,
@@ -92,45 +106,91 @@ pub fn backoff(
     }
     check_positive("robot_radius", robot_radius, "finite and > 0 [m]")?;
     let r = robot_radius;
-    let sector_range = r + cfg.rear_clearance;
-    // |angle from the back| <= half angle  <=>  cos(a - pi) = -cos(a) >= cos(half angle).
-    let cos_half = cfg.rear_half_angle.cos();
-    let mut rear_blocked = false;
-    let mut nearest: Option<(f32, f32)> = None; // (range, sin of its angle)
-                                                // Beam directions by rotating one increment at a time, re-anchored every 64 beams.
+    let returns = || beams(ranges, angle_min, angle_increment);
+    // (range, x, y) of the nearest return, and the repulsion vector.
+    let mut nearest: Option<(f32, f32, f32)> = None;
+    let mut push = [0.0f32, 0.0f32];
+    for (range, x, y) in returns() {
+        if nearest.is_none_or(|(d, _, _)| range < d) {
+            nearest = Some((range, x, y));
+        }
+        let weight = r + cfg.influence - range;
+        if weight > 0.0 {
+            push[0] -= weight * x / range;
+            push[1] -= weight * y / range;
+        }
+    }
+    let Some((near_range, near_x, near_y)) = nearest else {
+        return Ok([-cfg.speed, 0.0]);
+    };
+    if push[0] == 0.0 && push[1] == 0.0 {
+        push = [-near_x, -near_y];
+    }
+    let away = push[1].atan2(push[0]);
+    // Forward only when away lies clearly ahead (> ~6° in front of abeam); otherwise backward,
+    // the paper's manoeuvre (a wall exactly beside the robot is a tie).
+    let direction = if push[0] > 0.1 * push[0].hypot(push[1]) {
+        1.0f32
+    } else {
+        -1.0
+    };
+    let travel = if direction < 0.0 { PI } else { 0.0 };
+    let steer = wrap(away - travel).clamp(-cfg.turn_rate, cfg.turn_rate);
+    if !way_blocked(returns(), direction, r, cfg) {
+        return Ok([direction * cfg.speed, steer]);
+    }
+    if near_range <= r {
+        return Ok([0.0, 0.0]);
+    }
+    Ok([0.0, if near_y > 0.0 { -cfg.turn_rate } else { cfg.turn_rate }])
+}
+
+/// `(range, x, y)` of every valid return, robot frame.
+fn beams(
+    ranges: &[f32],
+    angle_min: f32,
+    angle_increment: f32,
+) -> impl Iterator<Item = (f32, f32, f32)> + '_ {
+    // Beam directions by rotating one increment at a time, re-anchored every 64 beams.
     let (si, ci) = angle_increment.sin_cos();
     let (mut sa, mut ca) = (0.0f32, 1.0f32);
-    for (i, &range) in ranges.iter().enumerate() {
+    ranges.iter().enumerate().filter_map(move |(i, &range)| {
         if i % 64 == 0 {
             (sa, ca) = (angle_min + i as f32 * angle_increment).sin_cos();
         } else {
             (sa, ca) = (sa * ci + ca * si, ca * ci - sa * si);
         }
-        if !(range.is_finite() && range > 0.0) {
-            continue;
-        }
-        if nearest.is_none_or(|(d, _)| range < d) {
-            nearest = Some((range, sa));
-        }
-        let in_sector = -ca >= cos_half && range < sector_range;
-        let (px, py) = (range * ca, range * sa);
-        let wide = r + cfg.side_margin;
-        let in_strip = px < 0.0
-            && py.abs() < wide
-            && -px - (wide * wide - py * py).sqrt() < cfg.rear_clearance;
-        rear_blocked |= in_sector || in_strip;
+        (range.is_finite() && range > 0.0).then_some((range, range * ca, range * sa))
+    })
+}
+
+/// Whether driving in `direction` (+1 forward, -1 backward) for `rear_clearance` would hit a
+/// return: one in the sector around the direction of travel, or in the swept strip.
+fn way_blocked(
+    returns: impl Iterator<Item = (f32, f32, f32)>,
+    direction: f32,
+    r: f32,
+    cfg: &BackoffConfig,
+) -> bool {
+    let sector_range = r + cfg.rear_clearance;
+    let cos_half = cfg.rear_half_angle.cos();
+    let wide = r + cfg.side_margin;
+    returns.into_iter().any(|(range, x, y)| {
+        let ahead = direction * x; // along the direction of travel
+        let in_sector = ahead >= cos_half * range && range < sector_range;
+        let in_strip =
+            ahead > 0.0 && y.abs() < wide && ahead - (wide * wide - y * y).sqrt() < cfg.rear_clearance;
+        in_sector || in_strip
+    })
+}
+
+/// Angle wrapped to (-pi, pi].
+fn wrap(a: f32) -> f32 {
+    let mut a = a % (2.0 * PI);
+    if a > PI {
+        a -= 2.0 * PI;
+    } else if a <= -PI {
+        a += 2.0 * PI;
     }
-    match nearest {
-        _ if !rear_blocked => Ok([-cfg.speed, 0.0]),
-        Some((d, _)) if d <= r => Ok([0.0, 0.0]),
-        Some((_, side)) => Ok([
-            0.0,
-            if side > 0.0 {
-                -cfg.turn_rate
-            } else {
-                cfg.turn_rate
-            },
-        ]),
-        None => Ok([-cfg.speed, 0.0]),
-    }
+    a
 }

@@ -2,7 +2,8 @@
 //!
 //! * [`dwa_plan`]: the Dynamic Window Approach as ROS `dwa_local_planner`, the expert.
 //! * [`pure_pursuit`]: the supervisor's safe policy.
-//! * [`backoff`]: reversing out of a critical situation after checking the rear.
+//! * [`backoff`]: moving away from what is close, after checking the way.
+//! * [`SafetyController`]: both of them with the memory that keeps them making progress.
 //!
 //! Frames and layouts follow `docs/conventions.md`: the costmap is the robot-centred,
 //! heading-up image ([`CostmapView`]); paths are `[x, y]` points in the robot frame (x forward,
@@ -14,6 +15,7 @@ mod costmap;
 mod dwa;
 mod error;
 mod pure_pursuit;
+mod safety;
 
 pub use backoff::{backoff, BackoffConfig};
 pub use costmap::{CostmapView, INSCRIBED, LETHAL};
@@ -22,3 +24,4 @@ pub use dwa::{
 };
 pub use error::PlannerError;
 pub use pure_pursuit::{pure_pursuit, PurePursuitConfig};
+pub use safety::{EscalationConfig, SafetyActions, SafetyConfig, SafetyController, Scan};

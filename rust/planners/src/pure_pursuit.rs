@@ -6,6 +6,13 @@
 //! path that bends back past the robot (a hairpin, a U-turn in a corridor) from being cut short.
 //! Then `kappa = 2 y / L²` with `L` the distance to the target and `w = v kappa`, clipped to
 //! `w_max` (Coulter 1992).
+//!
+//! Two additions make it a safe policy that always makes progress: a robot farther from the
+//! path than the lookahead aims `rejoin_margin` beyond its cross-track error along the path (so
+//! it rejoins the path diagonally, moving forward along it, instead of aiming square at the
+//! nearest point, which beside a door jamb is along the wall), and a target more than
+//! `turn_in_place_angle` off the heading is first turned to in place (a circular robot turning
+//! in place never gets closer to anything).
 
 use crate::error::{check_point, check_positive, check_range, PlannerError};
 
@@ -20,6 +27,11 @@ pub struct PurePursuitConfig {
     pub w_max: f32,
     /// Stop (`v = 0, w = 0`) when the path's end is closer than this \[m\]. Default 0.05.
     pub goal_tolerance: f32,
+    /// Off the path by more than the lookahead, aim this far beyond the cross-track error \[m\].
+    /// Default 0.3.
+    pub rejoin_margin: f32,
+    /// Turn in place when the target is more than this off the heading \[rad\]. Default 1.0.
+    pub turn_in_place_angle: f32,
 }
 
 impl Default for PurePursuitConfig {
@@ -29,6 +41,8 @@ impl Default for PurePursuitConfig {
             speed: 0.5,
             w_max: 1.5,
             goal_tolerance: 0.05,
+            rejoin_margin: 0.3,
+            turn_in_place_angle: 1.0,
         }
     }
 }
@@ -45,6 +59,20 @@ impl PurePursuitConfig {
             0.0,
             f32::MAX,
             "finite and >= 0 [m]",
+        )?;
+        check_range(
+            "rejoin_margin",
+            self.rejoin_margin,
+            0.0,
+            f32::MAX,
+            "finite and >= 0 [m]",
+        )?;
+        check_range(
+            "turn_in_place_angle",
+            self.turn_in_place_angle,
+            0.0,
+            std::f32::consts::PI,
+            "in [0, pi] [rad]",
         )
     }
 }
@@ -54,10 +82,13 @@ impl PurePursuitConfig {
 /// `path`: robot-frame points \[m\] (x forward, y left), from near the robot to the goal.
 /// * The path's end within `goal_tolerance`: stop, `[0, 0]`.
 /// * Target: where the path leaves the lookahead circle after the point closest to the robot;
-///   the path's end if it never does; the closest point itself if the robot is farther than the
-///   lookahead from the path (to rejoin it).
-/// * Target behind the robot (`x < 0`): turn in place toward it, `[0, ±w_max]`.
-/// * Otherwise `[speed, clip(speed * 2 y / L², ±w_max)]`.
+///   the path's end if it never does. A robot farther than the lookahead from the path uses
+///   the circle of radius `cross-track error + rejoin_margin` instead (to rejoin it ahead).
+/// * Target more than `turn_in_place_angle` off the heading (always when it is behind):
+///   turn in place toward it, `[0, ±w_max]`.
+/// * Otherwise `[v, v * 2 y / L²]` with `v = speed`, slowed to `w_max / |kappa|` where the arc
+///   is tighter than `w_max` allows at `speed` (the robot stays on the arc instead of skidding
+///   wide of it).
 pub fn pure_pursuit(path: &[[f32; 2]], cfg: &PurePursuitConfig) -> Result<[f32; 2], PlannerError> {
     cfg.validate()?;
     let (&end, _) = path
@@ -71,9 +102,9 @@ pub fn pure_pursuit(path: &[[f32; 2]], cfg: &PurePursuitConfig) -> Result<[f32; 
     if norm2(end) <= cfg.goal_tolerance * cfg.goal_tolerance {
         return Ok([0.0, 0.0]);
     }
-    let [x, y] = target_point(path, cfg.lookahead);
+    let [x, y] = target_point(path, cfg.lookahead, cfg.rejoin_margin);
     let l2 = x * x + y * y;
-    if x < 0.0 {
+    if x < 0.0 || y.abs() > x * cfg.turn_in_place_angle.min(1.5707).tan() {
         let sign = if y < 0.0 { -1.0 } else { 1.0 };
         return Ok([0.0, sign * cfg.w_max]);
     }
@@ -81,11 +112,17 @@ pub fn pure_pursuit(path: &[[f32; 2]], cfg: &PurePursuitConfig) -> Result<[f32; 
         return Ok([0.0, 0.0]);
     }
     let kappa = 2.0 * y / l2;
-    Ok([cfg.speed, (cfg.speed * kappa).clamp(-cfg.w_max, cfg.w_max)])
+    // Slow down where the arc is tighter than w_max allows, so the robot still follows it.
+    let v = if kappa.abs() * cfg.speed > cfg.w_max {
+        cfg.w_max / kappa.abs()
+    } else {
+        cfg.speed
+    };
+    Ok([v, (v * kappa).clamp(-cfg.w_max, cfg.w_max)])
 }
 
-/// The pursuit target on `path` for lookahead `l` (see [`pure_pursuit`]).
-pub(crate) fn target_point(path: &[[f32; 2]], l: f32) -> [f32; 2] {
+/// The pursuit target on `path` for lookahead `l` and rejoin margin (see [`pure_pursuit`]).
+pub(crate) fn target_point(path: &[[f32; 2]], l: f32, rejoin_margin: f32) -> [f32; 2] {
     let end = path[path.len() - 1];
     if path.len() == 1 {
         return end;
@@ -107,8 +144,14 @@ pub(crate) fn target_point(path: &[[f32; 2]], l: f32) -> [f32; 2] {
             (best_d2, seg, t_seg) = (d2, i, t);
         }
     }
+    let l = if best_d2 > l * l {
+        best_d2.sqrt() + rejoin_margin
+    } else {
+        l
+    };
     let l2 = l * l;
     if best_d2 >= l2 {
+        // Only with rejoin_margin = 0: aim at the closest point.
         let (a, b) = (path[seg], path[seg + 1]);
         return [a[0] + t_seg * (b[0] - a[0]), a[1] + t_seg * (b[1] - a[1])];
     }
@@ -144,12 +187,16 @@ mod tests {
     fn target_interpolates_the_circle_crossing() {
         // Straight path along x: the target is (L, 0); with an offset y0 it is (sqrt(L²-y0²), y0).
         let path = [[-1.0, 0.1], [2.0, 0.1]];
-        let t = target_point(&path, 0.3);
+        let t = target_point(&path, 0.3, 0.3);
         assert!((t[0] - (0.09f32 - 0.01).sqrt()).abs() < 1e-5 && (t[1] - 0.1).abs() < 1e-6);
         // Whole path inside the circle: aim at the end.
-        assert_eq!(target_point(&[[0.0, 0.0], [0.1, 0.05]], 0.3), [0.1, 0.05]);
-        // Robot farther than L from the path: aim at the closest point.
-        let t = target_point(&[[-1.0, 1.0], [1.0, 1.0]], 0.3);
+        assert_eq!(target_point(&[[0.0, 0.0], [0.1, 0.05]], 0.3, 0.3), [0.1, 0.05]);
+        // Robot 1 m from the path (more than L): the circle grows to 1 + 0.3 m, so the target
+        // lies ahead along the path, not square across at the closest point.
+        let t = target_point(&[[-1.0, 1.0], [1.0, 1.0]], 0.3, 0.3);
+        assert!((t[0] - (1.69f32 - 1.0).sqrt()).abs() < 1e-5 && (t[1] - 1.0).abs() < 1e-6);
+        // No margin: the closest point itself.
+        let t = target_point(&[[-1.0, 1.0], [1.0, 1.0]], 0.3, 0.0);
         assert!((t[0]).abs() < 1e-6 && (t[1] - 1.0).abs() < 1e-6);
     }
 
@@ -157,22 +204,20 @@ mod tests {
     fn hairpin_returning_past_the_robot_is_not_cut() {
         // Out along y = 0, back along y = 0.2: the furthest crossing would be on the way back.
         let path = [[0.0, 0.0], [2.0, 0.0], [2.0, 0.2], [-1.0, 0.2]];
-        let t = target_point(&path, 0.3);
+        let t = target_point(&path, 0.3, 0.3);
         assert!((t[0] - 0.3).abs() < 1e-5 && t[1].abs() < 1e-6, "{t:?}");
     }
 
     #[test]
     fn command_is_v_times_two_y_over_l_squared() {
         let cfg = PurePursuitConfig::default();
-        // A single point at distance 0.25 (inside the lookahead): aimed at directly.
+        // A single point at distance 0.25 (inside the lookahead), 37° off: aimed at directly;
+        // the arc (kappa = 4.8 /m) is tighter than 1.5 rad/s allows at 0.5 m/s: slowed down.
         let p = [0.2f32, 0.15f32];
         let [v, w] = pure_pursuit(&[p], &cfg).unwrap();
-        let expected: f32 = 0.5 * 2.0 * 0.15 / (0.2 * 0.2 + 0.15 * 0.15);
-        assert_eq!(v, 0.5);
-        assert!(
-            (w - expected.min(1.5)).abs() < 1e-6,
-            "w {w} expected {expected}"
-        );
+        let kappa: f32 = 2.0 * 0.15 / (0.2 * 0.2 + 0.15 * 0.15);
+        assert!((v - 1.5 / kappa).abs() < 1e-6, "v {v}");
+        assert!((w - 1.5).abs() < 1e-6, "w {w}");
         // A point needing less than w_max: exact, unclipped.
         let [v, w] = pure_pursuit(&[[0.3, 0.02]], &cfg).unwrap();
         let expected = 0.5 * 2.0 * 0.02 / (0.09 + 0.0004);
@@ -194,5 +239,17 @@ mod tests {
             Err(PlannerError::EmptyPath(_))
         ));
         assert!(pure_pursuit(&[[f32::NAN, 0.0]], &cfg).is_err());
+    }
+
+    #[test]
+    fn turns_in_place_first_when_the_target_is_far_off_the_heading() {
+        let cfg = PurePursuitConfig::default();
+        // 60° to the left (more than the 1 rad default): turn in place.
+        let (s, c) = 60f32.to_radians().sin_cos();
+        assert_eq!(pure_pursuit(&[[0.3 * c, 0.3 * s]], &cfg).unwrap(), [0.0, 1.5]);
+        assert_eq!(pure_pursuit(&[[0.3 * c, -0.3 * s]], &cfg).unwrap(), [0.0, -1.5]);
+        // 50°: drive along the arc (slowly: it is tight).
+        let (s, c) = 50f32.to_radians().sin_cos();
+        assert!(pure_pursuit(&[[0.3 * c, 0.3 * s]], &cfg).unwrap()[0] > 0.0);
     }
 }

@@ -1,0 +1,432 @@
+//! The supervisor's two fallback actions with the memory that keeps them making progress: one
+//! implementation for the simulator and the robot.
+//!
+//! Every control step [`SafetyController::update`] returns the *safe* action (pure pursuit
+//! toward the path, [`pure_pursuit`]) and the *back-off* action ([`backoff`]); the supervisor
+//! picks one of them or the policy's. Memory across steps:
+//!
+//! * a back-off turn in place keeps its first direction while the way stays blocked (the side
+//!   of the nearest return flips as the robot turns; following it would rock the robot in
+//!   place beside a door jamb instead of turning it away);
+//! * **escalation**: when the robot has moved less than `stuck_distance` over the last
+//!   `stuck_steps` steps, the safe action follows a *detour* for `detour_steps` steps: a path
+//!   planned on the costmap (which holds people and walls as the lidar sees them) from the robot
+//!   to the farthest reachable point of the local path, cheapest where clearance is largest.
+//!   With no detour (fully boxed in) it turns in place toward the path.
+
+use std::cmp::Reverse;
+use std::collections::BinaryHeap;
+
+use crate::backoff::{backoff, BackoffConfig};
+use crate::costmap::{CostmapView, INSCRIBED, LETHAL};
+use crate::error::{check_positive, check_range, PlannerError};
+use crate::pure_pursuit::{pure_pursuit, PurePursuitConfig};
+
+/// When the safe policy gives up on the path and plans a detour.
+#[derive(Debug, Clone, PartialEq)]
+pub struct EscalationConfig {
+    /// Window of the progress check \[steps\] (0 = never escalate). Default 30 (3 s at 10 Hz).
+    pub stuck_steps: u32,
+    /// Moved less than this over the window = stuck \[m\]. Default 0.2.
+    pub stuck_distance: f32,
+    /// Steps the detour is followed once escalated. Default 40.
+    pub detour_steps: u32,
+    /// Extra cost of a detour cell per unit of costmap value (0..252) \[m / m\]: how much
+    /// longer a detour may be to keep clear of obstacles. Default 0.05 (a cell of cost 100
+    /// costs 6x a free one).
+    pub clearance_weight: f32,
+}
+
+impl Default for EscalationConfig {
+    fn default() -> Self {
+        Self {
+            stuck_steps: 30,
+            stuck_distance: 0.2,
+            detour_steps: 40,
+            clearance_weight: 0.05,
+        }
+    }
+}
+
+impl EscalationConfig {
+    /// Checks every field; the error names the field and its valid range.
+    pub fn validate(&self) -> Result<(), PlannerError> {
+        check_positive("stuck_distance", self.stuck_distance, "finite and > 0 [m]")?;
+        check_range(
+            "clearance_weight",
+            self.clearance_weight,
+            0.0,
+            100.0,
+            "in [0, 100]",
+        )
+    }
+}
+
+/// Settings of the safe and back-off actions.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SafetyConfig {
+    /// The safe policy (the paper: pure pursuit at 0.5 m/s).
+    pub pursuit: PurePursuitConfig,
+    /// The safe action does not drive the footprint closer than this to an obstacle \[m\]
+    /// (predicted over `horizon`); it turns in place instead. Default 0.35 (above the
+    /// supervisor's 0.3 m back-off threshold, so that safe and back-off do not alternate).
+    pub clearance: f32,
+    /// Prediction horizon of the clearance check \[s\]. Default 0.3.
+    pub horizon: f32,
+    /// The back-off manoeuvre.
+    pub backoff: BackoffConfig,
+    /// When to detour.
+    pub escalation: EscalationConfig,
+}
+
+impl Default for SafetyConfig {
+    fn default() -> Self {
+        Self {
+            pursuit: PurePursuitConfig::default(),
+            clearance: 0.35,
+            horizon: 0.3,
+            backoff: BackoffConfig::default(),
+            escalation: EscalationConfig::default(),
+        }
+    }
+}
+
+impl SafetyConfig {
+    /// Checks every part.
+    pub fn validate(&self) -> Result<(), PlannerError> {
+        check_range("clearance", self.clearance, 0.0, 5.0, "in [0, 5] [m]")?;
+        check_range("horizon", self.horizon, 0.0, 5.0, "in [0, 5] [s]")?;
+        self.pursuit.validate()?;
+        self.backoff.validate()?;
+        self.escalation.validate()
+    }
+}
+
+/// What one step of the controller decided.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct SafetyActions {
+    /// The safe action `[v, w]` \[m/s, rad/s\].
+    pub safe: [f32; 2],
+    /// The back-off action `[v, w]` \[m/s, rad/s\].
+    pub backoff: [f32; 2],
+    /// The safe action follows a detour this step (escalated).
+    pub escalated: bool,
+}
+
+/// The lidar scan the back-off reads (a `sensor_msgs/LaserScan`'s fields).
+#[derive(Debug, Clone, Copy)]
+pub struct Scan<'a> {
+    /// Ranges \[m\]; `inf`, NaN, zero and negative are "no return".
+    pub ranges: &'a [f32],
+    /// Angle of beam 0 \[rad\] (0 = forward, counter-clockwise).
+    pub angle_min: f32,
+    /// Angle between beams \[rad\].
+    pub angle_increment: f32,
+}
+
+/// Safe and back-off actions with their memory; see the module docs.
+#[derive(Debug, Clone)]
+pub struct SafetyController {
+    cfg: SafetyConfig,
+    /// World positions of the last `stuck_steps` steps (ring buffer).
+    recent: Vec<[f32; 2]>,
+    steps: u64,
+    detour_left: u32,
+    /// Direction (+1 / -1, 0 = not turning) of the back-off's current turn in place.
+    backoff_turn: f32,
+    detour: Vec<[f32; 2]>,
+    search: GridSearch,
+}
+
+impl SafetyController {
+    /// A controller with no history.
+    pub fn new(cfg: SafetyConfig) -> Result<Self, PlannerError> {
+        cfg.validate()?;
+        Ok(Self {
+            recent: Vec::with_capacity(cfg.escalation.stuck_steps as usize),
+            cfg,
+            steps: 0,
+            detour_left: 0,
+            backoff_turn: 0.0,
+            detour: Vec::new(),
+            search: GridSearch::default(),
+        })
+    }
+
+    /// The settings.
+    pub fn config(&self) -> &SafetyConfig {
+        &self.cfg
+    }
+
+    /// Forgets the history (a new episode or a new goal).
+    pub fn reset(&mut self) {
+        self.recent.clear();
+        self.steps = 0;
+        self.detour_left = 0;
+        self.backoff_turn = 0.0;
+    }
+
+    /// Whether the safe action currently follows a detour.
+    pub fn escalated(&self) -> bool {
+        self.detour_left > 0
+    }
+
+    /// The actions for the current state.
+    ///
+    /// * `position`: the robot's position in any fixed frame \[m\] (only its movement counts);
+    /// * `local_path`: the path ahead in the robot frame \[m\], nearest point first (>= 1 point);
+    /// * `costmap`: the robot-centred costmap image;
+    /// * `scan`: the lidar, at the robot centre; `robot_radius` \[m\]: the circular footprint.
+    pub fn update(
+        &mut self,
+        position: [f32; 2],
+        local_path: &[[f32; 2]],
+        costmap: &CostmapView<'_>,
+        scan: Scan<'_>,
+        robot_radius: f32,
+    ) -> Result<SafetyActions, PlannerError> {
+        if !(position[0].is_finite() && position[1].is_finite()) {
+            crate::error::check_point("position", position)?;
+        }
+        costmap.validate()?;
+        self.track_progress(position);
+        let raw = backoff(
+            scan.ranges,
+            scan.angle_min,
+            scan.angle_increment,
+            robot_radius,
+            &self.cfg.backoff,
+        )?;
+        let backoff = self.latch_turn(raw);
+        let mut safe = pure_pursuit(local_path, &self.cfg.pursuit)?;
+        let escalated = self.detour_left > 0;
+        if escalated {
+            self.detour_left -= 1;
+            safe = self.detour_action(local_path, costmap)?;
+        }
+        let safe = self.keep_clear(safe, scan, robot_radius);
+        Ok(SafetyActions {
+            safe,
+            backoff,
+            escalated,
+        })
+    }
+
+    /// `cmd` if following it for `horizon` keeps the footprint at least `clearance` from every
+    /// return (or no closer than now); else the admissible arc at the same speed whose turn
+    /// rate is nearest to `cmd`'s; else a turn in place in `cmd`'s direction.
+    fn keep_clear(&self, cmd: [f32; 2], scan: Scan<'_>, robot_radius: f32) -> [f32; 2] {
+        if cmd[0] == 0.0 {
+            return cmd;
+        }
+        let now = clearance_after(scan, robot_radius, [0.0, 0.0], 0.0);
+        let floor = self.cfg.clearance.min(now);
+        let admissible =
+            |c: [f32; 2]| clearance_after(scan, robot_radius, c, self.cfg.horizon) >= floor;
+        if admissible(cmd) {
+            return cmd;
+        }
+        let w_max = self.cfg.pursuit.w_max;
+        const ARCS: usize = 30;
+        (0..=ARCS)
+            .map(|k| -w_max + 2.0 * w_max * k as f32 / ARCS as f32)
+            .filter(|&w| admissible([cmd[0], w]))
+            .min_by(|a, b| (a - cmd[1]).abs().total_cmp(&(b - cmd[1]).abs()))
+            .map_or([0.0, if cmd[1] >= 0.0 { w_max } else { -w_max }], |w| {
+                [cmd[0], w]
+            })
+    }
+
+    /// A turn in place keeps the direction it started with while it lasts.
+    fn latch_turn(&mut self, [v, w]: [f32; 2]) -> [f32; 2] {
+        if v == 0.0 && w != 0.0 {
+            if self.backoff_turn == 0.0 {
+                self.backoff_turn = w.signum();
+            }
+            [0.0, w.abs() * self.backoff_turn]
+        } else {
+            self.backoff_turn = 0.0;
+            [v, w]
+        }
+    }
+
+    /// Escalates when the robot moved less than `stuck_distance` over `stuck_steps` steps.
+    fn track_progress(&mut self, position: [f32; 2]) {
+        let e = &self.cfg.escalation;
+        let n = e.stuck_steps as usize;
+        self.steps += 1;
+        if n == 0 {
+            return;
+        }
+        if self.recent.len() < n {
+            self.recent.push(position);
+            return;
+        }
+        let slot = (self.steps as usize) % n;
+        let oldest = self.recent[slot];
+        self.recent[slot] = position;
+        let moved = (position[0] - oldest[0]).hypot(position[1] - oldest[1]);
+        if self.detour_left == 0 && moved < e.stuck_distance {
+            self.detour_left = e.detour_steps;
+            // A fresh window: judge the detour on its own movement.
+            self.recent.clear();
+        }
+    }
+
+    /// Pure pursuit on a detour round what blocks the local path; a turn toward the path when
+    /// no detour exists.
+    fn detour_action(
+        &mut self,
+        local_path: &[[f32; 2]],
+        costmap: &CostmapView<'_>,
+    ) -> Result<[f32; 2], PlannerError> {
+        let weight = self.cfg.escalation.clearance_weight;
+        let found = self
+            .search
+            .detour(costmap, local_path, weight, &mut self.detour);
+        if found {
+            return pure_pursuit(&self.detour, &self.cfg.pursuit);
+        }
+        // Boxed in: face the path (turning in place is always safe), then wait.
+        let [x, y] = local_path[local_path.len().min(3) - 1];
+        let w_max = self.cfg.pursuit.w_max;
+        if y.abs() > 0.2 * x.abs() || x < 0.0 {
+            return Ok([0.0, if y >= 0.0 { w_max } else { -w_max }]);
+        }
+        Ok([0.0, 0.0])
+    }
+}
+
+/// Footprint distance to the nearest return after following `[v, w]` for `t` seconds
+/// (unicycle, exact arcs); infinite without returns.
+fn clearance_after(scan: Scan<'_>, robot_radius: f32, [v, w]: [f32; 2], t: f32) -> f32 {
+    let th = w * t;
+    let (x, y) = if w.abs() < 1e-6 {
+        (v * t, 0.0)
+    } else {
+        (v / w * th.sin(), v / w * (1.0 - th.cos()))
+    };
+    let mut best = f32::INFINITY;
+    let mut a = scan.angle_min;
+    for &r in scan.ranges {
+        if r.is_finite() && r > 0.0 {
+            let (s, c) = a.sin_cos();
+            best = best.min((r * c - x).hypot(r * s - y));
+        }
+        a += scan.angle_increment;
+    }
+    best - robot_radius
+}
+
+/// Dijkstra on the costmap image, reusable buffers.
+#[derive(Debug, Clone, Default)]
+struct GridSearch {
+    cost: Vec<f32>,
+    parent: Vec<u32>,
+    start_blob: Vec<bool>,
+    heap: BinaryHeap<Reverse<(u32, u32)>>,
+}
+
+/// The 8 neighbours of cell `i` in an `n x n` image, with the step length in cells.
+fn neighbours(i: usize, n: usize) -> impl Iterator<Item = (usize, f32)> {
+    const MOVES: [(isize, isize, f32); 8] = [
+        (-1, 0, 1.0),
+        (1, 0, 1.0),
+        (0, -1, 1.0),
+        (0, 1, 1.0),
+        (-1, -1, std::f32::consts::SQRT_2),
+        (-1, 1, std::f32::consts::SQRT_2),
+        (1, -1, std::f32::consts::SQRT_2),
+        (1, 1, std::f32::consts::SQRT_2),
+    ];
+    let (row, col) = ((i / n) as isize, (i % n) as isize);
+    MOVES.into_iter().filter_map(move |(dr, dc, len)| {
+        let (r, c) = (row + dr, col + dc);
+        (r >= 0 && c >= 0 && r < n as isize && c < n as isize)
+            .then(|| (r as usize * n + c as usize, len))
+    })
+}
+
+impl GridSearch {
+    /// Plans from the robot (the image centre) to the farthest point of `local_path` that is
+    /// reachable without entering a cell within the robot radius of an obstacle; writes the
+    /// robot-frame cell centres to `out`. False when no point of the path is reachable.
+    fn detour(
+        &mut self,
+        map: &CostmapView<'_>,
+        local_path: &[[f32; 2]],
+        clearance_weight: f32,
+        out: &mut Vec<[f32; 2]>,
+    ) -> bool {
+        let n = map.size;
+        let cells = n * n;
+        self.cost.clear();
+        self.cost.resize(cells, f32::INFINITY);
+        self.parent.clear();
+        self.parent.resize(cells, u32::MAX);
+        self.heap.clear();
+        let Some(start) = map.cell_index([0.0, 0.0]) else {
+            return false;
+        };
+        // Passable: cells whose centre is farther than the robot radius from any obstacle,
+        // plus the inflated blob the robot may already stand in (it must be able to leave it).
+        self.start_blob.clear();
+        self.start_blob.resize(cells, false);
+        if map.data[start] >= INSCRIBED {
+            let mut stack = vec![start];
+            self.start_blob[start] = true;
+            while let Some(i) = stack.pop() {
+                for j in neighbours(i, n).map(|(j, _)| j) {
+                    let c = map.data[j];
+                    if !self.start_blob[j] && (INSCRIBED..LETHAL).contains(&c) {
+                        self.start_blob[j] = true;
+                        stack.push(j);
+                    }
+                }
+            }
+        }
+        self.cost[start] = 0.0;
+        self.heap.push(Reverse((0, start as u32)));
+        let res = map.resolution;
+        while let Some(Reverse((key, i))) = self.heap.pop() {
+            let i = i as usize;
+            let g = self.cost[i];
+            if f32::from_bits(key) > g {
+                continue;
+            }
+            for (j, len) in neighbours(i, n) {
+                let c = map.data[j];
+                if c >= INSCRIBED && !self.start_blob[j] {
+                    continue;
+                }
+                let g2 = g + len * res * (1.0 + clearance_weight * f32::from(c.min(252)));
+                if g2 < self.cost[j] {
+                    self.cost[j] = g2;
+                    self.parent[j] = i as u32;
+                    self.heap.push(Reverse((g2.to_bits(), j as u32)));
+                }
+            }
+        }
+        // The farthest reachable point along the local path.
+        let Some(goal) = local_path
+            .iter()
+            .rev()
+            .filter_map(|&p| map.cell_index(p))
+            .find(|&i| self.cost[i].is_finite())
+        else {
+            return false;
+        };
+        out.clear();
+        let mut i = goal;
+        while i != start {
+            let (r, c) = (i / n, i % n);
+            out.push(map.cell_center(r, c));
+            i = self.parent[i] as usize;
+        }
+        out.reverse();
+        if out.is_empty() {
+            return false;
+        }
+        true
+    }
+}
