@@ -103,7 +103,8 @@ def test_a_standing_pedestrian_in_a_corridor_does_not_stop_the_safe_layer() -> N
             world.robot_velocity()[0],
         )
         world.step(*action)
-        assert not world.contact_wall and not world.contact_person
+        assert not world.contact_wall
+        assert not world.contact_person
         if math.dist(pose[:2], goal) < 0.5:
             break
     xy = np.asarray(positions)
@@ -140,7 +141,8 @@ def test_hysteresis_hands_control_back_to_the_policy() -> None:
         obs, _, terminated, truncated, info = env.step(action)
         if terminated or truncated:
             break
-    assert latched > 0 and handbacks > 0, (latched, handbacks)
+    assert latched > 0, "never latched beyond the radius"
+    assert handbacks > 0, "never handed control back"
 
 
 @pytest.mark.parametrize("heading", [0.0, 0.7, -2.0])

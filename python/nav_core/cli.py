@@ -5,6 +5,7 @@
     nav-core plot-rewards    the paper's reward figure from training runs
     nav-core learning-curves held-out return, success and distance vs env steps, with AUC
     nav-core tune-supervisor NSGA-II tuning of the supervisor
+    nav-core safety-check    a random policy with and without the supervisor: contacts
     nav-core evaluate        DWA / RL / RL+DWA (+supervisor) into tables and plots
     nav-core reproduce       the paper's simulation study end to end (--preset quick|paper)
 
@@ -128,6 +129,15 @@ def _reproduce_cli(argv: Sequence[str]) -> int:
     return cli_reproduce(list(argv))
 
 
+def _safety_check_cli(argv: Sequence[str]) -> int:
+    import tyro
+
+    from nav_core_trainer.safety_check import SafetyCheckConfig, main
+
+    main(tyro.cli(SafetyCheckConfig, args=list(argv), prog="nav-core safety-check"))
+    return 0
+
+
 def _tune_cli(argv: Sequence[str]) -> int:
     from nav_core_trainer.tune import cli_tune
 
@@ -140,6 +150,7 @@ COMMANDS: dict[str, tuple[Callable[[Sequence[str]], int], str]] = {
     "plot-rewards": (_plot_cli, "the paper's reward figure from training runs"),
     "learning-curves": (_curves_cli, "held-out return, success, distance vs env steps, AUC"),
     "tune-supervisor": (_tune_cli, "NSGA-II tuning of the fuzzy supervisor sigmas"),
+    "safety-check": (_safety_check_cli, "random policy with / without the supervisor: contacts"),
     "evaluate": (_evaluate_cli, "evaluate DWA / RL / RL+DWA (+supervisor) into tables and plots"),
     "reproduce": (_reproduce_cli, "the paper's simulation study end to end (--preset quick|paper)"),
 }

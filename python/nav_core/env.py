@@ -25,7 +25,6 @@ r_collision, progress, contact_wall, contact_person, waypoint_reached, is_succes
 from __future__ import annotations
 
 import math
-
 import zlib
 from collections.abc import Mapping, Sequence
 from pathlib import Path

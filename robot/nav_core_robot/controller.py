@@ -174,7 +174,10 @@ class NavigationController:
         # The safe and back-off actions with their memory: the env's own controller.
         self._safety = self._call(
             "SafetyController",
-            {"pure_pursuit.lookahead": config.safe_lookahead, "pure_pursuit.speed": config.safe_speed},
+            {
+                "pure_pursuit.lookahead": config.safe_lookahead,
+                "pure_pursuit.speed": config.safe_speed,
+            },
             w_max=config.w_max,
         )
 

@@ -595,6 +595,25 @@ fn parse_task(
                 };
                 continue;
             }
+            if key == "backoff.mode" {
+                let m: String = v.extract().map_err(|_| {
+                    config_error(
+                        "backoff.mode",
+                        format!("expected \"away\" or \"reverse\", got {v}"),
+                    )
+                })?;
+                t.safety.backoff.mode = match m.as_str() {
+                    "away" => planners::BackoffMode::Away,
+                    "reverse" => planners::BackoffMode::Reverse,
+                    _ => {
+                        return Err(config_error(
+                            "backoff.mode",
+                            format!("expected \"away\" or \"reverse\", got {m:?}"),
+                        ))
+                    }
+                };
+                continue;
+            }
             if key == "distance_reference" {
                 let r: String = v.extract().map_err(|_| {
                     config_error(
@@ -1035,6 +1054,9 @@ fn backoff(
     Ok((a[0], a[1]))
 }
 
+/// A `(v, w)` command [m/s, rad/s].
+type Command = (f32, f32);
+
 /// The supervisor's safe and back-off actions with their memory (turn latch, escalation to a
 /// detour): the same controller the env's tasks run, for a robot node.
 #[pyclass(name = "SafetyController", module = "nav_core._core")]
@@ -1097,13 +1119,16 @@ impl SafetyController {
         angle_increment: f32,
         resolution: f32,
         robot_radius: f32,
-    ) -> PyResult<((f32, f32), (f32, f32), bool)> {
+    ) -> PyResult<(Command, Command, bool)> {
         let path = rows2(&path_robot, "path_robot")?;
         let c = costmap.as_array();
         if c.nrows() != c.ncols() {
             return Err(config_error(
                 "costmap",
-                format!("shape {:?}, expected a square (S, S) uint8 image", c.shape()),
+                format!(
+                    "shape {:?}, expected a square (S, S) uint8 image",
+                    c.shape()
+                ),
             ));
         }
         let data: Vec<u8> = c.iter().copied().collect();

@@ -407,7 +407,7 @@ impl NavTask {
         self.expert = if r.legal && self.recovery_left == 0 {
             [r.v, r.w]
         } else {
-            self.actions.backoff
+            self.actions.recovery
         };
         Ok(())
     }

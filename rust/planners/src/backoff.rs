@@ -11,9 +11,20 @@
 use crate::error::{check_positive, check_range, PlannerError};
 use std::f32::consts::PI;
 
+/// Which way the back-off moves.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum BackoffMode {
+    /// Away from the close returns, backward or forward, steering off them (the supervisor's).
+    Away,
+    /// Straight backward only (`w = 0`), as move_base's recovery reverses (the expert's).
+    Reverse,
+}
+
 /// Parameters of the back-off manoeuvre.
 #[derive(Debug, Clone, PartialEq)]
 pub struct BackoffConfig {
+    /// Which way it moves. Default [`BackoffMode::Away`].
+    pub mode: BackoffMode,
     /// Reverse speed \[m/s\] (the command is `v = -speed`). Default 0.15.
     pub speed: f32,
     /// Free distance needed behind the footprint \[m\]. Default 0.3.
@@ -34,6 +45,7 @@ pub struct BackoffConfig {
 impl Default for BackoffConfig {
     fn default() -> Self {
         Self {
+            mode: BackoffMode::Away,
             speed: 0.15,
             rear_clearance: 0.3,
             rear_half_angle: PI / 6.0,
@@ -70,6 +82,8 @@ impl BackoffConfig {
 
 /// The back-off command `[v, w]` \[m/s, rad/s\] from a LaserScan (lidar at the robot centre).
 ///
+/// [`BackoffMode::Reverse`] always takes "away" as straight back (the paper's manoeuvre and
+/// move_base's recovery); the rest is the same.
 /// * `ranges` \[m\]: `inf`, NaN, zero and negative values are "no return" and ignored.
 /// * `angle_min`, `angle_increment` \[rad\]: beam `i` points at `angle_min + i * angle_increment`
 ///   (0 = forward, counter-clockwise).
@@ -126,6 +140,9 @@ pub fn backoff(
     if push[0] == 0.0 && push[1] == 0.0 {
         push = [-near_x, -near_y];
     }
+    if cfg.mode == BackoffMode::Reverse {
+        push = [-1.0, 0.0];
+    }
     let away = push[1].atan2(push[0]);
     // Forward only when away lies clearly ahead (> ~6° in front of abeam); otherwise backward,
     // the paper's manoeuvre (a wall exactly beside the robot is a tie).
@@ -142,7 +159,14 @@ pub fn backoff(
     if near_range <= r {
         return Ok([0.0, 0.0]);
     }
-    Ok([0.0, if near_y > 0.0 { -cfg.turn_rate } else { cfg.turn_rate }])
+    Ok([
+        0.0,
+        if near_y > 0.0 {
+            -cfg.turn_rate
+        } else {
+            cfg.turn_rate
+        },
+    ])
 }
 
 /// `(range, x, y)` of every valid return, robot frame.
@@ -178,8 +202,9 @@ fn way_blocked(
     returns.into_iter().any(|(range, x, y)| {
         let ahead = direction * x; // along the direction of travel
         let in_sector = ahead >= cos_half * range && range < sector_range;
-        let in_strip =
-            ahead > 0.0 && y.abs() < wide && ahead - (wide * wide - y * y).sqrt() < cfg.rear_clearance;
+        let in_strip = ahead > 0.0
+            && y.abs() < wide
+            && ahead - (wide * wide - y * y).sqrt() < cfg.rear_clearance;
         in_sector || in_strip
     })
 }

@@ -17,7 +17,7 @@ mod error;
 mod pure_pursuit;
 mod safety;
 
-pub use backoff::{backoff, BackoffConfig};
+pub use backoff::{backoff, BackoffConfig, BackoffMode};
 pub use costmap::{CostmapView, INSCRIBED, LETHAL};
 pub use dwa::{
     dwa_plan, dwa_plan_with_trajectories, DwaConfig, DwaPlanner, DwaResult, ScoredTrajectory,

@@ -104,7 +104,7 @@ pub fn pure_pursuit(path: &[[f32; 2]], cfg: &PurePursuitConfig) -> Result<[f32; 
     }
     let [x, y] = target_point(path, cfg.lookahead, cfg.rejoin_margin);
     let l2 = x * x + y * y;
-    if x < 0.0 || y.abs() > x * cfg.turn_in_place_angle.min(1.5707).tan() {
+    if x < 0.0 || y.atan2(x).abs() > cfg.turn_in_place_angle {
         let sign = if y < 0.0 { -1.0 } else { 1.0 };
         return Ok([0.0, sign * cfg.w_max]);
     }
@@ -190,7 +190,10 @@ mod tests {
         let t = target_point(&path, 0.3, 0.3);
         assert!((t[0] - (0.09f32 - 0.01).sqrt()).abs() < 1e-5 && (t[1] - 0.1).abs() < 1e-6);
         // Whole path inside the circle: aim at the end.
-        assert_eq!(target_point(&[[0.0, 0.0], [0.1, 0.05]], 0.3, 0.3), [0.1, 0.05]);
+        assert_eq!(
+            target_point(&[[0.0, 0.0], [0.1, 0.05]], 0.3, 0.3),
+            [0.1, 0.05]
+        );
         // Robot 1 m from the path (more than L): the circle grows to 1 + 0.3 m, so the target
         // lies ahead along the path, not square across at the closest point.
         let t = target_point(&[[-1.0, 1.0], [1.0, 1.0]], 0.3, 0.3);
@@ -246,8 +249,14 @@ mod tests {
         let cfg = PurePursuitConfig::default();
         // 60° to the left (more than the 1 rad default): turn in place.
         let (s, c) = 60f32.to_radians().sin_cos();
-        assert_eq!(pure_pursuit(&[[0.3 * c, 0.3 * s]], &cfg).unwrap(), [0.0, 1.5]);
-        assert_eq!(pure_pursuit(&[[0.3 * c, -0.3 * s]], &cfg).unwrap(), [0.0, -1.5]);
+        assert_eq!(
+            pure_pursuit(&[[0.3 * c, 0.3 * s]], &cfg).unwrap(),
+            [0.0, 1.5]
+        );
+        assert_eq!(
+            pure_pursuit(&[[0.3 * c, -0.3 * s]], &cfg).unwrap(),
+            [0.0, -1.5]
+        );
         // 50°: drive along the arc (slowly: it is tight).
         let (s, c) = 50f32.to_radians().sin_cos();
         assert!(pure_pursuit(&[[0.3 * c, 0.3 * s]], &cfg).unwrap()[0] > 0.0);

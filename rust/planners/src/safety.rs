@@ -17,7 +17,7 @@
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 
-use crate::backoff::{backoff, BackoffConfig};
+use crate::backoff::{backoff, BackoffConfig, BackoffMode};
 use crate::costmap::{CostmapView, INSCRIBED, LETHAL};
 use crate::error::{check_positive, check_range, PlannerError};
 use crate::pure_pursuit::{pure_pursuit, PurePursuitConfig};
@@ -109,6 +109,9 @@ pub struct SafetyActions {
     pub safe: [f32; 2],
     /// The back-off action `[v, w]` \[m/s, rad/s\].
     pub backoff: [f32; 2],
+    /// The straight-back back-off ([`BackoffMode::Reverse`]): the expert's recovery, as
+    /// move_base's.
+    pub recovery: [f32; 2],
     /// The safe action follows a detour this step (escalated).
     pub escalated: bool,
 }
@@ -134,6 +137,9 @@ pub struct SafetyController {
     detour_left: u32,
     /// Direction (+1 / -1, 0 = not turning) of the back-off's current turn in place.
     backoff_turn: f32,
+    /// The same for the recovery.
+    recovery_turn: f32,
+    recovery_cfg: BackoffConfig,
     detour: Vec<[f32; 2]>,
     search: GridSearch,
 }
@@ -142,8 +148,14 @@ impl SafetyController {
     /// A controller with no history.
     pub fn new(cfg: SafetyConfig) -> Result<Self, PlannerError> {
         cfg.validate()?;
+        let recovery_cfg = BackoffConfig {
+            mode: BackoffMode::Reverse,
+            ..cfg.backoff.clone()
+        };
         Ok(Self {
             recent: Vec::with_capacity(cfg.escalation.stuck_steps as usize),
+            recovery_cfg,
+            recovery_turn: 0.0,
             cfg,
             steps: 0,
             detour_left: 0,
@@ -164,6 +176,7 @@ impl SafetyController {
         self.steps = 0;
         self.detour_left = 0;
         self.backoff_turn = 0.0;
+        self.recovery_turn = 0.0;
     }
 
     /// Whether the safe action currently follows a detour.
@@ -197,7 +210,15 @@ impl SafetyController {
             robot_radius,
             &self.cfg.backoff,
         )?;
-        let backoff = self.latch_turn(raw);
+        let away = latch_turn(&mut self.backoff_turn, raw);
+        let raw = backoff(
+            scan.ranges,
+            scan.angle_min,
+            scan.angle_increment,
+            robot_radius,
+            &self.recovery_cfg,
+        )?;
+        let recovery = latch_turn(&mut self.recovery_turn, raw);
         let mut safe = pure_pursuit(local_path, &self.cfg.pursuit)?;
         let escalated = self.detour_left > 0;
         if escalated {
@@ -207,7 +228,8 @@ impl SafetyController {
         let safe = self.keep_clear(safe, scan, robot_radius);
         Ok(SafetyActions {
             safe,
-            backoff,
+            backoff: away,
+            recovery,
             escalated,
         })
     }
@@ -235,19 +257,6 @@ impl SafetyController {
             .map_or([0.0, if cmd[1] >= 0.0 { w_max } else { -w_max }], |w| {
                 [cmd[0], w]
             })
-    }
-
-    /// A turn in place keeps the direction it started with while it lasts.
-    fn latch_turn(&mut self, [v, w]: [f32; 2]) -> [f32; 2] {
-        if v == 0.0 && w != 0.0 {
-            if self.backoff_turn == 0.0 {
-                self.backoff_turn = w.signum();
-            }
-            [0.0, w.abs() * self.backoff_turn]
-        } else {
-            self.backoff_turn = 0.0;
-            [v, w]
-        }
     }
 
     /// Escalates when the robot moved less than `stuck_distance` over `stuck_steps` steps.
@@ -294,6 +303,20 @@ impl SafetyController {
             return Ok([0.0, if y >= 0.0 { w_max } else { -w_max }]);
         }
         Ok([0.0, 0.0])
+    }
+}
+
+/// A turn in place keeps the direction it started with while it lasts (`turn`: +1 / -1, 0 =
+/// not turning).
+fn latch_turn(turn: &mut f32, [v, w]: [f32; 2]) -> [f32; 2] {
+    if v == 0.0 && w != 0.0 {
+        if *turn == 0.0 {
+            *turn = w.signum();
+        }
+        [0.0, w.abs() * *turn]
+    } else {
+        *turn = 0.0;
+        [v, w]
     }
 }
 

@@ -111,7 +111,10 @@ fn clearance_grows_for_an_obstacle_in_any_direction() {
         let a = -PI + b as f32 * INC;
         let cmd = decide(&scan);
         let after = distance_after(cmd, [0.45 * a.cos(), 0.45 * a.sin()], 1.0);
-        assert!(after > 0.2 + 0.05, "bearing {a:.2}: cmd {cmd:?} -> {after:.3} m");
+        assert!(
+            after > 0.2 + 0.05,
+            "bearing {a:.2}: cmd {cmd:?} -> {after:.3} m"
+        );
     }
 }
 
@@ -188,4 +191,22 @@ fn a_wall_grazing_the_side_blocks_reversing() {
     assert!(w > 0.0, "w = {w}");
     // 10 cm away (beyond the 5 cm side margin): reversing is fine.
     assert_eq!(decide(&wall_on_the_left(0.10), &cfg)[0], -0.15);
+}
+
+#[test]
+fn reverse_mode_backs_straight_off_whatever_is_close() {
+    // A return square on the left: "away" would arc off it; Reverse goes straight back.
+    let cfg = BackoffConfig {
+        mode: nav_core_planners::BackoffMode::Reverse,
+        ..BackoffConfig::default()
+    };
+    let mut scan = empty();
+    scan[beam(90f32.to_radians())] = 0.3;
+    assert_eq!(backoff(&scan, -PI, INC, R, &cfg).unwrap(), [-0.15, 0.0]);
+    // One behind: Reverse does not drive forward; the rear is blocked, so it turns in place.
+    let mut scan = empty();
+    scan[beam(PI)] = 0.4;
+    let [v, w] = backoff(&scan, -PI, INC, R, &cfg).unwrap();
+    assert_eq!(v, 0.0);
+    assert!(w != 0.0);
 }

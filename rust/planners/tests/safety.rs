@@ -50,7 +50,9 @@ fn scan_of_disc(centre: [f32; 2], r: f32) -> Vec<f32> {
 }
 
 fn straight_path(len: f32) -> Vec<[f32; 2]> {
-    (1..=(len / 0.1) as usize).map(|i| [i as f32 * 0.1, 0.0]).collect()
+    (1..=(len / 0.1) as usize)
+        .map(|i| [i as f32 * 0.1, 0.0])
+        .collect()
 }
 
 fn scan(ranges: &[f32]) -> Scan<'_> {
@@ -73,7 +75,9 @@ fn escalates_after_the_stuck_window_and_detours_round_the_blocker() {
     let window = ctl.config().escalation.stuck_steps as usize;
     let mut first_escalated = None;
     for k in 0..window + 5 {
-        let a = ctl.update([0.0, 0.0], &path, &view, scan(&ranges), R).unwrap();
+        let a = ctl
+            .update([0.0, 0.0], &path, &view, scan(&ranges), R)
+            .unwrap();
         if a.escalated && first_escalated.is_none() {
             first_escalated = Some(k);
             // The detour leaves the path sideways: it steers, the plain pursuit would not.
@@ -155,11 +159,21 @@ fn bad_inputs_are_errors() {
     let ranges = vec![f32::INFINITY; N];
     let mut ctl = SafetyController::new(SafetyConfig::default()).unwrap();
     assert!(ctl
-        .update([f32::NAN, 0.0], &straight_path(1.0), &view, scan(&ranges), R)
+        .update(
+            [f32::NAN, 0.0],
+            &straight_path(1.0),
+            &view,
+            scan(&ranges),
+            R
+        )
         .is_err());
-    assert!(ctl.update([0.0, 0.0], &[], &view, scan(&ranges), R).is_err());
-    let mut cfg = SafetyConfig::default();
-    cfg.clearance = -1.0;
+    assert!(ctl
+        .update([0.0, 0.0], &[], &view, scan(&ranges), R)
+        .is_err());
+    let cfg = SafetyConfig {
+        clearance: -1.0,
+        ..SafetyConfig::default()
+    };
     let msg = SafetyController::new(cfg).unwrap_err().to_string();
     assert!(msg.contains("`clearance`"), "{msg}");
 }

@@ -1,0 +1,177 @@
+"""``nav-core safety-check``: a uniformly random policy with and without the supervisor.
+
+A random walk soon reaches a wall and stays there; wrapped in the supervisor (the env's safe
+and back-off actions, :class:`nav_core.supervisor.Supervisor`) it must never touch one. Both
+variants run side by side in one vector env: world ``i`` (supervised) and world ``i + W``
+(unsupervised) start from the same seed and receive the same random proposal every step.
+Counts are over the first ``episodes`` episodes of each variant.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import numpy as np
+
+from nav_core.errors import ConfigError
+
+__all__ = ["SafetyCheckConfig", "VariantCounts", "main", "random_policy_contacts"]
+
+
+@dataclass
+class SafetyCheckConfig:
+    """Settings of the random-policy safety check."""
+
+    episodes: int = 1000
+    """Episodes per variant (supervised and unsupervised)."""
+    worlds: int = 10
+    """Worlds per variant stepped together."""
+    episode_steps: int = 150
+    """Step cap of an episode (15 s)."""
+    n_pedestrians: int = 12
+    """People walking room to room."""
+    seed: int = 0
+    """World ``i`` of each variant is seeded ``seed + i``; the proposals come from ``seed``."""
+    supervisor: Path | None = None
+    """Supervisor parameter file (``SupervisorParams.save``); None = the defaults."""
+    out: Path | None = None
+    """Write the counts as JSON here (optional)."""
+    progress: bool = True
+    """Show a tqdm progress bar."""
+
+
+@dataclass
+class VariantCounts:
+    """Totals over one variant's episodes."""
+
+    episodes: int = 0
+    steps: int = 0
+    wall_contact_steps: int = 0
+    person_contact_steps: int = 0
+    critical_steps: int = 0
+    """Steps with footprint distance < 0.3 m."""
+    switch_events: int = 0
+    safe_steps: int = 0
+    backoff_steps: int = 0
+    episodes_with_wall_contact: int = 0
+    episodes_with_person_contact: int = 0
+
+    def to_dict(self) -> dict[str, int]:
+        return asdict(self)
+
+
+def _check(cfg: SafetyCheckConfig) -> None:
+    for name in ("episodes", "worlds", "episode_steps"):
+        value = getattr(cfg, name)
+        if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+            raise ConfigError(f"{name} must be an integer >= 1, got {value!r}")
+    if isinstance(cfg.n_pedestrians, bool) or cfg.n_pedestrians < 0:
+        raise ConfigError(f"n_pedestrians must be an integer >= 0, got {cfg.n_pedestrians!r}")
+
+
+def random_policy_contacts(cfg: SafetyCheckConfig) -> dict[str, VariantCounts]:
+    """Run both variants to ``cfg.episodes`` episodes each; ``{"supervised", "unsupervised"}``."""
+    import nav_core
+    from nav_core.env import ACTION_HIGH, ACTION_LOW
+    from nav_core.supervisor import CRITICAL_SITUATION_DISTANCE, Mode, Supervisor, SupervisorParams
+
+    _check(cfg)
+    params = SupervisorParams.load(cfg.supervisor) if cfg.supervisor else SupervisorParams()
+    w = cfg.worlds
+    env = nav_core.make_vector_env(
+        2 * w,
+        split="all",
+        n_pedestrians=cfg.n_pedestrians,
+        task={"task.max_steps": cfg.episode_steps},
+    )
+    obs, info = env.reset(seed=[cfg.seed + i for i in range(w)] * 2)
+    sup = Supervisor(params, w)
+    rng = np.random.default_rng(cfg.seed)
+    counts = {"supervised": VariantCounts(), "unsupervised": VariantCounts()}
+    variants = (("supervised", slice(0, w)), ("unsupervised", slice(w, 2 * w)))
+    touched_wall = np.zeros(2 * w, bool)
+    touched_person = np.zeros(2 * w, bool)
+    bar = None
+    if cfg.progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=2 * cfg.episodes, desc="safety check", unit="episode")
+    while min(c.episodes for c in counts.values()) < cfg.episodes:
+        proposal = rng.uniform(ACTION_LOW, ACTION_HIGH, size=(w, 2)).astype(np.float32)
+        s = slice(0, w)
+        supervised, modes = sup.decide_batch(
+            proposal,
+            info["safe_action"][s],
+            info["backoff_action"][s],
+            info["min_obstacle_distance"][s],
+            obs["velocity"][s, 0],
+        )
+        distance = np.asarray(info["min_obstacle_distance"])
+        obs, _, terminated, truncated, info = env.step(np.concatenate([supervised, proposal]))
+        ended = terminated | truncated
+        step_info = info["final_info"] if ended.any() else info  # the step just taken
+        wall, person = (
+            np.asarray(step_info["contact_wall"]),
+            np.asarray(step_info["contact_person"]),
+        )
+        touched_wall |= wall
+        touched_person |= person
+        for name, sl in variants:
+            c = counts[name]
+            if c.episodes >= cfg.episodes:
+                continue
+            c.steps += w
+            c.wall_contact_steps += int(wall[sl].sum())
+            c.person_contact_steps += int(person[sl].sum())
+            c.critical_steps += int(np.sum(~(distance[sl] >= CRITICAL_SITUATION_DISTANCE)))
+            if name == "supervised":
+                c.safe_steps += int(np.sum(modes == Mode.SAFE))
+                c.backoff_steps += int(np.sum(modes == Mode.BACKOFF))
+            done = min(int(ended[sl].sum()), cfg.episodes - c.episodes)
+            if done:
+                idx = np.flatnonzero(ended[sl])[:done] + sl.start
+                c.episodes_with_wall_contact += int(touched_wall[idx].sum())
+                c.episodes_with_person_contact += int(touched_person[idx].sum())
+                c.episodes += done
+                if bar is not None:
+                    bar.update(done)
+        touched_wall[ended] = False
+        touched_person[ended] = False
+        sup.reset(ended[:w], keep_stats=True)
+    if bar is not None:
+        bar.close()
+    counts["supervised"].switch_events = int(sup.stats.switch_events.sum())
+    return counts
+
+
+def main(cfg: SafetyCheckConfig) -> dict[str, VariantCounts]:
+    """Run the check, print a table, optionally write JSON."""
+    t0 = time.perf_counter()
+    counts = random_policy_contacts(cfg)
+    seconds = time.perf_counter() - t0
+    keys = list(counts["supervised"].to_dict())
+    print(f"| | {' | '.join(keys)} |")
+    print("|---|" + "---:|" * len(keys))
+    for name, c in counts.items():
+        print(f"| {name} | " + " | ".join(str(v) for v in c.to_dict().values()) + " |")
+    print(
+        f"\n{cfg.episodes} episodes per variant, {cfg.worlds} worlds each, "
+        f"{cfg.episode_steps}-step episodes, {cfg.n_pedestrians} pedestrians, seed {cfg.seed}; "
+        f"{seconds:.0f} s"
+    )
+    if cfg.out is not None:
+        out = Path(cfg.out)
+        out.parent.mkdir(parents=True, exist_ok=True)
+        payload = {
+            "config": {k: (str(v) if isinstance(v, Path) else v) for k, v in asdict(cfg).items()},
+            "seconds": seconds,
+            **{name: c.to_dict() for name, c in counts.items()},
+        }
+        tmp = out.with_name(f".{out.name}.tmp")
+        tmp.write_text(json.dumps(payload, indent=2) + "\n", encoding="utf-8")
+        tmp.replace(out)
+        print(f"wrote {out}")
+    return counts
