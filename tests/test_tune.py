@@ -34,6 +34,7 @@ FILES = (
     "pareto.json",
     "supervisor.json",
     "ga.png",
+    "pareto.png",
     "before_after.json",
 )
 
@@ -62,7 +63,8 @@ def tiny_run(tmp_path_factory: pytest.TempPathFactory) -> TuneResult:
 def test_tiny_run_writes_every_file(tiny_run: TuneResult) -> None:
     for name in FILES:
         assert (tiny_run.out / name).is_file(), name
-    assert (tiny_run.out / "ga.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    for figure in ("ga.png", "pareto.png"):
+        assert (tiny_run.out / figure).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     history = json.loads((tiny_run.out / "history.json").read_text())
     assert [g["generation"] for g in history["generations"]] == [1, 2]
     for g in history["generations"]:

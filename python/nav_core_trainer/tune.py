@@ -32,7 +32,8 @@ objective to [0, 1] by its min and max over the front.
 
 Outputs in ``out``: ``config.json``, ``checkpoint.pkl`` (after every generation; a rerun with the
 same out dir resumes from the last finished generation), ``history.json``, ``pareto.csv``,
-``pareto.json``, ``supervisor.json`` (:meth:`SupervisorParams.load`), ``ga.png`` and
+``pareto.json``, ``supervisor.json`` (:meth:`SupervisorParams.load`), ``ga.png``,
+``pareto.png`` (every evaluation, the front and the knee) and
 ``before_after.json`` (default vs chosen params, and no supervisor, on the same held-out
 episodes).
 
@@ -526,6 +527,33 @@ def plot_ga(history: Sequence[Mapping[str, Any]], path: Path) -> Path:
     return path
 
 
+def plot_pareto(
+    archive: Sequence[Mapping[str, Any]], front: np.ndarray, knee: int, path: Path
+) -> Path:
+    """Every evaluated individual, the Pareto front (``front``: (K, 2) switches, critical,
+    sorted by switches) and the chosen knee point."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(5.5, 4.2), constrained_layout=True)
+    f = np.array([[a["switches"], a["critical"]] for a in archive], np.float64)
+    gen = np.array([a["generation"] for a in archive])
+    sc = ax.scatter(f[:, 0], f[:, 1], c=gen, cmap="viridis", s=12, alpha=0.6, label="evaluated")
+    fig.colorbar(sc, ax=ax, label="generation")
+    ax.plot(front[:, 0], front[:, 1], "-o", color="tab:red", ms=4, label="Pareto front")
+    ax.plot(*front[knee], "*", color="black", ms=14, label="chosen (knee)")
+    ax.set_xlabel("switch events per episode")
+    ax.set_ylabel("critical steps per episode (< 0.3 m)")
+    ax.grid(alpha=0.3)
+    ax.legend(loc="best", fontsize=8)
+    ax.set_title("NSGA-II: Pareto front and the chosen point")
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
+
+
 def _load_checkpoint(cfg: TuneConfig) -> dict[str, Any] | None:
     path = cfg.out / CHECKPOINT
     if not path.is_file():
@@ -671,6 +699,7 @@ def _finish(
     files["history"] = cfg.out / "history.json"
     _write_json(files["history"], {"generations": history, "evaluations": archive})
     files["ga"] = plot_ga(history, cfg.out / "ga.png")
+    files["pareto_png"] = plot_pareto(archive, f_front, k, cfg.out / "pareto.png")
 
     before_after: dict[str, dict[str, Any]] | None = None
     if cfg.eval_episodes > 0:

@@ -11,6 +11,7 @@
 
 pub mod astar;
 pub mod batch;
+pub mod control;
 pub mod error;
 pub mod grid;
 pub mod raycast;
@@ -22,6 +23,7 @@ pub mod world;
 
 pub use astar::{waypoint_ahead, AStar, CostGrid, Path, PlannerConfig};
 pub use batch::BatchWorld;
+pub use control::{scan_clearance, ControlConfig, ControlStep, Sensing};
 pub use error::{EngineError, Result};
 pub use grid::{Grid, Rect};
 pub use sensing::{CostmapBuilder, CostmapConfig, LidarConfig};

@@ -2,12 +2,11 @@
 //! ahead, the paper's rewards, termination/truncation, and the three reference actions at every
 //! state: DWA (the expert), pure pursuit (the safe policy) and back-off.
 
-use nav_core_planners::{
-    CostmapView, DwaConfig, DwaPlanner, SafetyActions, SafetyConfig, SafetyController, Scan,
-};
+use nav_core_planners::{CostmapView, DwaConfig, SafetyConfig, Scan};
 use rayon::prelude::*;
 
 use crate::astar::waypoint_ahead;
+use crate::control::{dist, scan_clearance, ControlConfig, ControlStep, Sensing};
 use crate::error::{check_range, config_error, Result};
 use crate::world::World;
 
@@ -154,48 +153,43 @@ pub struct NavTask {
     /// The simulated world.
     pub world: World,
     cfg: TaskConfig,
-    dwa: DwaPlanner,
-    path: Vec<[f32; 2]>,
-    path_index: usize,
-    waypoint_index: usize,
+    control: ControlStep,
     goal: [f32; 2],
     steps: u32,
     done: bool,
-    expert: [f32; 2],
-    safety: SafetyController,
-    actions: SafetyActions,
-    dwa_legal: bool,
-    local_path: Vec<[f32; 2]>,
-    /// Robot positions of the last `stuck_steps` steps (ring buffer).
-    recent: Vec<[f32; 2]>,
-    recovery_left: u32,
+}
+
+impl TaskConfig {
+    /// The part the control step uses (shared with the robot node).
+    pub fn control(&self) -> ControlConfig {
+        ControlConfig {
+            waypoint_lookahead: self.waypoint_lookahead,
+            waypoint_tolerance: self.waypoint_tolerance,
+            stuck_steps: self.stuck_steps,
+            stuck_distance: self.stuck_distance,
+            recovery_steps: self.recovery_steps,
+            critical_distance: self.critical_distance,
+            dwa: self.dwa.clone(),
+            safety: self.safety.clone(),
+        }
+    }
 }
 
 impl NavTask {
     /// Wraps a world; call [`NavTask::reset`] before stepping.
     pub fn new(world: World, cfg: TaskConfig) -> Result<Self> {
         cfg.validate()?;
-        let dwa = DwaPlanner::new(cfg.dwa.clone())?;
-        let safety = SafetyController::new(cfg.safety.clone())?;
+        let mut control = ControlStep::new(cfg.control())?;
         let here = world.robot_pose();
         // Until the first reset the "path" is the robot's own position: never empty.
+        control.set_path(vec![[here[0], here[1]]], [here[0], here[1]])?;
         Ok(Self {
             world,
             cfg,
-            dwa,
-            path: vec![[here[0], here[1]]],
-            path_index: 0,
-            waypoint_index: 0,
+            control,
             goal: [0.0, 0.0],
             steps: 0,
             done: true,
-            expert: [0.0, 0.0],
-            safety,
-            actions: SafetyActions::default(),
-            dwa_legal: true,
-            local_path: Vec::with_capacity(128),
-            recent: Vec::new(),
-            recovery_left: 0,
         })
     }
 
@@ -207,21 +201,11 @@ impl NavTask {
     /// Starts an episode from `start = (x, y, theta)` to `goal`, planning the global path.
     pub fn reset(&mut self, start: [f32; 3], goal: [f32; 2], seed: Option<u64>) -> Result<()> {
         self.world.reset(start, goal, seed)?;
-        self.path = self.world.plan_route([start[0], start[1]], goal)?.points;
+        let path = self.world.plan_route([start[0], start[1]], goal)?.points;
+        self.control.set_path(path, [start[0], start[1]])?;
         self.goal = goal;
-        self.path_index = 0;
         self.steps = 0;
         self.done = false;
-        self.recent.clear();
-        self.recovery_left = 0;
-        self.safety.reset();
-        let (k, _) = waypoint_ahead(
-            &self.path,
-            [start[0], start[1]],
-            self.cfg.waypoint_lookahead,
-            0,
-        );
-        self.waypoint_index = k;
         self.update_references()?;
         Ok(())
     }
@@ -256,19 +240,10 @@ impl NavTask {
         };
         let progress = d_before - d_after;
         // Waypoints: fixed until reached, then the next one 2 m further along the path.
-        let mut waypoint_reached = false;
-        let last = self.path.len() - 1;
-        let near = self.nearest_path_index(pos);
-        self.path_index = near;
-        if d_after < c.waypoint_tolerance || near >= self.waypoint_index {
-            waypoint_reached = d_after < c.waypoint_tolerance;
-            if self.waypoint_index < last {
-                let (k, _) = waypoint_ahead(&self.path, pos, c.waypoint_lookahead, near);
-                self.waypoint_index = k.max(self.waypoint_index.min(last));
-            }
-        }
+        let mut waypoint_reached = self.control.advance(pos);
+        let last = self.control.path().len() - 1;
         let at_goal = dist(pos, self.goal) < c.waypoint_tolerance;
-        if at_goal && !waypoint_reached && self.waypoint_index == last {
+        if at_goal && !waypoint_reached && self.control.waypoint_index() == last {
             waypoint_reached = true;
         }
         let terminated = at_goal;
@@ -297,163 +272,87 @@ impl NavTask {
             min_obstacle_distance: min_d,
         };
         self.done = terminated || truncated;
-        if !self.done && dist(pos, self.path[near]) > c.replan_distance {
+        let near = self.control.path_index();
+        if !self.done && dist(pos, self.control.path()[near]) > c.replan_distance {
             // Pushed off the path (back-off, a detour round people): plan back onto it a
             // little ahead (a short search, the static map has not changed), or all the way
             // to the goal when that fails.
-            let (k, rejoin) = waypoint_ahead(&self.path, pos, REJOIN_AHEAD, near);
+            let path = self.control.path();
+            let (k, rejoin) = waypoint_ahead(path, pos, REJOIN_AHEAD, near);
             let new_path = match self.world.plan(pos, rejoin) {
-                Ok(p) => Some([&p.points[..], &self.path[k + 1..]].concat()),
+                Ok(p) => Some([&p.points[..], &path[k + 1..]].concat()),
                 Err(_) => self.world.plan(pos, self.goal).ok().map(|p| p.points),
             };
             if let Some(path) = new_path {
-                self.path = path;
-                self.path_index = 0;
-                let (k, _) = waypoint_ahead(&self.path, pos, c.waypoint_lookahead, 0);
-                self.waypoint_index = k;
+                self.control.replace_path(path, pos)?;
             }
         }
-        self.track_progress(pos);
+        let radius = self.world.config().robot.radius;
+        self.control
+            .track_progress(pos, scan_clearance(self.world.scan(), radius));
         self.update_references()?;
         Ok(info)
     }
 
-    /// Starts a recovery when the robot has been stuck for `stuck_steps`.
-    fn track_progress(&mut self, pos: [f32; 2]) {
-        let n = self.cfg.stuck_steps as usize;
-        if n == 0 {
-            return;
-        }
-        let slot = self.steps as usize % n;
-        if self.recent.len() < n {
-            self.recent.push(pos);
-            return;
-        }
-        let oldest = self.recent[slot];
-        self.recent[slot] = pos;
-        // Only a robot stuck close to something recovers; one waiting in the open for
-        // people to pass just waits.
-        let cornered = self.world.min_obstacle_distance() < self.cfg.critical_distance;
-        if self.recovery_left > 0 {
-            self.recovery_left -= 1;
-        } else if cornered && dist(oldest, pos) < self.cfg.stuck_distance {
-            self.recovery_left = self.cfg.recovery_steps;
-            // Forget the stuck history so that one recovery is not followed by another at once.
-            self.recent.clear();
-        }
-    }
-
-    fn nearest_path_index(&self, pos: [f32; 2]) -> usize {
-        // Search a window ahead of the last index: progress along the path is monotone.
-        let end = (self.path_index + 200).min(self.path.len());
-        (self.path_index..end)
-            .min_by(|&a, &b| dist(self.path[a], pos).total_cmp(&dist(self.path[b], pos)))
-            .unwrap_or(self.path_index)
-    }
-
-    /// Recomputes the DWA, pure-pursuit and back-off actions for the current state.
+    /// Recomputes the DWA, safe and back-off actions for the current state.
     fn update_references(&mut self) -> Result<()> {
-        let pose = self.world.robot_pose();
-        let (s, c) = pose[2].sin_cos();
-        let to_robot = |p: [f32; 2]| -> [f32; 2] {
-            let (dx, dy) = (p[0] - pose[0], p[1] - pose[1]);
-            [c * dx + s * dy, -s * dx + c * dy]
-        };
-        // The path inside the costmap window, in the robot frame.
-        let half = self.world.config().costmap.size_m * 0.5;
-        self.local_path.clear();
-        let start = self.path_index.min(self.path.len() - 1);
-        for p in &self.path[start..] {
-            let q = to_robot(*p);
-            if q[0].abs() > half || q[1].abs() > half {
-                if !self.local_path.is_empty() {
-                    break;
-                }
-                continue;
-            }
-            self.local_path.push(q);
-            if self.local_path.len() >= 80 {
-                break;
-            }
-        }
-        if self.local_path.is_empty() {
-            self.local_path
-                .push(to_robot(self.path[self.waypoint_index]));
-        }
-        let goal = to_robot(self.path[self.waypoint_index]);
-        let cm = self.world.config().costmap;
-        let size = self.world.costmap_size();
-        let view = CostmapView::new(self.world.costmap(), size, cm.resolution)?;
-        let r = self
-            .dwa
-            .plan(&view, &self.local_path, goal, self.world.robot_velocity())?;
-        let l = self.world.config().lidar;
-        let scan = Scan {
-            ranges: self.world.scan(),
-            angle_min: l.angle_min,
-            angle_increment: l.angle_increment,
-        };
-        self.actions = self.safety.update(
-            [pose[0], pose[1]],
-            &self.local_path,
-            &view,
-            scan,
-            self.world.config().robot.radius,
-        )?;
-        // With no legal trajectory the robot is inside an inscribed cell: DWA's own escape
-        // (rotate or stop) would stop it for good, so the expert backs off instead, as
-        // move_base's recovery behaviours do.
-        self.dwa_legal = r.legal;
-        self.expert = if r.legal && self.recovery_left == 0 {
-            [r.v, r.w]
-        } else {
-            self.actions.recovery
-        };
-        Ok(())
+        let w = &self.world;
+        let l = w.config().lidar;
+        let pose = w.robot_pose();
+        let costmap =
+            CostmapView::new(w.costmap(), w.costmap_size(), w.config().costmap.resolution)?;
+        self.control.update(&Sensing {
+            pose,
+            velocity: w.robot_velocity(),
+            scan: Scan {
+                ranges: w.scan(),
+                angle_min: l.angle_min,
+                angle_increment: l.angle_increment,
+            },
+            costmap,
+            min_obstacle_distance: scan_clearance(w.scan(), w.config().robot.radius),
+            robot_radius: w.config().robot.radius,
+        })
     }
 
     /// Current waypoint (world frame) [m].
     pub fn waypoint(&self) -> [f32; 2] {
-        self.path[self.waypoint_index.min(self.path.len() - 1)]
+        self.control.waypoint()
     }
 
     /// Current waypoint in the robot frame (x forward, y left) [m].
     pub fn waypoint_robot(&self) -> [f32; 2] {
-        let pose = self.world.robot_pose();
-        let wp = self.waypoint();
-        let (s, c) = pose[2].sin_cos();
-        let (dx, dy) = (wp[0] - pose[0], wp[1] - pose[1]);
-        [c * dx + s * dy, -s * dx + c * dy]
+        self.control.waypoint_robot(self.world.robot_pose())
     }
 
     /// DWA's action for the current state (back-off when DWA finds no legal trajectory).
     pub fn expert_action(&self) -> [f32; 2] {
-        self.expert
+        self.control.expert_action()
     }
 
     /// Whether DWA found a legal trajectory for the current state.
     pub fn expert_legal(&self) -> bool {
-        self.dwa_legal
+        self.control.expert_legal()
     }
 
     /// Pure pursuit's action for the current state.
     pub fn safe_action(&self) -> [f32; 2] {
-        self.actions.safe
+        self.control.safe_action()
     }
 
     /// The back-off action for the current state.
     pub fn backoff_action(&self) -> [f32; 2] {
-        self.actions.backoff
+        self.control.backoff_action()
     }
 
     /// Whether the safe action follows a detour (escalated: the robot made no progress).
     pub fn safe_escalated(&self) -> bool {
-        self.actions.escalated
+        self.control.safe_escalated()
     }
 
     /// The global path (world frame).
     pub fn path(&self) -> &[[f32; 2]] {
-        &self.path
+        self.control.path()
     }
 
     /// Steps since the reset.
@@ -469,11 +368,6 @@ impl NavTask {
 
 /// How far ahead along the path [m] a robot pushed off it plans to rejoin it.
 const REJOIN_AHEAD: f32 = 3.0;
-
-#[inline]
-fn dist(a: [f32; 2], b: [f32; 2]) -> f32 {
-    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt()
-}
 
 /// Steps every task with its action, in parallel over tasks.
 pub fn step_all(tasks: &mut [NavTask], actions: &[[f32; 2]]) -> Result<Vec<StepInfo>> {

@@ -1,0 +1,355 @@
+//! One control step, shared by the simulator's task and the robot node: from the robot's pose,
+//! velocity, lidar scan, costmap and global path to the waypoint and the three reference
+//! actions (DWA, the expert; pure pursuit, the safe action; back-off).
+//!
+//! State kept across steps: progress along the path (the nearest path index never goes back),
+//! the current waypoint (fixed until reached, then the first path point `waypoint_lookahead`
+//! ahead), the expert's recovery (move_base style: stuck close to something -> back off for a
+//! while) and the safe layer's memory ([`SafetyController`]).
+
+use nav_core_planners::{
+    CostmapView, DwaConfig, DwaPlanner, SafetyActions, SafetyConfig, SafetyController, Scan,
+};
+
+use crate::astar::waypoint_ahead;
+use crate::error::{check_range, config_error, Result};
+
+/// Settings of the control step (a part of `TaskConfig`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ControlConfig {
+    /// A new waypoint is the first path point this far ahead [m].
+    pub waypoint_lookahead: f32,
+    /// A waypoint counts as reached within this distance [m].
+    pub waypoint_tolerance: f32,
+    /// The expert's recovery: the robot counts as stuck when it moved less than
+    /// `stuck_distance` [m] over the last `stuck_steps` steps while its footprint was closer than
+    /// `critical_distance` [m] to an obstacle; the expert then backs off for `recovery_steps`.
+    pub stuck_steps: u32,
+    /// See `stuck_steps` [m].
+    pub stuck_distance: f32,
+    /// See `stuck_steps`.
+    pub recovery_steps: u32,
+    /// See `stuck_steps` [m].
+    pub critical_distance: f32,
+    /// DWA, the expert.
+    pub dwa: DwaConfig,
+    /// The safe policy, the back-off and their escalation.
+    pub safety: SafetyConfig,
+}
+
+impl Default for ControlConfig {
+    fn default() -> Self {
+        Self {
+            waypoint_lookahead: 2.0,
+            waypoint_tolerance: 0.5,
+            stuck_steps: 30,
+            stuck_distance: 0.15,
+            recovery_steps: 10,
+            critical_distance: 0.3,
+            dwa: DwaConfig::default(),
+            safety: SafetyConfig::default(),
+        }
+    }
+}
+
+impl ControlConfig {
+    /// Checks every field's range.
+    pub fn validate(&self) -> Result<()> {
+        check_range(
+            "task.waypoint_lookahead",
+            self.waypoint_lookahead,
+            0.1,
+            50.0,
+        )?;
+        check_range(
+            "task.waypoint_tolerance",
+            self.waypoint_tolerance,
+            0.01,
+            10.0,
+        )?;
+        check_range("task.critical_distance", self.critical_distance, 0.0, 10.0)?;
+        check_range("task.stuck_distance", self.stuck_distance, 0.0, 10.0)?;
+        self.dwa.validate()?;
+        self.safety.validate()?;
+        Ok(())
+    }
+}
+
+/// What the robot senses in one control period.
+#[derive(Debug, Clone, Copy)]
+pub struct Sensing<'a> {
+    /// (x, y, theta) in the path's frame [m, m, rad].
+    pub pose: [f32; 3],
+    /// Measured (v, w) [m/s, rad/s].
+    pub velocity: [f32; 2],
+    /// The lidar, at the robot centre.
+    pub scan: Scan<'a>,
+    /// The robot-centred costmap image built from that scan.
+    pub costmap: CostmapView<'a>,
+    /// Footprint distance to the nearest lidar return [m] ([`scan_clearance`]).
+    pub min_obstacle_distance: f32,
+    /// Footprint radius [m].
+    pub robot_radius: f32,
+}
+
+/// The control step's state; see the module docs.
+pub struct ControlStep {
+    cfg: ControlConfig,
+    dwa: DwaPlanner,
+    safety: SafetyController,
+    path: Vec<[f32; 2]>,
+    path_index: usize,
+    waypoint_index: usize,
+    local_path: Vec<[f32; 2]>,
+    /// Robot positions of the last `stuck_steps` steps (ring buffer).
+    recent: Vec<[f32; 2]>,
+    steps: u64,
+    recovery_left: u32,
+    expert: [f32; 2],
+    dwa_legal: bool,
+    actions: SafetyActions,
+}
+
+/// How many points of the path, from the nearest one, the local planners see at most.
+const LOCAL_PATH_POINTS: usize = 80;
+/// How far ahead of the last nearest index the nearest path point is searched.
+const NEAREST_WINDOW: usize = 200;
+
+impl ControlStep {
+    /// A control step with the path "here" until [`ControlStep::set_path`].
+    pub fn new(cfg: ControlConfig) -> Result<Self> {
+        cfg.validate()?;
+        Ok(Self {
+            dwa: DwaPlanner::new(cfg.dwa.clone())?,
+            safety: SafetyController::new(cfg.safety.clone())?,
+            cfg,
+            path: vec![[0.0, 0.0]],
+            path_index: 0,
+            waypoint_index: 0,
+            local_path: Vec::with_capacity(LOCAL_PATH_POINTS),
+            recent: Vec::new(),
+            steps: 0,
+            recovery_left: 0,
+            expert: [0.0, 0.0],
+            dwa_legal: true,
+            actions: SafetyActions::default(),
+        })
+    }
+
+    /// The settings.
+    pub fn config(&self) -> &ControlConfig {
+        &self.cfg
+    }
+
+    /// Follows a new global path (world frame, >= 1 point) from `position`; forgets all history.
+    pub fn set_path(&mut self, path: Vec<[f32; 2]>, position: [f32; 2]) -> Result<()> {
+        self.replace_path(path, position)?;
+        self.recent.clear();
+        self.steps = 0;
+        self.recovery_left = 0;
+        self.safety.reset();
+        Ok(())
+    }
+
+    /// Follows a new global path but keeps the history (a re-plan in the middle of an episode).
+    pub fn replace_path(&mut self, path: Vec<[f32; 2]>, position: [f32; 2]) -> Result<()> {
+        if path.is_empty() {
+            return Err(config_error("path", "needs at least one point"));
+        }
+        if let Some(p) = path
+            .iter()
+            .find(|p| !(p[0].is_finite() && p[1].is_finite()))
+        {
+            return Err(config_error("path", format!("point {p:?} is not finite")));
+        }
+        self.path = path;
+        self.path_index = 0;
+        let (k, _) = waypoint_ahead(&self.path, position, self.cfg.waypoint_lookahead, 0);
+        self.waypoint_index = k;
+        Ok(())
+    }
+
+    /// After the robot moved to `position`: advance along the path and to the next waypoint.
+    /// Returns whether the current waypoint was reached.
+    pub fn advance(&mut self, position: [f32; 2]) -> bool {
+        let c = &self.cfg;
+        let to_waypoint = dist(position, self.waypoint());
+        let last = self.path.len() - 1;
+        let near = self.nearest_path_index(position);
+        self.path_index = near;
+        let mut reached = false;
+        if to_waypoint < c.waypoint_tolerance || near >= self.waypoint_index {
+            reached = to_waypoint < c.waypoint_tolerance;
+            if self.waypoint_index < last {
+                let (k, _) = waypoint_ahead(&self.path, position, c.waypoint_lookahead, near);
+                self.waypoint_index = k.max(self.waypoint_index.min(last));
+            }
+        }
+        reached
+    }
+
+    /// One whole control period on the robot: [`ControlStep::advance`], the recovery's
+    /// progress check, [`ControlStep::update`]. Returns whether a waypoint was reached.
+    pub fn step(&mut self, s: &Sensing<'_>) -> Result<bool> {
+        let position = [s.pose[0], s.pose[1]];
+        let reached = self.advance(position);
+        self.track_progress(position, s.min_obstacle_distance);
+        self.update(s)?;
+        Ok(reached)
+    }
+
+    /// Recomputes the DWA, safe and back-off actions for what the robot senses now.
+    pub fn update(&mut self, s: &Sensing<'_>) -> Result<()> {
+        let position = [s.pose[0], s.pose[1]];
+        let (sin, cos) = s.pose[2].sin_cos();
+        let to_robot = |p: [f32; 2]| -> [f32; 2] {
+            let (dx, dy) = (p[0] - s.pose[0], p[1] - s.pose[1]);
+            [cos * dx + sin * dy, -sin * dx + cos * dy]
+        };
+        // The path inside the costmap window, in the robot frame.
+        let half = s.costmap.half_extent();
+        self.local_path.clear();
+        let start = self.path_index.min(self.path.len() - 1);
+        for p in &self.path[start..] {
+            let q = to_robot(*p);
+            if q[0].abs() > half || q[1].abs() > half {
+                if !self.local_path.is_empty() {
+                    break;
+                }
+                continue;
+            }
+            self.local_path.push(q);
+            if self.local_path.len() >= LOCAL_PATH_POINTS {
+                break;
+            }
+        }
+        let goal = to_robot(self.waypoint());
+        if self.local_path.is_empty() {
+            self.local_path.push(goal);
+        }
+        let r = self
+            .dwa
+            .plan(&s.costmap, &self.local_path, goal, s.velocity)?;
+        self.actions = self.safety.update(
+            position,
+            &self.local_path,
+            &s.costmap,
+            s.scan,
+            s.robot_radius,
+        )?;
+        // With no legal trajectory the robot is inside an inscribed cell: DWA's own escape
+        // (rotate or stop) would stop it for good, so the expert backs off instead, as
+        // move_base's recovery behaviours do.
+        self.dwa_legal = r.legal;
+        self.expert = if r.legal && self.recovery_left == 0 {
+            [r.v, r.w]
+        } else {
+            self.actions.recovery
+        };
+        Ok(())
+    }
+
+    /// Starts a recovery when the robot has been stuck close to something for `stuck_steps`
+    /// (call once per control period, after the robot moved).
+    pub fn track_progress(&mut self, position: [f32; 2], min_obstacle_distance: f32) {
+        let n = self.cfg.stuck_steps as usize;
+        self.steps += 1;
+        if n == 0 {
+            return;
+        }
+        if self.recent.len() < n {
+            self.recent.push(position);
+            return;
+        }
+        let slot = self.steps as usize % n;
+        let oldest = self.recent[slot];
+        self.recent[slot] = position;
+        // Only a robot stuck close to something recovers; one waiting in the open for
+        // people to pass just waits.
+        let cornered = min_obstacle_distance < self.cfg.critical_distance;
+        if self.recovery_left > 0 {
+            self.recovery_left -= 1;
+        } else if cornered && dist(oldest, position) < self.cfg.stuck_distance {
+            self.recovery_left = self.cfg.recovery_steps;
+            // Forget the stuck history so that one recovery is not followed by another at once.
+            self.recent.clear();
+        }
+    }
+
+    fn nearest_path_index(&self, position: [f32; 2]) -> usize {
+        // Search a window ahead of the last index: progress along the path is monotone.
+        let end = (self.path_index + NEAREST_WINDOW).min(self.path.len());
+        (self.path_index..end)
+            .min_by(|&a, &b| dist(self.path[a], position).total_cmp(&dist(self.path[b], position)))
+            .unwrap_or(self.path_index)
+    }
+
+    /// The global path (world frame).
+    pub fn path(&self) -> &[[f32; 2]] {
+        &self.path
+    }
+
+    /// Index of the path point nearest the robot (never decreases along a path).
+    pub fn path_index(&self) -> usize {
+        self.path_index
+    }
+
+    /// Index of the current waypoint in the path.
+    pub fn waypoint_index(&self) -> usize {
+        self.waypoint_index
+    }
+
+    /// Current waypoint (world frame) [m].
+    pub fn waypoint(&self) -> [f32; 2] {
+        self.path[self.waypoint_index.min(self.path.len() - 1)]
+    }
+
+    /// Current waypoint in the frame of `pose` (x forward, y left) [m].
+    pub fn waypoint_robot(&self, pose: [f32; 3]) -> [f32; 2] {
+        let wp = self.waypoint();
+        let (s, c) = pose[2].sin_cos();
+        let (dx, dy) = (wp[0] - pose[0], wp[1] - pose[1]);
+        [c * dx + s * dy, -s * dx + c * dy]
+    }
+
+    /// DWA's action (the recovery back-off when DWA finds no legal trajectory or is recovering).
+    pub fn expert_action(&self) -> [f32; 2] {
+        self.expert
+    }
+
+    /// Whether DWA found a legal trajectory.
+    pub fn expert_legal(&self) -> bool {
+        self.dwa_legal
+    }
+
+    /// The safe action.
+    pub fn safe_action(&self) -> [f32; 2] {
+        self.actions.safe
+    }
+
+    /// The back-off action.
+    pub fn backoff_action(&self) -> [f32; 2] {
+        self.actions.backoff
+    }
+
+    /// Whether the safe action follows a detour (escalated: the robot made no progress).
+    pub fn safe_escalated(&self) -> bool {
+        self.actions.escalated
+    }
+}
+
+/// Footprint distance to the nearest valid lidar return [m] (`inf` without one): what a robot
+/// measures, and what the control step's recovery check uses in the simulator too.
+pub fn scan_clearance(ranges: &[f32], robot_radius: f32) -> f32 {
+    let nearest = ranges
+        .iter()
+        .copied()
+        .filter(|r| r.is_finite() && *r > 0.0)
+        .fold(f32::INFINITY, f32::min);
+    (nearest - robot_radius).max(0.0)
+}
+
+#[inline]
+pub(crate) fn dist(a: [f32; 2], b: [f32; 2]) -> f32 {
+    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt()
+}
