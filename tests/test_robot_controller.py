@@ -68,14 +68,13 @@ def test_path_is_validated_and_required() -> None:
 def test_progress_along_the_path_never_goes_back() -> None:
     ctrl = _controller()
     ctrl.set_path(PATH)
-    rest = ctrl._remaining_path((2.0, 0.0, 0.0))
-    assert rest[0, 0] == pytest.approx(2.0)
-    rest = ctrl._remaining_path((0.5, 0.0, 0.0))  # the robot was pushed back
-    assert rest[0, 0] == pytest.approx(2.0)
+    res = ctrl.step(_open_scan(), (2.0, 0.0, 0.0), (0.0, 0.0))
+    assert res.waypoint_robot[0] == pytest.approx(2.0, abs=0.11)  # the waypoint at x = 4 m
+    res = ctrl.step(_open_scan(), (0.5, 0.0, 0.0), (0.0, 0.0))  # the robot was pushed back
+    assert res.waypoint_robot[0] == pytest.approx(3.5, abs=0.11)  # still the one at x = 4 m
 
 
-# --- the full chain: needs nav_core.costmap_from_scan, waypoint_ahead, dwa_plan,
-# --- pure_pursuit and backoff from the lead's extension
+# --- the full chain: nav_core.ControlStep (the env's control step) and the supervisor
 
 
 def test_open_space_runs_the_policy_within_limits() -> None:

@@ -7,6 +7,7 @@ safety supervisor. See README.md and docs/.
 import gymnasium as _gym
 
 from nav_core._core import (
+    ControlStep,
     SafetyController,
     backoff,
     costmap_from_scan,
@@ -38,6 +39,7 @@ if "nav_core/HospitalNav-v0" not in _gym.registry:
 __all__ = [
     "BatchWorld",
     "ConfigError",
+    "ControlStep",
     "FuzzyRadius",
     "GridMap",
     "HospitalNavEnv",

@@ -70,6 +70,24 @@ def backoff(
 ) -> tuple[float, float]: ...
 
 @final
+class ControlStep:
+    def __new__(
+        cls,
+        config: Mapping[str, float] | None = None,
+        task: Mapping[str, Any] | None = None,
+    ) -> ControlStep: ...
+    def set_path(self, path: _F32, position: tuple[float, float]) -> None: ...
+    def path(self) -> _F32: ...
+    def step(
+        self,
+        ranges: _F32,
+        angle_min: float,
+        angle_increment: float,
+        pose: tuple[float, float, float],
+        velocity: tuple[float, float],
+    ) -> dict[str, Any]: ...
+
+@final
 class SafetyController:
     def __new__(
         cls, overrides: Mapping[str, float] | None = None, *, w_max: float = 1.5

@@ -384,6 +384,27 @@ class HospitalNavEnv(gym.Env):
             out[k] = x.copy() if isinstance(x, np.ndarray) else x.item()
         return out
 
+    @property
+    def global_path(self) -> np.ndarray:
+        """The global path being followed, (N, 2) [m] in the map frame (re-planned when the
+        robot is pushed off it)."""
+        return self._core.batch.path(0)
+
+    @property
+    def robot_pose(self) -> tuple[float, float, float]:
+        """(x, y, theta) [m, m, rad] of the robot now."""
+        return self._core.batch.robot_pose(0)
+
+    def scan(self) -> np.ndarray:
+        """The lidar ranges of the current state [m] (``inf``: no return), with
+        :attr:`scan_angles`."""
+        return self._core.batch.scan(0)
+
+    @property
+    def scan_angles(self) -> tuple[float, float, float]:
+        """(angle_min, angle_increment, range_max) of the lidar [rad, rad, m]."""
+        return self._core.batch.scan_angles()
+
     def set_mode(self, mode: str | None) -> None:
         """Tells the renderer which controller acted (policy / safe / backoff)."""
         self._last_mode = mode

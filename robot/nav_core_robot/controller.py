@@ -170,15 +170,26 @@ class NavigationController:
         self.policy = policy
         self.supervisor = supervisor
         self.path: npt.NDArray[np.float32] | None = None
-        self._progress = 0
-        # The safe and back-off actions with their memory: the env's own controller.
-        self._safety = self._call(
-            "SafetyController",
-            {
+        self._path_sent = False
+        # The env's own control step (costmap, waypoint, DWA with its recovery, safe layer),
+        # with the settings the robot's parameters give.
+        self._control = self._call(
+            "ControlStep",
+            config={
+                "robot.radius": config.robot_radius,
+                "robot.v_min": config.v_min,
+                "robot.v_max": config.v_max,
+                "robot.w_max": config.w_max,
+                "costmap.size_m": config.costmap_size,
+                "costmap.resolution": config.costmap_resolution,
+                "costmap.inscribed_radius": config.robot_radius,
+                "costmap.inflation_radius": config.inflation_radius,
+            },
+            task={
+                "task.waypoint_lookahead": config.waypoint_lookahead,
                 "pure_pursuit.lookahead": config.safe_lookahead,
                 "pure_pursuit.speed": config.safe_speed,
             },
-            w_max=config.w_max,
         )
 
     @property
@@ -196,8 +207,7 @@ class NavigationController:
         if not np.all(np.isfinite(path)):
             raise ValueError("path points must be finite")
         self.path = path
-        self._progress = 0
-        self._safety.reset()
+        self._path_sent = False  # handed to the control step with the next pose
         reset = getattr(self.supervisor, "reset", None)
         if callable(reset):
             reset()
@@ -205,11 +215,15 @@ class NavigationController:
     def clear_path(self) -> None:
         """Stop following any path."""
         self.path = None
-        self._progress = 0
+        self._path_sent = False
 
     def _call(self, name: str, *args: Any, **kwargs: Any) -> Any:
-        """Call ``nav_core.<name>``; any failure becomes a :class:`ControllerError` naming it."""
-        fn = getattr(self._nc, name, None)
+        """Call ``nav_core.<name>`` (``ControlStep.<method>``: this controller's control step);
+        any failure becomes a :class:`ControllerError` naming it."""
+        if name.startswith("ControlStep."):
+            fn = getattr(self._control, name.split(".", 1)[1])
+        else:
+            fn = getattr(self._nc, name, None)
         if fn is None:
             raise ControllerError(
                 f"nav_core has no {name}(): this nav_core build is older than nav_core_robot "
@@ -219,21 +233,6 @@ class NavigationController:
             return fn(*args, **kwargs)
         except Exception as exc:
             raise ControllerError(f"nav_core.{name} failed: {type(exc).__name__}: {exc}") from exc
-
-    def _remaining_path(self, pose: tuple[float, float, float]) -> npt.NDArray[np.float32]:
-        """The path from the point nearest to the robot onward.
-
-        Progress never goes back, and the search looks at most ``2 * waypoint_lookahead`` metres
-        of path ahead, so a path that passes near itself does not make the robot skip a loop.
-        """
-        assert self.path is not None
-        rest = self.path[self._progress :]
-        seg = np.hypot(*np.diff(rest, axis=0).T) if len(rest) > 1 else np.zeros(0)
-        arc = np.concatenate(([0.0], np.cumsum(seg)))
-        window = rest[: max(int(np.searchsorted(arc, 2.0 * self.config.waypoint_lookahead)), 1)]
-        d = np.hypot(window[:, 0] - pose[0], window[:, 1] - pose[1])
-        self._progress += int(np.argmin(d))
-        return self.path[self._progress :]
 
     def step(
         self, scan: ScanData, pose: tuple[float, float, float], velocity: tuple[float, float]
@@ -258,64 +257,35 @@ class NavigationController:
             return ControlResult(
                 zero, 0, "POLICY", min_distance, radius, dist_goal, True, zero, zero, zero, zero
             )
-        ranges = scan.ranges
-        costmap = self._call(
-            "costmap_from_scan",
-            ranges,
+        if not self._path_sent:
+            self._call("ControlStep.set_path", self.path, (pose[0], pose[1]))
+            self._path_sent = True
+        out = self._call(
+            "ControlStep.step",
+            scan.ranges,
             scan.angle_min,
             scan.angle_increment,
-            size_m=cfg.costmap_size,
-            resolution=cfg.costmap_resolution,
-            robot_radius=cfg.robot_radius,
-            inflation_radius=cfg.inflation_radius,
+            (float(pose[0]), float(pose[1]), float(pose[2])),
+            (float(velocity[0]), float(velocity[1])),
         )
-        remaining = self._remaining_path(pose)
-        # nav_core.waypoint_ahead(path, (x, y), lookahead) -> (index, (x, y)) [m, map frame]
-        _, (wx, wy) = self._call(
-            "waypoint_ahead", remaining, (pose[0], pose[1]), lookahead=cfg.waypoint_lookahead
-        )
-        waypoint_robot = world_to_robot([[wx, wy]], pose)[0]
-        path_robot = world_to_robot(remaining, pose)
-        vel = np.asarray(velocity, dtype=np.float32)
+        waypoint_robot = out["waypoint_robot"]
         if self.policy is None:
-            goal_robot = (float(waypoint_robot[0]), float(waypoint_robot[1]))
-            # -> (v, w, legal); legal is False when every sampled trajectory hits an obstacle
-            # (the command is then DWA's stop), which the supervisor's distances cover.
-            v_dwa, w_dwa, _legal = self._call(
-                "dwa_plan",
-                costmap,
-                path_robot,
-                goal_robot,
-                (float(velocity[0]), float(velocity[1])),
-                resolution=cfg.costmap_resolution,
-                v_max=cfg.v_max,
-                w_max=cfg.w_max,
-            )
-            policy_action = _pair((v_dwa, w_dwa), "dwa_plan action")
+            # DWA, with the env's recovery: back off when no trajectory is legal or when stuck.
+            policy_action = _pair(out["expert_action"], "DWA action")
         else:
-            obs = {"costmap": costmap, "velocity": vel, "waypoint": waypoint_robot}
+            vel = np.asarray(velocity, dtype=np.float32)
+            obs = {
+                "costmap": out["costmap"],
+                "velocity": vel,
+                "waypoint": np.asarray(waypoint_robot, dtype=np.float32),
+            }
             try:
                 raw = self.policy(obs)
             except Exception as exc:
                 raise ControllerError(f"policy failed: {type(exc).__name__}: {exc}") from exc
             policy_action = _pair(raw, "policy action")
-        try:
-            safe, backoff, _escalated = self._safety.update(
-                (pose[0], pose[1]),
-                path_robot,
-                costmap,
-                ranges,
-                scan.angle_min,
-                scan.angle_increment,
-                resolution=cfg.costmap_resolution,
-                robot_radius=cfg.robot_radius,
-            )
-        except Exception as exc:
-            raise ControllerError(
-                f"nav_core.SafetyController.update failed: {type(exc).__name__}: {exc}"
-            ) from exc
-        safe_action = _pair(safe, "safe action")
-        backoff_action = _pair(backoff, "backoff action")
+        safe_action = _pair(out["safe_action"], "safe action")
+        backoff_action = _pair(out["backoff_action"], "backoff action")
         chosen, mode = self.supervisor.decide(
             policy_action, safe_action, backoff_action, min_distance, speed
         )

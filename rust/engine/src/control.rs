@@ -108,6 +108,8 @@ pub struct ControlStep {
     expert: [f32; 2],
     dwa_legal: bool,
     actions: SafetyActions,
+    /// No step since the last `set_path`: the next one only looks (as the env's reset does).
+    fresh: bool,
 }
 
 /// How many points of the path, from the nearest one, the local planners see at most.
@@ -133,6 +135,7 @@ impl ControlStep {
             expert: [0.0, 0.0],
             dwa_legal: true,
             actions: SafetyActions::default(),
+            fresh: true,
         })
     }
 
@@ -148,6 +151,7 @@ impl ControlStep {
         self.steps = 0;
         self.recovery_left = 0;
         self.safety.reset();
+        self.fresh = true;
         Ok(())
     }
 
@@ -189,8 +193,14 @@ impl ControlStep {
     }
 
     /// One whole control period on the robot: [`ControlStep::advance`], the recovery's
-    /// progress check, [`ControlStep::update`]. Returns whether a waypoint was reached.
+    /// progress check, [`ControlStep::update`]; the first call after
+    /// [`ControlStep::set_path`] only updates (the robot has not moved on this path yet, as at
+    /// an env reset). Returns whether a waypoint was reached.
     pub fn step(&mut self, s: &Sensing<'_>) -> Result<bool> {
+        if std::mem::take(&mut self.fresh) {
+            self.update(s)?;
+            return Ok(false);
+        }
         let position = [s.pose[0], s.pose[1]];
         let reached = self.advance(position);
         self.track_progress(position, s.min_obstacle_distance);
