@@ -1,0 +1,156 @@
+"""Closed loop over ROS 2: the navigator node drives the sim_bridge node on held-out routes; the
+env runs the same routes with the same controller in-process. Both rates are printed.
+
+    python tools/closed_loop_ros.py --routes 8 --out runs/closed_loop.json
+
+Both sides run DWA under the default supervisor (the navigator always supervises), no
+pedestrians, the same start pose (the route's start place, facing the goal) and a 400-step cap.
+The ROS side runs real rclpy nodes as processes over loopback DDS (Fast DDS), the bridge in
+lockstep with the navigator's commands.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+import tempfile
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+MAX_STEPS = 400
+
+
+def env_episode(route: tuple[str, str], yaw: float) -> dict[str, Any]:
+    """DWA + supervisor in the env: (reached, steps)."""
+    import nav_core
+    from nav_core.supervisor import Supervisor
+
+    env = nav_core.HospitalNavEnv(split="all", n_pedestrians=0)
+    start = env.grid_map.places[route[0]]
+    obs, info = env.reset(seed=0, options={"route": route, "start_pose": (*start, yaw)})
+    sup = Supervisor()
+    for step in range(1, MAX_STEPS + 1):
+        action, _ = sup.decide(
+            np.asarray(info["expert_action"]),
+            np.asarray(info["safe_action"]),
+            np.asarray(info["backoff_action"]),
+            float(info["min_obstacle_distance"]),
+            float(obs["velocity"][0]),
+        )
+        obs, _, terminated, truncated, info = env.step(action)
+        if terminated or truncated:
+            return {"reached": bool(terminated), "steps": step}
+    return {"reached": False, "steps": MAX_STEPS}
+
+
+def ros_episode(route: tuple[str, str], yaw: float, workdir: Path) -> dict[str, Any]:
+    """The navigator node driving the sim_bridge node: (reached, steps)."""
+    from std_msgs.msg import String
+
+    from nav_core_robot.testing import NodeProcess, Peer, next_domain_id
+
+    domain = next_domain_id()
+    bridge_params = {
+        "map": "hospital",
+        "n_pedestrians": 0,
+        "seed": 0,
+        "start_place": route[0],
+        "start_yaw": yaw,
+        "goal_place": route[1],
+        "publish_goal": True,
+        "lockstep": True,
+        "step_rate": 0.0,
+        "lockstep_timeout": 0.1,
+        "max_steps": MAX_STEPS,
+    }
+    nav_params = {
+        "use_sim_time": True,
+        "policy": "dwa",
+        "supervisor_params": "",
+        "control_rate": 10.0,
+        "trigger": "timer",
+        "scan_timeout": 0.5,
+        "odom_timeout": 0.5,
+        "log_throttle": 0.0,
+    }
+    states: list[dict[str, Any]] = []
+    statuses: list[dict[str, Any]] = []
+    with (
+        Peer(domain) as peer,
+        NodeProcess("navigator", nav_params, domain_id=domain, workdir=workdir) as nav,
+    ):
+        sub = peer.node.create_subscription(
+            String, "/nav_status", lambda m: statuses.append(json.loads(m.data)), 50
+        )
+        peer.node.create_subscription(
+            String, "/sim_state", lambda m: states.append(json.loads(m.data)), 50
+        )
+        if not peer.spin_until(lambda: sub.get_publisher_count() > 0, 30.0):
+            raise RuntimeError(f"navigator did not come up:\n{nav.log()}")
+        with NodeProcess("sim_bridge", bridge_params, domain_id=domain, workdir=workdir) as bridge:
+
+            def done() -> bool:
+                return (
+                    any(st["state"] == "goal_reached" for st in statuses)
+                    or not (nav.alive() and bridge.alive())
+                    or (bool(states) and states[-1]["step"] >= MAX_STEPS)
+                )
+
+            peer.spin_until(done, timeout=300.0)
+            if not (nav.alive() and bridge.alive()):
+                raise RuntimeError(f"a node died:\n{nav.log()}\n{bridge.log()}")
+    reached_at = next((st for st in statuses if st["state"] == "goal_reached"), None)
+    if reached_at is None:
+        return {"reached": False, "steps": states[-1]["step"] if states else 0}
+    step = next(
+        (s["step"] for s in states if s["time"] >= reached_at["stamp"] - 1e-6),
+        states[-1]["step"],
+    )
+    return {"reached": True, "steps": step}
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--routes", type=int, default=8, help="held-out routes to run")
+    parser.add_argument("--out", type=Path, default=None, help="write the results as JSON")
+    args = parser.parse_args(argv)
+    import nav_core
+    from nav_core.env import route_split
+
+    grid_map = nav_core.hospital_map()
+    routes = route_split(grid_map, "test")[: args.routes]
+    rows = []
+    with tempfile.TemporaryDirectory() as tmp:
+        for k, route in enumerate(routes):
+            (sx, sy), (gx, gy) = grid_map.places[route[0]], grid_map.places[route[1]]
+            yaw = math.atan2(gy - sy, gx - sx)
+            t0 = time.perf_counter()
+            env = env_episode(route, yaw)
+            ros = ros_episode(route, yaw, Path(tmp))
+            rows.append({"route": list(route), "env": env, "ros": ros})
+            print(
+                f"[{k + 1}/{len(routes)}] {route[0]} -> {route[1]}: env "
+                f"{'reached' if env['reached'] else 'timeout'} ({env['steps']} steps), ROS "
+                f"{'reached' if ros['reached'] else 'timeout'} ({ros['steps']} steps) "
+                f"[{time.perf_counter() - t0:.0f} s]",
+                flush=True,
+            )
+    n = len(rows)
+    env_rate = sum(r["env"]["reached"] for r in rows) / n
+    ros_rate = sum(r["ros"]["reached"] for r in rows) / n
+    print(f"\n{n} held-out routes: env {100 * env_rate:.0f} % reached, ROS {100 * ros_rate:.0f} %")
+    if args.out is not None:
+        args.out.parent.mkdir(parents=True, exist_ok=True)
+        payload = {"routes": rows, "env_success": env_rate, "ros_success": ros_rate}
+        args.out.write_text(json.dumps(payload, indent=2) + "\n", encoding="utf-8")
+        print(f"wrote {args.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
