@@ -78,40 +78,43 @@ def ros_episode(route: tuple[str, str], yaw: float, workdir: Path) -> dict[str, 
         "odom_timeout": 0.5,
         "log_throttle": 0.0,
     }
-    states: list[dict[str, Any]] = []
     statuses: list[dict[str, Any]] = []
+    period = 1.0 / nav_params["control_rate"]
     with (
         Peer(domain) as peer,
         NodeProcess("navigator", nav_params, domain_id=domain, workdir=workdir) as nav,
     ):
-        sub = peer.node.create_subscription(
-            String, "/nav_status", lambda m: statuses.append(json.loads(m.data)), 50
-        )
-        peer.node.create_subscription(
-            String, "/sim_state", lambda m: states.append(json.loads(m.data)), 50
-        )
+        last_wall = [time.monotonic()]
+
+        def on_status(msg: Any) -> None:
+            statuses.append(json.loads(msg.data))
+            last_wall[0] = time.monotonic()
+
+        sub = peer.node.create_subscription(String, "/nav_status", on_status, 50)
         if not peer.spin_until(lambda: sub.get_publisher_count() > 0, 30.0):
             raise RuntimeError(f"navigator did not come up:\n{nav.log()}")
         with NodeProcess("sim_bridge", bridge_params, domain_id=domain, workdir=workdir) as bridge:
+
+            def sim_time() -> float:  # the navigator's clock is the bridge's /clock
+                return float(statuses[-1]["stamp"]) if statuses else 0.0
 
             def done() -> bool:
                 return (
                     any(st["state"] == "goal_reached" for st in statuses)
                     or not (nav.alive() and bridge.alive())
-                    or (bool(states) and states[-1]["step"] >= MAX_STEPS)
+                    or sim_time() >= (MAX_STEPS - 1) * period  # the bridge stops at the cap
+                    # the bridge stopped its clock (step cap): the navigator's timer stops too
+                    or (bool(statuses) and time.monotonic() - last_wall[0] > 3.0)
                 )
 
             peer.spin_until(done, timeout=300.0)
+            peer.spin_for(0.3)  # a goal reached on the very last step
             if not (nav.alive() and bridge.alive()):
                 raise RuntimeError(f"a node died:\n{nav.log()}\n{bridge.log()}")
     reached_at = next((st for st in statuses if st["state"] == "goal_reached"), None)
     if reached_at is None:
-        return {"reached": False, "steps": states[-1]["step"] if states else 0}
-    step = next(
-        (s["step"] for s in states if s["time"] >= reached_at["stamp"] - 1e-6),
-        states[-1]["step"],
-    )
-    return {"reached": True, "steps": step}
+        return {"reached": False, "steps": round(sim_time() / period)}
+    return {"reached": True, "steps": round(float(reached_at["stamp"]) / period)}
 
 
 def main(argv: list[str] | None = None) -> int:
