@@ -8,7 +8,8 @@
 //! while) and the safe layer's memory ([`SafetyController`]).
 
 use nav_core_planners::{
-    CostmapView, DwaConfig, DwaPlanner, SafetyActions, SafetyConfig, SafetyController, Scan,
+    CostmapView, DwaConfig, DwaPlanner, MotionWindow, SafetyActions, SafetyConfig,
+    SafetyController, Scan,
 };
 
 use crate::astar::waypoint_ahead;
@@ -101,9 +102,8 @@ pub struct ControlStep {
     path_index: usize,
     waypoint_index: usize,
     local_path: Vec<[f32; 2]>,
-    /// Robot positions of the last `stuck_steps` steps (ring buffer).
-    recent: Vec<[f32; 2]>,
-    steps: u64,
+    /// Robot positions of the last `stuck_steps` steps.
+    recent: MotionWindow,
     recovery_left: u32,
     expert: [f32; 2],
     dwa_legal: bool,
@@ -124,13 +124,12 @@ impl ControlStep {
         Ok(Self {
             dwa: DwaPlanner::new(cfg.dwa.clone())?,
             safety: SafetyController::new(cfg.safety.clone())?,
+            recent: MotionWindow::new(cfg.stuck_steps as usize),
             cfg,
             path: vec![[0.0, 0.0]],
             path_index: 0,
             waypoint_index: 0,
             local_path: Vec::with_capacity(LOCAL_PATH_POINTS),
-            recent: Vec::new(),
-            steps: 0,
             recovery_left: 0,
             expert: [0.0, 0.0],
             dwa_legal: true,
@@ -147,8 +146,7 @@ impl ControlStep {
     /// Follows a new global path (world frame, >= 1 point) from `position`; forgets all history.
     pub fn set_path(&mut self, path: Vec<[f32; 2]>, position: [f32; 2]) -> Result<()> {
         self.replace_path(path, position)?;
-        self.recent.clear();
-        self.steps = 0;
+        self.recent.reset();
         self.recovery_left = 0;
         self.safety.reset();
         self.fresh = true;
@@ -262,24 +260,15 @@ impl ControlStep {
     /// Starts a recovery when the robot has been stuck close to something for `stuck_steps`
     /// (call once per control period, after the robot moved).
     pub fn track_progress(&mut self, position: [f32; 2], min_obstacle_distance: f32) {
-        let n = self.cfg.stuck_steps as usize;
-        self.steps += 1;
-        if n == 0 {
-            return;
-        }
-        if self.recent.len() < n {
-            self.recent.push(position);
-            return;
-        }
-        let slot = self.steps as usize % n;
-        let oldest = self.recent[slot];
-        self.recent[slot] = position;
+        let moved = self.recent.push(position);
         // Only a robot stuck close to something recovers; one waiting in the open for
         // people to pass just waits.
         let cornered = min_obstacle_distance < self.cfg.critical_distance;
         if self.recovery_left > 0 {
-            self.recovery_left -= 1;
-        } else if cornered && dist(oldest, position) < self.cfg.stuck_distance {
+            if moved.is_some() {
+                self.recovery_left -= 1;
+            }
+        } else if cornered && moved.is_some_and(|m| m < self.cfg.stuck_distance) {
             self.recovery_left = self.cfg.recovery_steps;
             // Forget the stuck history so that one recovery is not followed by another at once.
             self.recent.clear();

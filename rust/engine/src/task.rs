@@ -95,18 +95,6 @@ impl TaskConfig {
         if self.max_steps == 0 {
             return Err(config_error("task.max_steps", "got 0, expected >= 1"));
         }
-        check_range(
-            "task.waypoint_lookahead",
-            self.waypoint_lookahead,
-            0.1,
-            50.0,
-        )?;
-        check_range(
-            "task.waypoint_tolerance",
-            self.waypoint_tolerance,
-            0.01,
-            10.0,
-        )?;
         check_range("task.step_penalty", self.step_penalty, -1e3, 1e3)?;
         check_range("task.waypoint_bonus", self.waypoint_bonus, -1e3, 1e3)?;
         check_range(
@@ -115,11 +103,8 @@ impl TaskConfig {
             0.0,
             10.0,
         )?;
-        check_range("task.critical_distance", self.critical_distance, 0.0, 10.0)?;
         check_range("task.replan_distance", self.replan_distance, 0.1, 100.0)?;
-        self.dwa.validate()?;
-        self.safety.validate()?;
-        Ok(())
+        self.control().validate()
     }
 }
 

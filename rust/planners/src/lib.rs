@@ -24,4 +24,6 @@ pub use dwa::{
 };
 pub use error::PlannerError;
 pub use pure_pursuit::{pure_pursuit, PurePursuitConfig};
-pub use safety::{EscalationConfig, SafetyActions, SafetyConfig, SafetyController, Scan};
+pub use safety::{
+    EscalationConfig, MotionWindow, SafetyActions, SafetyConfig, SafetyController, Scan,
+};

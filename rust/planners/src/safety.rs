@@ -127,13 +127,59 @@ pub struct Scan<'a> {
     pub angle_increment: f32,
 }
 
+/// Positions of the last `len` control steps (a ring buffer): how far the robot moved over
+/// them. Shared by the safe layer's escalation and the expert's recovery.
+#[derive(Debug, Clone, Default)]
+pub struct MotionWindow {
+    recent: Vec<[f32; 2]>,
+    steps: u64,
+    len: usize,
+}
+
+impl MotionWindow {
+    /// A window over `len` steps (0: never full).
+    pub fn new(len: usize) -> Self {
+        Self {
+            recent: Vec::with_capacity(len),
+            steps: 0,
+            len,
+        }
+    }
+
+    /// Records this step's position; once the window is full, returns the distance [m] from
+    /// the position `len` steps ago.
+    pub fn push(&mut self, position: [f32; 2]) -> Option<f32> {
+        self.steps += 1;
+        if self.len == 0 {
+            return None;
+        }
+        if self.recent.len() < self.len {
+            self.recent.push(position);
+            return None;
+        }
+        let slot = self.steps as usize % self.len;
+        let oldest = std::mem::replace(&mut self.recent[slot], position);
+        Some((position[0] - oldest[0]).hypot(position[1] - oldest[1]))
+    }
+
+    /// Starts a fresh window (judge what follows on its own movement).
+    pub fn clear(&mut self) {
+        self.recent.clear();
+    }
+
+    /// Forgets everything (a new episode).
+    pub fn reset(&mut self) {
+        self.recent.clear();
+        self.steps = 0;
+    }
+}
+
 /// Safe and back-off actions with their memory; see the module docs.
 #[derive(Debug, Clone)]
 pub struct SafetyController {
     cfg: SafetyConfig,
-    /// World positions of the last `stuck_steps` steps (ring buffer).
-    recent: Vec<[f32; 2]>,
-    steps: u64,
+    /// World positions of the last `stuck_steps` steps.
+    recent: MotionWindow,
     detour_left: u32,
     /// Direction (+1 / -1, 0 = not turning) of the back-off's current turn in place.
     backoff_turn: f32,
@@ -153,11 +199,10 @@ impl SafetyController {
             ..cfg.backoff.clone()
         };
         Ok(Self {
-            recent: Vec::with_capacity(cfg.escalation.stuck_steps as usize),
+            recent: MotionWindow::new(cfg.escalation.stuck_steps as usize),
             recovery_cfg,
             recovery_turn: 0.0,
             cfg,
-            steps: 0,
             detour_left: 0,
             backoff_turn: 0.0,
             detour: Vec::new(),
@@ -172,8 +217,7 @@ impl SafetyController {
 
     /// Forgets the history (a new episode or a new goal).
     pub fn reset(&mut self) {
-        self.recent.clear();
-        self.steps = 0;
+        self.recent.reset();
         self.detour_left = 0;
         self.backoff_turn = 0.0;
         self.recovery_turn = 0.0;
@@ -262,20 +306,8 @@ impl SafetyController {
     /// Escalates when the robot moved less than `stuck_distance` over `stuck_steps` steps.
     fn track_progress(&mut self, position: [f32; 2]) {
         let e = &self.cfg.escalation;
-        let n = e.stuck_steps as usize;
-        self.steps += 1;
-        if n == 0 {
-            return;
-        }
-        if self.recent.len() < n {
-            self.recent.push(position);
-            return;
-        }
-        let slot = (self.steps as usize) % n;
-        let oldest = self.recent[slot];
-        self.recent[slot] = position;
-        let moved = (position[0] - oldest[0]).hypot(position[1] - oldest[1]);
-        if self.detour_left == 0 && moved < e.stuck_distance {
+        let moved = self.recent.push(position);
+        if self.detour_left == 0 && moved.is_some_and(|m| m < e.stuck_distance) {
             self.detour_left = e.detour_steps;
             // A fresh window: judge the detour on its own movement.
             self.recent.clear();
