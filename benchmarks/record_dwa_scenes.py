@@ -55,16 +55,17 @@ def main() -> None:
     args = parser.parse_args()
     env = nav_core.make_vector_env(16, split="train", seed=args.seed)
     obs, info = env.reset(seed=args.seed)
-    batch = env.unwrapped._core.batch
+    venv = env.unwrapped
     size = obs["costmap"].shape[-1]
-    resolution = float(env.unwrapped._core.config.get("costmap.resolution", 0.1))
+    resolution = float(venv.engine_config.get("costmap.resolution", 0.1))
     half = 0.5 * size * resolution
     records = []
     k = 0
     for _ in range(args.steps):
         for i in range(16):
             if k % args.every == 0:
-                path = local_path(batch.path(i), batch.robot_pose(i), half)
+                scene = venv.scene(i)
+                path = local_path(scene["path"], scene["robot_pose"], half)
                 records.append(
                     (
                         path,

@@ -52,19 +52,7 @@ def demo(cfg: DemoConfig) -> dict[str, object]:
     obs, info = env.reset(seed=cfg.seed)
     for _ in range(20):  # let people start walking
         obs, *_rest, info = env.step(info["expert_action"])
-    b = env._core.batch
-    picture = draw_scene(
-        env.grid_map,
-        robot_pose=b.robot_pose(0),
-        pedestrians=b.pedestrians(0),
-        path=b.path(0),
-        goal=b.goal(0),
-        waypoint=b.waypoint(0),
-        scan=b.scan(0),
-        scan_angles=b.scan_angles(),
-        costmap=obs["costmap"],
-        scale=2,
-    )
+    picture = draw_scene(env.grid_map, **env.scene(), costmap=obs["costmap"], scale=2)
     from PIL import Image
 
     png = cfg.out / "hospital.png"

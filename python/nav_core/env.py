@@ -267,6 +267,21 @@ class _Core:
             )
         return x, y, theta
 
+    def scene(self, i: int) -> dict[str, Any]:
+        """World ``i`` as drawn or recorded: what the observation does not hold."""
+        if isinstance(i, bool) or not isinstance(i, int | np.integer) or not 0 <= i < self.num_envs:
+            raise ConfigError(f"world index must be an integer in [0, {self.num_envs}), got {i!r}")
+        b = self.batch
+        return {
+            "robot_pose": b.robot_pose(i),
+            "pedestrians": b.pedestrians(i),
+            "path": b.path(i),
+            "goal": b.goal(i),
+            "waypoint": b.waypoint(i),
+            "scan": b.scan(i),
+            "scan_angles": b.scan_angles(),
+        }
+
     def observe(self) -> dict[str, np.ndarray]:
         return self.batch.observe()
 
@@ -384,6 +399,22 @@ class HospitalNavEnv(gym.Env):
             out[k] = x.copy() if isinstance(x, np.ndarray) else x.item()
         return out
 
+    def scene(self) -> dict[str, Any]:
+        """What the observation does not hold, for drawing and recording: ``robot_pose``
+        (x, y, theta), ``pedestrians`` (P, 4) rows (x, y, vx, vy), ``path`` (N, 2), ``goal``,
+        ``waypoint`` (world frame), ``scan`` and ``scan_angles``."""
+        return self._core.scene(0)
+
+    @property
+    def engine_config(self) -> dict[str, float]:
+        """The engine overrides this env was built with (``nav_core.default_config()`` keys)."""
+        return dict(self._core.config)
+
+    @property
+    def robot_radius(self) -> float:
+        """[m] the robot's footprint radius."""
+        return self._core.robot_radius
+
     @property
     def global_path(self) -> np.ndarray:
         """The global path being followed, (N, 2) [m] in the map frame (re-planned when the
@@ -468,6 +499,32 @@ class HospitalNavVectorEnv(VectorEnv):
         self.action_space = batch_space(self.single_action_space, self.num_envs)
         self.reward_kind = reward
         self._needs_reset = True
+
+    def scene(self, i: int) -> dict[str, Any]:
+        """World ``i``'s state beyond the observation (see :meth:`HospitalNavEnv.scene`)."""
+        return self._core.scene(i)
+
+    def robot_poses(self) -> np.ndarray:
+        """(N, 3) float32 (x, y, theta) of every robot [m, m, rad] (cheaper than scenes)."""
+        return np.asarray(self._core.references()["robot_pose"])
+
+    def pedestrians(self, i: int) -> np.ndarray:
+        """World ``i``'s people, rows (x, y, vx, vy) [m, m/s] (cheaper than a scene)."""
+        return self._core.batch.pedestrians(i)
+
+    def goal(self, i: int) -> tuple[float, float]:
+        """World ``i``'s goal (x, y) [m]."""
+        return self._core.batch.goal(i)
+
+    @property
+    def engine_config(self) -> dict[str, float]:
+        """The engine overrides this env was built with (``nav_core.default_config()`` keys)."""
+        return dict(self._core.config)
+
+    @property
+    def robot_radius(self) -> float:
+        """[m] the robot's footprint radius."""
+        return self._core.robot_radius
 
     @property
     def grid_map(self) -> GridMap:

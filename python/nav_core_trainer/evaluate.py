@@ -214,9 +214,8 @@ def run_algo(algo: str, cfg: EvalConfig, bar: Any = None) -> list[Path]:
     folder.mkdir(parents=True, exist_ok=True)
     for old in folder.glob("*.npz"):
         old.unlink()
-    core = env._core  # poses and pedestrians are not part of the observation
     dt = 0.1
-    ped_radius = float(core.config.get("crowd.radius", 0.25))
+    ped_radius = float(env.engine_config.get("crowd.radius", 0.25))
     map_name = cfg.map if not cfg.map.endswith((".yaml", ".yml")) else Path(cfg.map).stem
 
     # Which episodes each world runs: a step share, or a number of episodes.
@@ -237,13 +236,13 @@ def run_algo(algo: str, cfg: EvalConfig, bar: Any = None) -> list[Path]:
     def begin(i: int) -> None:
         a, b = env.episode_routes()[i]
         recorders[i] = EpisodeRecorder(
-            goal=core.batch.goal(i),
+            goal=env.goal(i),
             source="sim",
             map_name=map_name,
             policy_name=algo,
             seed=cfg.seed + i,
             dt=dt,
-            robot_radius=core.robot_radius,
+            robot_radius=env.robot_radius,
             extra={
                 "world": i,
                 "episode_index": int(started[i]),
@@ -261,8 +260,8 @@ def run_algo(algo: str, cfg: EvalConfig, bar: Any = None) -> list[Path]:
     ep_step = np.zeros(n, dtype=np.int64)
     while active.any():
         actions, modes = controller(obs, info)
-        refs_pose = core.references()["robot_pose"]
-        peds = [core.batch.pedestrians(i) for i in range(n)] if cfg.record_pedestrians else None
+        refs_pose = env.robot_poses()  # poses and people are not part of the observation
+        peds = [env.pedestrians(i) for i in range(n)] if cfg.record_pedestrians else None
         expert = np.asarray(info["expert_action"], np.float64)
         dist = np.asarray(info["min_obstacle_distance"], np.float64)
         velocity = np.asarray(obs["velocity"], np.float64)
