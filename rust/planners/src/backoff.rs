@@ -119,24 +119,79 @@ pub fn backoff(
         }
     }
     check_positive("robot_radius", robot_radius, "finite and > 0 [m]")?;
-    let r = robot_radius;
-    let returns = || beams(ranges, angle_min, angle_increment);
-    // (range, x, y) of the nearest return, and the repulsion vector.
-    let mut nearest: Option<(f32, f32, f32)> = None;
-    let mut push = [0.0f32, 0.0f32];
-    for (range, x, y) in returns() {
-        if nearest.is_none_or(|(d, _, _)| range < d) {
-            nearest = Some((range, x, y));
+    let near = NearReturns::from_scan(ranges, angle_min, angle_increment, robot_radius, cfg);
+    Ok(backoff_near(&near, cfg))
+}
+
+/// The returns a back-off (and the safe layer's clearance check) can care about: one pass
+/// over the scan keeps the nearest return and every return within `reach` of the centre.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct NearReturns {
+    /// `(range, x, y)` of the nearest valid return.
+    pub nearest: Option<(f32, f32, f32)>,
+    /// `(range, x, y)` of every return closer than `reach`.
+    pub close: Vec<(f32, f32, f32)>,
+    /// The footprint radius \[m\].
+    pub radius: f32,
+}
+
+impl NearReturns {
+    /// Range beyond which no return matters to a back-off with `cfg` \[m\].
+    pub fn reach_for(radius: f32, cfg: &BackoffConfig) -> f32 {
+        let wide = radius + cfg.side_margin;
+        radius + cfg.influence.max((cfg.rear_clearance + wide).hypot(wide))
+    }
+
+    /// Scans once, keeping returns within [`NearReturns::reach_for`] (and `extra_reach`).
+    pub fn from_scan(
+        ranges: &[f32],
+        angle_min: f32,
+        angle_increment: f32,
+        radius: f32,
+        cfg: &BackoffConfig,
+    ) -> Self {
+        Self::collect(ranges, angle_min, angle_increment, radius, Self::reach_for(radius, cfg))
+    }
+
+    /// Scans once, keeping returns closer than `reach` \[m\].
+    pub fn collect(
+        ranges: &[f32],
+        angle_min: f32,
+        angle_increment: f32,
+        radius: f32,
+        reach: f32,
+    ) -> Self {
+        let mut out = Self {
+            radius,
+            ..Self::default()
+        };
+        for (range, x, y) in beams(ranges, angle_min, angle_increment) {
+            if out.nearest.is_none_or(|(d, _, _)| range < d) {
+                out.nearest = Some((range, x, y));
+            }
+            if range < reach {
+                out.close.push((range, x, y));
+            }
         }
+        out
+    }
+}
+
+/// [`backoff`] on returns already collected (their reach must cover `cfg`'s).
+pub(crate) fn backoff_near(near: &NearReturns, cfg: &BackoffConfig) -> [f32; 2] {
+    let r = near.radius;
+    let Some((near_range, near_x, near_y)) = near.nearest else {
+        return [-cfg.speed, 0.0];
+    };
+    // The repulsion vector.
+    let mut push = [0.0f32, 0.0f32];
+    for &(range, x, y) in &near.close {
         let weight = r + cfg.influence - range;
         if weight > 0.0 {
             push[0] -= weight * x / range;
             push[1] -= weight * y / range;
         }
     }
-    let Some((near_range, near_x, near_y)) = nearest else {
-        return Ok([-cfg.speed, 0.0]);
-    };
     if push[0] == 0.0 && push[1] == 0.0 {
         push = [-near_x, -near_y];
     }
@@ -153,20 +208,20 @@ pub fn backoff(
     };
     let travel = if direction < 0.0 { PI } else { 0.0 };
     let steer = wrap(away - travel).clamp(-cfg.turn_rate, cfg.turn_rate);
-    if !way_blocked(returns(), direction, r, cfg) {
-        return Ok([direction * cfg.speed, steer]);
+    if !way_blocked(near.close.iter().copied(), direction, r, cfg) {
+        return [direction * cfg.speed, steer];
     }
     if near_range <= r {
-        return Ok([0.0, 0.0]);
+        return [0.0, 0.0];
     }
-    Ok([
+    [
         0.0,
         if near_y > 0.0 {
             -cfg.turn_rate
         } else {
             cfg.turn_rate
         },
-    ])
+    ]
 }
 
 /// `(range, x, y)` of every valid return, robot frame.

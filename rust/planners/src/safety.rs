@@ -17,7 +17,7 @@
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 
-use crate::backoff::{backoff, BackoffConfig, BackoffMode};
+use crate::backoff::{backoff_near, BackoffConfig, BackoffMode, NearReturns};
 use crate::costmap::{CostmapView, INSCRIBED, LETHAL};
 use crate::error::{check_positive, check_range, PlannerError};
 use crate::pure_pursuit::{pure_pursuit, PurePursuitConfig};
@@ -247,29 +247,38 @@ impl SafetyController {
         }
         costmap.validate()?;
         self.track_progress(position);
-        let raw = backoff(
+        for (what, v) in [
+            ("angle_min", scan.angle_min),
+            ("angle_increment", scan.angle_increment),
+        ] {
+            if !v.is_finite() {
+                return Err(PlannerError::NonFinite {
+                    what: what.into(),
+                    value: v,
+                });
+            }
+        }
+        check_positive("robot_radius", robot_radius, "finite and > 0 [m]")?;
+        // One pass over the scan for both back-offs and the clearance guard.
+        let p = &self.cfg.pursuit;
+        let reach = NearReturns::reach_for(robot_radius, &self.cfg.backoff)
+            .max(robot_radius + self.cfg.clearance + p.speed * self.cfg.horizon + 0.05);
+        let near = NearReturns::collect(
             scan.ranges,
             scan.angle_min,
             scan.angle_increment,
             robot_radius,
-            &self.cfg.backoff,
-        )?;
-        let away = latch_turn(&mut self.backoff_turn, raw);
-        let raw = backoff(
-            scan.ranges,
-            scan.angle_min,
-            scan.angle_increment,
-            robot_radius,
-            &self.recovery_cfg,
-        )?;
-        let recovery = latch_turn(&mut self.recovery_turn, raw);
+            reach,
+        );
+        let away = latch_turn(&mut self.backoff_turn, backoff_near(&near, &self.cfg.backoff));
+        let recovery = latch_turn(&mut self.recovery_turn, backoff_near(&near, &self.recovery_cfg));
         let mut safe = pure_pursuit(local_path, &self.cfg.pursuit)?;
         let escalated = self.detour_left > 0;
         if escalated {
             self.detour_left -= 1;
             safe = self.detour_action(local_path, costmap)?;
         }
-        let safe = self.keep_clear(safe, scan, robot_radius);
+        let safe = self.keep_clear(safe, &near);
         Ok(SafetyActions {
             safe,
             backoff: away,
@@ -281,14 +290,14 @@ impl SafetyController {
     /// `cmd` if following it for `horizon` keeps the footprint at least `clearance` from every
     /// return (or no closer than now); else the admissible arc at the same speed whose turn
     /// rate is nearest to `cmd`'s; else a turn in place in `cmd`'s direction.
-    fn keep_clear(&self, cmd: [f32; 2], scan: Scan<'_>, robot_radius: f32) -> [f32; 2] {
+    fn keep_clear(&self, cmd: [f32; 2], near: &NearReturns) -> [f32; 2] {
         if cmd[0] == 0.0 {
             return cmd;
         }
-        let now = clearance_after(scan, robot_radius, [0.0, 0.0], 0.0);
+        let now = near.nearest.map_or(f32::INFINITY, |(d, _, _)| d - near.radius);
         let floor = self.cfg.clearance.min(now);
-        let admissible =
-            |c: [f32; 2]| clearance_after(scan, robot_radius, c, self.cfg.horizon) >= floor;
+        // Returns beyond the collected reach stay farther than `clearance` over the horizon.
+        let admissible = |c: [f32; 2]| clearance_after(near, c, self.cfg.horizon) >= floor;
         if admissible(cmd) {
             return cmd;
         }
@@ -352,28 +361,23 @@ fn latch_turn(turn: &mut f32, [v, w]: [f32; 2]) -> [f32; 2] {
     }
 }
 
-/// Footprint distance to the nearest return after following `[v, w]` for `t` seconds
-/// (unicycle, exact arcs); infinite without returns.
-fn clearance_after(scan: Scan<'_>, robot_radius: f32, [v, w]: [f32; 2], t: f32) -> f32 {
+/// Footprint distance to the nearest collected return after following `[v, w]` for `t`
+/// seconds (unicycle, exact arcs); infinite without returns.
+fn clearance_after(near: &NearReturns, [v, w]: [f32; 2], t: f32) -> f32 {
     let th = w * t;
     let (x, y) = if w.abs() < 1e-6 {
         (v * t, 0.0)
     } else {
         (v / w * th.sin(), v / w * (1.0 - th.cos()))
     };
-    let mut best = f32::INFINITY;
-    let mut a = scan.angle_min;
-    for &r in scan.ranges {
-        if r.is_finite() && r > 0.0 {
-            let (s, c) = a.sin_cos();
-            best = best.min((r * c - x).hypot(r * s - y));
-        }
-        a += scan.angle_increment;
-    }
-    best - robot_radius
+    near.close
+        .iter()
+        .map(|&(_, px, py)| (px - x).hypot(py - y))
+        .fold(f32::INFINITY, f32::min)
+        - near.radius
 }
 
-/// Dijkstra on the costmap image, reusable buffers.
+/// A* (Dijkstra when the goal is unreachable) on the costmap image, reusable buffers.
 #[derive(Debug, Clone, Default)]
 struct GridSearch {
     cost: Vec<f32>,
@@ -440,14 +444,37 @@ impl GridSearch {
                 }
             }
         }
-        self.cost[start] = 0.0;
-        self.heap.push(Reverse((0, start as u32)));
+        // A* toward the farthest passable point of the local path; when that one cannot be
+        // reached the search has settled every reachable cell, and the farthest reachable
+        // path point is taken instead.
+        let passable = |i: usize| map.data[i] < INSCRIBED || self.start_blob[i];
+        let target = local_path
+            .iter()
+            .rev()
+            .filter_map(|&p| map.cell_index(p))
+            .find(|&i| passable(i));
         let res = map.resolution;
+        let h = |i: usize| -> f32 {
+            target.map_or(0.0, |t| {
+                let (dr, dc) = (
+                    (i / n).abs_diff(t / n) as f32,
+                    (i % n).abs_diff(t % n) as f32,
+                );
+                res * (dr.max(dc) + (std::f32::consts::SQRT_2 - 1.0) * dr.min(dc))
+            })
+        };
+        self.cost[start] = 0.0;
+        self.heap.push(Reverse((h(start).to_bits(), start as u32)));
+        let mut reached = false;
         while let Some(Reverse((key, i))) = self.heap.pop() {
             let i = i as usize;
             let g = self.cost[i];
-            if f32::from_bits(key) > g {
-                continue;
+            if f32::from_bits(key) > g + h(i) + 1e-6 {
+                continue; // stale entry
+            }
+            if Some(i) == target {
+                reached = true;
+                break;
             }
             for (j, len) in neighbours(i, n) {
                 let c = map.data[j];
@@ -458,17 +485,20 @@ impl GridSearch {
                 if g2 < self.cost[j] {
                     self.cost[j] = g2;
                     self.parent[j] = i as u32;
-                    self.heap.push(Reverse((g2.to_bits(), j as u32)));
+                    self.heap.push(Reverse(((g2 + h(j)).to_bits(), j as u32)));
                 }
             }
         }
-        // The farthest reachable point along the local path.
-        let Some(goal) = local_path
-            .iter()
-            .rev()
-            .filter_map(|&p| map.cell_index(p))
-            .find(|&i| self.cost[i].is_finite())
-        else {
+        let goal = if reached {
+            target
+        } else {
+            local_path
+                .iter()
+                .rev()
+                .filter_map(|&p| map.cell_index(p))
+                .find(|&i| self.cost[i].is_finite())
+        };
+        let Some(goal) = goal else {
             return false;
         };
         out.clear();
