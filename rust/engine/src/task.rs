@@ -191,7 +191,8 @@ impl NavTask {
         self.goal = goal;
         self.steps = 0;
         self.done = false;
-        self.update_references()?;
+        let radius = self.world.config().robot.radius;
+        self.update_references(scan_clearance(self.world.scan(), radius))?;
         Ok(())
     }
 
@@ -273,14 +274,15 @@ impl NavTask {
             }
         }
         let radius = self.world.config().robot.radius;
-        self.control
-            .track_progress(pos, scan_clearance(self.world.scan(), radius));
-        self.update_references()?;
+        let clearance = scan_clearance(self.world.scan(), radius);
+        self.control.track_progress(pos, clearance);
+        self.update_references(clearance)?;
         Ok(info)
     }
 
     /// Recomputes the DWA, safe and back-off actions for the current state.
-    fn update_references(&mut self) -> Result<()> {
+    /// `clearance`: the footprint distance to the nearest lidar return ([`scan_clearance`]).
+    fn update_references(&mut self, clearance: f32) -> Result<()> {
         let w = &self.world;
         let l = w.config().lidar;
         let pose = w.robot_pose();
@@ -295,7 +297,7 @@ impl NavTask {
                 angle_increment: l.angle_increment,
             },
             costmap,
-            min_obstacle_distance: scan_clearance(w.scan(), w.config().robot.radius),
+            min_obstacle_distance: clearance,
             robot_radius: w.config().robot.radius,
         })
     }

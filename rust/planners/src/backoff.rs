@@ -150,7 +150,13 @@ impl NearReturns {
         radius: f32,
         cfg: &BackoffConfig,
     ) -> Self {
-        Self::collect(ranges, angle_min, angle_increment, radius, Self::reach_for(radius, cfg))
+        Self::collect(
+            ranges,
+            angle_min,
+            angle_increment,
+            radius,
+            Self::reach_for(radius, cfg),
+        )
     }
 
     /// Scans once, keeping returns closer than `reach` \[m\].

@@ -270,8 +270,14 @@ impl SafetyController {
             robot_radius,
             reach,
         );
-        let away = latch_turn(&mut self.backoff_turn, backoff_near(&near, &self.cfg.backoff));
-        let recovery = latch_turn(&mut self.recovery_turn, backoff_near(&near, &self.recovery_cfg));
+        let away = latch_turn(
+            &mut self.backoff_turn,
+            backoff_near(&near, &self.cfg.backoff),
+        );
+        let recovery = latch_turn(
+            &mut self.recovery_turn,
+            backoff_near(&near, &self.recovery_cfg),
+        );
         let mut safe = pure_pursuit(local_path, &self.cfg.pursuit)?;
         let escalated = self.detour_left > 0;
         if escalated {
@@ -294,7 +300,9 @@ impl SafetyController {
         if cmd[0] == 0.0 {
             return cmd;
         }
-        let now = near.nearest.map_or(f32::INFINITY, |(d, _, _)| d - near.radius);
+        let now = near
+            .nearest
+            .map_or(f32::INFINITY, |(d, _, _)| d - near.radius);
         let floor = self.cfg.clearance.min(now);
         // Returns beyond the collected reach stay farther than `clearance` over the horizon.
         let admissible = |c: [f32; 2]| clearance_after(near, c, self.cfg.horizon) >= floor;
@@ -303,10 +311,14 @@ impl SafetyController {
         }
         let w_max = self.cfg.pursuit.w_max;
         const ARCS: usize = 30;
-        (0..=ARCS)
-            .map(|k| -w_max + 2.0 * w_max * k as f32 / ARCS as f32)
-            .filter(|&w| admissible([cmd[0], w]))
-            .min_by(|a, b| (a - cmd[1]).abs().total_cmp(&(b - cmd[1]).abs()))
+        // The admissible arc nearest to cmd's turn rate: try them in that order, stop at the
+        // first (ties go to the smaller turn rate, as a scan from -w_max would).
+        let mut arcs: [f32; ARCS + 1] =
+            std::array::from_fn(|k| -w_max + 2.0 * w_max * k as f32 / ARCS as f32);
+        arcs.sort_by(|a, b| (a - cmd[1]).abs().total_cmp(&(b - cmd[1]).abs()));
+        arcs.iter()
+            .copied()
+            .find(|&w| admissible([cmd[0], w]))
             .map_or([0.0, if cmd[1] >= 0.0 { w_max } else { -w_max }], |w| {
                 [cmd[0], w]
             })
@@ -370,11 +382,12 @@ fn clearance_after(near: &NearReturns, [v, w]: [f32; 2], t: f32) -> f32 {
     } else {
         (v / w * th.sin(), v / w * (1.0 - th.cos()))
     };
-    near.close
+    let d2 = near
+        .close
         .iter()
-        .map(|&(_, px, py)| (px - x).hypot(py - y))
-        .fold(f32::INFINITY, f32::min)
-        - near.radius
+        .map(|&(_, px, py)| (px - x) * (px - x) + (py - y) * (py - y))
+        .fold(f32::INFINITY, f32::min);
+    d2.sqrt() - near.radius
 }
 
 /// A* (Dijkstra when the goal is unreachable) on the costmap image, reusable buffers.
