@@ -5,7 +5,7 @@ classes directly; they take the engine's flat ``{"group.field": number}`` overri
 """
 
 from collections.abc import Mapping
-from typing import Any, final
+from typing import Any, TypedDict, final
 
 import numpy as np
 import numpy.typing as npt
@@ -13,6 +13,8 @@ import numpy.typing as npt
 __all__ = [
     "BatchNavTask",
     "BatchWorld",
+    "ControlStep",
+    "SafetyController",
     "StaticMap",
     "World",
     "backoff",
@@ -25,6 +27,53 @@ __all__ = [
 
 _F32 = npt.NDArray[np.float32]
 _U8 = npt.NDArray[np.uint8]
+_B = npt.NDArray[np.bool_]
+
+class _StepResult(TypedDict):
+    """What one batched step produced, one entry per world."""
+
+    reward: _F32
+    r_collision: _F32
+    progress: _F32
+    min_obstacle_distance: _F32
+    terminated: _B
+    truncated: _B
+    waypoint_reached: _B
+    critical: _B
+    contact_wall: _B
+    contact_person: _B
+
+class _Observation(TypedDict):
+    costmap: _U8
+    velocity: _F32
+    waypoint: _F32
+
+class _References(TypedDict):
+    """The reference actions and distances of the current states, one entry per world."""
+
+    expert_action: _F32
+    safe_action: _F32
+    backoff_action: _F32
+    min_obstacle_distance: _F32
+    min_person_distance: _F32
+    min_obstacle_distance_centre: _F32
+    safe_escalated: _B
+    expert_legal: _B
+    robot_pose: _F32
+
+class _ControlOutput(TypedDict):
+    """One robot-side control step (``ControlStep.step``)."""
+
+    costmap: _U8
+    waypoint: tuple[float, float]
+    waypoint_robot: tuple[float, float]
+    waypoint_reached: bool
+    expert_action: tuple[float, float]
+    expert_legal: bool
+    safe_action: tuple[float, float]
+    backoff_action: tuple[float, float]
+    safe_escalated: bool
+    min_obstacle_distance: float
 
 def default_config() -> dict[str, float]: ...
 def costmap_from_scan(
@@ -85,7 +134,7 @@ class ControlStep:
         angle_increment: float,
         pose: tuple[float, float, float],
         velocity: tuple[float, float],
-    ) -> dict[str, Any]: ...
+    ) -> _ControlOutput: ...
 
 @final
 class SafetyController:
@@ -201,9 +250,9 @@ class BatchNavTask:
     def reset(
         self, indices: list[int], starts: _F32, goals: _F32, seeds: list[int] | None = None
     ) -> None: ...
-    def step(self, actions: _F32) -> dict[str, npt.NDArray[Any]]: ...
-    def observe(self) -> dict[str, npt.NDArray[Any]]: ...
-    def references(self) -> dict[str, npt.NDArray[Any]]: ...
+    def step(self, actions: _F32) -> _StepResult: ...
+    def observe(self) -> _Observation: ...
+    def references(self) -> _References: ...
     def path(self, i: int) -> _F32: ...
     def waypoint(self, i: int) -> tuple[float, float]: ...
     def goal(self, i: int) -> tuple[float, float]: ...
