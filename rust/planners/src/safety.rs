@@ -10,8 +10,9 @@
 //!   place beside a door jamb instead of turning it away);
 //! * **escalation**: when the robot has moved less than `stuck_distance` over the last
 //!   `stuck_steps` steps, the safe action follows a *detour* for `detour_steps` steps: a path
-//!   planned on the costmap (which holds people and walls as the lidar sees them) from the robot
-//!   to the farthest reachable point of the local path, cheapest where clearance is largest.
+//!   planned by A* on the costmap (which holds people and walls as the lidar sees them) from
+//!   the robot to the farthest passable point of the local path (the farthest reachable one
+//!   when that is walled off), cheapest where clearance is largest.
 //!   With no detour (fully boxed in) it turns in place toward the path.
 
 use std::cmp::Reverse;
