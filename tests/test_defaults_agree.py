@@ -26,6 +26,13 @@ SHARED = {
     "robot.v_max": "v_max",
     "robot.w_max": "w_max",
 }
+# task key -> robot-side name
+SHARED_TASK = {
+    "task.waypoint_lookahead": "waypoint_lookahead",
+    "task.waypoint_tolerance": "goal_tolerance",
+    "pure_pursuit.lookahead": "safe_lookahead",
+    "pure_pursuit.speed": "safe_speed",
+}
 
 
 def _docs_table(path: Path) -> dict[str, str]:
@@ -38,12 +45,14 @@ def _close(a: float, b: float) -> bool:
     return math.isclose(float(a), float(b), rel_tol=1e-6, abs_tol=1e-6)
 
 
-@pytest.mark.parametrize(("engine_key", "name"), sorted(SHARED.items()))
+@pytest.mark.parametrize(
+    ("engine_key", "name"), sorted(SHARED.items()) + sorted(SHARED_TASK.items())
+)
 def test_robot_defaults_equal_the_engine_defaults(engine_key: str, name: str) -> None:
     from nav_core_robot.controller import ControllerConfig
 
     navigator = pytest.importorskip("nav_core_robot.navigator")
-    engine = nav_core.default_config()[engine_key]
+    engine = {**nav_core.default_config(), **nav_core.default_task_config()}[engine_key]
     controller = {f.name: f.default for f in fields(ControllerConfig)}[name]
     parameter = navigator.PARAMETERS[name][0]
     params_file = yaml.safe_load((ROOT / "robot/config/navigator.yaml").read_text())
@@ -57,3 +66,22 @@ def test_robot_defaults_equal_the_engine_defaults(engine_key: str, name: str) ->
     }
     wrong = {k: v for k, v in where.items() if not _close(v, engine)}
     assert not wrong, f"{name} differs from the engine's {engine_key} = {engine:g}: {wrong}"
+
+
+def test_every_task_default_is_a_valid_override() -> None:
+    # One list of task fields: what default_task_config() reports, the env and the robot's
+    # control step accept, with the same defaults (an env built from them behaves the same).
+    task = nav_core.default_task_config()
+    assert {"reward", "distance_reference", "backoff.mode", "dwa.v_samples"} <= set(task)
+    env = nav_core.HospitalNavEnv(n_pedestrians=0, task=task)
+    default = nav_core.HospitalNavEnv(n_pedestrians=0)
+    (obs_a, info_a), (obs_b, info_b) = env.reset(seed=1), default.reset(seed=1)
+    assert (obs_a["costmap"] == obs_b["costmap"]).all()
+    for key in ("expert_action", "safe_action", "backoff_action"):
+        assert (info_a[key] == info_b[key]).all(), key
+    nav_core.ControlStep(task=task)
+    for key, value in task.items():
+        if isinstance(value, str):
+            continue
+        with pytest.raises(nav_core.ConfigError, match=key.replace(".", r"\.")):
+            nav_core.HospitalNavEnv(n_pedestrians=0, task={key: float("nan")})

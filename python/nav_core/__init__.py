@@ -27,7 +27,7 @@ from nav_core.supervisor import (
     SupervisorParams,
     SupervisorStats,
 )
-from nav_core.world import BatchWorld, World, default_config, plan
+from nav_core.world import BatchWorld, World, default_config, default_task_config, plan
 
 if "nav_core/HospitalNav-v0" not in _gym.registry:
     _gym.register(
@@ -58,6 +58,7 @@ __all__ = [
     "backoff",
     "costmap_from_scan",
     "default_config",
+    "default_task_config",
     "dwa_plan",
     "empty_room",
     "generate_layout",

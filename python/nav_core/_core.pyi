@@ -20,6 +20,7 @@ __all__ = [
     "backoff",
     "costmap_from_scan",
     "default_config",
+    "default_task_config",
     "dwa_plan",
     "pure_pursuit",
     "waypoint_ahead",
@@ -76,6 +77,7 @@ class _ControlOutput(TypedDict):
     min_obstacle_distance: float
 
 def default_config() -> dict[str, float]: ...
+def default_task_config() -> dict[str, float | str]: ...
 def costmap_from_scan(
     ranges: _F32,
     angle_min: float,

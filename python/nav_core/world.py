@@ -32,6 +32,18 @@ def default_config() -> dict[str, float]:
     return dict(_core.default_config())
 
 
+def default_task_config() -> dict[str, float | str]:
+    """Every task setting and its default, as the env's ``task`` overrides spell them.
+
+    ``reward``, ``distance_reference`` and ``backoff.mode`` are strings; the rest numbers
+    (``task.*`` episode and reward, ``dwa.*`` the expert, ``pure_pursuit.*``, ``safety.*``,
+    ``backoff.*`` and ``escalation.*`` the safe layer). The DWA and pure-pursuit limits follow the
+    default robot, as in an env. Units and meaning: rust/engine/src/task.rs and
+    rust/planners/src (one documented field each).
+    """
+    return dict(_core.default_task_config())
+
+
 def _check_config(config: Mapping[str, float] | None) -> dict[str, float]:
     if config is None:
         return {}

@@ -82,6 +82,21 @@ fn default_config(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
     Ok(d)
 }
 
+/// Every task setting with its default, as the env's `task` overrides spell them (the
+/// controller limits follow the default robot, as in an env).
+#[pyfunction]
+fn default_task_config(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
+    let t = parse_task(None, &engine::RobotConfig::default())?;
+    let d = PyDict::new(py);
+    d.set_item("reward", "sparse")?;
+    d.set_item("distance_reference", "footprint")?;
+    d.set_item("backoff.mode", "away")?;
+    for (k, v) in t.fields() {
+        d.set_item(k, v)?;
+    }
+    Ok(d)
+}
+
 /// The static map shared by worlds: grid, colliders, planning costs, places.
 #[pyclass(frozen, module = "nav_core._core")]
 struct StaticMap {
@@ -549,17 +564,6 @@ fn waypoint_ahead(
 
 /// Reads task overrides: `reward` ("dense" | "sparse"), `distance_reference` ("footprint" |
 /// "centre") and numeric `task.*`, `dwa.*`, `pure_pursuit.*`, `backoff.*`, `escalation.*` fields.
-/// An integer task field (a count of steps or samples) given as a Python number.
-fn task_count(key: &str, x: f64) -> PyResult<u32> {
-    if x.fract() != 0.0 || !(0.0..=f64::from(u32::MAX)).contains(&x) {
-        return Err(config_error(
-            key,
-            format!("expected an integer >= 0, got {x}"),
-        ));
-    }
-    Ok(x as u32)
-}
-
 fn parse_task(
     overrides: Option<&Bound<'_, PyDict>>,
     robot: &engine::RobotConfig,
@@ -636,41 +640,10 @@ fn parse_task(
             let x: f64 = v
                 .extract()
                 .map_err(|_| config_error(&key, format!("expected a number, got {v}")))?;
-            let f = x as f32;
-            match key.as_str() {
-                "task.max_steps" => t.max_steps = task_count(&key, x)?,
-                "task.waypoint_lookahead" => t.waypoint_lookahead = f,
-                "task.waypoint_tolerance" => t.waypoint_tolerance = f,
-                "task.step_penalty" => t.step_penalty = f,
-                "task.waypoint_bonus" => t.waypoint_bonus = f,
-                "task.collision_distance" => t.collision_distance = f,
-                "task.critical_distance" => t.critical_distance = f,
-                "task.replan_distance" => t.replan_distance = f,
-                "task.stuck_steps" => t.stuck_steps = task_count(&key, x)?,
-                "task.stuck_distance" => t.stuck_distance = f,
-                "task.recovery_steps" => t.recovery_steps = task_count(&key, x)?,
-                "dwa.v_min" => t.dwa.v_min = f,
-                "dwa.v_max" => t.dwa.v_max = f,
-                "dwa.w_max" => t.dwa.w_max = f,
-                "dwa.sim_time" => t.dwa.sim_time = f,
-                "dwa.v_samples" => t.dwa.v_samples = task_count(&key, x)? as usize,
-                "dwa.w_samples" => t.dwa.w_samples = task_count(&key, x)? as usize,
-                "dwa.path_distance_bias" => t.dwa.path_distance_bias = f,
-                "dwa.goal_distance_bias" => t.dwa.goal_distance_bias = f,
-                "dwa.occdist_scale" => t.dwa.occdist_scale = f,
-                "pure_pursuit.lookahead" => t.safety.pursuit.lookahead = f,
-                "pure_pursuit.speed" => t.safety.pursuit.speed = f,
-                "pure_pursuit.w_max" => t.safety.pursuit.w_max = f,
-                "pure_pursuit.rejoin_margin" => t.safety.pursuit.rejoin_margin = f,
-                "pure_pursuit.turn_in_place_angle" => t.safety.pursuit.turn_in_place_angle = f,
-                "backoff.speed" => t.safety.backoff.speed = f,
-                "backoff.rear_clearance" => t.safety.backoff.rear_clearance = f,
-                "backoff.influence" => t.safety.backoff.influence = f,
-                "escalation.stuck_steps" => t.safety.escalation.stuck_steps = task_count(&key, x)?,
-                "escalation.stuck_distance" => t.safety.escalation.stuck_distance = f,
-                "escalation.detour_steps" => t.safety.escalation.detour_steps = task_count(&key, x)?,
-                "escalation.clearance_weight" => t.safety.escalation.clearance_weight = f,
-                _ => return Err(config_error(&key, "unknown task field; expected reward, distance_reference, task.*, dwa.*, pure_pursuit.*, backoff.*, escalation.* (see nav_core.env docs)".into())),
+            if t.fields().iter().any(|(name, _)| *name == key) {
+                t.set(&key, x).py()?;
+            } else {
+                return Err(config_error(&key, "unknown task field; expected reward, distance_reference, backoff.mode or one of nav_core.default_task_config()'s keys (task.*, dwa.*, pure_pursuit.*, safety.*, backoff.*, escalation.*)".into()));
             }
         }
     }
@@ -1278,6 +1251,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(pure_pursuit, m)?)?;
     m.add_function(wrap_pyfunction!(backoff, m)?)?;
     m.add_function(wrap_pyfunction!(default_config, m)?)?;
+    m.add_function(wrap_pyfunction!(default_task_config, m)?)?;
     m.add_function(wrap_pyfunction!(costmap_from_scan, m)?)?;
     m.add_function(wrap_pyfunction!(waypoint_ahead, m)?)?;
     Ok(())

@@ -9,6 +9,8 @@
 //! Python bindings live in a separate crate; nothing here knows about Python.
 #![warn(missing_docs)]
 
+#[macro_use]
+mod fields;
 pub mod astar;
 pub mod batch;
 pub mod control;

@@ -89,7 +89,56 @@ impl Default for TaskConfig {
     }
 }
 
+/// Lists every numeric field of [`TaskConfig`] once, for `get`/`set` by dotted name (the env's
+/// `task` overrides; `reward`, `distance_reference` and `backoff.mode` are strings, apart).
+macro_rules! task_fields {
+    ($m:ident) => {
+        $m! {
+            "task.max_steps" => max_steps: u32,
+            "task.waypoint_lookahead" => waypoint_lookahead: f32,
+            "task.waypoint_tolerance" => waypoint_tolerance: f32,
+            "task.step_penalty" => step_penalty: f32,
+            "task.waypoint_bonus" => waypoint_bonus: f32,
+            "task.collision_distance" => collision_distance: f32,
+            "task.critical_distance" => critical_distance: f32,
+            "task.replan_distance" => replan_distance: f32,
+            "task.stuck_steps" => stuck_steps: u32,
+            "task.stuck_distance" => stuck_distance: f32,
+            "task.recovery_steps" => recovery_steps: u32,
+            "dwa.v_min" => dwa.v_min: f32,
+            "dwa.v_max" => dwa.v_max: f32,
+            "dwa.w_max" => dwa.w_max: f32,
+            "dwa.acc_v" => dwa.acc_v: f32,
+            "dwa.acc_w" => dwa.acc_w: f32,
+            "dwa.sim_time" => dwa.sim_time: f32,
+            "dwa.v_samples" => dwa.v_samples: usize,
+            "dwa.w_samples" => dwa.w_samples: usize,
+            "dwa.path_distance_bias" => dwa.path_distance_bias: f32,
+            "dwa.goal_distance_bias" => dwa.goal_distance_bias: f32,
+            "dwa.occdist_scale" => dwa.occdist_scale: f32,
+            "pure_pursuit.lookahead" => safety.pursuit.lookahead: f32,
+            "pure_pursuit.speed" => safety.pursuit.speed: f32,
+            "pure_pursuit.w_max" => safety.pursuit.w_max: f32,
+            "pure_pursuit.rejoin_margin" => safety.pursuit.rejoin_margin: f32,
+            "pure_pursuit.turn_in_place_angle" => safety.pursuit.turn_in_place_angle: f32,
+            "safety.clearance" => safety.clearance: f32,
+            "safety.horizon" => safety.horizon: f32,
+            "backoff.speed" => safety.backoff.speed: f32,
+            "backoff.rear_clearance" => safety.backoff.rear_clearance: f32,
+            "backoff.influence" => safety.backoff.influence: f32,
+            "backoff.turn_rate" => safety.backoff.turn_rate: f32,
+            "escalation.stuck_steps" => safety.escalation.stuck_steps: u32,
+            "escalation.stuck_distance" => safety.escalation.stuck_distance: f32,
+            "escalation.detour_steps" => safety.escalation.detour_steps: u32,
+            "escalation.clearance_weight" => safety.escalation.clearance_weight: f32
+        }
+    };
+}
+
 impl TaskConfig {
+    task_fields!(impl_get);
+    task_fields!(impl_set);
+
     /// Checks every field's range.
     pub fn validate(&self) -> Result<()> {
         if self.max_steps == 0 {

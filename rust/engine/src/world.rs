@@ -1148,35 +1148,6 @@ macro_rules! config_fields {
     };
 }
 
-macro_rules! impl_get {
-    ($($name:literal => $($f:ident).+ : $t:ty),+) => {
-        /// Every field as `(dotted name, value)`.
-        pub fn fields(&self) -> Vec<(&'static str, f64)> {
-            vec![$(($name, self.$($f).+ as f64)),+]
-        }
-    };
-}
-
-macro_rules! impl_set {
-    ($($name:literal => $($f:ident).+ : $t:ty),+) => {
-        /// Sets a field by dotted name; integer fields must get whole, non-negative numbers.
-        pub fn set(&mut self, key: &str, value: f64) -> Result<()> {
-            match key {
-                $($name => {
-                    let ok = value.is_finite() && (<$t>::MIN as f64) <= value && value <= (<$t>::MAX as f64)
-                        && (stringify!($t) == "f32" || value.fract() == 0.0);
-                    if !ok {
-                        return Err(config_error(key, format!("got {value}, expected a finite {}", stringify!($t))));
-                    }
-                    self.$($f).+ = value as $t;
-                    Ok(())
-                })+
-                _ => Err(config_error(key, format!("unknown field; expected one of: {}", [$($name),+].join(", ")))),
-            }
-        }
-    };
-}
-
 impl WorldConfig {
     config_fields!(impl_get);
     config_fields!(impl_set);
