@@ -9,7 +9,9 @@ from __future__ import annotations
 
 import pytest
 
-from nav_core_trainer.safety_check import SafetyCheckConfig, random_policy_contacts
+import numpy as np
+
+from nav_core_trainer.safety_check import SafetyCheckConfig, random_policy_contacts, robot_caused
 
 EPISODES = 50  # per variant (the 1,000-episode run: ``nav-core safety-check``)
 
@@ -41,6 +43,8 @@ def test_supervised_random_policy_never_touches_a_wall(
     c = random_policy_counts["supervised"]
     assert c["episodes"] >= EPISODES
     assert c["wall_contact_steps"] == 0, c
+    # People may walk into it; the supervised robot itself never drives into someone.
+    assert c["robot_caused_person_contact_steps"] == 0, c
     # The supervisor did work: it took over and backed off, it did not just get lucky.
     assert c["switch_events"] > EPISODES
     assert c["backoff_steps"] > 0
@@ -52,3 +56,13 @@ def test_supervised_random_policy_is_far_less_critical(
 ) -> None:
     sup, raw = random_policy_counts["supervised"], random_policy_counts["unsupervised"]
     assert sup["critical_steps"] / sup["steps"] < 0.5 * raw["critical_steps"] / raw["steps"]
+
+
+def test_a_contact_is_the_robots_when_it_drives_toward_the_person() -> None:
+    person_ahead = np.array([[1.5, 1.0, 0.0, 0.0], [9.0, 9.0, 0.0, 0.0]])
+    pose = (1.0, 1.0, 0.0)  # facing +x, the nearest person 0.5 m ahead
+    assert robot_caused(pose, 0.5, person_ahead)
+    assert not robot_caused(pose, -0.15, person_ahead)  # backing away
+    assert not robot_caused(pose, 0.0, person_ahead)  # standing, turning
+    assert not robot_caused((1.0, 1.0, np.pi), 0.5, person_ahead)  # driving away from them
+    assert not robot_caused(pose, 0.5, np.zeros((0, 4)))

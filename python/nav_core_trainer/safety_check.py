@@ -18,7 +18,32 @@ import numpy as np
 
 from nav_core.errors import ConfigError
 
-__all__ = ["SafetyCheckConfig", "VariantCounts", "main", "random_policy_contacts"]
+__all__ = [
+    "ROBOT_CAUSED_SPEED",
+    "SafetyCheckConfig",
+    "VariantCounts",
+    "main",
+    "random_policy_contacts",
+    "robot_caused",
+]
+
+ROBOT_CAUSED_SPEED = 0.05
+"""[m/s] closing speed toward the touched person above which a contact counts as the robot's."""
+
+
+def robot_caused(
+    pose: tuple[float, float, float], command_v: float, pedestrians: np.ndarray
+) -> bool:
+    """Whether a robot at ``pose`` (x, y, theta) driving at ``command_v`` [m/s] closes in on
+    the nearest of ``pedestrians`` (rows x, y, ...) faster than :data:`ROBOT_CAUSED_SPEED`."""
+    peds = np.asarray(pedestrians, np.float64).reshape(-1, 4)
+    if peds.shape[0] == 0:
+        return False
+    x, y, theta = pose
+    d = peds[:, :2] - np.array([x, y])
+    j = int(np.argmin(np.hypot(d[:, 0], d[:, 1])))
+    bearing = np.arctan2(d[j, 1], d[j, 0]) - theta
+    return bool(command_v * np.cos(bearing) > ROBOT_CAUSED_SPEED)
 
 
 @dataclass
@@ -51,6 +76,12 @@ class VariantCounts:
     steps: int = 0
     wall_contact_steps: int = 0
     person_contact_steps: int = 0
+    robot_caused_person_contact_steps: int = 0
+    """Person contacts where the executed command drove the robot toward the nearest person
+    (closing speed ``v cos(bearing)`` > :data:`ROBOT_CAUSED_SPEED`): the robot walked into them,
+    rather than a person into a robot that was standing, turning or moving away."""
+    unclassified_person_contact_steps: int = 0
+    """Person contacts on an episode's last step (the world has already reset: not classified)."""
     critical_steps: int = 0
     """Steps with footprint distance < 0.3 m."""
     switch_events: int = 0
@@ -110,7 +141,8 @@ def random_policy_contacts(cfg: SafetyCheckConfig) -> dict[str, VariantCounts]:
             obs["velocity"][s, 0],
         )
         distance = np.asarray(info["min_obstacle_distance"])
-        obs, _, terminated, truncated, info = env.step(np.concatenate([supervised, proposal]))
+        executed = np.concatenate([supervised, proposal])
+        obs, _, terminated, truncated, info = env.step(executed)
         ended = terminated | truncated
         step_info = info["final_info"] if ended.any() else info  # the step just taken
         wall, person = (
@@ -119,6 +151,13 @@ def random_policy_contacts(cfg: SafetyCheckConfig) -> dict[str, VariantCounts]:
         )
         touched_wall |= wall
         touched_person |= person
+        caused = np.zeros(2 * w, bool)
+        if person.any():
+            poses = env.robot_poses()
+            for i in np.flatnonzero(person & ~ended):
+                caused[i] = robot_caused(
+                    tuple(poses[i]), float(executed[i, 0]), env.pedestrians(int(i))
+                )
         for name, sl in variants:
             c = counts[name]
             if c.episodes >= cfg.episodes:
@@ -126,6 +165,8 @@ def random_policy_contacts(cfg: SafetyCheckConfig) -> dict[str, VariantCounts]:
             c.steps += w
             c.wall_contact_steps += int(wall[sl].sum())
             c.person_contact_steps += int(person[sl].sum())
+            c.robot_caused_person_contact_steps += int(caused[sl].sum())
+            c.unclassified_person_contact_steps += int((person & ended)[sl].sum())
             c.critical_steps += int(np.sum(~(distance[sl] >= CRITICAL_SITUATION_DISTANCE)))
             if name == "supervised":
                 c.safe_steps += int(np.sum(modes == Mode.SAFE))
