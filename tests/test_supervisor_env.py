@@ -7,9 +7,8 @@ run side by side in one vector env, on the same episode seeds and the same rando
 
 from __future__ import annotations
 
-import pytest
-
 import numpy as np
+import pytest
 
 from nav_core_trainer.safety_check import SafetyCheckConfig, random_policy_contacts, robot_caused
 
