@@ -85,3 +85,23 @@ def test_every_task_default_is_a_valid_override() -> None:
             continue
         with pytest.raises(nav_core.ConfigError, match=key.replace(".", r"\.")):
             nav_core.HospitalNavEnv(n_pedestrians=0, task={key: float("nan")})
+
+
+def test_action_bounds_and_distances_come_from_the_engine() -> None:
+    from nav_core.env import ACTION_HIGH, ACTION_LOW
+    from nav_core.supervisor import CRITICAL_SITUATION_DISTANCE
+    from nav_core_trainer import metrics, tune
+
+    engine, task = nav_core.default_config(), nav_core.default_task_config()
+    assert list(ACTION_LOW) == [engine["robot.v_min"], -engine["robot.w_max"]]
+    assert list(ACTION_HIGH) == [engine["robot.v_max"], engine["robot.w_max"]]
+    env = nav_core.HospitalNavEnv(n_pedestrians=0)
+    assert (env.action_space.low == ACTION_LOW).all()
+    assert (env.action_space.high == ACTION_HIGH).all()
+    for module in (metrics, tune):
+        assert (module.ACTION_LOW == ACTION_LOW).all(), module.__name__
+        assert (module.ACTION_HIGH == ACTION_HIGH).all(), module.__name__
+    assert (
+        metrics.CRITICAL_DISTANCE == CRITICAL_SITUATION_DISTANCE == task["task.critical_distance"]
+    )
+    assert task["task.collision_distance"] == metrics.COLLISION_DISTANCE

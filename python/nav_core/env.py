@@ -53,8 +53,10 @@ __all__ = [
     "route_split",
 ]
 
-ACTION_LOW = np.array([-0.5, -1.5], np.float32)
-ACTION_HIGH = np.array([1.5, 1.5], np.float32)
+# The action box is the engine's default robot limits (nav_core.default_config()).
+_ROBOT = _core.default_config()
+ACTION_LOW = np.array([_ROBOT["robot.v_min"], -_ROBOT["robot.w_max"]], np.float32)
+ACTION_HIGH = np.array([_ROBOT["robot.v_max"], _ROBOT["robot.w_max"]], np.float32)
 MapSpec = GridMap | str | Path | int | None
 
 # Places that make route end points: rooms and the big common areas (not corridor points).

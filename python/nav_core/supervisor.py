@@ -67,6 +67,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
+from nav_core import _core
 from nav_core.errors import ConfigError
 
 __all__ = [
@@ -106,8 +107,9 @@ SIGMA_TUNING_BOUNDS: tuple[float, float] = (0.05, 1.5)
 """Box bounds for NSGA-II over each sigma (velocity sigmas in m/s, radius sigmas in m): from a
 membership much narrower than the universe to one as wide as the whole universe."""
 
-CRITICAL_SITUATION_DISTANCE = 0.3
-"""[m] The paper's critical situation: footprint distance to the nearest obstacle < 0.3 m. This
+CRITICAL_SITUATION_DISTANCE = float(_core.default_task_config()["task.critical_distance"])
+"""[m] The paper's critical situation: footprint distance to the nearest obstacle < 0.3 m (the
+engine's ``task.critical_distance``, read from there). This
 is the metric counted in :attr:`Supervisor.stats` (one definition across the project); it does
 not move when ``SupervisorParams.critical_distance`` (the back-off trigger) is changed."""
 

@@ -48,8 +48,10 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
+from nav_core import env as _env
 from nav_core.errors import ConfigError
 from nav_core.recording import Episode, Mode
+from nav_core.world import default_task_config
 
 __all__ = [
     "ACTION_HIGH",
@@ -71,12 +73,14 @@ __all__ = [
     "time_to_goal",
 ]
 
-ACTION_LOW = np.array([-0.5, -1.5])  # [m/s, rad/s] the env's action bounds (docs/conventions.md)
-ACTION_HIGH = np.array([1.5, 1.5])
-CRITICAL_DISTANCE = 0.3
-"""[m] critical situation: footprint distance to the nearest obstacle below this (paper)."""
-COLLISION_DISTANCE = 0.5
-"""[m] r_collision = -(|v| + 1) while the obstacle distance is below this (paper, reward)."""
+ACTION_LOW = _env.ACTION_LOW.astype(np.float64)  # [m/s, rad/s] the env's action bounds
+ACTION_HIGH = _env.ACTION_HIGH.astype(np.float64)
+CRITICAL_DISTANCE = float(default_task_config()["task.critical_distance"])
+"""[m] critical situation: footprint distance to the nearest obstacle below this (paper: 0.3;
+the engine's ``task.critical_distance``)."""
+COLLISION_DISTANCE = float(default_task_config()["task.collision_distance"])
+"""[m] r_collision = -(|v| + 1) while the obstacle distance is below this (paper: 0.5; the
+engine's ``task.collision_distance``)."""
 PERSONAL_SPACE = 0.45
 """[m] personal-space radius, footprint to footprint (robot disc edge to person disc edge).
 

@@ -63,6 +63,7 @@ from pymoo.core.repair import Repair
 from pymoo.operators.crossover.sbx import SBX
 from pymoo.operators.mutation.pm import PM
 
+from nav_core import env as _env
 from nav_core.errors import ConfigError, NavCoreError
 from nav_core.supervisor import SIGMA_TUNING_BOUNDS, Supervisor, SupervisorParams
 
@@ -84,8 +85,8 @@ __all__ = [
 OBJECTIVES = ("switches", "critical")
 """Objective names, in the order of pymoo's ``F`` columns (both minimised, per episode)."""
 SIGMA_NAMES = ("sigma_v_low", "sigma_v_high", "sigma_r_small", "sigma_r_big")
-ACTION_LOW = np.array([-0.5, -1.5])  # [m/s, rad/s] the env's action box
-ACTION_HIGH = np.array([1.5, 1.5])
+ACTION_LOW = _env.ACTION_LOW.astype(np.float64)  # [m/s, rad/s] the env's action box
+ACTION_HIGH = _env.ACTION_HIGH.astype(np.float64)
 ACTION_HALF_RANGE = (ACTION_HIGH - ACTION_LOW) / 2.0
 """[m/s, rad/s] unit of ``action_noise``: (1.0, 1.5)."""
 MUTATION_ETA = 20.0

@@ -5,7 +5,8 @@ macro_rules! impl_get {
     ($($name:literal => $($f:ident).+ : $t:ty),+) => {
         /// Every field as `(dotted name, value)`.
         pub fn fields(&self) -> Vec<(&'static str, f64)> {
-            vec![$(($name, self.$($f).+ as f64)),+]
+            // Through the shortest decimal form: an f32 0.3 reads as 0.3, not 0.30000001192...
+            vec![$(($name, self.$($f).+.to_string().parse::<f64>().expect("a number"))),+]
         }
     };
 }
