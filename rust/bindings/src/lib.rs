@@ -564,6 +564,23 @@ fn waypoint_ahead(
 
 /// Reads task overrides: `reward` ("dense" | "sparse"), `distance_reference` ("footprint" |
 /// "centre") and numeric `task.*`, `dwa.*`, `pure_pursuit.*`, `backoff.*`, `escalation.*` fields.
+/// A string override that must be one of `options` (name, value); the error lists the names.
+fn choice<T: Copy>(key: &str, v: &Bound<'_, PyAny>, options: &[(&str, T)]) -> PyResult<T> {
+    let names = options
+        .iter()
+        .map(|(n, _)| format!("{n:?}"))
+        .collect::<Vec<_>>()
+        .join(" or ");
+    let s: String = v
+        .extract()
+        .map_err(|_| config_error(key, format!("expected {names}, got {v}")))?;
+    options
+        .iter()
+        .find(|(n, _)| *n == s)
+        .map(|(_, x)| *x)
+        .ok_or_else(|| config_error(key, format!("expected {names}, got {s:?}")))
+}
+
 fn parse_task(
     overrides: Option<&Bound<'_, PyDict>>,
     robot: &engine::RobotConfig,
@@ -580,62 +597,39 @@ fn parse_task(
             let key: String = k
                 .extract()
                 .map_err(|_| config_error("task", format!("keys must be strings, got {k}")))?;
-            if key == "reward" {
-                let r: String = v.extract().map_err(|_| {
-                    config_error(
-                        "reward",
-                        format!("expected \"dense\" or \"sparse\", got {v}"),
-                    )
-                })?;
-                t.reward = match r.as_str() {
-                    "dense" => RewardKind::Dense,
-                    "sparse" => RewardKind::Sparse,
-                    _ => {
-                        return Err(config_error(
-                            "reward",
-                            format!("expected \"dense\" or \"sparse\", got {r:?}"),
-                        ))
-                    }
-                };
-                continue;
-            }
-            if key == "backoff.mode" {
-                let m: String = v.extract().map_err(|_| {
-                    config_error(
-                        "backoff.mode",
-                        format!("expected \"away\" or \"reverse\", got {v}"),
-                    )
-                })?;
-                t.safety.backoff.mode = match m.as_str() {
-                    "away" => planners::BackoffMode::Away,
-                    "reverse" => planners::BackoffMode::Reverse,
-                    _ => {
-                        return Err(config_error(
-                            "backoff.mode",
-                            format!("expected \"away\" or \"reverse\", got {m:?}"),
-                        ))
-                    }
-                };
-                continue;
-            }
-            if key == "distance_reference" {
-                let r: String = v.extract().map_err(|_| {
-                    config_error(
-                        "distance_reference",
-                        format!("expected \"footprint\" or \"centre\", got {v}"),
-                    )
-                })?;
-                t.distance_reference = match r.as_str() {
-                    "footprint" => engine::DistanceReference::Footprint,
-                    "centre" | "center" => engine::DistanceReference::Centre,
-                    _ => {
-                        return Err(config_error(
-                            "distance_reference",
-                            format!("expected \"footprint\" or \"centre\", got {r:?}"),
-                        ))
-                    }
-                };
-                continue;
+            match key.as_str() {
+                "reward" => {
+                    t.reward = choice(
+                        &key,
+                        &v,
+                        &[("dense", RewardKind::Dense), ("sparse", RewardKind::Sparse)],
+                    )?;
+                    continue;
+                }
+                "backoff.mode" => {
+                    t.safety.backoff.mode = choice(
+                        &key,
+                        &v,
+                        &[
+                            ("away", planners::BackoffMode::Away),
+                            ("reverse", planners::BackoffMode::Reverse),
+                        ],
+                    )?;
+                    continue;
+                }
+                "distance_reference" => {
+                    t.distance_reference = choice(
+                        &key,
+                        &v,
+                        &[
+                            ("footprint", engine::DistanceReference::Footprint),
+                            ("centre", engine::DistanceReference::Centre),
+                            ("center", engine::DistanceReference::Centre),
+                        ],
+                    )?;
+                    continue;
+                }
+                _ => {}
             }
             let x: f64 = v
                 .extract()

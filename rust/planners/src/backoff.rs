@@ -107,6 +107,17 @@ pub fn backoff(
     cfg: &BackoffConfig,
 ) -> Result<[f32; 2], PlannerError> {
     cfg.validate()?;
+    check_scan(angle_min, angle_increment, robot_radius)?;
+    let near = NearReturns::from_scan(ranges, angle_min, angle_increment, robot_radius, cfg);
+    Ok(backoff_near(&near, cfg))
+}
+
+/// Checks a LaserScan's angles and the footprint radius; the error names what was wrong.
+pub(crate) fn check_scan(
+    angle_min: f32,
+    angle_increment: f32,
+    robot_radius: f32,
+) -> Result<(), PlannerError> {
     for (what, v) in [
         ("angle_min", angle_min),
         ("angle_increment", angle_increment),
@@ -118,9 +129,7 @@ pub fn backoff(
             });
         }
     }
-    check_positive("robot_radius", robot_radius, "finite and > 0 [m]")?;
-    let near = NearReturns::from_scan(ranges, angle_min, angle_increment, robot_radius, cfg);
-    Ok(backoff_near(&near, cfg))
+    check_positive("robot_radius", robot_radius, "finite and > 0 [m]")
 }
 
 /// The returns a back-off (and the safe layer's clearance check) can care about: one pass

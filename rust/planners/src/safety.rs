@@ -18,7 +18,7 @@
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 
-use crate::backoff::{backoff_near, BackoffConfig, BackoffMode, NearReturns};
+use crate::backoff::{backoff_near, check_scan, BackoffConfig, BackoffMode, NearReturns};
 use crate::costmap::{CostmapView, INSCRIBED, LETHAL};
 use crate::error::{check_positive, check_range, PlannerError};
 use crate::pure_pursuit::{pure_pursuit, PurePursuitConfig};
@@ -248,18 +248,7 @@ impl SafetyController {
         }
         costmap.validate()?;
         self.track_progress(position);
-        for (what, v) in [
-            ("angle_min", scan.angle_min),
-            ("angle_increment", scan.angle_increment),
-        ] {
-            if !v.is_finite() {
-                return Err(PlannerError::NonFinite {
-                    what: what.into(),
-                    value: v,
-                });
-            }
-        }
-        check_positive("robot_radius", robot_radius, "finite and > 0 [m]")?;
+        check_scan(scan.angle_min, scan.angle_increment, robot_radius)?;
         // One pass over the scan for both back-offs and the clearance guard.
         let p = &self.cfg.pursuit;
         let reach = NearReturns::reach_for(robot_radius, &self.cfg.backoff)
