@@ -8,11 +8,19 @@ analytic distances to those four wall faces. ``corridor`` is hand-made with
 
 from __future__ import annotations
 
+import os
+import tempfile
+
 import numpy as np
 import pytest
 
 import nav_core
 from nav_core.maps import FREE, OCCUPIED
+
+
+def pytest_configure(config: pytest.Config) -> None:
+    """One on-disk route cache for the session and the processes it starts, never the user's."""
+    os.environ["NAV_CORE_CACHE_DIR"] = tempfile.mkdtemp(prefix="nav_core_test_cache_")
 
 
 @pytest.fixture(scope="session")

@@ -36,7 +36,7 @@ from gymnasium import spaces
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
-from nav_core import _core
+from nav_core import _core, cache
 from nav_core.errors import ConfigError
 from nav_core.layouts import empty_room, generate_layout
 from nav_core.maps import GridMap, hospital_map, load_map
@@ -116,7 +116,14 @@ def _feasible_routes(grid_map: GridMap, names: list[str], max_length: float) -> 
     ends += [(g, s) for s, g in ends]
     starts = np.asarray([s for s, _ in ends], np.float32).reshape(-1, 2)
     goals = np.asarray([g for _, g in ends], np.float32).reshape(-1, 2)
-    paths = static_map(grid_map).plan_routes(starts, goals)[: len(pairs)]
+    # A* for every pair takes seconds on a big map: the paths are kept on disk, and a process
+    # that finds them there only copies them (nav_core.cache).
+    sm = static_map(grid_map)
+    disk = cache.cache_file("routes", key[0], names)
+    loaded = cache.load_routes(sm, disk)
+    paths = sm.plan_routes(starts, goals)[: len(pairs)]
+    if not loaded:
+        cache.save_routes(sm, disk)
     routes: list[Route] = []
     for (a, b), path in zip(pairs, paths, strict=True):
         if path is None:

@@ -201,6 +201,21 @@ impl StaticMap {
             .collect())
     }
 
+    /// Writes the remembered episode routes to `path` atomically; returns how many.
+    /// OSError when the file cannot be written.
+    fn save_routes(&self, py: Python<'_>, path: std::path::PathBuf) -> PyResult<usize> {
+        let inner = self.inner.clone();
+        Ok(py.detach(|| inner.save_routes(&path))?)
+    }
+
+    /// Adds the routes of a file written by `save_routes` (same map and planner settings) to
+    /// the route cache; returns how many the cache holds. OSError (errno EINVAL for a damaged,
+    /// foreign or outdated file) leaves the cache unchanged.
+    fn load_routes(&self, py: Python<'_>, path: std::path::PathBuf) -> PyResult<usize> {
+        let inner = self.inner.clone();
+        Ok(py.detach(|| inner.load_routes(&path))?)
+    }
+
     /// Distance [m] from a point to the nearest static obstacle.
     fn obstacle_distance(&self, x: f32, y: f32) -> f32 {
         self.inner.grid.obstacle_distance([x, y])

@@ -2,12 +2,14 @@
 use std::sync::Arc;
 
 use criterion::{criterion_group, criterion_main, Criterion};
+mod support;
+
 use nav_core_engine::sensing::{scan_into, Disc};
-use nav_core_engine::testmaps::hospital;
 use nav_core_engine::{
     AStar, BatchWorld, CostmapBuilder, CostmapConfig, LidarConfig, StaticMap, World, WorldConfig,
 };
 use rand::SeedableRng;
+use support::maps::hospital;
 
 fn places() -> Vec<[f32; 2]> {
     // Room centres of the built-in hospital (hospital_places.yaml): two far-apart ones first.

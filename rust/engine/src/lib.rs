@@ -4,7 +4,10 @@
 //! - [`astar`]: the global planner and waypoint extraction.
 //! - [`sensing`]: the lidar and the egocentric costmap image.
 //! - [`social_force`]: the pedestrians' force model.
-//! - [`world`]: one rapier2d world (walls, robot, crowd) and [`batch`]: many worlds stepped in parallel.
+//! - [`world`]: one rapier2d world (config, the shared static map, physics, crowd) and
+//!   [`batch`]: many worlds stepped in parallel.
+//! - [`task`] and [`control`]: the navigation episode and the one control step (costmap,
+//!   waypoint, DWA expert, safe layer) that the env and the robot share.
 //!
 //! Python bindings live in a separate crate; nothing here knows about Python.
 #![warn(missing_docs)]
@@ -20,7 +23,6 @@ pub mod raycast;
 pub mod sensing;
 pub mod social_force;
 pub mod task;
-pub mod testmaps;
 pub mod world;
 
 pub use astar::{waypoint_ahead, AStar, CostGrid, Path, PlannerConfig};

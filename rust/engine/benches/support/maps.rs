@@ -1,6 +1,6 @@
-//! Maps for tests and benchmarks: the built-in hospital read from its PGM, and simple rooms.
+//! Maps for the benchmarks: the built-in hospital read from the package's PGM.
 
-use crate::grid::Grid;
+use nav_core_engine::Grid;
 
 /// Reads a binary PGM (P5) in map_server trinary semantics with default thresholds
 /// (dark = occupied); image row 0 is the top of the map, so rows are flipped.
@@ -37,17 +37,6 @@ pub fn grid_from_pgm(bytes: &[u8], resolution: f32) -> Option<Grid> {
 
 /// The built-in hospital (from the package data in the repository).
 pub fn hospital() -> Grid {
-    let bytes = include_bytes!("../../../python/nav_core/data/hospital.pgm");
+    let bytes = include_bytes!("../../../../python/nav_core/data/hospital.pgm");
     grid_from_pgm(bytes, 0.05).expect("hospital.pgm is a valid P5 image")
-}
-
-/// A walled rectangular room `w x h` cells with one-cell walls.
-pub fn box_room(w: usize, h: usize, resolution: f32) -> Grid {
-    let mut obs = vec![false; w * h];
-    for r in 0..h {
-        for c in 0..w {
-            obs[r * w + c] = r == 0 || c == 0 || r == h - 1 || c == w - 1;
-        }
-    }
-    Grid::new(w, h, resolution, [0.0, 0.0], obs).expect("valid room")
 }

@@ -1,0 +1,253 @@
+//! World settings: the robot, the crowd, timing, and the dotted-name access the bindings use.
+
+use crate::astar::PlannerConfig;
+use crate::error::{check_range, config_error, Result};
+use crate::sensing::{CostmapConfig, LidarConfig};
+use crate::social_force::SocialForceConfig;
+
+/// The differential-drive robot.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RobotConfig {
+    /// Footprint radius [m].
+    pub radius: f32,
+    /// Minimum (most negative) linear velocity [m/s].
+    pub v_min: f32,
+    /// Maximum linear velocity [m/s].
+    pub v_max: f32,
+    /// Maximum |angular velocity| [rad/s].
+    pub w_max: f32,
+    /// Linear acceleration limit [m/s^2].
+    pub acc_v: f32,
+    /// Angular acceleration limit [rad/s^2].
+    pub acc_w: f32,
+    /// Mass [kg] (how hard it pushes and is pushed in contacts).
+    pub mass: f32,
+}
+
+impl Default for RobotConfig {
+    fn default() -> Self {
+        Self {
+            radius: 0.25,
+            v_min: -0.5,
+            v_max: 1.5,
+            w_max: 1.5,
+            acc_v: 2.5,
+            acc_w: 3.2,
+            mass: 40.0,
+        }
+    }
+}
+
+/// The pedestrians.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CrowdConfig {
+    /// Number of pedestrians.
+    pub n_pedestrians: usize,
+    /// Body radius [m].
+    pub radius: f32,
+    /// Mean desired speed [m/s].
+    pub speed_mean: f32,
+    /// Standard deviation of the desired speed [m/s].
+    pub speed_std: f32,
+    /// Desired speeds are clipped to [speed_min, speed_max] [m/s].
+    pub speed_min: f32,
+    /// See `speed_min` [m/s].
+    pub speed_max: f32,
+    /// Mass [kg].
+    pub mass: f32,
+    /// A pedestrian picks a new goal within this distance of its goal [m].
+    pub goal_tolerance: f32,
+    /// Resolution of the coarse grid pedestrians plan on [m].
+    pub planning_resolution: f32,
+    /// The robot's repulsion on pedestrians, as a multiple of another pedestrian's (people
+    /// give a moving machine a wider berth than each other, as pedsim's robot force).
+    pub robot_repulsion: f32,
+    /// Sidestep from the robot, as a fraction of its repulsion: a push across the walking
+    /// direction, away from the side the robot is on (to the right when it is dead ahead).
+    /// Radial repulsion alone lets a pedestrian whose path runs through the robot stand
+    /// facing it for good, in a doorway or a corridor; people step aside. 0 disables.
+    pub robot_evasion: f32,
+    /// The force model.
+    pub forces: SocialForceConfig,
+}
+
+impl Default for CrowdConfig {
+    fn default() -> Self {
+        Self {
+            n_pedestrians: 12,
+            radius: 0.25,
+            speed_mean: 1.34,
+            speed_std: 0.26,
+            speed_min: 0.6,
+            speed_max: 2.0,
+            mass: 70.0,
+            goal_tolerance: 0.6,
+            planning_resolution: 0.2,
+            robot_repulsion: 3.0,
+            robot_evasion: 1.0,
+            forces: SocialForceConfig::default(),
+        }
+    }
+}
+
+/// Everything that configures a world.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct WorldConfig {
+    /// Control period [s] and physics substeps per period.
+    pub timing: Timing,
+    /// The robot.
+    pub robot: RobotConfig,
+    /// The lidar.
+    pub lidar: LidarConfig,
+    /// The egocentric costmap.
+    pub costmap: CostmapConfig,
+    /// The pedestrians.
+    pub crowd: CrowdConfig,
+    /// The global planner's cost model (the robot's; pedestrians use it with their radius).
+    pub planner: PlannerConfig,
+}
+
+/// Control period and physics substeps.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Timing {
+    /// Control period [s].
+    pub control_period: f32,
+    /// Physics substeps per control period.
+    pub substeps: u32,
+}
+
+impl Default for Timing {
+    fn default() -> Self {
+        Self {
+            control_period: 0.1,
+            substeps: 2,
+        }
+    }
+}
+
+impl WorldConfig {
+    /// Checks every field's range.
+    pub fn validate(&self) -> Result<()> {
+        check_range(
+            "timing.control_period",
+            self.timing.control_period,
+            1e-3,
+            1.0,
+        )?;
+        if self.timing.substeps == 0 || self.timing.substeps > 100 {
+            return Err(config_error(
+                "timing.substeps",
+                format!("got {}, expected 1..=100", self.timing.substeps),
+            ));
+        }
+        let r = &self.robot;
+        check_range("robot.radius", r.radius, 0.05, 2.0)?;
+        check_range("robot.v_max", r.v_max, 0.0, 10.0)?;
+        check_range("robot.v_min", r.v_min, -10.0, r.v_max)?;
+        check_range("robot.w_max", r.w_max, 0.0, 20.0)?;
+        check_range("robot.acc_v", r.acc_v, 1e-3, 100.0)?;
+        check_range("robot.acc_w", r.acc_w, 1e-3, 100.0)?;
+        check_range("robot.mass", r.mass, 1e-3, 1e4)?;
+        let c = &self.crowd;
+        if c.n_pedestrians > 1000 {
+            return Err(config_error(
+                "crowd.n_pedestrians",
+                format!("got {}, expected 0..=1000", c.n_pedestrians),
+            ));
+        }
+        check_range("crowd.radius", c.radius, 0.05, 1.0)?;
+        check_range("crowd.speed_min", c.speed_min, 0.0, 5.0)?;
+        check_range("crowd.speed_max", c.speed_max, c.speed_min, 5.0)?;
+        check_range("crowd.speed_mean", c.speed_mean, 0.0, 5.0)?;
+        check_range("crowd.speed_std", c.speed_std, 0.0, 5.0)?;
+        check_range("crowd.mass", c.mass, 1e-3, 1e4)?;
+        check_range("crowd.goal_tolerance", c.goal_tolerance, 0.05, 10.0)?;
+        check_range(
+            "crowd.planning_resolution",
+            c.planning_resolution,
+            0.01,
+            2.0,
+        )?;
+        check_range("crowd.robot_repulsion", c.robot_repulsion, 0.0, 100.0)?;
+        check_range("crowd.robot_evasion", c.robot_evasion, 0.0, 100.0)?;
+        c.forces.validate()?;
+        self.lidar.validate()?;
+        self.costmap.validate()?;
+        self.planner.validate()
+    }
+}
+
+/// Lists every numeric field of [`WorldConfig`] once, for `get`/`set` by dotted name.
+macro_rules! config_fields {
+    ($m:ident) => {
+        $m! {
+            "timing.control_period" => timing.control_period: f32,
+            "timing.substeps" => timing.substeps: u32,
+            "robot.radius" => robot.radius: f32,
+            "robot.v_min" => robot.v_min: f32,
+            "robot.v_max" => robot.v_max: f32,
+            "robot.w_max" => robot.w_max: f32,
+            "robot.acc_v" => robot.acc_v: f32,
+            "robot.acc_w" => robot.acc_w: f32,
+            "robot.mass" => robot.mass: f32,
+            "lidar.n_beams" => lidar.n_beams: usize,
+            "lidar.angle_min" => lidar.angle_min: f32,
+            "lidar.angle_increment" => lidar.angle_increment: f32,
+            "lidar.range_max" => lidar.range_max: f32,
+            "lidar.noise_std" => lidar.noise_std: f32,
+            "costmap.size_m" => costmap.size_m: f32,
+            "costmap.resolution" => costmap.resolution: f32,
+            "costmap.inscribed_radius" => costmap.inscribed_radius: f32,
+            "costmap.footprint_padding" => costmap.footprint_padding: f32,
+            "costmap.inflation_radius" => costmap.inflation_radius: f32,
+            "costmap.cost_scaling" => costmap.cost_scaling: f32,
+            "crowd.n_pedestrians" => crowd.n_pedestrians: usize,
+            "crowd.radius" => crowd.radius: f32,
+            "crowd.speed_mean" => crowd.speed_mean: f32,
+            "crowd.speed_std" => crowd.speed_std: f32,
+            "crowd.speed_min" => crowd.speed_min: f32,
+            "crowd.speed_max" => crowd.speed_max: f32,
+            "crowd.mass" => crowd.mass: f32,
+            "crowd.goal_tolerance" => crowd.goal_tolerance: f32,
+            "crowd.planning_resolution" => crowd.planning_resolution: f32,
+            "crowd.robot_repulsion" => crowd.robot_repulsion: f32,
+            "crowd.robot_evasion" => crowd.robot_evasion: f32,
+            "crowd.tau" => crowd.forces.tau: f32,
+            "crowd.v0" => crowd.forces.v0: f32,
+            "crowd.sigma" => crowd.forces.sigma: f32,
+            "crowd.u0" => crowd.forces.u0: f32,
+            "crowd.r" => crowd.forces.r: f32,
+            "crowd.fov_deg" => crowd.forces.fov_deg: f32,
+            "crowd.out_of_view_weight" => crowd.forces.out_of_view_weight: f32,
+            "crowd.step_time" => crowd.forces.step_time: f32,
+            "crowd.cutoff" => crowd.forces.cutoff: f32,
+            "crowd.vmax_factor" => crowd.forces.vmax_factor: f32,
+            "planner.lethal_radius" => planner.lethal_radius: f32,
+            "planner.cost_radius" => planner.cost_radius: f32,
+            "planner.cost_weight" => planner.cost_weight: f32,
+            "planner.cost_decay" => planner.cost_decay: f32,
+            "planner.snap_radius" => planner.snap_radius: f32
+        }
+    };
+}
+
+impl WorldConfig {
+    config_fields!(impl_get);
+    config_fields!(impl_set);
+
+    /// Applies `(key, value)` overrides, then validates (a consistent default for the lidar
+    /// increment: when only `lidar.n_beams` changes, beams stay spread over 360 degrees).
+    pub fn with_overrides(mut self, overrides: &[(String, f64)]) -> Result<Self> {
+        let mut increment_given = false;
+        for (k, v) in overrides {
+            self.set(k, *v)?;
+            increment_given |= k == "lidar.angle_increment";
+        }
+        if !increment_given {
+            self.lidar.angle_increment =
+                2.0 * std::f32::consts::PI / self.lidar.n_beams.max(1) as f32;
+        }
+        self.validate()?;
+        Ok(self)
+    }
+}
