@@ -19,6 +19,7 @@ from nav_core.policy import load_policy
 from nav_core_trainer.train import (
     TrainConfig,
     final_observations,
+    scheduled_lam,
     step_info,
     train,
 )
@@ -213,6 +214,14 @@ def test_resume_refuses_a_different_config(tmp_path: Path) -> None:
 def test_invalid_config_is_reported_with_the_field(tmp_path: Path) -> None:
     with pytest.raises(ConfigError, match="num_envs must be >= 1, got 0"):
         train(small_config(tmp_path, num_envs=0), make_toy_vector_env)
+
+
+def test_lam_schedule_is_linear_from_the_first_update_to_the_end(tmp_path: Path) -> None:
+    cfg = TrainConfig(lam=5.0, lam_final=1.0, total_steps=120, prefill_steps=20)
+    assert [scheduled_lam(cfg, s) for s in (0, 20, 70, 120, 500)] == [5.0, 5.0, 3.0, 1.0, 1.0]
+    assert scheduled_lam(dataclasses.replace(cfg, lam_final=None), 70) == 5.0
+    with pytest.raises(ConfigError, match="lam_final must be >= 0, got -1"):
+        train(small_config(tmp_path, lam_final=-1.0), make_toy_vector_env)
 
 
 def test_final_observations_reads_both_final_obs_layouts() -> None:

@@ -83,6 +83,9 @@ class TrainConfig:
     """E2TD3 regulariser weight, relative to the normalised Q term (the paper's raw loss used
     1; measured here with normalisation on the hospital: 1 lost every goal once RL updates
     began, 5 and 20 kept 70-80 %); ignored (forced to 0) for ``algo=td3``."""
+    lam_final: float | None = None
+    """If set, ``lam`` decays linearly from ``lam`` at the first RL update to this value at
+    ``total_steps`` (the expert's pull loosens as the critic matures); None keeps it fixed."""
     normalize_lambda: bool = True
     """Divide the actor's Q term by mean |Q| (TD3+BC style) so ``lam`` is a relative weight
     (without it the MSE is swamped once |Q| grows); no effect on td3."""
@@ -324,6 +327,8 @@ def _validate(cfg: TrainConfig) -> None:
     ):
         if getattr(cfg, name) < 0:
             problems.append(f"{name} must be >= 0, got {getattr(cfg, name)}")
+    if cfg.lam_final is not None and cfg.lam_final < 0:
+        problems.append(f"lam_final must be >= 0, got {cfg.lam_final}")
     if not 0.0 < cfg.tau <= 1.0:
         problems.append(f"tau must be in (0, 1], got {cfg.tau}")
     if not 0.0 <= cfg.gamma <= 1.0:
@@ -334,6 +339,15 @@ def _validate(cfg: TrainConfig) -> None:
         problems.append(f"network must be 'fast' or 'paper', got {cfg.network!r}")
     if problems:
         raise ConfigError("invalid TrainConfig: " + "; ".join(problems))
+
+
+def scheduled_lam(cfg: TrainConfig, global_step: int) -> float:
+    """``lam`` at ``global_step``: linear from ``lam`` (first RL update) to ``lam_final``."""
+    if cfg.lam_final is None:
+        return cfg.lam
+    span = max(cfg.total_steps - cfg.prefill_steps, 1)
+    frac = min(max((global_step - cfg.prefill_steps) / span, 0.0), 1.0)
+    return cfg.lam + frac * (cfg.lam_final - cfg.lam)
 
 
 def _config_json(cfg: TrainConfig) -> dict[str, Any]:
@@ -796,6 +810,8 @@ def train(cfg: TrainConfig, env_factory: EnvFactory | None = None) -> TrainResul
                     # learning: keep updates at utd * (steps since learning started)
                     if state.global_step >= learning_starts and state.warm_stage == 2:
                         target = int(cfg.utd * (state.global_step - learning_starts + n))
+                        if cfg.lam_final is not None and lam > 0.0:
+                            agent.config.lam = scheduled_lam(cfg, state.global_step)
                         while state.updates < target:
                             last_losses = agent.update(buffer.sample(cfg.batch_size, agent.device))
                             state.updates += 1
