@@ -673,3 +673,62 @@ def test_hospital_file_matches_generator(hospital):
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     assert module.draw() == hospital
+
+
+# -- map specs (resolve_map: the one parser of every map option) -----------------------------
+
+
+def test_every_map_spec_form_resolves(tmp_path):
+    from nav_core.layouts import empty_room, generate_layout
+    from nav_core.maps import resolve_map
+
+    hospital = hospital_map()
+    layout = generate_layout(7)
+    room = empty_room(8.0, 6.0)
+    yaml_path = room.save(tmp_path / "room.yaml")
+    own = GridMap(occupancy=np.zeros((10, 10), np.int8), resolution=RES)
+    expected = {
+        "None": (None, hospital),
+        "'hospital'": ("hospital", hospital),
+        "'empty_room'": ("empty_room", room),
+        "int seed": (7, layout),
+        "numpy int seed": (np.int64(7), layout),
+        "'layout:<seed>'": ("layout:7", layout),
+        "digit string": ("7", layout),
+        "YAML path (str)": (str(yaml_path), room),
+        "YAML path (Path)": (Path(yaml_path), room),
+    }
+    for form, (spec, want) in expected.items():
+        got = resolve_map(spec)
+        assert isinstance(got, GridMap), form
+        assert got == want, form
+    assert resolve_map(own) is own
+
+
+@pytest.mark.parametrize(
+    ("spec", "match"),
+    [
+        (3.5, "map must be a GridMap, 'hospital', 'empty_room', a layout seed or a YAML path"),
+        (True, "got True"),
+        ([7], r"got \[7\]"),
+        ("layout:seven", "layout spec must be 'layout:<integer seed>', got 'layout:seven'"),
+        ("layout:", "got 'layout:'"),
+        ("layout:-1", "got 'layout:-1'"),
+    ],
+)
+def test_bad_map_specs_raise_config_error_naming_the_spec(spec, match):
+    from nav_core.errors import ConfigError
+    from nav_core.maps import resolve_map
+
+    with pytest.raises(ConfigError, match=match) as info:
+        resolve_map(spec)
+    assert repr(spec) in str(info.value)
+
+
+def test_missing_map_yaml_raises_map_error_naming_the_path(tmp_path):
+    from nav_core.maps import resolve_map
+
+    missing = str(tmp_path / "nope.yaml")
+    with pytest.raises(MapError, match="does not exist") as info:
+        resolve_map(missing)
+    assert repr(missing) in str(info.value)

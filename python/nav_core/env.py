@@ -27,7 +27,6 @@ from __future__ import annotations
 import math
 import zlib
 from collections.abc import Mapping, Sequence
-from pathlib import Path
 from typing import Any, ClassVar
 
 import gymnasium as gym
@@ -38,8 +37,7 @@ from gymnasium.vector.utils import batch_space
 
 from nav_core import _core, cache
 from nav_core.errors import ConfigError
-from nav_core.layouts import empty_room, generate_layout
-from nav_core.maps import GridMap, hospital_map, load_map
+from nav_core.maps import GridMap, MapSpec, resolve_map
 from nav_core.world import map_fingerprint, static_map
 
 __all__ = [
@@ -57,38 +55,9 @@ __all__ = [
 _ROBOT = _core.default_config()
 ACTION_LOW = np.array([_ROBOT["robot.v_min"], -_ROBOT["robot.w_max"]], np.float32)
 ACTION_HIGH = np.array([_ROBOT["robot.v_max"], _ROBOT["robot.w_max"]], np.float32)
-MapSpec = GridMap | str | Path | int | None
 
 # Places that make route end points: rooms and the big common areas (not corridor points).
 _ENDPOINT_PREFIXES = ("room", "lobby", "waiting", "nurse_station", "centre", "corner")
-
-
-_MAP_SPEC_HELP = "map must be a GridMap, 'hospital', 'empty_room', a layout seed or a YAML path"
-
-
-def resolve_map(spec: MapSpec) -> GridMap:
-    """A GridMap from a spec: None / "hospital" (built-in), "empty_room", a layout seed (int or
-    "layout:<seed>"), a map_server YAML path, or a GridMap."""
-    if spec is None or spec == "hospital":
-        return hospital_map()
-    if isinstance(spec, GridMap):
-        return spec
-    if isinstance(spec, bool):
-        raise ConfigError(_MAP_SPEC_HELP + f"; got {spec!r}")
-    if isinstance(spec, (int, np.integer)):
-        return generate_layout(int(spec))
-    if isinstance(spec, str) and spec == "empty_room":
-        return empty_room(8.0, 6.0)
-    if isinstance(spec, str) and spec.startswith("layout:"):
-        try:
-            return generate_layout(int(spec.split(":", 1)[1]))
-        except ValueError:
-            raise ConfigError(
-                f"layout spec must be 'layout:<integer seed>', got {spec!r}"
-            ) from None
-    if isinstance(spec, (str, Path)):
-        return load_map(spec)
-    raise ConfigError(_MAP_SPEC_HELP + f"; got {spec!r}")
 
 
 Route = tuple[str, str]

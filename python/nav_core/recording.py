@@ -30,9 +30,9 @@ from __future__ import annotations
 
 import dataclasses
 import enum
+import io
 import json
 import os
-import tempfile
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -42,6 +42,7 @@ import numpy as np
 import numpy.typing as npt
 
 from nav_core.errors import NavCoreError
+from nav_core.files import atomic_write
 
 __all__ = [
     "FORMAT_VERSION",
@@ -272,20 +273,11 @@ def save_episode(episode: Episode, path: str | os.PathLike[str]) -> Path:
     target = Path(path)
     if target.suffix != ".npz":
         raise RecordingError(f"episode files end in '.npz', got {str(target)!r}")
-    target.parent.mkdir(parents=True, exist_ok=True)
     arrays: dict[str, Any] = {key: getattr(episode, key) for key in _ALL_KEYS if key != "meta"}
     arrays["meta"] = np.array(episode.meta.to_json())
-    fd, tmp_name = tempfile.mkstemp(prefix=f".{target.stem}.", suffix=".tmp", dir=target.parent)
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            np.savez_compressed(fh, **arrays)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp_name, target)
-    except BaseException:
-        Path(tmp_name).unlink(missing_ok=True)
-        raise
-    return target
+    buf = io.BytesIO()
+    np.savez_compressed(buf, **arrays)
+    return atomic_write(target, buf.getvalue(), parents=True)
 
 
 def load_episode(path: str | os.PathLike[str]) -> Episode:

@@ -57,7 +57,6 @@ import functools
 import json
 import math
 import os
-import tempfile
 import warnings
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
@@ -69,6 +68,7 @@ import numpy.typing as npt
 
 from nav_core import _core
 from nav_core.errors import ConfigError
+from nav_core.files import atomic_write
 
 __all__ = [
     "CRITICAL_SITUATION_DISTANCE",
@@ -234,14 +234,7 @@ class SupervisorParams:
             text = yaml.safe_dump(self.to_dict(), sort_keys=False)
         else:
             text = json.dumps(self.to_dict(), indent=2) + "\n"
-        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-        try:
-            with os.fdopen(fd, "w", encoding="utf-8") as f:
-                f.write(text)
-            os.replace(tmp, path)
-        except BaseException:
-            Path(tmp).unlink(missing_ok=True)
-            raise
+        atomic_write(path, text)
 
     @classmethod
     def load(cls, path: str | os.PathLike[str]) -> SupervisorParams:

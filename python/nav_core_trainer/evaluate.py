@@ -91,12 +91,6 @@ class EvalResult:
     recordings: dict[str, list[Path]] = field(default_factory=dict)
 
 
-def _map_spec(spec: str) -> Any:
-    if spec.isdigit():
-        return int(spec)
-    return spec
-
-
 def _slug(algo: str) -> str:
     """A folder name for an algorithm key (paths become their last component)."""
     base, sup = (algo[: -len(SUPERVISED)], SUPERVISED) if algo.endswith(SUPERVISED) else (algo, "")
@@ -198,6 +192,7 @@ def _validate(cfg: EvalConfig) -> None:
 def run_algo(algo: str, cfg: EvalConfig, bar: Any = None) -> list[Path]:
     """Drive ``algo`` over the configured episodes; record each; return the episode files."""
     from nav_core.env import make_vector_env
+    from nav_core.maps import resolve_map
     from nav_core.recording import EpisodeRecorder
     from nav_core_trainer.train import step_info
 
@@ -206,7 +201,7 @@ def run_algo(algo: str, cfg: EvalConfig, bar: Any = None) -> list[Path]:
         n,
         reward=cfg.reward,
         split=cfg.split,
-        map=_map_spec(cfg.map),
+        map=resolve_map(cfg.map),
         n_pedestrians=cfg.n_pedestrians,
     )
     controller, supervisor = make_controller(algo, cfg, n)

@@ -10,12 +10,11 @@ from __future__ import annotations
 import csv
 import json
 import math
-import os
-import tempfile
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
+from nav_core.files import atomic_write
 from nav_core_trainer.metrics import METRICS, Aggregate
 
 __all__ = [
@@ -103,19 +102,6 @@ def fmt(mean: float, half: float, digits: int = 1) -> str:
     return f"{mean:.{digits}f} ± {half:.{digits}f}"
 
 
-def _atomic_write(path: Path, text: str) -> Path:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8", newline="") as f:
-            f.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    return path
-
-
 def _header(key: str) -> str:
     info = METRICS[key]
     unit = f" [{info.unit}]" if info.unit and info.unit not in ("%", "steps") else ""
@@ -152,13 +138,11 @@ def write_table_md(
             lines.append("")
     lines += ["Cells: mean ± half-width of the 95 % confidence interval (Student t) over episodes."]
     lines += list(notes)
-    return _atomic_write(Path(path), "\n".join(lines) + "\n")
+    return atomic_write(path, "\n".join(lines) + "\n", parents=True)
 
 
 def write_table_csv(results: Mapping[str, Mapping[str, Aggregate]], path: Path) -> Path:
     """Long format: ``algo, metric, mean, ci95, n`` (one row per algorithm and metric)."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
     rows = [["algo", "metric", "mean", "ci95", "n"]]
     for algo, res in results.items():
         for key, agg in res.items():
@@ -167,7 +151,7 @@ def write_table_csv(results: Mapping[str, Mapping[str, Aggregate]], path: Path) 
 
     buf = io.StringIO()
     csv.writer(buf, lineterminator="\n").writerows(rows)
-    return _atomic_write(path, buf.getvalue())
+    return atomic_write(path, buf.getvalue(), parents=True)
 
 
 def _json_safe(x: Any) -> Any:
@@ -186,7 +170,7 @@ def _json_safe(x: Any) -> Any:
 
 def write_json(data: Mapping[str, Any], path: Path) -> Path:
     """JSON with NaN/inf written as ``null``, Paths as strings, Aggregates as dicts."""
-    return _atomic_write(Path(path), json.dumps(_json_safe(data), indent=2) + "\n")
+    return atomic_write(path, json.dumps(_json_safe(data), indent=2) + "\n", parents=True)
 
 
 def plot_metrics(

@@ -31,6 +31,7 @@ from pathlib import Path
 from typing import Any, Literal
 
 from nav_core.errors import ConfigError, NavCoreError
+from nav_core.files import atomic_write
 
 __all__ = [
     "PRESETS",
@@ -301,14 +302,14 @@ def render_episode_gif(
     """A GIF of a recorded episode (robot, people, goal, planned path, supervisor mode)."""
     import numpy as np
 
-    from nav_core.env import resolve_map
     from nav_core.errors import PlanningError
+    from nav_core.maps import resolve_map
     from nav_core.recording import Mode, load_episode
     from nav_core.render import draw_scene, map_image, save_animation
     from nav_core.world import static_map
 
     ep = load_episode(episode_file)
-    grid_map = resolve_map(int(map_spec) if map_spec.isdigit() else map_spec)
+    grid_map = resolve_map(map_spec)
     background = map_image(grid_map)
     try:
         path, _cost, _n = static_map(grid_map).plan(tuple(ep.pose[0, :2]), tuple(ep.goal))
@@ -466,8 +467,9 @@ def _report_stage(
         "- dwa.gif, rl_dwa_supervisor.gif — the first evaluation episode of each (same route)",
         "",
     ]
-    files["report"] = str(report._atomic_write(out / "README.md", "\n".join(lines)))
-    files["table_i"] = str(report._atomic_write(out / "table_i.md", report.table_i_markdown(agg)))
+    files["report"] = str(atomic_write(out / "README.md", "\n".join(lines), parents=True))
+    table_i = report.table_i_markdown(agg)
+    files["table_i"] = str(atomic_write(out / "table_i.md", table_i, parents=True))
     report.write_json({"claims": claims}, out / "claims.json")
     return {"files": files, "claims": claims}
 

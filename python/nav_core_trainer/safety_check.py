@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from nav_core.errors import ConfigError
+from nav_core.files import atomic_write
 
 __all__ = [
     "ROBOT_CAUSED_SPEED",
@@ -205,14 +206,11 @@ def main(cfg: SafetyCheckConfig) -> dict[str, VariantCounts]:
     )
     if cfg.out is not None:
         out = Path(cfg.out)
-        out.parent.mkdir(parents=True, exist_ok=True)
         payload = {
             "config": {k: (str(v) if isinstance(v, Path) else v) for k, v in asdict(cfg).items()},
             "seconds": seconds,
             **{name: c.to_dict() for name, c in counts.items()},
         }
-        tmp = out.with_name(f".{out.name}.tmp")
-        tmp.write_text(json.dumps(payload, indent=2) + "\n", encoding="utf-8")
-        tmp.replace(out)
+        atomic_write(out, json.dumps(payload, indent=2) + "\n", parents=True)
         print(f"wrote {out}")
     return counts

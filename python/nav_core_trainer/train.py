@@ -616,10 +616,8 @@ def train(cfg: TrainConfig, env_factory: EnvFactory | None = None) -> TrainResul
         # ---- seeds, envs, agent, buffer (everything seeded here)
         seeds = seed_everything(cfg.seed)
         rng = np.random.default_rng(seeds["trainer"])
-        env_map: str | int | None = cfg.map
-        if isinstance(env_map, str) and env_map.isdigit():
-            env_map = int(env_map)  # a layout seed
-        env_kw = dict(reward=cfg.reward, map=env_map, n_pedestrians=cfg.n_pedestrians)
+        # the env reads the map spec (nav_core.maps.resolve_map: "7001" is a layout seed)
+        env_kw = dict(reward=cfg.reward, map=cfg.map, n_pedestrians=cfg.n_pedestrians)
         envs = factory(cfg.num_envs, split="train", seed=cfg.seed, **env_kw)
         stack.callback(envs.close)
         eval_envs = factory(cfg.eval_episodes, split="test", seed=eval_seed(cfg.seed), **env_kw)

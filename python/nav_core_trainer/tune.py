@@ -47,7 +47,6 @@ import json
 import math
 import os
 import pickle
-import tempfile
 import time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
@@ -65,6 +64,8 @@ from pymoo.operators.mutation.pm import PM
 
 from nav_core import env as _env
 from nav_core.errors import ConfigError, NavCoreError
+from nav_core.files import atomic_write
+from nav_core.maps import resolve_map
 from nav_core.supervisor import SIGMA_TUNING_BOUNDS, Supervisor, SupervisorParams
 
 PymooConfig.warnings["not_compiled"] = False  # pymoo prints a notice otherwise
@@ -236,24 +237,8 @@ def validate(cfg: TuneConfig) -> None:
         )
 
 
-def _map_spec(name: str) -> Any:
-    return None if name == "hospital" else name
-
-
-def _atomic_write(path: Path, data: bytes) -> None:
-    """Write to a temporary sibling and rename, so ``path`` is never half-written."""
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as f:
-            f.write(data)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-
-
 def _write_json(path: Path, obj: Any) -> None:
-    _atomic_write(path, (json.dumps(obj, indent=2) + "\n").encode())
+    atomic_write(path, json.dumps(obj, indent=2) + "\n")
 
 
 def _config_dict(cfg: TuneConfig) -> dict[str, Any]:
@@ -432,7 +417,7 @@ def _make_env(cfg: TuneConfig, num_envs: int) -> Any:
     return nav_core.make_vector_env(
         num_envs,
         split=cfg.split,
-        map=_map_spec(cfg.map),
+        map=resolve_map(cfg.map),
         n_pedestrians=cfg.n_pedestrians,
         task={"task.max_steps": cfg.max_steps},
     )
@@ -645,7 +630,7 @@ def tune(cfg: TuneConfig) -> TuneResult:
                 }
             )
         state.update(algorithm=algorithm, generation=gen)
-        _atomic_write(cfg.out / CHECKPOINT, pickle.dumps(state))
+        atomic_write(cfg.out / CHECKPOINT, pickle.dumps(state))
         bar.update(1)
         bar.set_postfix(switches=f"{f[:, 0].mean():.2f}", critical=f"{f[:, 1].mean():.1f}")
     bar.close()
@@ -680,7 +665,7 @@ def _finish(
     for i, a in enumerate(front):
         lines.append(",".join(str(int(i == k)) if c == "chosen" else repr(a[c]) for c in fields))
     files["pareto_csv"] = cfg.out / "pareto.csv"
-    _atomic_write(files["pareto_csv"], ("\n".join(lines) + "\n").encode())
+    atomic_write(files["pareto_csv"], "\n".join(lines) + "\n")
     files["pareto_json"] = cfg.out / "pareto.json"
     _write_json(
         files["pareto_json"],

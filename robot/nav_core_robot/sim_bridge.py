@@ -40,7 +40,11 @@ __all__ = ["SimBridgeNode", "main"]
 STEP_DT = 0.1  # [s] nav_core.World.step period
 
 PARAMETERS: dict[str, tuple[Any, str]] = {
-    "map": ("hospital", "'hospital' (built-in) or the path of a map yaml (nav_core.load_map)"),
+    "map": (
+        "hospital",
+        "'hospital' (built-in), 'empty_room', 'layout:<seed>' or the path of a map yaml "
+        "(nav_core.maps.resolve_map)",
+    ),
     "n_pedestrians": (12, "pedestrians in the world"),
     "seed": (0, "world seed"),
     "start_pose": (
@@ -79,11 +83,10 @@ class SimBridgeNode(Node):
         p = declare_parameters(self, PARAMETERS)
         self.p = p
         import nav_core
+        from nav_core.maps import resolve_map
 
         map_spec = str(p["map"])
-        self.grid_map = (
-            nav_core.hospital_map() if map_spec == "hospital" else nav_core.load_map(map_spec)
-        )
+        self.grid_map = resolve_map(map_spec)
         self.map_name = "hospital" if map_spec == "hospital" else Path(map_spec).stem
         start = self._place_or(p["start_place"], p["start_pose"], 3, "start_pose")
         if p["start_place"]:

@@ -20,9 +20,7 @@ from __future__ import annotations
 
 import json
 import math
-import os
 import sys
-import tempfile
 import time
 from collections.abc import Sequence
 from pathlib import Path
@@ -36,6 +34,7 @@ from sensor_msgs.msg import Joy
 from std_msgs.msg import String
 
 from nav_core.errors import ConfigError
+from nav_core.files import atomic_write
 from nav_core.recording import EpisodeRecorder
 
 from . import convert
@@ -70,19 +69,6 @@ PARAMETERS: dict[str, tuple[Any, str]] = {
     "policy_name": ("", "policy name stored in each episode's meta"),
     "robot_radius": (0.25, "[m] footprint radius stored in each episode's meta"),
 }
-
-
-def _write_text_atomic(path: Path, text: str) -> None:
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write(text)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
 
 
 class _Trial:
@@ -280,8 +266,8 @@ class TrialLoggerNode(Node):
         )
         summary = summarize_trials(self.results)
         text = json.dumps(_nan_to_none(summary), indent=2)
-        _write_text_atomic(self.output_dir / "summary.json", text + "\n")
-        _write_text_atomic(self.output_dir / "summary.md", summary_markdown(summary))
+        atomic_write(self.output_dir / "summary.json", text + "\n")
+        atomic_write(self.output_dir / "summary.md", summary_markdown(summary))
         self._summary_pub.publish(String(data=text))
         self.get_logger().info(
             f"trial {index} done ({trial.reason}): {duration:.2f} s, negative "

@@ -1,0 +1,50 @@
+"""Writing files so that a reader never sees half of one.
+
+Every file nav_core and its companions (the trainer, the robot nodes) write for later use goes
+through :func:`atomic_write`: the data goes to a temporary file in the target's folder, is
+flushed to disk, and only then renamed over the target. A crash or an error part way leaves the
+previous file untouched (and no temporary file behind).
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from pathlib import Path
+
+__all__ = ["atomic_write"]
+
+
+def atomic_write(path: str | os.PathLike[str], data: bytes | str, *, parents: bool = False) -> Path:
+    """Write ``data`` to ``path`` atomically; return ``path`` as a :class:`~pathlib.Path`.
+
+    ``data`` is written as is (bytes) or UTF-8 encoded without newline translation (str), to a
+    temporary file ``.<name>.<random>.tmp`` in ``path``'s folder, flushed and fsynced, then
+    renamed over ``path`` with :func:`os.replace` (atomic on POSIX and Windows when both are on
+    one file system). On any failure, ``KeyboardInterrupt`` included, the temporary file is
+    removed and the error propagates; an existing ``path`` keeps its old content.
+
+    The folder must exist (``FileNotFoundError`` otherwise) unless ``parents=True``, which
+    creates it and its parents first. Like :func:`tempfile.mkstemp`, a newly created file is
+    readable and writable by its owner only.
+    """
+    target = Path(path)
+    if isinstance(data, str):
+        payload = data.encode("utf-8")
+    elif isinstance(data, (bytes, bytearray, memoryview)):
+        payload = bytes(data)
+    else:
+        raise TypeError(f"atomic_write needs bytes or str data, got {type(data).__name__}")
+    if parents:
+        target.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(payload)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, target)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return target

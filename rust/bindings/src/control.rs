@@ -1,0 +1,226 @@
+//! The control step and the safety controller, for the robot node.
+
+use numpy::ndarray::Array2;
+use numpy::{IntoPyArray, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+use engine::CostmapBuilder;
+use nav_core_engine as engine;
+use nav_core_planners as planners;
+
+use crate::config::{parse_config, parse_task};
+use crate::convert::{pairs_to_py, rows2};
+use crate::errors::{config_error, to_py, IntoPyResult};
+
+/// A `(v, w)` command [m/s, rad/s].
+pub(crate) type Command = (f32, f32);
+
+/// The control step of the env's tasks, for a robot: from (scan, pose, velocity, global path)
+/// to the costmap, the waypoint and the DWA, safe and back-off actions, with the same state
+/// (path progress, waypoint, expert recovery, safe-layer memory) and the same settings
+/// (`config`: engine overrides as `nav_core.default_config()`; `task`: the env's task overrides).
+#[pyclass(name = "ControlStep", module = "nav_core._core")]
+pub(crate) struct PyControlStep {
+    pub(crate) inner: engine::ControlStep,
+    pub(crate) costmap: CostmapBuilder,
+    pub(crate) image: Vec<u8>,
+    pub(crate) resolution: f32,
+    pub(crate) robot_radius: f32,
+}
+
+#[pymethods]
+impl PyControlStep {
+    #[new]
+    #[pyo3(signature = (config=None, task=None))]
+    fn new(config: Option<&Bound<'_, PyDict>>, task: Option<&Bound<'_, PyDict>>) -> PyResult<Self> {
+        let cfg = parse_config(config)?;
+        let t = parse_task(task, &cfg.robot)?;
+        let costmap = CostmapBuilder::new(cfg.costmap).py()?;
+        let s = costmap.size();
+        Ok(Self {
+            inner: engine::ControlStep::new(t.control()).py()?,
+            costmap,
+            image: vec![0; s * s],
+            resolution: cfg.costmap.resolution,
+            robot_radius: cfg.robot.radius,
+        })
+    }
+
+    /// Follow a new global path `(N >= 1, 2)` [m] (map frame) from `position`; forgets history.
+    fn set_path(&mut self, path: PyReadonlyArray2<'_, f32>, position: (f32, f32)) -> PyResult<()> {
+        let pts = rows2(&path, "path")?;
+        self.inner.set_path(pts, [position.0, position.1]).py()
+    }
+
+    /// The global path being followed `(N, 2)` [m].
+    fn path<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f32>> {
+        let p = self.inner.path();
+        pairs_to_py(py, p.iter().copied(), p.len())
+    }
+
+    /// One control period: `ranges` [m] with `angle_min`, `angle_increment` [rad], `pose`
+    /// (x, y, theta) in the path's frame, `velocity` (v, w). Returns a dict: `costmap` (S, S)
+    /// uint8, `waypoint` and `waypoint_robot` (x, y) [m], `waypoint_reached`, `expert_action`,
+    /// `expert_legal`, `safe_action`, `backoff_action`, `safe_escalated`,
+    /// `min_obstacle_distance` (footprint distance to the nearest return [m]).
+    fn step<'py>(
+        &mut self,
+        py: Python<'py>,
+        ranges: PyReadonlyArray1<'_, f32>,
+        angle_min: f32,
+        angle_increment: f32,
+        pose: (f32, f32, f32),
+        velocity: (f32, f32),
+    ) -> PyResult<Bound<'py, PyDict>> {
+        for (what, v) in [
+            ("pose.x", pose.0),
+            ("pose.y", pose.1),
+            ("pose.theta", pose.2),
+            ("velocity.v", velocity.0),
+            ("velocity.w", velocity.1),
+            ("angle_min", angle_min),
+            ("angle_increment", angle_increment),
+        ] {
+            if !v.is_finite() {
+                return Err(config_error(what, format!("must be finite, got {v}")));
+            }
+        }
+        let r = ranges.as_slice()?;
+        self.costmap
+            .build(r, angle_min, angle_increment, &mut self.image);
+        let min_d = engine::scan_clearance(r, self.robot_radius);
+        let pose3 = [pose.0, pose.1, pose.2];
+        let size = self.costmap.size();
+        let view = planners::CostmapView::new(&self.image, size, self.resolution)
+            .map_err(|e| to_py(e.into()))?;
+        let reached = self
+            .inner
+            .step(&engine::Sensing {
+                pose: pose3,
+                velocity: [velocity.0, velocity.1],
+                scan: planners::Scan {
+                    ranges: r,
+                    angle_min,
+                    angle_increment,
+                },
+                costmap: view,
+                min_obstacle_distance: min_d,
+                robot_radius: self.robot_radius,
+            })
+            .py()?;
+        let c = &self.inner;
+        let pair = |a: [f32; 2]| (a[0], a[1]);
+        let d = PyDict::new(py);
+        d.set_item(
+            "costmap",
+            Array2::from_shape_vec((size, size), self.image.clone())
+                .expect("shape")
+                .into_pyarray(py),
+        )?;
+        d.set_item("waypoint", pair(c.waypoint()))?;
+        d.set_item("waypoint_robot", pair(c.waypoint_robot(pose3)))?;
+        d.set_item("waypoint_reached", reached)?;
+        d.set_item("expert_action", pair(c.expert_action()))?;
+        d.set_item("expert_legal", c.expert_legal())?;
+        d.set_item("safe_action", pair(c.safe_action()))?;
+        d.set_item("backoff_action", pair(c.backoff_action()))?;
+        d.set_item("safe_escalated", c.safe_escalated())?;
+        d.set_item("min_obstacle_distance", min_d)?;
+        Ok(d)
+    }
+}
+
+/// The supervisor's safe and back-off actions with their memory (turn latch, escalation to a
+/// detour): the same controller the env's tasks run, for a robot node.
+#[pyclass(name = "SafetyController", module = "nav_core._core")]
+pub(crate) struct SafetyController {
+    pub(crate) inner: planners::SafetyController,
+}
+
+#[pymethods]
+impl SafetyController {
+    /// `overrides`: `pure_pursuit.*`, `backoff.*`, `escalation.*` fields as in the env's `task`.
+    #[new]
+    #[pyo3(signature = (overrides=None, *, w_max=1.5))]
+    fn new(overrides: Option<&Bound<'_, PyDict>>, w_max: f32) -> PyResult<Self> {
+        if let Some(d) = overrides {
+            for k in d.keys() {
+                let key: String = k.extract().unwrap_or_default();
+                if !["pure_pursuit.", "backoff.", "escalation."]
+                    .iter()
+                    .any(|p| key.starts_with(p))
+                {
+                    return Err(config_error(
+                        &key,
+                        "unknown safety field; expected pure_pursuit.*, backoff.* or escalation.*"
+                            .into(),
+                    ));
+                }
+            }
+        }
+        let robot = engine::RobotConfig {
+            w_max,
+            ..engine::RobotConfig::default()
+        };
+        let t = parse_task(overrides, &robot)?;
+        Ok(Self {
+            inner: planners::SafetyController::new(t.safety).map_err(|e| to_py(e.into()))?,
+        })
+    }
+
+    /// Forget the history (a new goal).
+    fn reset(&mut self) {
+        self.inner.reset();
+    }
+
+    /// Whether the safe action currently follows a detour.
+    #[getter]
+    fn escalated(&self) -> bool {
+        self.inner.escalated()
+    }
+
+    /// One control step: returns `((v, w) safe, (v, w) back-off, escalated)`.
+    #[pyo3(signature = (position, path_robot, costmap, ranges, angle_min, angle_increment, *, resolution=0.1, robot_radius=0.25))]
+    #[allow(clippy::too_many_arguments)]
+    fn update(
+        &mut self,
+        position: (f32, f32),
+        path_robot: PyReadonlyArray2<'_, f32>,
+        costmap: PyReadonlyArray2<'_, u8>,
+        ranges: PyReadonlyArray1<'_, f32>,
+        angle_min: f32,
+        angle_increment: f32,
+        resolution: f32,
+        robot_radius: f32,
+    ) -> PyResult<(Command, Command, bool)> {
+        let path = rows2(&path_robot, "path_robot")?;
+        let c = costmap.as_array();
+        if c.nrows() != c.ncols() {
+            return Err(config_error(
+                "costmap",
+                format!(
+                    "shape {:?}, expected a square (S, S) uint8 image",
+                    c.shape()
+                ),
+            ));
+        }
+        let data: Vec<u8> = c.iter().copied().collect();
+        let view = planners::CostmapView::new(&data, c.nrows(), resolution)
+            .map_err(|e| to_py(e.into()))?;
+        let scan = planners::Scan {
+            ranges: ranges.as_slice()?,
+            angle_min,
+            angle_increment,
+        };
+        let a = self
+            .inner
+            .update([position.0, position.1], &path, &view, scan, robot_radius)
+            .map_err(|e| to_py(e.into()))?;
+        Ok((
+            (a.safe[0], a.safe[1]),
+            (a.backoff[0], a.backoff[1]),
+            a.escalated,
+        ))
+    }
+}

@@ -1,0 +1,268 @@
+//! Batched navigation tasks: what the gymnasium envs step.
+
+use numpy::ndarray::{Array1, Array2, Array3};
+use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray2};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+use engine::task::{reset_some, step_all};
+use engine::NavTask;
+use engine::World as EWorld;
+use nav_core_engine as engine;
+
+use crate::config::{parse_config, parse_task};
+use crate::convert::{pairs_to_py, points_to_py};
+use crate::errors::{config_error, IntoPyResult};
+use crate::static_map::StaticMap;
+
+/// N navigation tasks (world + route + rewards + DWA/pure-pursuit/back-off references),
+/// stepped together in Rust with the GIL released. The single env is a batch of one.
+#[pyclass(module = "nav_core._core")]
+pub(crate) struct BatchNavTask {
+    pub(crate) tasks: Vec<NavTask>,
+}
+
+impl BatchNavTask {
+    fn task(&self, i: usize) -> PyResult<&NavTask> {
+        let n = self.tasks.len();
+        self.tasks
+            .get(i)
+            .ok_or_else(|| config_error("index", format!("{i} out of range 0..{n}")))
+    }
+}
+
+#[pymethods]
+impl BatchNavTask {
+    #[new]
+    #[pyo3(signature = (static_map, seeds, config=None, task=None))]
+    fn new(
+        py: Python<'_>,
+        static_map: &StaticMap,
+        seeds: Vec<u64>,
+        config: Option<&Bound<'_, PyDict>>,
+        task: Option<&Bound<'_, PyDict>>,
+    ) -> PyResult<Self> {
+        let cfg = parse_config(config)?;
+        let tcfg = parse_task(task, &cfg.robot)?;
+        let map = static_map.inner.clone();
+        let tasks = py
+            .detach(|| {
+                seeds
+                    .iter()
+                    .map(|&s| {
+                        EWorld::new(map.clone(), cfg, s).and_then(|w| NavTask::new(w, tcfg.clone()))
+                    })
+                    .collect::<Result<Vec<_>, _>>()
+            })
+            .py()?;
+        Ok(Self { tasks })
+    }
+
+    fn __len__(&self) -> usize {
+        self.tasks.len()
+    }
+
+    /// Resets worlds `indices` to routes `starts[k] = (x, y, theta)` -> `goals[k]`, seeded.
+    #[pyo3(signature = (indices, starts, goals, seeds=None))]
+    fn reset(
+        &mut self,
+        py: Python<'_>,
+        indices: Vec<usize>,
+        starts: PyReadonlyArray2<'_, f32>,
+        goals: PyReadonlyArray2<'_, f32>,
+        seeds: Option<Vec<u64>>,
+    ) -> PyResult<()> {
+        let (s, g) = (starts.as_array(), goals.as_array());
+        let k = indices.len();
+        if s.shape() != [k, 3]
+            || g.shape() != [k, 2]
+            || seeds.as_ref().is_some_and(|v| v.len() != k)
+        {
+            return Err(config_error(
+                "reset",
+                format!(
+                    "expected starts ({k}, 3), goals ({k}, 2) and {k} seeds; got {:?}, {:?}",
+                    s.shape(),
+                    g.shape()
+                ),
+            ));
+        }
+        let resets: Vec<_> = (0..k)
+            .map(|j| {
+                (
+                    indices[j],
+                    [s[[j, 0]], s[[j, 1]], s[[j, 2]]],
+                    [g[[j, 0]], g[[j, 1]]],
+                    seeds.as_ref().map(|v| v[j]),
+                )
+            })
+            .collect();
+        let tasks = &mut self.tasks;
+        py.detach(|| reset_some(tasks, &resets)).py()
+    }
+
+    /// Steps every world with `actions` (N, 2); returns the per-step arrays as a dict.
+    fn step<'py>(
+        &mut self,
+        py: Python<'py>,
+        actions: PyReadonlyArray2<'_, f32>,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let a = actions.as_array();
+        let n = self.tasks.len();
+        if a.shape() != [n, 2] {
+            return Err(config_error(
+                "actions",
+                format!("shape {:?}, expected ({n}, 2)", a.shape()),
+            ));
+        }
+        let acts: Vec<[f32; 2]> = a.rows().into_iter().map(|r| [r[0], r[1]]).collect();
+        let tasks = &mut self.tasks;
+        let infos = py.detach(|| step_all(tasks, &acts)).py()?;
+        let d = PyDict::new(py);
+        let f = |g: fn(&engine::StepInfo) -> f32| {
+            Array1::from_iter(infos.iter().map(g)).into_pyarray(py)
+        };
+        let b = |g: fn(&engine::StepInfo) -> bool| {
+            Array1::from_iter(infos.iter().map(g)).into_pyarray(py)
+        };
+        d.set_item("reward", f(|i| i.reward))?;
+        d.set_item("r_collision", f(|i| i.r_collision))?;
+        d.set_item("progress", f(|i| i.progress))?;
+        d.set_item("min_obstacle_distance", f(|i| i.min_obstacle_distance))?;
+        d.set_item("terminated", b(|i| i.terminated))?;
+        d.set_item("truncated", b(|i| i.truncated))?;
+        d.set_item("waypoint_reached", b(|i| i.waypoint_reached))?;
+        d.set_item("critical", b(|i| i.critical))?;
+        d.set_item("contact_wall", b(|i| i.contact_wall))?;
+        d.set_item("contact_person", b(|i| i.contact_person))?;
+        Ok(d)
+    }
+
+    /// Observations of every world: costmap (N, S, S) uint8, velocity (N, 2), waypoint (N, 2).
+    fn observe<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let n = self.tasks.len();
+        let s = self.tasks.first().map_or(0, |t| t.world.costmap_size());
+        let mut img = Vec::with_capacity(n * s * s);
+        for t in &self.tasks {
+            img.extend_from_slice(t.world.costmap());
+        }
+        let d = PyDict::new(py);
+        d.set_item(
+            "costmap",
+            Array3::from_shape_vec((n, s, s), img)
+                .expect("shape")
+                .into_pyarray(py),
+        )?;
+        d.set_item(
+            "velocity",
+            pairs_to_py(py, self.tasks.iter().map(|t| t.world.robot_velocity()), n),
+        )?;
+        d.set_item(
+            "waypoint",
+            pairs_to_py(py, self.tasks.iter().map(|t| t.waypoint_robot()), n),
+        )?;
+        Ok(d)
+    }
+
+    /// The reference actions for the current states and the footprint distances.
+    fn references<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let n = self.tasks.len();
+        let d = PyDict::new(py);
+        d.set_item(
+            "expert_action",
+            pairs_to_py(py, self.tasks.iter().map(|t| t.expert_action()), n),
+        )?;
+        d.set_item(
+            "safe_action",
+            pairs_to_py(py, self.tasks.iter().map(|t| t.safe_action()), n),
+        )?;
+        d.set_item(
+            "backoff_action",
+            pairs_to_py(py, self.tasks.iter().map(|t| t.backoff_action()), n),
+        )?;
+        d.set_item(
+            "min_obstacle_distance",
+            Array1::from_iter(self.tasks.iter().map(|t| t.world.min_obstacle_distance()))
+                .into_pyarray(py),
+        )?;
+        d.set_item(
+            "min_person_distance",
+            Array1::from_iter(self.tasks.iter().map(|t| t.world.min_person_distance()))
+                .into_pyarray(py),
+        )?;
+        // The authors' distance: the lidar's nearest return, measured from the robot centre.
+        d.set_item(
+            "min_obstacle_distance_centre",
+            Array1::from_iter(self.tasks.iter().map(|t| {
+                t.world
+                    .scan()
+                    .iter()
+                    .copied()
+                    .filter(|r| r.is_finite() && *r > 0.0)
+                    .fold(f32::INFINITY, f32::min)
+            }))
+            .into_pyarray(py),
+        )?;
+        d.set_item(
+            "safe_escalated",
+            Array1::from_iter(self.tasks.iter().map(|t| t.safe_escalated())).into_pyarray(py),
+        )?;
+        d.set_item(
+            "expert_legal",
+            Array1::from_iter(self.tasks.iter().map(|t| t.expert_legal())).into_pyarray(py),
+        )?;
+        let poses: Vec<f32> = self
+            .tasks
+            .iter()
+            .flat_map(|t| t.world.robot_pose())
+            .collect();
+        d.set_item(
+            "robot_pose",
+            Array2::from_shape_vec((n, 3), poses)
+                .expect("shape")
+                .into_pyarray(py),
+        )?;
+        Ok(d)
+    }
+
+    /// Global path of world `i` (world frame).
+    fn path<'py>(&self, py: Python<'py>, i: usize) -> PyResult<Bound<'py, PyArray2<f32>>> {
+        Ok(points_to_py(py, self.task(i)?.path()))
+    }
+
+    fn waypoint(&self, i: usize) -> PyResult<(f32, f32)> {
+        let w = self.task(i)?.waypoint();
+        Ok((w[0], w[1]))
+    }
+
+    fn goal(&self, i: usize) -> PyResult<(f32, f32)> {
+        let g = self.task(i)?.goal();
+        Ok((g[0], g[1]))
+    }
+
+    fn scan<'py>(&self, py: Python<'py>, i: usize) -> PyResult<Bound<'py, PyArray1<f32>>> {
+        Ok(PyArray1::from_slice(py, self.task(i)?.world.scan()))
+    }
+
+    fn pedestrians<'py>(&self, py: Python<'py>, i: usize) -> PyResult<Bound<'py, PyArray2<f32>>> {
+        let p = self.task(i)?.world.pedestrians();
+        let v: Vec<f32> = p.iter().flatten().copied().collect();
+        Ok(Array2::from_shape_vec((p.len(), 4), v)
+            .expect("shape")
+            .into_pyarray(py))
+    }
+
+    fn robot_pose(&self, i: usize) -> PyResult<(f32, f32, f32)> {
+        let p = self.task(i)?.world.robot_pose();
+        Ok((p[0], p[1], p[2]))
+    }
+
+    fn scan_angles(&self) -> (f32, f32, f32) {
+        let l = self
+            .tasks
+            .first()
+            .map(|t| t.world.config().lidar)
+            .unwrap_or_default();
+        (l.angle_min, l.angle_increment, l.range_max)
+    }
+}
