@@ -38,6 +38,10 @@ def test_pedestrian_counts_are_integers_not_booleans(room: nav_core.GridMap) -> 
         World(room, n_pedestrians=True)
     with pytest.raises(ConfigError, match="n_pedestrians must be an integer >= 0"):
         BatchWorld(room, [0], n_pedestrians=-2)
+    with pytest.raises(ConfigError, match="n_pedestrians must be an integer >= 0, got True"):
+        nav_core.HospitalNavEnv(map="empty_room", n_pedestrians=True)  # type: ignore[arg-type]
+    with pytest.raises(ConfigError, match="n_pedestrians must be an integer >= 0, got False"):
+        nav_core.HospitalNavVectorEnv(2, map="empty_room", n_pedestrians=False)  # type: ignore[arg-type]
 
 
 def test_set_pedestrian_checks_index_speed_and_position(room: nav_core.GridMap) -> None:

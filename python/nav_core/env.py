@@ -175,7 +175,11 @@ class _Core:
     ) -> None:
         if reward not in ("dense", "sparse"):
             raise ConfigError(f"reward must be 'dense' or 'sparse', got {reward!r}")
-        if not isinstance(n_pedestrians, (int, np.integer)) or n_pedestrians < 0:
+        if (
+            isinstance(n_pedestrians, bool)
+            or not isinstance(n_pedestrians, (int, np.integer))
+            or n_pedestrians < 0
+        ):
             raise ConfigError(f"n_pedestrians must be an integer >= 0, got {n_pedestrians!r}")
         self.grid_map = resolve_map(map)
         self.routes = route_split(self.grid_map, split)
