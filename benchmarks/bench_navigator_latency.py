@@ -57,7 +57,7 @@ class Config:
     period: float = 0.05
     """[s] pause between two scans (the navigator is idle in between)."""
     policy: str = "dwa"
-    """Navigator policy: 'dwa' or a TorchScript actor path."""
+    """Navigator policy: 'dwa' or an exported actor folder (actor.pt2 + policy.json)."""
     out: Path | None = None
     """Write the results as JSON here."""
 
