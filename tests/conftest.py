@@ -51,3 +51,30 @@ def corridor() -> nav_core.GridMap:
     occ = np.full((56, 408), OCCUPIED, dtype=np.int8)  # 2.8 m x 20.4 m
     occ[4:-4, 4:-4] = FREE
     return nav_core.GridMap(occupancy=occ, resolution=res)
+
+
+# -- hypothesis profiles (the fuzz harness, tests/test_fuzz.py) ---------------------------------
+# "ci" (default): bounded and derandomised, so a CI run is reproducible. "long": a randomised
+# search of 2000 examples per test, selected with NAV_CORE_FUZZ=long.
+from hypothesis import HealthCheck, settings  # noqa: E402
+
+settings.register_profile(
+    "ci",
+    max_examples=50,
+    deadline=None,
+    derandomize=True,
+    database=None,
+    print_blob=True,
+    suppress_health_check=[HealthCheck.too_slow],
+)
+settings.register_profile(
+    "long",
+    max_examples=2000,
+    deadline=None,
+    print_blob=True,
+    suppress_health_check=[HealthCheck.too_slow],
+)
+_FUZZ_PROFILE = os.environ.get("NAV_CORE_FUZZ") or "ci"
+if _FUZZ_PROFILE not in ("ci", "long"):
+    raise pytest.UsageError(f"NAV_CORE_FUZZ must be 'ci' or 'long', got {_FUZZ_PROFILE!r}")
+settings.load_profile(_FUZZ_PROFILE)

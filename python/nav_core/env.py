@@ -143,13 +143,19 @@ def _observation_space(size: int) -> spaces.Dict:
 
 
 def _check_actions(actions: Any, n: int | None) -> np.ndarray:
-    raw = np.asarray(actions)
+    try:
+        raw = np.asarray(actions)
+    except (ValueError, TypeError) as exc:  # ragged nestings such as ([1, 2], 0)
+        raise ConfigError(
+            f"action must be real numbers (v [m/s], w [rad/s]), got {actions!r:.60}: {exc}"
+        ) from None
     if raw.dtype.kind not in "biuf":  # strings, objects, complex numbers: not velocities
         raise ConfigError(
             f"action must be real numbers (v [m/s], w [rad/s]), got dtype {raw.dtype} "
             f"({actions!r:.60})"
         )
-    a = raw.astype(np.float32)
+    with np.errstate(over="ignore"):  # beyond float32: inf, refused below
+        a = raw.astype(np.float32)
     want = (2,) if n is None else (n, 2)
     if a.shape != want:
         raise ConfigError(
@@ -236,7 +242,7 @@ class _Core:
         """A ``start_pose`` option, checked: (x, y, theta) [m, m, rad] inside the map."""
         try:
             x, y, theta = (float(v) for v in pose)
-        except (TypeError, ValueError):
+        except (TypeError, ValueError, OverflowError):  # OverflowError: 10**400
             raise ConfigError(
                 f"start_pose must be three numbers (x, y, theta) [m, m, rad], got {pose!r}"
             ) from None

@@ -52,10 +52,17 @@ _PIXEL_UNKNOWN = 205
 
 
 def _is_number(value: object) -> bool:
-    """True for int/float (numpy included) but not bool, which YAML would otherwise let through."""
-    return isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(
+    """True for int/float (numpy included) but not bool, which YAML would otherwise let through,
+    nor an int too large for a float (``10**400`` would raise OverflowError in every check)."""
+    if not isinstance(value, (int, float, np.integer, np.floating)) or isinstance(
         value, (bool, np.bool_)
-    )
+    ):
+        return False
+    try:
+        float(value)
+    except OverflowError:
+        return False
+    return True
 
 
 @dataclass(eq=False)
@@ -179,9 +186,12 @@ class GridMap:
         )
 
     def contains(self, x: float, y: float) -> bool:
-        """True when world point ``(x, y)`` [m] lies inside the map."""
-        row, col = self.world_to_cell(x, y)
-        return 0 <= row < self.height and 0 <= col < self.width
+        """True when world point ``(x, y)`` [m] lies inside the map (False for NaN and inf)."""
+        # The cell test of world_to_cell without its floor: 0 <= floor(u) < W iff 0 <= u < W,
+        # and NaN or inf (also from a huge x / resolution) fail it instead of raising.
+        u = (x - self.origin[0]) / self.resolution + 1e-9
+        v = (y - self.origin[1]) / self.resolution + 1e-9
+        return 0 <= v < self.height and 0 <= u < self.width
 
     def is_free(self, x: float, y: float) -> bool:
         """True when ``(x, y)`` [m] is inside the map and its cell is not an obstacle."""
@@ -497,7 +507,7 @@ def _parse_meta(meta: object, source: str) -> dict[str, Any]:
 def _read_yaml(text: str, source: str, what: str) -> object:
     try:
         return yaml.safe_load(text)
-    except yaml.YAMLError as exc:
+    except (yaml.YAMLError, ValueError) as exc:  # ValueError: an int literal over 4300 digits
         raise MapError(f"{source}: {what} is not valid YAML: {exc}") from None
 
 

@@ -153,7 +153,13 @@ def _check_number(name: str, value: object, lo: float, hi: float, *, open_lo: bo
         raise ConfigError(
             f"SupervisorParams.{name} must be {valid}, got {value!r} of type {type(value).__name__}"
         )
-    x = float(value)
+    try:
+        x = float(value)
+    except OverflowError:  # an int beyond float range, e.g. 10**400 from a JSON file
+        bits = int(value).bit_length()
+        raise ConfigError(
+            f"SupervisorParams.{name} must be {valid}, got an integer of {bits} bits"
+        ) from None
     if not math.isfinite(x) or x > hi or x < lo or (open_lo and x == lo):
         raise ConfigError(f"SupervisorParams.{name} must be {valid}, got {x!r}")
     return x

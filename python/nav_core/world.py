@@ -121,10 +121,21 @@ def plan(grid_map: GridMap, start_xy: Sequence[float], goal_xy: Sequence[float])
     return path
 
 
+def _pose(p: Sequence[float], name: str) -> tuple[float, float, float]:
+    """``(x, y, theta)`` as three floats; the engine checks that they are finite."""
+    try:
+        x, y, th = (float(v) for v in p)
+    except (TypeError, ValueError, OverflowError):  # OverflowError: 10**400
+        raise ConfigError(
+            f"{name} must be three numbers (x, y, theta) [m, m, rad], got {p!r}"
+        ) from None
+    return x, y, th
+
+
 def _pair(p: Sequence[float], name: str) -> tuple[float, float]:
     try:
         x, y = (float(v) for v in p)
-    except (TypeError, ValueError):
+    except (TypeError, ValueError, OverflowError):  # OverflowError: 10**400
         raise ConfigError(f"{name} must be two numbers (x, y) [m], got {p!r}") from None
     if not (np.isfinite(x) and np.isfinite(y)):
         raise ConfigError(f"{name} must be finite, got {p!r}")
@@ -203,12 +214,18 @@ class World:
         self, robot_pose: Sequence[float], goal: Sequence[float], seed: int | None = None
     ) -> None:
         """Places the robot at rest at `robot_pose` (x, y, theta) and respawns the pedestrians."""
-        x, y, th = (float(v) for v in robot_pose)
-        self._w.reset((x, y, th), _pair(goal, "goal"), None if seed is None else _seed(seed))
+        pose = _pose(robot_pose, "robot_pose")
+        self._w.reset(pose, _pair(goal, "goal"), None if seed is None else _seed(seed))
 
     def step(self, v: float, w: float) -> None:
         """Advances one control period (0.1 s) with linear `v` [m/s] and angular `w` [rad/s]."""
-        self._w.step(float(v), float(w))
+        try:
+            v, w = float(v), float(w)
+        except (TypeError, ValueError, OverflowError):  # OverflowError: 10**400
+            raise ConfigError(
+                f"action must be two numbers (v [m/s], w [rad/s]), got ({v!r}, {w!r})"
+            ) from None
+        self._w.step(v, w)
 
     def scan(self) -> np.ndarray:
         """Lidar ranges [m], float32, `inf` where no return (LaserScan semantics)."""
@@ -280,7 +297,7 @@ class World:
         if desired_speed is not None:
             try:
                 speed = float(desired_speed)
-            except (TypeError, ValueError):
+            except (TypeError, ValueError, OverflowError):  # OverflowError: 10**400
                 raise ConfigError(
                     f"desired_speed must be a number [m/s], got {desired_speed!r}"
                 ) from None
@@ -321,9 +338,9 @@ class BatchWorld:
         seed: int | None = None,
     ) -> None:
         """Resets world `index`."""
-        x, y, th = (float(v) for v in robot_pose)
+        pose = _pose(robot_pose, "robot_pose")
         i = _index(index, len(self), "index")
-        self._b.reset(i, (x, y, th), _pair(goal, "goal"), None if seed is None else _seed(seed))
+        self._b.reset(i, pose, _pair(goal, "goal"), None if seed is None else _seed(seed))
 
     def step(self, actions: np.ndarray) -> None:
         """Steps all worlds; `actions` is (N, 2) of (v, w)."""

@@ -59,14 +59,22 @@ def stamp_to_seconds(stamp: Time) -> float:
     return float(stamp.sec) + 1e-9 * float(stamp.nanosec)
 
 
+_STAMP_SEC_LIMIT = 2**31
+"""``builtin_interfaces/Time.sec`` is an int32."""
+
+
 def seconds_to_stamp(seconds: float) -> Time:
-    """Seconds [s] (>= 0) -> ``builtin_interfaces/Time``."""
+    """Seconds [s] (>= 0 and < 2**31: ``Time.sec`` is an int32) -> ``builtin_interfaces/Time``."""
     if not math.isfinite(seconds) or seconds < 0.0:
         raise ValueError(f"a ROS time stamp needs finite seconds >= 0, got {seconds!r}")
     sec = math.floor(seconds)
     nanosec = round((seconds - sec) * 1e9)
     if nanosec >= 1_000_000_000:
         sec, nanosec = sec + 1, nanosec - 1_000_000_000
+    if sec >= _STAMP_SEC_LIMIT:
+        raise ValueError(
+            f"a ROS time stamp needs seconds < 2**31 (Time.sec is an int32), got {seconds!r}"
+        )
     return Time(sec=sec, nanosec=nanosec)
 
 
@@ -82,7 +90,9 @@ def yaw_from_quaternion(q: Quaternion) -> float:
 
 
 def quaternion_from_yaw(yaw: float) -> Quaternion:
-    """Quaternion of a rotation by ``yaw`` [rad] about z."""
+    """Quaternion of a rotation by ``yaw`` [rad] about z (ValueError for NaN or inf)."""
+    if not math.isfinite(yaw):
+        raise ValueError(f"yaw must be a finite angle [rad], got {yaw!r}")
     return Quaternion(x=0.0, y=0.0, z=math.sin(0.5 * yaw), w=math.cos(0.5 * yaw))
 
 
@@ -130,10 +140,11 @@ def scan_to_numpy(msg: LaserScan) -> ScanData:
     something closer than ``range_min`` (kept as an obstacle at ``range_min``, the safe
     reading); NaN = an erroneous reading (becomes ``inf`` and counts in ``n_invalid``).
     Finite values below ``range_min`` or above ``range_max`` are outside the sensor's valid
-    band and are treated like NaN (many drivers report 0 for "no echo").
+    band and are treated like NaN (many drivers report 0 for "no echo"). A negative or
+    non-finite ``range_min`` counts as 0 (no range is negative).
     """
     ranges = np.asarray(msg.ranges, dtype=np.float32).copy()
-    range_min = float(msg.range_min) if math.isfinite(msg.range_min) else 0.0
+    range_min = max(float(msg.range_min), 0.0) if math.isfinite(msg.range_min) else 0.0
     range_max = float(msg.range_max) if msg.range_max > 0 else math.inf
     nan = np.isnan(ranges)
     too_close = np.isneginf(ranges)
@@ -302,8 +313,8 @@ def occupancy_grid_to_numpy(
     """``OccupancyGrid`` -> ``(occupancy int8 (H, W), resolution [m/cell], origin (x, y, yaw))``.
 
     Row 0 is the row at the origin, as in ``OccupancyGrid.data``. Raises :class:`MapError`
-    when the data length does not match ``width * height``, the resolution is not positive,
-    or the origin is rotated (nav_core maps need yaw 0).
+    when the data length does not match ``width * height``, the resolution is not a finite
+    number > 0, or the origin is not finite or rotated (nav_core maps need yaw 0).
     """
     w, h = int(msg.info.width), int(msg.info.height)
     res = float(msg.info.resolution)
@@ -312,10 +323,16 @@ def occupancy_grid_to_numpy(
         raise MapError(
             f"OccupancyGrid data has {data.size} cells but info says {w} x {h} = {w * h}"
         )
-    if not res > 0.0:
-        raise MapError(f"OccupancyGrid resolution must be > 0 m/cell, got {res}")
+    if not (math.isfinite(res) and res > 0.0):
+        raise MapError(f"OccupancyGrid resolution must be finite and > 0 m/cell, got {res}")
     o = msg.info.origin
+    if not (math.isfinite(o.position.x) and math.isfinite(o.position.y)):
+        raise MapError(
+            f"OccupancyGrid origin must be finite, got ({o.position.x}, {o.position.y}) m"
+        )
     yaw = yaw_from_quaternion(o.orientation)
+    if not math.isfinite(yaw):
+        raise MapError("OccupancyGrid origin orientation is not a finite quaternion")
     if abs(yaw) > 1e-6:
         raise MapError(
             f"OccupancyGrid origin is rotated by {yaw:.4f} rad; nav_core maps need yaw 0 "

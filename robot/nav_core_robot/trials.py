@@ -59,8 +59,8 @@ def held_fraction(
     of the last message at or before it (released if none), and the last state holds until
     ``t_end``.
     """
-    if not t_end > t_start:
-        raise ValueError(f"a trial needs t_end > t_start, got [{t_start}, {t_end}]")
+    if not (math.isfinite(t_start) and math.isfinite(t_end) and t_end > t_start):
+        raise ValueError(f"a trial needs finite t_end > t_start, got [{t_start}, {t_end}]")
     t, b = _series(times, pressed)
     before = np.nonzero(t <= t_start)[0]
     state = bool(b[before[-1]]) if before.size else False

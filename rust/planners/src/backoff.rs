@@ -86,7 +86,7 @@ impl BackoffConfig {
 /// move_base's recovery); the rest is the same.
 /// * `ranges` \[m\]: `inf`, NaN, zero and negative values are "no return" and ignored.
 /// * `angle_min`, `angle_increment` \[rad\]: beam `i` points at `angle_min + i * angle_increment`
-///   (0 = forward, counter-clockwise).
+///   (0 = forward, counter-clockwise); both finite, `|angle_increment| <= 2 pi`.
 /// * `robot_radius` \[m\]: the circular footprint.
 ///
 /// "Away" is the sum over returns whose footprint distance is below `influence` of unit vectors
@@ -129,6 +129,15 @@ pub(crate) fn check_scan(
             });
         }
     }
+    // Beyond a full turn per beam the beam angles (angle_min + i * increment) overflow to inf
+    // for a huge increment, and the returns' directions become NaN.
+    check_range(
+        "angle_increment",
+        angle_increment,
+        -2.0 * PI,
+        2.0 * PI,
+        "in [-2 pi, 2 pi] [rad]",
+    )?;
     check_positive("robot_radius", robot_radius, "finite and > 0 [m]")
 }
 
