@@ -629,16 +629,9 @@ def test_plan_between_any_points_is_collision_free_or_planning_error(
     assert m.is_free(*goal)
     p = path.astype(np.float64)
     last = len(p) - 2
-    # An end inside the inflation is snapped to the nearest passable cell, and the path jumps
-    # there in a straight line, which may cross a wall: a known engine bug, tracked by
-    # test_regression_plan_does_not_snap_an_end_through_a_wall (xfail). Those legs are skipped.
-    snapped = {
-        0: m.world_to_cell(*start) != m.world_to_cell(*(float(v) for v in p[1])),
-        last: m.world_to_cell(*goal) != m.world_to_cell(*(float(v) for v in p[-2])),
-    }
+    # An end inside the inflation reaches the nearest passable cell through the inflated
+    # cells between (never across a wall), so every segment is checked.
     for i, (a, b) in enumerate(itertools.pairwise(p)):
-        if snapped.get(i, False):
-            continue
         if i in (0, last):  # a segment from or to an end: check the end itself separately
             free = _segment_is_free(m, a, b, ends=False) and (
                 (i == 0 or _segment_is_free(m, a, a)) and (i == last or _segment_is_free(m, b, b))
@@ -648,22 +641,15 @@ def test_plan_between_any_points_is_collision_free_or_planning_error(
         assert free, f"segment {i} {a} -> {b} crosses an obstacle"
 
 
-@pytest.mark.xfail(
-    reason="known engine bug, not fixed here: AStar::snap (rust/engine/src/astar.rs) searches "
-    "through obstacle cells and the path jumps to the snapped cell in a straight line",
-    strict=True,
-)
 def test_regression_plan_does_not_snap_an_end_through_a_wall() -> None:
     """A start in a 0.2 m pocket walled off by a full-height wall (x in [0.2, 0.3]): nothing
-    on its side is passable, so the planner snapped it to x = 0.65 m on the far side and the
-    path went through the wall, between two regions no path connects."""
+    on its side is passable, so the planner used to snap it to x = 0.65 m on the far side and the
+    path went through the wall, between two regions no path connects. Now: a PlanningError."""
     occ = np.zeros((8, 8), np.int8)
     occ[:, 2] = OCCUPIED
     m = GridMap(occupancy=occ, resolution=0.1)
-    path, _ = attempt(lambda: nav_core.plan(m, (0.05, 0.45), (0.75, 0.45)), PlanningError)
-    if path is not None:  # a path, then one that stays out of the wall
-        for a, b in itertools.pairwise(path.astype(np.float64)):
-            assert _segment_is_free(m, a, b), f"{a} -> {b} crosses the wall"
+    with pytest.raises(PlanningError, match=r"start .* no free cell within"):
+        nav_core.plan(m, (0.05, 0.45), (0.75, 0.45))
 
 
 @scaled(0.3)

@@ -70,6 +70,9 @@ pub struct CostGrid {
     pub origin: [f32; 2],
     /// Penalty per cell (row-major), `f32::INFINITY` where impassable.
     pub penalty: Vec<f32>,
+    /// Cells that are obstacles themselves, not only inside their inflation (row-major): a
+    /// plan end is never snapped across them. Empty when unknown ([`CostGrid::from_penalties`]).
+    pub obstacle: Vec<bool>,
 }
 
 impl CostGrid {
@@ -94,6 +97,7 @@ impl CostGrid {
             resolution: grid.resolution,
             origin: grid.origin,
             penalty,
+            obstacle: grid.obstacle.clone(),
         })
     }
 
@@ -117,6 +121,7 @@ impl CostGrid {
             resolution,
             origin,
             penalty,
+            obstacle: Vec::new(),
         })
     }
 
@@ -147,17 +152,26 @@ impl CostGrid {
         len * self.resolution * (1.0 + self.penalty[to])
     }
 
-    /// Nearest passable cell to `idx` (through non-impassable-by-obstacle cells) within `radius`.
-    fn snap(&self, idx: usize, radius: f32) -> Option<usize> {
+    #[inline]
+    fn is_obstacle(&self, idx: usize) -> bool {
+        self.obstacle.get(idx).copied().unwrap_or(false)
+    }
+
+    /// Nearest passable cell to `idx` within `radius`, reached through inflated cells but never
+    /// through an obstacle (a wall between the end and a free cell is not crossed). Returns the
+    /// 4-connected chain of cells from `idx` to that cell, both included, so a path can follow it.
+    fn snap(&self, idx: usize, radius: f32) -> Option<Vec<usize>> {
         if self.passable(idx) {
-            return Some(idx);
+            return Some(vec![idx]);
         }
         let max = (radius / self.resolution).ceil() as isize;
         let (r0, c0) = ((idx / self.width) as isize, (idx % self.width) as isize);
-        let mut seen = vec![idx];
-        let mut queue = VecDeque::from([idx]);
+        // Breadth-first over (cell, index of its parent in `seen`).
+        let mut seen: Vec<(usize, usize)> = vec![(idx, usize::MAX)];
+        let mut queue = VecDeque::from([0usize]);
         let mut best: Option<(f32, usize)> = None;
-        while let Some(i) = queue.pop_front() {
+        while let Some(k) = queue.pop_front() {
+            let i = seen[k].0;
             let (r, c) = ((i / self.width) as isize, (i % self.width) as isize);
             for (dr, dc) in [(0isize, 1isize), (0, -1), (1, 0), (-1, 0)] {
                 let (rr, cc) = (r + dr, c + dc);
@@ -168,22 +182,31 @@ impl CostGrid {
                     continue;
                 }
                 let j = rr as usize * self.width + cc as usize;
-                if seen.contains(&j) {
+                if seen.iter().any(|&(cell, _)| cell == j) {
                     continue;
                 }
-                seen.push(j);
+                seen.push((j, k));
                 let d = (((rr - r0).pow(2) + (cc - c0).pow(2)) as f32).sqrt();
                 if self.passable(j) {
                     if best.is_none_or(|(bd, _)| d < bd) {
-                        best = Some((d, j));
+                        best = Some((d, seen.len() - 1));
                     }
-                } else {
-                    queue.push_back(j);
+                } else if !self.is_obstacle(j) {
+                    queue.push_back(seen.len() - 1);
                 }
             }
         }
-        best.filter(|(d, _)| *d * self.resolution <= radius)
-            .map(|(_, j)| j)
+        let (d, mut k) = best?;
+        if d * self.resolution > radius {
+            return None;
+        }
+        let mut chain = Vec::new();
+        while k != usize::MAX {
+            chain.push(seen[k].0);
+            k = seen[k].1;
+        }
+        chain.reverse();
+        Some(chain)
     }
 }
 
@@ -229,22 +252,29 @@ impl AStar {
         let g0 = grid
             .cell_of(goal)
             .ok_or_else(|| EngineError::Planning(format!("goal {goal:?} is outside the map")))?;
-        let s = grid.snap(s0, snap_radius).ok_or_else(|| {
+        let to_start = grid.snap(s0, snap_radius).ok_or_else(|| {
             EngineError::Planning(format!(
                 "start {start:?} is inside an obstacle or its inflation, with no free cell within {snap_radius} m"
             ))
         })?;
-        let g = grid.snap(g0, snap_radius).ok_or_else(|| {
+        let to_goal = grid.snap(g0, snap_radius).ok_or_else(|| {
             EngineError::Planning(format!(
                 "goal {goal:?} is inside an obstacle or its inflation, with no free cell within {snap_radius} m"
             ))
         })?;
+        let (s, g) = (to_start[to_start.len() - 1], to_goal[to_goal.len() - 1]);
         let (cells, cost, expansions) = self.search(grid, s, g, true).ok_or_else(|| {
             EngineError::Planning(format!("no collision-free path from {start:?} to {goal:?}"))
         })?;
-        let mut points = Vec::with_capacity(cells.len() + 2);
+        // A snapped end reaches the search through the inflated cells it was snapped across.
+        let inner = |chain: &[usize]| chain.len().max(2) - 1; // chain[1..inner]: between the ends
+        let into_start = &to_start[1.min(to_start.len())..inner(&to_start)];
+        let out_of_goal = to_goal[1.min(to_goal.len())..inner(&to_goal)].iter().rev();
+        let mut points = Vec::with_capacity(cells.len() + into_start.len() + to_goal.len() + 2);
         points.push(start);
+        points.extend(into_start.iter().map(|&i| grid.center(i)));
         points.extend(cells.iter().map(|&i| grid.center(i)));
+        points.extend(out_of_goal.map(|&i| grid.center(i)));
         points.push(goal);
         Ok(Path {
             points,
@@ -375,7 +405,7 @@ impl AStar {
 /// `INFINITY` where unreachable). Descending it from any cell follows a shortest path, so
 /// agents that go to fixed places can share one field per place instead of running A*.
 pub fn cost_to_go(grid: &CostGrid, source: [f32; 2]) -> Option<Vec<f32>> {
-    let s = grid.snap(grid.cell_of(source)?, 1.0)?;
+    let s = *grid.snap(grid.cell_of(source)?, 1.0)?.last()?;
     let (w, h) = (grid.width, grid.height);
     let mut dist = vec![f32::INFINITY; w * h];
     let mut heap = BinaryHeap::new();
@@ -442,7 +472,7 @@ pub fn descend(
     start: [f32; 2],
     goal: [f32; 2],
 ) -> Option<Vec<[f32; 2]>> {
-    let mut i = grid.snap(grid.cell_of(start)?, 1.0)?;
+    let mut i = *grid.snap(grid.cell_of(start)?, 1.0)?.last()?;
     if !field[i].is_finite() {
         return None;
     }
@@ -514,6 +544,46 @@ mod tests {
             })
             .collect();
         CostGrid::from_penalties(w, h, 0.1, [0.0, 0.0], penalty).unwrap()
+    }
+
+    #[test]
+    fn an_end_is_never_snapped_across_a_wall() {
+        // 8 x 8 cells of 0.1 m, a full-height wall in column 2, lethal within 0.15 m: the
+        // start's pocket (columns 0-1) is all inflation, and no free cell is reachable from it.
+        let mut obs = vec![false; 64];
+        for r in 0..8 {
+            obs[r * 8 + 2] = true;
+        }
+        let grid = crate::grid::Grid::new(8, 8, 0.1, [0.0, 0.0], obs).unwrap();
+        let cfg = PlannerConfig {
+            lethal_radius: 0.15,
+            ..PlannerConfig::default()
+        };
+        let costs = CostGrid::from_grid(&grid, &cfg).unwrap();
+        let err = AStar::new().plan(&costs, [0.05, 0.45], [0.75, 0.45], 0.5);
+        assert!(matches!(err, Err(EngineError::Planning(_))), "{err:?}");
+    }
+
+    #[test]
+    fn a_snapped_end_follows_the_inflated_cells_to_the_free_cell() {
+        // A wall along row 0; the start in the inflation next to it is joined to the first
+        // free cell by 4-neighbour steps, never by a jump.
+        let mut obs = vec![false; 100];
+        obs[..10].fill(true);
+        let grid = crate::grid::Grid::new(10, 10, 0.1, [0.0, 0.0], obs).unwrap();
+        let cfg = PlannerConfig {
+            lethal_radius: 0.25,
+            ..PlannerConfig::default()
+        };
+        let costs = CostGrid::from_grid(&grid, &cfg).unwrap();
+        let path = AStar::new()
+            .plan(&costs, [0.55, 0.15], [0.55, 0.85], 0.5)
+            .unwrap();
+        for w in path.points.windows(2) {
+            let step = (w[1][0] - w[0][0]).abs().max((w[1][1] - w[0][1]).abs());
+            assert!(step <= 0.1 + 1e-5, "jump {w:?} in {:?}", path.points);
+        }
+        assert!(path.points.iter().all(|p| p[1] > 0.1), "{:?}", path.points);
     }
 
     proptest! {

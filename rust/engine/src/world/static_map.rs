@@ -187,7 +187,7 @@ fn coarse_costs(grid: &Grid, cfg: &PlannerConfig, resolution: f32) -> Result<Cos
 const ROUTE_FILE_MAGIC: &[u8; 8] = b"NCROUTES";
 /// The layout of route files and the planner that filled them: bump it with any change to A*
 /// or the cost model, so that older files are refused instead of served.
-const ROUTE_FILE_VERSION: u32 = 1;
+const ROUTE_FILE_VERSION: u32 = 2;
 
 impl StaticMap {
     /// FNV-1a digest of the robot's planning costs (size, resolution, origin, penalties): a
