@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import os
+import stat
+from pathlib import Path
 
 import pytest
 
@@ -75,3 +77,10 @@ def test_interrupt_during_write_leaves_no_temp_file(tmp_path, monkeypatch):
         atomic_write(tmp_path / "new.txt", "x")
     monkeypatch.undo()
     assert list(tmp_path.iterdir()) == []
+
+
+def test_new_files_get_the_usual_permissions_not_owner_only(tmp_path: Path) -> None:
+    target = atomic_write(tmp_path / "table.md", "| a |\n")
+    mask = os.umask(0)
+    os.umask(mask)
+    assert stat.S_IMODE(target.stat().st_mode) == 0o666 & ~mask

@@ -15,6 +15,17 @@ from pathlib import Path
 __all__ = ["atomic_write"]
 
 
+def _read_umask() -> int:
+    """The process umask. Reading it means setting it, so it is read once, at import (not on
+    every write, where another thread could create a file in between)."""
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
+_UMASK = _read_umask()
+
+
 def atomic_write(path: str | os.PathLike[str], data: bytes | str, *, parents: bool = False) -> Path:
     """Write ``data`` to ``path`` atomically; return ``path`` as a :class:`~pathlib.Path`.
 
@@ -25,8 +36,9 @@ def atomic_write(path: str | os.PathLike[str], data: bytes | str, *, parents: bo
     removed and the error propagates; an existing ``path`` keeps its old content.
 
     The folder must exist (``FileNotFoundError`` otherwise) unless ``parents=True``, which
-    creates it and its parents first. Like :func:`tempfile.mkstemp`, a newly created file is
-    readable and writable by its owner only.
+    creates it and its parents first. The file gets the permissions a plain ``open`` would
+    give it (0o666 less the umask), not :func:`tempfile.mkstemp`'s owner-only 0o600: results,
+    tables and figures are meant to be shared.
     """
     target = Path(path)
     if isinstance(data, str):
@@ -39,6 +51,7 @@ def atomic_write(path: str | os.PathLike[str], data: bytes | str, *, parents: bo
         target.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=".tmp")
     try:
+        os.chmod(tmp, 0o666 & ~_UMASK)
         with os.fdopen(fd, "wb") as fh:
             fh.write(payload)
             fh.flush()
