@@ -97,8 +97,9 @@ def test_open_space_runs_the_policy_within_limits() -> None:
 def test_obstacle_inside_the_critical_distance_backs_off() -> None:
     ctrl = _controller()
     ctrl.set_path(PATH)
-    res = ctrl.step(_wall_ahead(0.45), (0.0, 0.0, 0.0), (0.3, 0.0))
-    assert res.min_distance == pytest.approx(0.2, abs=1e-3)  # 0.45 m minus the 0.25 m radius
+    res = ctrl.step(_wall_ahead(0.3), (0.0, 0.0, 0.0), (0.3, 0.0))
+    assert res.min_distance == pytest.approx(0.05, abs=1e-3)  # 0.3 m minus the 0.25 m radius
+    assert res.min_distance < ctrl.supervisor.params.critical_distance
     assert res.mode == Mode.BACKOFF
     assert res.action == res.backoff_action
     assert res.action[0] <= 0.0  # never towards the wall
@@ -108,9 +109,9 @@ def test_obstacle_inside_the_radius_uses_the_safe_policy() -> None:
     ctrl = _controller()
     ctrl.set_path(PATH)
     sup = ctrl.supervisor
-    # between the critical distance (0.3 m) and the fuzzy radius at 1.5 m/s
+    # between the back-off distance and the fuzzy radius at 1.5 m/s
     r = sup.radius(1.5)
-    d = 0.5 * (0.3 + r)
+    d = 0.5 * (sup.params.critical_distance + r)
     res = ctrl.step(_wall_ahead(d + 0.25), (0.0, 0.0, 0.0), (1.5, 0.0))
     assert res.radius == pytest.approx(r)
     assert res.mode == Mode.SAFE

@@ -27,6 +27,8 @@ from nav_core.supervisor import (
 )
 
 DEFAULT = SupervisorParams()
+# The paper's 0.3 m back-off threshold, for tests whose distances were written around it.
+BACKOFF_AT_0_3 = SupervisorParams(critical_distance=0.3)
 SIGMA_FIELDS = ("sigma_v_low", "sigma_v_high", "sigma_r_small", "sigma_r_big")
 TOL = 1e-3  # [m] required agreement of the fast path with skfuzzy
 _DEFAULT_FAST = FuzzyRadius(DEFAULT)
@@ -48,7 +50,7 @@ def test_default_parameters_are_the_documented_ones() -> None:
         "sigma_v_high": 0.5,
         "sigma_r_small": 0.4,
         "sigma_r_big": 0.4,
-        "critical_distance": 0.3,
+        "critical_distance": 0.1,
         "hysteresis": 0.0,
         "backoff_release": 0.05,
     }
@@ -178,20 +180,21 @@ def test_fast_path_stays_defined_where_skfuzzy_centroid_underflows() -> None:
 # Switching
 # ---------------------------------------------------------------------------------------------
 
-SPEED = 1.0  # [m/s] radius ~0.82 m with the defaults: well clear of the 0.3 m back-off
+SPEED = 1.0  # [m/s] radius ~0.86 m with the defaults: well clear of the 0.1 m back-off
 
 
 def _distance(sup: Supervisor, spec: str) -> float:
     """Distance for a symbolic truth-table row, relative to r = radius(SPEED)."""
     r = sup.radius(SPEED)
     h = sup.params.hysteresis
+    crit = sup.params.critical_distance
     return {
         "zero": 0.0,
-        "below_crit": 0.29,
-        "crit": 0.3,  # not < 0.3: no back-off
-        "below_release": 0.3 + sup.params.backoff_release - 1e-9,
-        "release": 0.3 + sup.params.backoff_release,  # not < 0.3 + release: let go
-        "between": 0.5 * (0.3 + r),
+        "below_crit": crit - 0.01,
+        "crit": crit,  # not < crit: no back-off
+        "below_release": crit + sup.params.backoff_release - 1e-9,
+        "release": crit + sup.params.backoff_release,  # not < crit + release: let go
+        "between": 0.5 * (crit + r),
         "just_below_r": r - 1e-9,
         "r": r,  # not < r: policy (unless latched)
         "above_r": r + 0.5 * h if h > 0 else r + 0.1,
@@ -270,7 +273,7 @@ def test_switching_truth_table(
 
 
 def test_decide_returns_the_chosen_action_object() -> None:
-    sup = Supervisor()
+    sup = Supervisor(BACKOFF_AT_0_3)
     policy, safe, backoff = object(), object(), object()
     assert sup.decide(policy, safe, backoff, 5.0, 0.0) == (policy, Mode.POLICY)
     assert sup.decide(policy, safe, backoff, 0.31, 0.0) == (safe, Mode.SAFE)
@@ -303,7 +306,7 @@ def test_switch_events_are_transitions_not_active_steps() -> None:
 
 
 def test_switch_events_count_policy_to_backoff_but_not_safe_to_backoff() -> None:
-    sup = Supervisor()
+    sup = Supervisor(BACKOFF_AT_0_3)
     far, near = _distance(sup, "far"), _distance(sup, "between")
     # P -> B (1), B -> S, S -> B, B -> P, P -> S (2), S -> P
     modes = _run_modes(sup, [far, 0.1, near, 0.2, far, near, far])
@@ -437,13 +440,13 @@ def test_batched_equals_single_over_random_sequences(hysteresis: float) -> None:
 
 def test_single_decide_on_a_batch_supervisor_uses_the_named_world() -> None:
     sup = Supervisor(num_worlds=2)
-    sup.decide("p", "s", "b", 0.1, 0.0, world=1)
+    sup.decide("p", "s", "b", 0.05, 0.0, world=1)
     assert sup.stats.backoff_steps.tolist() == [0, 1]
     assert sup.modes.tolist() == [Mode.POLICY, Mode.BACKOFF]
 
 
 def test_batched_actions_may_have_any_trailing_shape() -> None:
-    sup = Supervisor(num_worlds=3)
+    sup = Supervisor(BACKOFF_AT_0_3, num_worlds=3)
     pa, sa, ba = np.zeros((3, 2, 2)), np.ones((3, 2, 2)), np.full((3, 2, 2), 2.0)
     actions, modes = sup.decide_batch(pa, sa, ba, [5.0, 0.5, 0.0], [0.0, 1.0, 1.0])
     assert modes.tolist() == [Mode.POLICY, Mode.SAFE, Mode.BACKOFF]
@@ -520,7 +523,7 @@ def test_supervised_policy_single_env() -> None:
 
 def test_supervised_policy_vector_env() -> None:
     n = 4
-    sup = Supervisor(num_worlds=n)
+    sup = Supervisor(BACKOFF_AT_0_3, num_worlds=n)
     wrapped = SupervisedPolicy(lambda obs: np.tile([1.0, 0.0], (len(obs["velocity"]), 1)), sup)
     obs = _obs(np.array([[0.1, 0.0], [1.5, 0.0], [1.5, 0.0], [0.0, 0.0]]))
     info = {

@@ -2,7 +2,7 @@
 
 Every control step the supervisor chooses which of three actions the robot executes:
 
-* ``distance < critical_distance`` (0.3 m)   -> the **back-off** action (reverse after checking
+* ``distance < critical_distance`` (0.1 m)   -> the **back-off** action (reverse after checking
   the rear; the env computes it),
 * ``distance < radius(|v|)``                 -> the **safe** action (pure pursuit at 0.5 m/s),
 * otherwise                                  -> the **policy** action (E2TD3, DWA, anything).
@@ -183,8 +183,11 @@ class SupervisorParams:
     """[m] width of "radius is small" (Gaussian centred at 0 m)."""
     sigma_r_big: float = 0.4
     """[m] width of "radius is big" (Gaussian centred at 1.3 m)."""
-    critical_distance: float = 0.3
-    """[m] back off when the footprint distance to the nearest obstacle is below this."""
+    critical_distance: float = 0.1
+    """[m] back off when the footprint distance to the nearest obstacle is below this. The
+    paper's 0.3 m was measured from the lidar centre (0.05 m of footprint clearance for a
+    0.25 m robot); 0.1 m from the footprint keeps that intent with a margin. At 0.3 m from the
+    footprint the back-off fought DWA beside every door (measured: docs/supervisor.md)."""
     hysteresis: float = 0.0
     """[m] latch: once in SAFE or BACKOFF, stay in SAFE until distance > radius + hysteresis.
     0 switches the latch off (plain thresholds, as in the paper)."""
