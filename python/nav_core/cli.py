@@ -8,6 +8,7 @@
     nav-core safety-check    a random policy with and without the supervisor: contacts
     nav-core evaluate        DWA / RL / RL+DWA (+supervisor) into tables and plots
     nav-core reproduce       the paper's simulation study end to end (--preset quick|paper)
+    nav-core sweep           a grid of training runs (algos x rewards x seeds), local or on Ray
 
 Each subcommand parses its own flags (``nav-core <cmd> --help``).
 """
@@ -117,6 +118,12 @@ def _reproduce_cli(argv: Sequence[str]) -> int:
     return cli_reproduce(list(argv))
 
 
+def _sweep_cli(argv: Sequence[str]) -> int:
+    from nav_core_trainer.sweep import cli_sweep
+
+    return cli_sweep(list(argv))
+
+
 def _safety_check_cli(argv: Sequence[str]) -> int:
     import tyro
 
@@ -141,6 +148,7 @@ COMMANDS: dict[str, tuple[Callable[[Sequence[str]], int], str]] = {
     "safety-check": (_safety_check_cli, "random policy with / without the supervisor: contacts"),
     "evaluate": (_evaluate_cli, "evaluate DWA / RL / RL+DWA (+supervisor) into tables and plots"),
     "reproduce": (_reproduce_cli, "the paper's simulation study end to end (--preset quick|paper)"),
+    "sweep": (_sweep_cli, "training runs over algos x rewards x seeds, in parallel or on Ray"),
 }
 
 

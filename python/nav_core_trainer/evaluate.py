@@ -7,6 +7,12 @@ world ``i``'s ``k``-th episode has the same route, start heading and crowd for e
 metrics are computed *from those files* (:mod:`nav_core_trainer.metrics`), and the report is
 written to ``{out}``: ``table.md``, ``table.csv``, ``results.json``, ``metrics.png``.
 
+With ``--jobs N`` (local processes) or ``--ray`` each algorithm's worlds are cut into contiguous
+chunks, one job per (algorithm, chunk) (:func:`run_algo` with ``worlds``). World ``i`` keeps its
+seed ``seed + i`` and its episode quota, a learned policy runs in fixed tiles
+(:class:`~nav_core_trainer.distributed.TiledPolicy`), and the jobs send their recordings back
+to be written here, so the files, the table and ``results.json`` are those of ``--jobs 1``.
+
 Algorithms: ``dwa`` (the expert itself), ``rl`` and ``rl+dwa`` (exported actors given by
 ``rl_policy`` / ``rl_dwa_policy``), a path to any exported policy folder, and any of these
 followed by ``+supervisor`` (the fuzzy supervisor with ``supervisor`` parameters), e.g.
@@ -21,14 +27,22 @@ velocity, footprint obstacle distance, pedestrians, the expert's action for that
 from __future__ import annotations
 
 import math
+import tempfile
 from collections.abc import Callable, Sequence
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from nav_core.errors import ConfigError
+from nav_core_trainer.distributed import (
+    Job,
+    TiledPolicy,
+    check_options,
+    open_backend,
+    split_evenly,
+)
 from nav_core_trainer.metrics import Aggregate, aggregate, episode_metrics
 
 __all__ = ["EvalConfig", "EvalResult", "cli_evaluate", "evaluate", "make_controller"]
@@ -75,6 +89,11 @@ class EvalConfig:
     """Store the pedestrians' trajectories in the recordings (needed for the people metrics)."""
     progress: bool = True
     """Show a tqdm progress bar."""
+    jobs: int = 0
+    """Parallel jobs: 0 or 1 = everything in this process; N = (algorithm, world chunk) jobs
+    on N local processes; with ``ray``, 0 = as many at a time as the cluster has CPUs."""
+    ray: str | None = None
+    """``auto`` (start Ray on this machine) or a Ray cluster address (``host:6379``)."""
 
 
 @dataclass
@@ -102,10 +121,14 @@ def _slug(algo: str) -> str:
 Controller = Callable[[dict[str, np.ndarray], dict[str, Any]], tuple[np.ndarray, np.ndarray]]
 
 
-def make_controller(algo: str, cfg: EvalConfig, num_envs: int) -> tuple[Controller, Any]:
+def make_controller(
+    algo: str, cfg: EvalConfig, num_envs: int, first_row: int = 0, root: Path | None = None
+) -> tuple[Controller, Any]:
     """``(controller, supervisor or None)`` for an algorithm key.
 
-    ``controller(obs, info) -> (actions (N, 2), modes int8 (N,))`` for a batched observation.
+    ``controller(obs, info) -> (actions (N, 2), modes int8 (N,))`` for a batched observation;
+    ``first_row`` is the global index of the batch's first world (a job's chunk); ``root``
+    the folder a relative policy path in ``algo`` is read from (default: the cwd).
     """
     from nav_core.policy import load_policy
     from nav_core.supervisor import SupervisedPolicy, Supervisor, SupervisorParams
@@ -126,15 +149,15 @@ def make_controller(algo: str, cfg: EvalConfig, num_envs: int) -> tuple[Controll
                 f"algorithm {algo!r} needs --{flag.replace('_', '-')} <exported actor folder> "
                 f"(the 'export' folder of a `nav-core train` run)"
             )
-        policy = load_policy(path)
+        policy = TiledPolicy(load_policy(path), first_row)
     else:
-        p = Path(base)
+        p = Path(base) if root is None else root / base
         if not p.exists():
             raise ConfigError(
                 f"unknown algorithm {algo!r}: expected dwa, rl, rl+dwa, or the folder of an "
                 f"exported policy, each optionally followed by '+supervisor'"
             )
-        policy = load_policy(p)
+        policy = TiledPolicy(load_policy(p), first_row)
 
     def expert(obs: dict[str, np.ndarray], info: dict[str, Any]) -> np.ndarray:
         return np.asarray(info["expert_action"], np.float32)
@@ -185,18 +208,34 @@ def _validate(cfg: EvalConfig) -> None:
         problems.append(f"split must be train, test or all, got {cfg.split!r}")
     if cfg.reward not in ("sparse", "dense"):
         problems.append(f"reward must be sparse or dense, got {cfg.reward!r}")
+    try:
+        check_options(cfg.jobs, cfg.ray)
+    except ConfigError as err:
+        problems.append(str(err))
     if problems:
         raise ConfigError("invalid EvalConfig: " + "; ".join(problems))
 
 
-def run_algo(algo: str, cfg: EvalConfig, bar: Any = None) -> list[Path]:
-    """Drive ``algo`` over the configured episodes; record each; return the episode files."""
+def run_algo(
+    algo: str,
+    cfg: EvalConfig,
+    bar: Any = None,
+    worlds: range | None = None,
+    root: Path | None = None,
+) -> list[Path]:
+    """Drive ``algo`` over the configured episodes; record each; return the episode files.
+
+    ``worlds``: only these (contiguous) worlds of the ``cfg.num_envs``, each with the seed,
+    quota and file names it has in the full run (one job's share); None: all of them.
+    ``root``: folder a relative policy path in ``algo`` is read from (default: the cwd).
+    """
     from nav_core.env import make_vector_env
     from nav_core.maps import resolve_map
     from nav_core.recording import EpisodeRecorder
     from nav_core_trainer.train import step_info
 
-    n = cfg.num_envs
+    mine = range(cfg.num_envs) if worlds is None else worlds
+    n = len(mine)  # worlds of this env; world k here is world mine[k] of the full run
     env = make_vector_env(
         n,
         reward=cfg.reward,
@@ -204,28 +243,30 @@ def run_algo(algo: str, cfg: EvalConfig, bar: Any = None) -> list[Path]:
         map=resolve_map(cfg.map),
         n_pedestrians=cfg.n_pedestrians,
     )
-    controller, supervisor = make_controller(algo, cfg, n)
+    controller, supervisor = make_controller(algo, cfg, n, first_row=mine.start, root=root)
     folder = Path(cfg.out) / "episodes" / _slug(algo)
     folder.mkdir(parents=True, exist_ok=True)
-    for old in folder.glob("*.npz"):
-        old.unlink()
+    if worlds is None:
+        for old in folder.glob("*.npz"):
+            old.unlink()
     dt = 0.1
     ped_radius = float(env.engine_config.get("crowd.radius", 0.25))
     map_name = cfg.map if not cfg.map.endswith((".yaml", ".yml")) else Path(cfg.map).stem
 
-    # Which episodes each world runs: a step share, or a number of episodes.
+    # Which episodes each world runs: a step share, or a number of episodes (of the full run).
+    total = cfg.num_envs
     if cfg.episodes > 0:
-        quota = [cfg.episodes // n + (1 if i < cfg.episodes % n else 0) for i in range(n)]
+        quota = [cfg.episodes // total + (1 if w < cfg.episodes % total else 0) for w in mine]
         step_share = math.inf
     else:
         quota = [10**9] * n
-        step_share = cfg.steps / n
+        step_share = cfg.steps / total
     used = np.zeros(n, dtype=np.int64)  # steps of finished + current episodes per world
     started = np.zeros(n, dtype=np.int64)  # episodes begun per world
     active = np.array([q > 0 for q in quota])
     files: list[Path] = []
 
-    obs, info = env.reset(seed=cfg.seed)
+    obs, info = env.reset(seed=[cfg.seed + w for w in mine])
     recorders: list[EpisodeRecorder | None] = [None] * n
 
     def begin(i: int) -> None:
@@ -235,11 +276,11 @@ def run_algo(algo: str, cfg: EvalConfig, bar: Any = None) -> list[Path]:
             source="sim",
             map_name=map_name,
             policy_name=algo,
-            seed=cfg.seed + i,
+            seed=cfg.seed + mine[i],
             dt=dt,
             robot_radius=env.robot_radius,
             extra={
-                "world": i,
+                "world": mine[i],
                 "episode_index": int(started[i]),
                 "route": [a, b],
                 "split": cfg.split,
@@ -298,7 +339,7 @@ def run_algo(algo: str, cfg: EvalConfig, bar: Any = None) -> list[Path]:
             if not active[i] or rec is None:
                 continue
             k = int(rec.meta.extra["episode_index"])
-            path = folder / f"w{i}_e{k:03d}.npz"
+            path = folder / f"w{mine[i]}_e{k:03d}.npz"
             rec.save(
                 path, terminated=bool(term[i]), truncated=bool(trunc[i]), success=bool(success[i])
             )
@@ -310,6 +351,79 @@ def run_algo(algo: str, cfg: EvalConfig, bar: Any = None) -> list[Path]:
                 active[i] = False
     env.close()
     return sorted(files)
+
+
+class _StepCount:
+    """Stands in for the progress bar inside a job: counts the steps."""
+
+    def __init__(self) -> None:
+        self.n = 0
+
+    def update(self, k: int) -> None:
+        self.n += k
+
+
+def recordings_of(
+    algo: str, cfg: EvalConfig, worlds: range, root: str
+) -> tuple[list[tuple[str, bytes]], int]:
+    """One job: ``algo`` on ``worlds``; the episode files' names and bytes, and the steps run.
+
+    ``root``: the caller's folder, against which a relative policy path in ``algo`` is read.
+    The files travel back to the caller, so the workers need no shared file system.
+    """
+    count = _StepCount()
+    with tempfile.TemporaryDirectory(prefix="nav_core_eval_") as tmp:
+        job_cfg = replace(cfg, out=Path(tmp), progress=False)
+        files = run_algo(algo, job_cfg, count, worlds, root=Path(root))
+        return [(f.name, f.read_bytes()) for f in files], count.n
+
+
+def _for_workers(cfg: EvalConfig) -> EvalConfig:
+    """``cfg`` with its file paths absolute: a worker may run in another folder."""
+
+    def absolute(p: Path | None) -> Path | None:
+        return None if p is None else Path(p).resolve()
+
+    is_file = cfg.map.endswith((".yaml", ".yml"))
+    return replace(
+        cfg,
+        rl_policy=absolute(cfg.rl_policy),
+        rl_dwa_policy=absolute(cfg.rl_dwa_policy),
+        supervisor=absolute(cfg.supervisor),
+        map=str(Path(cfg.map).resolve()) if is_file else cfg.map,
+    )
+
+
+def _run_in_jobs(cfg: EvalConfig, backend: Any, bar: Any) -> dict[str, list[Path]]:
+    """Every (algorithm, world chunk) as one job; the returned files written under ``out``."""
+    from nav_core.files import atomic_write
+
+    # each algorithm over every worker: algorithms differ in cost, so this balances better
+    # than one job per algorithm; the split depends on num_envs and the capacity only
+    chunks = split_evenly(cfg.num_envs, backend.capacity())
+    job_cfg, root = _for_workers(cfg), str(Path.cwd())
+    jobs, algo_of = [], []
+    for algo in cfg.algos:
+        for r in chunks:
+            name = f"eval-{_slug(algo)}-w{r.start}-{r.stop - 1}"
+            jobs.append(Job(name, recordings_of, (algo, job_cfg, r, root)))
+            algo_of.append(algo)
+    folders = {algo: Path(cfg.out) / "episodes" / _slug(algo) for algo in cfg.algos}
+    for folder in folders.values():
+        folder.mkdir(parents=True, exist_ok=True)
+        for old in folder.glob("*.npz"):
+            old.unlink()
+    recordings: dict[str, list[Path]] = {algo: [] for algo in cfg.algos}
+
+    def on_done(i: int, d: Any) -> None:
+        files, steps = d.value
+        algo = algo_of[i]
+        for name, data in files:
+            recordings[algo].append(atomic_write(folders[algo] / name, data))
+        bar.update(steps)
+
+    backend.run(jobs, on_done)
+    return {algo: sorted(files) for algo, files in recordings.items()}
 
 
 def evaluate(cfg: EvalConfig) -> EvalResult:
@@ -327,12 +441,18 @@ def evaluate(cfg: EvalConfig) -> EvalResult:
         make_controller(algo, cfg, 1)
     recordings: dict[str, list[Path]] = {}
     total = None if cfg.episodes > 0 else cfg.steps * len(cfg.algos)
-    with tqdm(
-        total=total, desc="evaluate", unit="step", disable=not cfg.progress, dynamic_ncols=True
-    ) as bar:
-        for algo in cfg.algos:
-            bar.set_postfix_str(algo)
-            recordings[algo] = run_algo(algo, cfg, bar)
+    with (
+        open_backend(cfg.jobs, cfg.ray) as backend,
+        tqdm(
+            total=total, desc="evaluate", unit="step", disable=not cfg.progress, dynamic_ncols=True
+        ) as bar,
+    ):
+        if backend.parallel:
+            recordings = _run_in_jobs(cfg, backend, bar)
+        else:
+            for algo in cfg.algos:
+                bar.set_postfix_str(algo)
+                recordings[algo] = run_algo(algo, cfg, bar)
 
     per_episode: dict[str, list[dict[str, Any]]] = {}
     aggregates: dict[str, dict[str, Aggregate]] = {}
@@ -361,7 +481,12 @@ def evaluate(cfg: EvalConfig) -> EvalResult:
     table_md = report.write_table_md(aggregates, out / "table.md", title="Evaluation", notes=notes)
     table_csv = report.write_table_csv(aggregates, out / "table.csv")
     plot = report.plot_metrics(aggregates, out / "metrics.png")
-    config = {k: (str(v) if isinstance(v, Path) else v) for k, v in asdict(cfg).items()}
+    # where the episodes ran is not part of the result: --jobs N writes what --jobs 1 writes
+    config = {
+        k: (str(v) if isinstance(v, Path) else v)
+        for k, v in asdict(cfg).items()
+        if k not in ("jobs", "ray")
+    }
     results_json = report.write_json(
         {"config": config, "aggregates": aggregates, "episodes": per_episode}, out / "results.json"
     )

@@ -13,6 +13,10 @@ continues from its last checkpoint, a stopped tuning from its last generation):
 5. ``report``        Table I beside the paper's, learning curves, the GA figure, example GIFs
                      and which of the paper's claims hold                    -> ``{out}/report``
 
+With ``--jobs N`` (local processes) or ``--ray auto|ADDRESS`` the two trainings run at the same
+time as two jobs, and the tune and evaluate stages spread their work the same way
+(docs/distributed.md); the results are the serial ones.
+
 Presets (:data:`PRESETS`): ``quick`` fits in about half an hour on two CPU cores (small budgets:
 the numbers show the pipeline, not the paper's result); ``paper`` uses the paper's budgets
 (60,000 training episodes ~ 1.35e7 env steps, NSGA-II 16 x 16, 1e4 evaluation steps per algorithm).
@@ -32,6 +36,7 @@ from typing import Any, Literal
 
 from nav_core.errors import ConfigError, NavCoreError
 from nav_core.files import atomic_write
+from nav_core_trainer.distributed import Job, check_options, open_backend
 
 __all__ = [
     "PRESETS",
@@ -119,6 +124,7 @@ PRESETS: dict[str, Preset] = {
 }
 
 STAGES = ("train_rl", "train_rl_dwa", "tune", "evaluate", "report")
+TRAIN_STAGES = {"train_rl": "td3", "train_rl_dwa": "e2td3"}
 
 
 @dataclass
@@ -141,6 +147,11 @@ class ReproduceConfig:
     """Torch device of the training (``auto``, ``cpu``, ``cuda``)."""
     progress: bool = True
     """Show progress bars."""
+    jobs: int = 0
+    """Parallel jobs: 0 or 1 = every stage in this process; N = local processes (the two
+    trainings at once, tuning and evaluation spread over N); with ``ray``, 0 = cluster-sized."""
+    ray: str | None = None
+    """``auto`` (start Ray on this machine) or a Ray cluster address (``host:6379``)."""
 
 
 # ---------------------------------------------------------------------------- stage markers
@@ -187,10 +198,15 @@ def _check_same_setup(cfg: ReproduceConfig) -> None:
 
 # ---------------------------------------------------------------------------- stages
 def _train_stage(cfg: ReproduceConfig, algo: str) -> dict[str, Any]:
-    from nav_core_trainer.train import TrainConfig, train
+    return _run_train(_train_config(cfg, algo))
+
+
+def _train_config(cfg: ReproduceConfig, algo: str) -> Any:
+    """The TrainConfig of a training stage (built here: a worker does not see ``PRESETS``)."""
+    from nav_core_trainer.train import TrainConfig
 
     p = PRESETS[cfg.preset]
-    tcfg = TrainConfig(
+    return TrainConfig(
         algo=algo,  # type: ignore[arg-type]
         reward="sparse",
         total_steps=p.train_steps,
@@ -209,6 +225,14 @@ def _train_stage(cfg: ReproduceConfig, algo: str) -> dict[str, Any]:
         device=cfg.device,
         progress=cfg.progress,
     )
+
+
+def _run_train(tcfg: Any) -> dict[str, Any]:
+    """Train (or continue) one stage's run; also a job, so it decides about resuming itself
+    (a retried job continues what its first attempt checkpointed)."""
+    from nav_core_trainer.train import train
+
+    algo = tcfg.algo
     # A stopped run left a checkpoint: continue it instead of starting over.
     try:
         from nav_core_trainer.train import _find_run_dir
@@ -256,6 +280,8 @@ def _tune_stage(cfg: ReproduceConfig, policy: str) -> dict[str, Any]:
             out=Path(cfg.out) / "tune",
             workers=cfg.torch_threads,
             progress=cfg.progress,
+            jobs=cfg.jobs,
+            ray=cfg.ray,
         )
     )
     return {
@@ -286,6 +312,8 @@ def _evaluate_stage(cfg: ReproduceConfig, rl: str, rl_dwa: str, supervisor: str)
             seed=cfg.seed,
             out=Path(cfg.out) / "eval",
             progress=cfg.progress,
+            jobs=cfg.jobs,
+            ray=cfg.ray,
         )
     )
     return {
@@ -493,9 +521,43 @@ def reproduce(
     """Run (or continue) every stage; returns each stage's marker contents."""
     if cfg.preset not in PRESETS:
         raise ConfigError(f"preset must be one of {sorted(PRESETS)}, got {cfg.preset!r}")
+    check_options(cfg.jobs, cfg.ray)
     out = Path(cfg.out)
     out.mkdir(parents=True, exist_ok=True)
     _check_same_setup(cfg)
+    with open_backend(cfg.jobs, cfg.ray) as backend:
+        return _stages(cfg, backend, log)
+
+
+def _parallel_trainings(
+    cfg: ReproduceConfig, stages: Sequence[str], backend: Any, log: Callable[[str], None]
+) -> dict[str, dict[str, Any]]:
+    """The training stages still to do, as simultaneous jobs; each marker written as it ends."""
+    out = Path(cfg.out)
+    cpus = float(max(cfg.torch_threads, 1))
+    jobs = []
+    for stage in stages:
+        tcfg = _train_config(cfg, TRAIN_STAGES[stage])
+        # absolute out: a worker may start in another folder; no two progress bars at once
+        tcfg = replace(tcfg, out=Path(tcfg.out).resolve(), progress=False)
+        jobs.append(Job(stage, _run_train, (tcfg,), cpus))
+    log(f"[reproduce] {', '.join(stages)}: running at once on {backend.where}")
+    finished: dict[str, dict[str, Any]] = {}
+
+    def on_done(i: int, d: Any) -> None:
+        data = {**d.value, "seconds": d.wall_s, "host": d.host}
+        _write_marker(out, stages[i], data)
+        finished[stages[i]] = data
+        log(f"[reproduce] {stages[i]}: done in {d.wall_s / 60:.1f} min on {d.host}")
+
+    backend.run(jobs, on_done)
+    return {s: finished[s] for s in stages}  # stage order, whichever finished first
+
+
+def _stages(
+    cfg: ReproduceConfig, backend: Any, log: Callable[[str], None]
+) -> dict[str, dict[str, Any]]:
+    out = Path(cfg.out)
     done: dict[str, dict[str, Any]] = {}
     wall = sum(float((_read_marker(out, s) or {}).get("seconds", 0.0)) for s in STAGES)
     for stage in STAGES:
@@ -504,12 +566,16 @@ def reproduce(
             log(f"[reproduce] {stage}: done earlier ({_marker(out, stage)}), skipped")
             done[stage] = marker
             continue
+        if stage in TRAIN_STAGES and backend.parallel:
+            todo = [s for s in TRAIN_STAGES if _read_marker(out, s) is None]
+            t0 = time.perf_counter()
+            done.update(_parallel_trainings(cfg, todo, backend, log))
+            wall += time.perf_counter() - t0
+            continue
         log(f"[reproduce] {stage}: running")
         t0 = time.perf_counter()
-        if stage == "train_rl":
-            data = _train_stage(cfg, "td3")
-        elif stage == "train_rl_dwa":
-            data = _train_stage(cfg, "e2td3")
+        if stage in TRAIN_STAGES:
+            data = _train_stage(cfg, TRAIN_STAGES[stage])
         elif stage == "tune":
             data = _tune_stage(cfg, done["train_rl_dwa"]["export"])
         elif stage == "evaluate":

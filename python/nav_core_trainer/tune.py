@@ -15,7 +15,11 @@ action (an exported E2TD3 actor, or DWA's ``info["expert_action"]``) plus Gaussi
 ``action_noise`` times the action half-range (1 m/s for v, 1.5 rad/s for w), clipped to the box.
 
 One generation is evaluated at once in ONE vector env of ``population * episodes_per_eval``
-worlds: world ``i * E + e`` runs individual ``i`` on episode ``e``. Episode ``e`` has the same
+worlds: world ``i * E + e`` runs individual ``i`` on episode ``e``. With ``--jobs N`` (local
+processes) or ``--ray`` the population is cut into contiguous chunks instead, one job and one
+vector env per chunk (:func:`evaluate_chunk`); a world's episode depends only on its seed and
+its actions, and a learned policy runs in fixed tiles (:class:`~nav_core_trainer.distributed.
+TiledPolicy`), so every fitness value is the one the serial run gives. Episode ``e`` has the same
 seed (route, start heading, pedestrians) and the same noise sequence in every generation and for
 every individual (common random numbers), so individuals are compared on equal episodes; each
 world runs exactly one episode (at most ``max_steps`` steps).
@@ -67,6 +71,13 @@ from nav_core.errors import ConfigError, NavCoreError
 from nav_core.files import atomic_write
 from nav_core.maps import resolve_map
 from nav_core.supervisor import SIGMA_TUNING_BOUNDS, Supervisor, SupervisorParams
+from nav_core_trainer.distributed import (
+    Job,
+    TiledPolicy,
+    check_options,
+    open_backend,
+    split_evenly,
+)
 
 PymooConfig.warnings["not_compiled"] = False  # pymoo prints a notice otherwise
 
@@ -98,7 +109,7 @@ EVAL_SEED_OFFSET = 100_000
 """Held-out before/after episodes use seeds ``seed + EVAL_SEED_OFFSET + k`` (never tuned on)."""
 CHECKPOINT = "checkpoint.pkl"
 # Config fields that may differ when resuming (they do not change what is evaluated).
-_RESUMABLE = ("generations", "out", "workers", "progress", "eval_episodes")
+_RESUMABLE = ("generations", "out", "workers", "progress", "eval_episodes", "jobs", "ray")
 
 
 @dataclass
@@ -133,7 +144,14 @@ class TuneConfig:
     """Output folder (resumed when it holds a checkpoint of the same config)."""
     workers: int = 0
     """CPU threads: sets RAYON_NUM_THREADS (world stepping; only effective before the first
-    world is stepped in this process) and torch's threads for an actor; 0 = library defaults."""
+    world is stepped in this process), and the CPUs each job declares with ``jobs`` / ``ray``
+    (0 = library defaults, 1 per job). A learned policy always runs on one torch thread (its
+    actions must not depend on the thread count)."""
+    jobs: int = 0
+    """Parallel fitness jobs per generation: 0 or 1 = one vector env in this process; N = the
+    population split over N local processes; with ``ray``, 0 = one job per cluster CPU."""
+    ray: str | None = None
+    """``auto`` (start Ray on this machine) or a Ray cluster address (``host:6379``)."""
     progress: bool = True
     """Show a tqdm progress bar over generations."""
 
@@ -218,6 +236,7 @@ def validate(cfg: TuneConfig) -> None:
     _check_int("eval_episodes", cfg.eval_episodes, 0)
     _check_int("workers", cfg.workers, 0)
     _check_int("seed", cfg.seed, 0)
+    check_options(cfg.jobs, cfg.ray)
     noise = cfg.action_noise
     if (
         isinstance(noise, bool)
@@ -285,8 +304,11 @@ def knee_point(f: npt.ArrayLike) -> int:
 PolicyFn = Callable[[Mapping[str, Any], Mapping[str, Any]], npt.NDArray[np.float64]]
 
 
-def make_policy(spec: str) -> PolicyFn:
-    """``policy(obs, info) -> (N, 2)`` actions for a batch: DWA's or an exported actor's."""
+def make_policy(spec: str, first_row: int = 0) -> PolicyFn:
+    """``policy(obs, info) -> (N, 2)`` actions for a batch: DWA's or an exported actor's.
+
+    ``first_row``: global index of the batch's first world (a chunk's offset, see
+    :class:`~nav_core_trainer.distributed.TiledPolicy`)."""
     if spec == "dwa":
 
         def dwa(obs: Mapping[str, Any], info: Mapping[str, Any]) -> npt.NDArray[np.float64]:
@@ -296,7 +318,7 @@ def make_policy(spec: str) -> PolicyFn:
     from nav_core.policy import load_policy
 
     try:
-        actor = load_policy(spec)
+        actor = TiledPolicy(load_policy(spec), first_row)
     except FileNotFoundError as e:
         raise ConfigError(str(e)) from None
 
@@ -421,6 +443,54 @@ def _make_env(cfg: TuneConfig, num_envs: int) -> Any:
         n_pedestrians=cfg.n_pedestrians,
         task={"task.max_steps": cfg.max_steps},
     )
+
+
+# A worker process evaluates one chunk per generation: keep its env and policy between them
+# (a hospital env takes a while to build). Keyed by everything that shapes them.
+_WORKER_CACHE: dict[tuple[Any, ...], Any] = {}
+
+
+def _cached(key: tuple[Any, ...], build: Callable[[], Any]) -> Any:
+    if key not in _WORKER_CACHE:
+        if len(_WORKER_CACHE) >= 8:
+            _WORKER_CACHE.pop(next(iter(_WORKER_CACHE)))
+        _WORKER_CACHE[key] = build()
+    return _WORKER_CACHE[key]
+
+
+def _genome_fitness(stats: Sequence[EpisodeStats]) -> np.ndarray:
+    return np.array([[s.switches.mean(), s.critical.mean()] for s in stats], np.float64)
+
+
+def evaluate_chunk(cfg: TuneConfig, x: np.ndarray, first: int) -> np.ndarray:
+    """Fitness ``(k, 2)`` of the genomes ``x`` (``(k, 4)``), individuals ``first..first+k-1``.
+
+    One job of a distributed generation: the same episodes, noise and policy rows as those
+    individuals get in the serial run's single vector env.
+    """
+    n_ep = cfg.episodes_per_eval  # (the job runner sized RAYON_NUM_THREADS to the job's CPUs)
+    env_key = (cfg.map, cfg.split, cfg.n_pedestrians, cfg.max_steps, len(x) * n_ep)
+    env = _cached(("env", *env_key), lambda: _make_env(cfg, len(x) * n_ep))
+    policy = _cached(("policy", cfg.policy, first * n_ep),
+                     lambda: make_policy(cfg.policy, first_row=first * n_ep))  # fmt: skip
+    stats = run_episodes(
+        env,
+        [params_from_genome(row) for row in x],
+        [cfg.seed + e for e in range(n_ep)],
+        policy,
+        action_noise=cfg.action_noise,
+        max_steps=cfg.max_steps,
+        noise_seed=cfg.seed,
+    )
+    return _genome_fitness(stats)
+
+
+def _for_workers(cfg: TuneConfig) -> TuneConfig:
+    """``cfg`` with its file paths absolute: a worker may run in another folder."""
+    policy = cfg.policy if cfg.policy == "dwa" else str(Path(cfg.policy).resolve())
+    is_file = cfg.map.endswith((".yaml", ".yml"))
+    return dataclasses.replace(cfg, policy=policy, map=str(Path(cfg.map).resolve()) if is_file
+                               else cfg.map)  # fmt: skip
 
 
 # --------------------------------------------------------------------------------------------
@@ -570,15 +640,35 @@ def tune(cfg: TuneConfig) -> TuneResult:
 
     cfg.out.mkdir(parents=True, exist_ok=True)
     policy = make_policy(cfg.policy)
-    if cfg.workers > 0 and cfg.policy != "dwa":
-        import torch
+    with open_backend(cfg.jobs, cfg.ray) as backend:
+        evaluate = _evaluator(cfg, policy, backend)
+        history, archive = _generations(cfg, evaluate, tqdm)
+    if not archive:
+        raise NavCoreError(f"no generation was evaluated in {str(cfg.out)!r}")
+    return _finish(cfg, history, archive, policy)
 
-        torch.set_num_threads(cfg.workers)
+
+def _evaluator(cfg: TuneConfig, policy: PolicyFn, backend: Any) -> Callable[[np.ndarray], Any]:
+    """``(k, 4)`` sigmas -> ``(k, 2)`` (switches, critical) per episode, serial or in jobs."""
+    if backend.parallel:
+        cpus = float(max(cfg.workers, 1))
+        chunks = backend.capacity(cpus)
+        job_cfg = _for_workers(cfg)
+
+        def in_jobs(x: np.ndarray) -> np.ndarray:
+            # each chunk's individuals (hence world rows) are fixed before anything runs
+            jobs = [
+                Job(f"tune-{r.start}-{r.stop - 1}", evaluate_chunk, (job_cfg, x[r], r.start), cpus)
+                for r in split_evenly(len(x), chunks)
+            ]
+            return np.concatenate([d.value for d in backend.run(jobs)])
+
+        return in_jobs
+
     episode_seeds = [cfg.seed + e for e in range(cfg.episodes_per_eval)]
     env = _make_env(cfg, cfg.population * cfg.episodes_per_eval)
 
-    def evaluate(x: np.ndarray) -> np.ndarray:
-        """``(k, 4)`` sigmas -> ``(k, 2)`` (switches, critical) per episode."""
+    def here(x: np.ndarray) -> np.ndarray:
         sets: list[SupervisorParams | None] = [params_from_genome(row) for row in x]
         if len(sets) < cfg.population:  # pymoo may drop duplicates: pad, ignore the extras
             sets += [sets[0]] * (cfg.population - len(sets))
@@ -591,9 +681,15 @@ def tune(cfg: TuneConfig) -> TuneResult:
             max_steps=cfg.max_steps,
             noise_seed=cfg.seed,
         )
-        f = np.array([[s.switches.mean(), s.critical.mean()] for s in stats], np.float64)
-        return f[: len(x)]
+        return _genome_fitness(stats)[: len(x)]
 
+    return here
+
+
+def _generations(
+    cfg: TuneConfig, evaluate: Callable[[np.ndarray], np.ndarray], tqdm: Any
+) -> tuple[list[dict[str, Any]], list[dict[str, Any]]]:
+    """NSGA-II from the checkpoint (or the start) to ``cfg.generations``; history, archive."""
     state = _load_checkpoint(cfg)
     if state is None:
         algorithm = _build_algorithm(cfg, evaluate)
@@ -634,9 +730,7 @@ def tune(cfg: TuneConfig) -> TuneResult:
         bar.update(1)
         bar.set_postfix(switches=f"{f[:, 0].mean():.2f}", critical=f"{f[:, 1].mean():.1f}")
     bar.close()
-    if not archive:
-        raise NavCoreError(f"no generation was evaluated in {str(cfg.out)!r}")
-    return _finish(cfg, history, archive, policy)
+    return history, archive
 
 
 def _finish(
