@@ -8,7 +8,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
+import nav_core
 
 # Needed by one subcommand each (or by the trainer only), never by `import nav_core.cli`.
 HEAVY = ("nav_core_trainer", "torch", "tyro", "tqdm", "matplotlib", "pymoo")
@@ -21,7 +21,8 @@ def test_importing_the_cli_loads_neither_the_trainer_nor_torch() -> None:
         "assert not loaded, loaded\n"
     )
     env = dict(os.environ)
-    paths = [str(ROOT / "python"), str(ROOT / "robot")]
+    # the packages this test imported (the repo's in a dev loop, site-packages in CI)
+    paths = [str(Path(m.__file__).resolve().parents[1]) for m in (nav_core,)]
     env["PYTHONPATH"] = os.pathsep.join([*paths, env.get("PYTHONPATH", "")]).rstrip(os.pathsep)
     proc = subprocess.run(
         [sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=120

@@ -21,6 +21,8 @@ pytest.importorskip("nav_core._core")
 
 import torch
 
+import nav_core
+import nav_core_trainer
 from nav_core.errors import ConfigError, NavCoreError
 from nav_core.recording import load_episode
 from nav_core_trainer import sweep as sweep_mod
@@ -30,7 +32,6 @@ from nav_core_trainer.sweep import SweepConfig, parse_args, sweep
 from nav_core_trainer.train import TrainConfig
 from nav_core_trainer.tune import TuneConfig, tune
 
-ROOT = Path(__file__).resolve().parents[1]
 needs_ray = pytest.mark.skipif(
     importlib.util.find_spec("ray") is None,
     reason='Ray is not installed: pip install "nav-core[dist]" (.ci/run installs it)',
@@ -391,7 +392,8 @@ def test_the_commands_do_not_import_ray_unless_asked() -> None:
         "assert 'ray' not in sys.modules\n"
     )
     env = dict(os.environ)
-    paths = [str(ROOT / "python"), str(ROOT / "robot")]
+    # the packages this test imported (the repo's in a dev loop, site-packages in CI)
+    paths = [str(Path(m.__file__).resolve().parents[1]) for m in (nav_core, nav_core_trainer)]
     env["PYTHONPATH"] = os.pathsep.join([*paths, env.get("PYTHONPATH", "")]).rstrip(os.pathsep)
     proc = subprocess.run(
         [sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=120
