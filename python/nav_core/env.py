@@ -38,7 +38,7 @@ from gymnasium.vector.utils import batch_space
 from nav_core import _core, cache
 from nav_core.errors import ConfigError
 from nav_core.maps import GridMap, MapSpec, resolve_map
-from nav_core.world import map_fingerprint, static_map
+from nav_core.world import as_pose, map_fingerprint, static_map
 
 __all__ = [
     "ACTION_HIGH",
@@ -240,12 +240,7 @@ class _Core:
 
     def _start_pose(self, pose: Any) -> tuple[float, float, float]:
         """A ``start_pose`` option, checked: (x, y, theta) [m, m, rad] inside the map."""
-        try:
-            x, y, theta = (float(v) for v in pose)
-        except (TypeError, ValueError, OverflowError):  # OverflowError: 10**400
-            raise ConfigError(
-                f"start_pose must be three numbers (x, y, theta) [m, m, rad], got {pose!r}"
-            ) from None
+        x, y, theta = as_pose(pose, "start_pose")
         if not all(math.isfinite(v) for v in (x, y, theta)):
             raise ConfigError(f"start_pose must be finite, got {pose!r}")
         if not self.grid_map.is_free(x, y):

@@ -121,8 +121,9 @@ def plan(grid_map: GridMap, start_xy: Sequence[float], goal_xy: Sequence[float])
     return path
 
 
-def _pose(p: Sequence[float], name: str) -> tuple[float, float, float]:
-    """``(x, y, theta)`` as three floats; the engine checks that they are finite."""
+def as_pose(p: Sequence[float], name: str) -> tuple[float, float, float]:
+    """``(x, y, theta)`` as three floats, or a ConfigError naming ``name`` (finiteness is the
+    caller's to check: the engine checks it for worlds, the env for its start pose)."""
     try:
         x, y, th = (float(v) for v in p)
     except (TypeError, ValueError, OverflowError):  # OverflowError: 10**400
@@ -214,7 +215,7 @@ class World:
         self, robot_pose: Sequence[float], goal: Sequence[float], seed: int | None = None
     ) -> None:
         """Places the robot at rest at `robot_pose` (x, y, theta) and respawns the pedestrians."""
-        pose = _pose(robot_pose, "robot_pose")
+        pose = as_pose(robot_pose, "robot_pose")
         self._w.reset(pose, _pair(goal, "goal"), None if seed is None else _seed(seed))
 
     def step(self, v: float, w: float) -> None:
@@ -338,7 +339,7 @@ class BatchWorld:
         seed: int | None = None,
     ) -> None:
         """Resets world `index`."""
-        pose = _pose(robot_pose, "robot_pose")
+        pose = as_pose(robot_pose, "robot_pose")
         i = _index(index, len(self), "index")
         self._b.reset(i, pose, _pair(goal, "goal"), None if seed is None else _seed(seed))
 

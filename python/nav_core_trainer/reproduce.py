@@ -244,16 +244,7 @@ def _run_train(tcfg: Any) -> dict[str, Any]:
     result = train(tcfg)
     if result.interrupted:
         raise KeyboardInterrupt
-    return {
-        "algo": algo,
-        "run_dir": str(result.run_dir),
-        "export": str(result.export),
-        "global_step": result.global_step,
-        "episodes": result.episodes,
-        "updates": result.updates,
-        "final_eval": result.final_eval,
-        "resumed": tcfg.resume,
-    }
+    return {"algo": algo, **result.summary(), "resumed": tcfg.resume}
 
 
 def _tune_stage(cfg: ReproduceConfig, policy: str) -> dict[str, Any]:

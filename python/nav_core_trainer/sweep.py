@@ -109,15 +109,8 @@ def train_job(cfg: TrainConfig) -> dict[str, Any]:
     except ConfigError:
         resume = False
     result = train(replace(cfg, resume=resume, run_dir=None))
-    return {
-        "status": "interrupted" if result.interrupted else ("resumed" if resume else "trained"),
-        "run_dir": str(result.run_dir),
-        "export": str(result.export),
-        "global_step": result.global_step,
-        "episodes": result.episodes,
-        "updates": result.updates,
-        "final_eval": result.final_eval,
-    }
+    status = "interrupted" if result.interrupted else ("resumed" if resume else "trained")
+    return {"status": status, **result.summary()}
 
 
 def _validate(cfg: SweepConfig) -> None:

@@ -169,6 +169,17 @@ class TrainResult:
     final_eval: dict[str, float] = field(default_factory=dict)
     last_losses: dict[str, float] = field(default_factory=dict)
 
+    def summary(self) -> dict[str, Any]:
+        """Where the run is and how far it got, as JSON-ready values (sweep and reproduce)."""
+        return {
+            "run_dir": str(self.run_dir),
+            "export": str(self.export),
+            "global_step": self.global_step,
+            "episodes": self.episodes,
+            "updates": self.updates,
+            "final_eval": self.final_eval,
+        }
+
 
 # ---------------------------------------------------------------------------- seeding
 def env_reset_seed(seed: int, step: int) -> int:

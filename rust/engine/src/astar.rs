@@ -267,9 +267,10 @@ impl AStar {
             EngineError::Planning(format!("no collision-free path from {start:?} to {goal:?}"))
         })?;
         // A snapped end reaches the search through the inflated cells it was snapped across.
-        let inner = |chain: &[usize]| chain.len().max(2) - 1; // chain[1..inner]: between the ends
-        let into_start = &to_start[1.min(to_start.len())..inner(&to_start)];
-        let out_of_goal = to_goal[1.min(to_goal.len())..inner(&to_goal)].iter().rev();
+        // A chain holds at least its end cell: chain[1..inner] are the cells between its two ends.
+        let inner = |chain: &[usize]| chain.len().max(2) - 1;
+        let into_start = &to_start[1..inner(&to_start)];
+        let out_of_goal = to_goal[1..inner(&to_goal)].iter().rev();
         let mut points = Vec::with_capacity(cells.len() + into_start.len() + to_goal.len() + 2);
         points.push(start);
         points.extend(into_start.iter().map(|&i| grid.center(i)));
