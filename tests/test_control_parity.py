@@ -45,6 +45,8 @@ def test_robot_side_control_step_matches_the_env(seed: int, supervised: bool) ->
             np.testing.assert_array_equal(np.float32(out[key]), info[key], err_msg=key)
         assert out["expert_legal"] == bool(info["expert_legal"])
         assert out["safe_escalated"] == bool(info["safe_escalated"])
+        # the supervisor's input: what the robot measures is what the env decides on
+        assert np.float32(out["scan_clearance"]) == info["scan_clearance"]
         compared += 1
         action = np.asarray(info["expert_action"])
         if supervised:
@@ -52,7 +54,7 @@ def test_robot_side_control_step_matches_the_env(seed: int, supervised: bool) ->
                 action,
                 np.asarray(info["safe_action"]),
                 np.asarray(info["backoff_action"]),
-                float(info["min_obstacle_distance"]),
+                float(info["scan_clearance"]),
                 float(obs["velocity"][0]),
             )
         obs, _, terminated, truncated, info = env.step(action)

@@ -171,3 +171,42 @@ def test_load_policy_spec() -> None:
     assert load_policy(" DWA ") is None
     with pytest.raises(ConfigError, match="dwa"):
         load_policy("")
+
+
+def test_supervised_dwa_decides_on_the_robot_as_in_the_env() -> None:
+    """Through the LaserScan conversion, the navigator's chain picks the env's mode and action.
+
+    The supervisor on both sides decides on the lidar's clearance (``info["scan_clearance"]``),
+    not on the simulator's ground truth, which a robot does not have.
+    """
+    from nav_core.env import HospitalNavEnv
+
+    env = HospitalNavEnv(split="train", n_pedestrians=6)
+    obs, info = env.reset(seed=3)
+    angle_min, angle_increment, range_max = env.scan_angles
+    ctrl = NavigationController(ControllerConfig(), None, Supervisor())
+    ctrl.set_path(env.global_path)
+    sup = Supervisor()
+    path = env.global_path.copy()
+    modes: set[int] = set()
+    for _ in range(400):
+        msg = convert.scan_from_numpy(env.scan(), angle_min, angle_increment, range_max)
+        velocity = (float(obs["velocity"][0]), float(obs["velocity"][1]))
+        res = ctrl.step(convert.scan_to_numpy(msg), env.robot_pose, velocity)
+        if res.goal_reached:
+            break
+        expected, mode = sup.decide(
+            np.asarray(info["expert_action"]),
+            np.asarray(info["safe_action"]),
+            np.asarray(info["backoff_action"]),
+            float(info["scan_clearance"]),
+            velocity[0],
+        )
+        assert res.min_distance == float(info["scan_clearance"])
+        assert res.mode == mode
+        np.testing.assert_array_equal(np.float32(res.action), np.float32(expected))
+        modes.add(int(mode))
+        obs, _, terminated, truncated, info = env.step(np.asarray(res.action, np.float32))
+        if terminated or truncated or not np.array_equal(env.global_path, path):
+            break  # a re-plan: the robot would get the new path from its planner
+    assert {Mode.POLICY, Mode.SAFE} <= modes

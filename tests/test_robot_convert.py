@@ -189,3 +189,14 @@ def test_controller_config_is_checked() -> None:
         ControllerConfig(inflation_radius=0.1)
     with pytest.raises(ConfigError, match="robot_radius"):
         ControllerConfig(robot_radius=-1.0)
+
+
+def test_step_stamps_are_exact_multiples_of_the_period() -> None:
+    period_ns = 100_000_000
+    stamps = [convert.steps_to_stamp(k, period_ns) for k in range(100_000)]
+    assert all(s.sec * 1_000_000_000 + s.nanosec == k * period_ns for k, s in enumerate(stamps))
+    assert (stamps[23].sec, stamps[23].nanosec) == (2, 300_000_000)  # a float clock gave 2.29999995
+    with pytest.raises(ValueError, match="steps >= 0"):
+        convert.steps_to_stamp(-1, period_ns)
+    with pytest.raises(ValueError, match="2\\*\\*31"):
+        convert.steps_to_stamp(2**31 * 10, period_ns)

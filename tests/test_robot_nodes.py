@@ -273,7 +273,7 @@ def test_sim_bridge_and_navigator_reach_a_goal(tmp_path: Path) -> None:
         "publish_goal": True,
         "lockstep": True,
         "step_rate": 0.0,
-        "lockstep_timeout": 0.1,
+        "lockstep_timeout": 2.0,  # waits for every answer, however loaded the machine
         "max_steps": 600,  # 60 s of sim time
     }
     states: list[dict[str, Any]] = []
@@ -325,17 +325,19 @@ def test_sim_bridge_and_navigator_reach_a_goal(tmp_path: Path) -> None:
                 f"goal not reached; last status {statuses[-1:]}, last state {states[-1:]}\n{logs}"
             )
             t_reached = statuses[i_reached]["stamp"]
-            # run 2 s more of sim time: the bridge republishes the goal once a second, and
-            # the navigator must stay put instead of setting off again
-            peer.spin_until(
-                lambda: (
-                    (bool(states) and states[-1]["time"] > t_reached + 2.0) or not bridge.alive()
-                ),
-                20.0,
-            )
+            # wait 3 s more (wall): the bridge republishes the goal once a wall second, and the
+            # navigator must stay put instead of setting off again (idle, it sends no command,
+            # so each lockstep step now waits out the timeout)
+            peer.spin_for(3.0)
+            assert bridge.alive(), bridge.log()
             assert states, f"no /sim_state received\n{bridge.log()}"
-            assert states[-1]["time"] > t_reached + 2.0, bridge.log()
+            assert states[-1]["time"] > t_reached, bridge.log()
     assert t_reached < 60.0
+    # In lockstep the navigator answered every step: its sim-time timer saw every period of
+    # the bridge's clock (a float clock once drifted off the multiples and a step was skipped).
+    driving = [round(st["stamp"] / 0.1) for st in statuses[:i_reached] if st["state"] == "driving"]
+    assert len(driving) > 10
+    assert driving == list(range(driving[0], driving[0] + len(driving))), driving
     after = [st["state"] for st in statuses[i_reached + 1 :]]
     assert "driving" not in after, after
     x, y, _ = states[-1]["pose"]

@@ -506,7 +506,7 @@ def test_supervised_policy_single_env() -> None:
     info = {
         "safe_action": np.array([0.5, 0.1], dtype=np.float32),
         "backoff_action": np.array([-0.2, 0.0], dtype=np.float32),
-        "min_obstacle_distance": 0.6,
+        "scan_clearance": 0.6,
     }
     action, mode = wrapped.act(obs, info)
     assert mode == Mode.SAFE
@@ -514,9 +514,9 @@ def test_supervised_policy_single_env() -> None:
     np.testing.assert_array_equal(action, info["safe_action"])
     assert len(seen) == 1
     assert seen[0] is obs
-    info["min_obstacle_distance"] = np.float32(2.0)
+    info["scan_clearance"] = np.float32(2.0)
     np.testing.assert_array_equal(wrapped(obs, info), [1.25, 0.375])
-    info["min_obstacle_distance"] = 0.05
+    info["scan_clearance"] = 0.05
     np.testing.assert_array_equal(wrapped(obs, info), info["backoff_action"])
     assert wrapped.supervisor.stats.switch_events.tolist() == [2]
 
@@ -529,8 +529,8 @@ def test_supervised_policy_vector_env() -> None:
     info = {
         "safe_action": np.full((n, 2), 0.5, dtype=np.float32),
         "backoff_action": np.full((n, 2), -0.25, dtype=np.float32),
-        "min_obstacle_distance": np.array([0.6, 0.6, 5.0, 0.1], dtype=np.float32),
-        "_min_obstacle_distance": np.ones(n, dtype=bool),  # gymnasium's vector-info masks
+        "scan_clearance": np.array([0.6, 0.6, 5.0, 0.1], dtype=np.float32),
+        "_scan_clearance": np.ones(n, dtype=bool),  # gymnasium's vector-info masks
     }
     actions, modes = wrapped.act(obs, info)
     assert modes.tolist() == [Mode.POLICY, Mode.SAFE, Mode.POLICY, Mode.BACKOFF]
@@ -538,9 +538,9 @@ def test_supervised_policy_vector_env() -> None:
     np.testing.assert_array_equal(wrapped.last_mode, modes)
 
 
-@pytest.mark.parametrize("missing", ["safe_action", "backoff_action", "min_obstacle_distance"])
+@pytest.mark.parametrize("missing", ["safe_action", "backoff_action", "scan_clearance"])
 def test_supervised_policy_names_missing_info_key(missing: str) -> None:
-    info = {"safe_action": np.zeros(2), "backoff_action": np.zeros(2), "min_obstacle_distance": 1.0}
+    info = {"safe_action": np.zeros(2), "backoff_action": np.zeros(2), "scan_clearance": 1.0}
     del info[missing]
     wrapped = SupervisedPolicy(lambda obs: np.zeros(2), Supervisor())
     with pytest.raises(ConfigError, match=missing):
@@ -549,7 +549,7 @@ def test_supervised_policy_names_missing_info_key(missing: str) -> None:
 
 def test_supervised_policy_rejects_obs_without_velocity() -> None:
     wrapped = SupervisedPolicy(lambda obs: np.zeros(2), Supervisor())
-    info = {"safe_action": np.zeros(2), "backoff_action": np.zeros(2), "min_obstacle_distance": 1.0}
+    info = {"safe_action": np.zeros(2), "backoff_action": np.zeros(2), "scan_clearance": 1.0}
     with pytest.raises(ConfigError, match="velocity"):
         wrapped({"costmap": np.zeros((60, 60), np.uint8)}, info)
 

@@ -32,7 +32,7 @@ def _run_supervised_dwa(env: HospitalNavEnv, obs, info, sup: Supervisor, steps: 
             np.asarray(info["expert_action"]),
             np.asarray(info["safe_action"]),
             np.asarray(info["backoff_action"]),
-            float(info["min_obstacle_distance"]),
+            float(info["scan_clearance"]),
             float(obs["velocity"][0]),
         )
         modes.append(int(mode))
@@ -123,7 +123,7 @@ def test_hysteresis_hands_control_back_to_the_policy() -> None:
     sup = Supervisor(SupervisorParams(hysteresis=0.2))
     handbacks = latched = 0
     for _ in range(400):
-        d = float(info["min_obstacle_distance"])
+        d = float(info["scan_clearance"])
         radius = sup.radius(float(obs["velocity"][0]))
         previous = sup.modes[0]
         action, mode = sup.decide(

@@ -39,7 +39,7 @@ def env_episode(route: tuple[str, str], yaw: float) -> dict[str, Any]:
             np.asarray(info["expert_action"]),
             np.asarray(info["safe_action"]),
             np.asarray(info["backoff_action"]),
-            float(info["min_obstacle_distance"]),
+            float(info["scan_clearance"]),
             float(obs["velocity"][0]),
         )
         obs, _, terminated, truncated, info = env.step(action)
@@ -65,8 +65,10 @@ def ros_episode(route: tuple[str, str], yaw: float, workdir: Path) -> dict[str, 
         "publish_goal": True,
         "lockstep": True,
         "step_rate": 0.0,
-        "lockstep_timeout": 0.1,
-        "max_steps": MAX_STEPS,
+        "lockstep_timeout": 1.0,  # a slow answer (a loaded machine) is waited for, not skipped
+        # Unlimited: the world already runs while the navigator waits for its map and goal,
+        # so the 400-step cap is counted from the navigator's first driving command.
+        "max_steps": 0,
     }
     nav_params = {
         "use_sim_time": True,
@@ -95,26 +97,30 @@ def ros_episode(route: tuple[str, str], yaw: float, workdir: Path) -> dict[str, 
             raise RuntimeError(f"navigator did not come up:\n{nav.log()}")
         with NodeProcess("sim_bridge", bridge_params, domain_id=domain, workdir=workdir) as bridge:
 
-            def sim_time() -> float:  # the navigator's clock is the bridge's /clock
-                return float(statuses[-1]["stamp"]) if statuses else 0.0
+            def driving_steps() -> float:  # the navigator's clock is the bridge's /clock
+                start = next((st for st in statuses if st["state"] == "driving"), None)
+                if start is None:
+                    return 0.0
+                return (float(statuses[-1]["stamp"]) - float(start["stamp"])) / period
 
             def done() -> bool:
                 return (
                     any(st["state"] == "goal_reached" for st in statuses)
                     or not (nav.alive() and bridge.alive())
-                    or sim_time() >= (MAX_STEPS - 1) * period  # the bridge stops at the cap
-                    # the bridge stopped its clock (step cap): the navigator's timer stops too
-                    or (bool(statuses) and time.monotonic() - last_wall[0] > 3.0)
+                    or driving_steps() >= MAX_STEPS
+                    or (bool(statuses) and time.monotonic() - last_wall[0] > 10.0)
                 )
 
             peer.spin_until(done, timeout=300.0)
             peer.spin_for(0.3)  # a goal reached on the very last step
             if not (nav.alive() and bridge.alive()):
                 raise RuntimeError(f"a node died:\n{nav.log()}\n{bridge.log()}")
+    start = next((st for st in statuses if st["state"] == "driving"), None)
     reached_at = next((st for st in statuses if st["state"] == "goal_reached"), None)
-    if reached_at is None:
-        return {"reached": False, "steps": round(sim_time() / period)}
-    return {"reached": True, "steps": round(float(reached_at["stamp"]) / period)}
+    if start is None or reached_at is None:
+        return {"reached": False, "steps": MAX_STEPS}
+    steps = round((float(reached_at["stamp"]) - float(start["stamp"])) / period)
+    return {"reached": steps <= MAX_STEPS, "steps": min(steps, MAX_STEPS)}
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -59,6 +59,8 @@ class _References(TypedDict):
     min_obstacle_distance: _F32
     min_person_distance: _F32
     min_obstacle_distance_centre: _F32
+    scan_clearance: _F32
+    """Footprint distance to the nearest lidar return [m]: what the supervisor decides on."""
     safe_escalated: _B
     expert_legal: _B
     robot_pose: _F32
@@ -75,7 +77,7 @@ class _ControlOutput(TypedDict):
     safe_action: tuple[float, float]
     backoff_action: tuple[float, float]
     safe_escalated: bool
-    min_obstacle_distance: float
+    scan_clearance: float
 
 def default_config() -> dict[str, float]: ...
 def default_task_config() -> dict[str, float | str]: ...

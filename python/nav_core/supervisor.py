@@ -645,7 +645,7 @@ class Supervisor:
 
 INFO_SAFE_ACTION = "safe_action"
 INFO_BACKOFF_ACTION = "backoff_action"
-INFO_MIN_DISTANCE = "min_obstacle_distance"
+INFO_MIN_DISTANCE = "scan_clearance"
 
 
 class SupervisedPolicy:
@@ -654,8 +654,10 @@ class SupervisedPolicy:
     Contract with the env (single and vector): ``obs`` is a dict with ``"costmap"`` (uint8),
     ``"velocity"`` ``(v, w)`` float32 and ``"waypoint"`` float32; ``info`` carries
     ``"safe_action"`` ``(v, w)``, ``"backoff_action"`` ``(v, w)`` and
-    ``"min_obstacle_distance"`` [m]. Batched (a vector env's dict of arrays), every entry has a
-    leading world axis N and the supervisor must have ``num_worlds == N``; single, entries are
+    ``"scan_clearance"`` [m] (the footprint distance to the nearest lidar return, what a robot
+    measures; the env's ground-truth ``"min_obstacle_distance"`` is for metrics). Batched (a
+    vector env's dict of arrays), every entry has a leading world axis N and the supervisor
+    must have ``num_worlds == N``; single, entries are
     scalars / ``(2,)`` arrays and world 0 is used. Mode of the last call: :attr:`last_mode`.
     The policy is called every step, whichever action is executed, so a stateful policy sees
     every observation. When episodes end, call ``supervisor.reset(done_mask)`` (or

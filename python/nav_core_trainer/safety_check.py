@@ -138,7 +138,7 @@ def random_policy_contacts(cfg: SafetyCheckConfig) -> dict[str, VariantCounts]:
             proposal,
             info["safe_action"][s],
             info["backoff_action"][s],
-            info["min_obstacle_distance"][s],
+            info["scan_clearance"][s],
             obs["velocity"][s, 0],
         )
         distance = np.asarray(info["min_obstacle_distance"])

@@ -70,7 +70,12 @@ from nav_core import env as _env
 from nav_core.errors import ConfigError, NavCoreError
 from nav_core.files import atomic_write
 from nav_core.maps import resolve_map
-from nav_core.supervisor import SIGMA_TUNING_BOUNDS, Supervisor, SupervisorParams
+from nav_core.supervisor import (
+    CRITICAL_SITUATION_DISTANCE,
+    SIGMA_TUNING_BOUNDS,
+    Supervisor,
+    SupervisorParams,
+)
 from nav_core_trainer.distributed import (
     Job,
     TiledPolicy,
@@ -373,7 +378,8 @@ def run_episodes(
         noisy = policy(obs, info).reshape(n_sets, n_ep, 2) + noise[t][None]
         noisy = np.clip(noisy, ACTION_LOW, ACTION_HIGH).reshape(n, 2)
         actions = noisy.copy()
-        d = np.asarray(info["min_obstacle_distance"], dtype=np.float64)
+        d = np.asarray(info["scan_clearance"], dtype=np.float64)  # what the supervisor sees
+        d_true = np.asarray(info["min_obstacle_distance"], dtype=np.float64)
         speed = np.asarray(obs["velocity"], dtype=np.float64)[:, 0]
         for i, sup in enumerate(sups):
             if sup is None:
@@ -382,7 +388,7 @@ def run_episodes(
             actions[w], _ = sup.decide_batch(
                 noisy[w], info["safe_action"][w], info["backoff_action"][w], d[w], speed[w]
             )
-        unsupervised_critical = ~(d >= 0.3)
+        critical = ~(d_true >= CRITICAL_SITUATION_DISTANCE)
         obs, _r, term, trunc, info = env.step(actions)
         ended = term | trunc
         # Where an episode ended, info already holds the next episode's reset info.
@@ -391,7 +397,7 @@ def run_episodes(
         out["steps"] += live
         out["wall"] += live & np.asarray(step_info["contact_wall"], bool)
         out["person"] += live & np.asarray(step_info["contact_person"], bool)
-        out["crit"] += live & unsupervised_critical  # replaced by the supervisor's count below
+        out["crit"] += live & critical
         new = ended & live
         if new.any():
             success[new] = term[new]
@@ -402,7 +408,6 @@ def run_episodes(
                 st, m = sup.stats, new[w]
                 for key, arr in (
                     ("sw", st.switch_events),
-                    ("crit", st.critical_steps),
                     ("safe", st.safe_steps),
                     ("back", st.backoff_steps),
                 ):

@@ -249,14 +249,8 @@ class NavigationController:
         cfg = self.config
         gx, gy = self.path[-1]
         dist_goal = math.hypot(float(gx) - pose[0], float(gy) - pose[1])
-        min_distance = max(scan.min_range() - cfg.robot_radius, 0.0)
         speed = abs(velocity[0])
         radius = float(self.supervisor.radius(speed))
-        if dist_goal < cfg.goal_tolerance:
-            zero = (0.0, 0.0)
-            return ControlResult(
-                zero, 0, "POLICY", min_distance, radius, dist_goal, True, zero, zero, zero, zero
-            )
         if not self._path_sent:
             self._call("ControlStep.set_path", self.path, (pose[0], pose[1]))
             self._path_sent = True
@@ -268,6 +262,13 @@ class NavigationController:
             (float(pose[0]), float(pose[1]), float(pose[2])),
             (float(velocity[0]), float(velocity[1])),
         )
+        # The supervisor's distance comes from the control step, as in the env.
+        min_distance = float(out["scan_clearance"])
+        if dist_goal < cfg.goal_tolerance:
+            zero = (0.0, 0.0)
+            return ControlResult(
+                zero, 0, "POLICY", min_distance, radius, dist_goal, True, zero, zero, zero, zero
+            )
         waypoint_robot = out["waypoint_robot"]
         if self.policy is None:
             # DWA, with the env's recovery: back off when no trajectory is legal or when stuck.

@@ -63,6 +63,16 @@ _STAMP_SEC_LIMIT = 2**31
 """``builtin_interfaces/Time.sec`` is an int32."""
 
 
+def steps_to_stamp(steps: int, period_ns: int) -> Time:
+    """The time of ``steps`` whole control periods of ``period_ns`` [ns], exact (no float)."""
+    if steps < 0 or period_ns <= 0:
+        raise ValueError(f"need steps >= 0 and period_ns > 0, got {steps} and {period_ns}")
+    ns = steps * period_ns
+    if ns // 1_000_000_000 >= _STAMP_SEC_LIMIT:
+        raise ValueError(f"a ROS time stamp needs seconds < 2**31, got {ns} ns")
+    return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
+
+
 def seconds_to_stamp(seconds: float) -> Time:
     """Seconds [s] (>= 0 and < 2**31: ``Time.sec`` is an int32) -> ``builtin_interfaces/Time``."""
     if not math.isfinite(seconds) or seconds < 0.0:

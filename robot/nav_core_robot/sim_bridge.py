@@ -30,6 +30,7 @@ from sensor_msgs.msg import LaserScan
 from std_msgs.msg import String
 from visualization_msgs.msg import MarkerArray
 
+import nav_core
 from nav_core.errors import ConfigError
 
 from . import convert
@@ -37,7 +38,10 @@ from ._runtime import declare_parameters, run_node
 
 __all__ = ["SimBridgeNode", "main"]
 
-STEP_DT = 0.1  # [s] nav_core.World.step period
+STEP_DT = float(nav_core.default_config()["timing.control_period"])  # [s] one World.step
+# The clock counts whole steps in integer nanoseconds: a float world time drifts off the
+# multiples of the period (2.3 s became 2.29999995 s), and a sim-time timer then skipped a step.
+STEP_NS = round(STEP_DT * 1e9)
 
 PARAMETERS: dict[str, tuple[Any, str]] = {
     "map": (
@@ -82,7 +86,6 @@ class SimBridgeNode(Node):
         super().__init__("sim_bridge", **kwargs)
         p = declare_parameters(self, PARAMETERS)
         self.p = p
-        import nav_core
         from nav_core.maps import resolve_map
 
         map_spec = str(p["map"])
@@ -145,7 +148,12 @@ class SimBridgeNode(Node):
         return tuple(vals)
 
     def _stamp(self) -> Any:
-        return convert.seconds_to_stamp(float(self.world.time))
+        return convert.steps_to_stamp(self.steps, STEP_NS)
+
+    @property
+    def sim_time(self) -> float:
+        """[s] simulated time since the start: whole steps of the control period."""
+        return self.steps * STEP_NS * 1e-9
 
     def _on_cmd(self, msg: Twist | TwistStamped) -> None:
         v, w = convert.twist_to_action(msg)
@@ -153,7 +161,7 @@ class SimBridgeNode(Node):
             self.get_logger().warning(f"ignoring a non-finite cmd_vel ({v}, {w})")
             return
         self._cmd = (v, w)
-        self._cmd_time = float(self.world.time)
+        self._cmd_time = self.sim_time
         self._cmd_count += 1
 
     def publish_observation(self) -> None:
@@ -186,7 +194,7 @@ class SimBridgeNode(Node):
             convert.pedestrians_to_markers(peds, frame_id=p["map_frame"], stamp=stamp)
         )
         state = {
-            "time": float(world.time),
+            "time": self.sim_time,
             "step": self.steps,
             "pose": list(pose),
             "goal": list(self.goal),
@@ -207,7 +215,7 @@ class SimBridgeNode(Node):
 
     def step_world(self) -> None:
         """Advance the world one step with the latest command (zero if it is too old)."""
-        if float(self.world.time) - self._cmd_time > float(self.p["cmd_timeout"]):
+        if self.sim_time - self._cmd_time > float(self.p["cmd_timeout"]):
             self._cmd = (0.0, 0.0)
         self.world.step(*self._cmd)
         self.steps += 1

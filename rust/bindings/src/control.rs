@@ -126,7 +126,7 @@ impl PyControlStep {
         d.set_item("safe_action", pair(c.safe_action()))?;
         d.set_item("backoff_action", pair(c.backoff_action()))?;
         d.set_item("safe_escalated", c.safe_escalated())?;
-        d.set_item("min_obstacle_distance", min_d)?;
+        d.set_item("scan_clearance", min_d)?;
         Ok(d)
     }
 }
