@@ -14,6 +14,7 @@ import pytest
 import nav_core
 from nav_core.env import HospitalNavEnv
 from nav_core.supervisor import Supervisor
+from nav_core.world import static_map
 
 
 def _robot_side(env: HospitalNavEnv, control: nav_core.ControlStep, velocity) -> dict:
@@ -34,11 +35,12 @@ def test_robot_side_control_step_matches_the_env(seed: int, supervised: bool) ->
     obs, info = env.reset(seed=seed)
     control = nav_core.ControlStep()  # the engine's defaults, as the env's
     control.set_path(env.global_path, env.robot_pose[:2])
+    control.set_map(static_map(env.grid_map))  # re-plans when pushed off the path, as the env
     sup = Supervisor()
-    path = env.global_path.copy()
     compared = 0
     for _ in range(400):
         out = _robot_side(env, control, obs["velocity"])
+        np.testing.assert_array_equal(control.path(), env.global_path)  # re-plans included
         assert np.array_equal(out["costmap"], obs["costmap"]), "costmap bytes differ"
         np.testing.assert_array_equal(np.float32(out["waypoint_robot"]), obs["waypoint"])
         for key in ("expert_action", "safe_action", "backoff_action"):
@@ -60,6 +62,4 @@ def test_robot_side_control_step_matches_the_env(seed: int, supervised: bool) ->
         obs, _, terminated, truncated, info = env.step(action)
         if terminated or truncated:
             break
-        if not np.array_equal(env.global_path, path):
-            break  # the env re-planned: the robot would get that path from its planner
     assert compared >= 100, f"only {compared} steps compared"

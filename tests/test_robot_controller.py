@@ -173,28 +173,23 @@ def test_load_policy_spec() -> None:
         load_policy("")
 
 
-def test_supervised_dwa_decides_on_the_robot_as_in_the_env() -> None:
-    """Through the LaserScan conversion, the navigator's chain picks the env's mode and action.
-
-    The supervisor on both sides decides on the lidar's clearance (``info["scan_clearance"]``),
-    not on the simulator's ground truth, which a robot does not have.
-    """
-    from nav_core.env import HospitalNavEnv
-
-    env = HospitalNavEnv(split="train", n_pedestrians=6)
-    obs, info = env.reset(seed=3)
+def _drive_both(env, obs, info) -> tuple[set[int], int, bool]:
+    """Supervised DWA on the robot-side chain (through LaserScan messages) and in the env, step
+    by step: the same mode and action every step. Returns (modes, re-plans, goal reached)."""
     angle_min, angle_increment, range_max = env.scan_angles
     ctrl = NavigationController(ControllerConfig(), None, Supervisor())
     ctrl.set_path(env.global_path)
+    ctrl.set_map(env.grid_map)  # the navigator re-plans on /map, the env on its static map
     sup = Supervisor()
     path = env.global_path.copy()
     modes: set[int] = set()
+    replans = 0
     for _ in range(400):
         msg = convert.scan_from_numpy(env.scan(), angle_min, angle_increment, range_max)
         velocity = (float(obs["velocity"][0]), float(obs["velocity"][1]))
         res = ctrl.step(convert.scan_to_numpy(msg), env.robot_pose, velocity)
         if res.goal_reached:
-            break
+            return modes, replans, True
         expected, mode = sup.decide(
             np.asarray(info["expert_action"]),
             np.asarray(info["safe_action"]),
@@ -207,6 +202,38 @@ def test_supervised_dwa_decides_on_the_robot_as_in_the_env() -> None:
         np.testing.assert_array_equal(np.float32(res.action), np.float32(expected))
         modes.add(int(mode))
         obs, _, terminated, truncated, info = env.step(np.asarray(res.action, np.float32))
-        if terminated or truncated or not np.array_equal(env.global_path, path):
-            break  # a re-plan: the robot would get the new path from its planner
+        if not np.array_equal(env.global_path, path):
+            replans += 1
+            path = env.global_path.copy()
+        if terminated or truncated:
+            return modes, replans, bool(terminated)
+    return modes, replans, False
+
+
+def test_supervised_dwa_decides_on_the_robot_as_in_the_env() -> None:
+    """Through the LaserScan conversion, the navigator's chain picks the env's mode and action.
+
+    The supervisor on both sides decides on the lidar's clearance (``info["scan_clearance"]``),
+    not on the simulator's ground truth, which a robot does not have.
+    """
+    from nav_core.env import HospitalNavEnv
+
+    env = HospitalNavEnv(split="train", n_pedestrians=6)
+    obs, info = env.reset(seed=3)
+    modes, _, _ = _drive_both(env, obs, info)
     assert {Mode.POLICY, Mode.SAFE} <= modes
+
+
+def test_pushed_off_the_path_the_robot_replans_as_the_env() -> None:
+    """Held-out route room_08 -> room_17, no people: the supervised robot swings more than
+    ``task.replan_distance`` off its path and both sides plan back onto it identically (the
+    re-plan once lived in the env's task only, and the closed loop over ROS diverged there)."""
+    from nav_core.env import HospitalNavEnv
+
+    env = HospitalNavEnv(split="all", n_pedestrians=0)
+    (sx, sy), (gx, gy) = env.grid_map.places["room_08"], env.grid_map.places["room_17"]
+    start = (sx, sy, math.atan2(gy - sy, gx - sx))
+    obs, info = env.reset(seed=0, options={"route": ("room_08", "room_17"), "start_pose": start})
+    _, replans, reached = _drive_both(env, obs, info)
+    assert replans >= 1
+    assert reached

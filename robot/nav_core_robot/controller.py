@@ -212,6 +212,12 @@ class NavigationController:
         if callable(reset):
             reset()
 
+    def set_map(self, grid_map: Any | None) -> None:
+        """The map (a ``nav_core.GridMap``) to re-plan on when the robot is pushed more than
+        ``task.replan_distance`` off its path, as the env's task does; None keeps the path."""
+        static = None if grid_map is None else self._call("world.static_map", grid_map)
+        self._call("ControlStep.set_map", static)
+
     def clear_path(self) -> None:
         """Stop following any path."""
         self.path = None
@@ -220,10 +226,13 @@ class NavigationController:
     def _call(self, name: str, *args: Any, **kwargs: Any) -> Any:
         """Call ``nav_core.<name>`` (``ControlStep.<method>``: this controller's control step);
         any failure becomes a :class:`ControllerError` naming it."""
-        if name.startswith("ControlStep."):
-            fn = getattr(self._control, name.split(".", 1)[1])
-        else:
-            fn = getattr(self._nc, name, None)
+        head, _, rest = name.partition(".")
+        if head == "ControlStep" and rest:
+            fn = getattr(self._control, rest, None)
+        else:  # "ControlStep" (the class), "plan", "world.static_map"
+            fn = getattr(self._nc, head, None)
+            if fn is not None and rest:
+                fn = getattr(fn, rest, None)
         if fn is None:
             raise ControllerError(
                 f"nav_core has no {name}(): this nav_core build is older than nav_core_robot "

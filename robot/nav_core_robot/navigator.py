@@ -282,6 +282,10 @@ class NavigatorNode(Node):
         except (NavCoreError, AttributeError, TypeError, ValueError) as exc:
             self._log("error", "map", f"cannot use the map on {self.p['map_topic']}: {exc}")
             return
+        try:
+            self.controller.set_map(self._grid_map)  # re-planning when pushed off the path
+        except ControllerError as exc:
+            self._log("error", "map", f"cannot re-plan on the map: {exc}")
         self.get_logger().info(
             f"map received: {msg.info.width} x {msg.info.height} cells at {msg.info.resolution} m"
         )

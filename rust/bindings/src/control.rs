@@ -1,5 +1,7 @@
 //! The control step and the safety controller, for the robot node.
 
+use std::sync::Arc;
+
 use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
@@ -12,6 +14,7 @@ use nav_core_planners as planners;
 use crate::config::{parse_config, parse_task};
 use crate::convert::{pairs_to_py, rows2};
 use crate::errors::{config_error, to_py, IntoPyResult};
+use crate::static_map::StaticMap;
 
 /// A `(v, w)` command [m/s, rad/s].
 pub(crate) type Command = (f32, f32);
@@ -27,6 +30,8 @@ pub(crate) struct PyControlStep {
     pub(crate) image: Vec<u8>,
     pub(crate) resolution: f32,
     pub(crate) robot_radius: f32,
+    /// The static map to re-plan on when the robot is pushed off its path (`set_map`).
+    pub(crate) map: Option<(Arc<engine::StaticMap>, engine::AStar)>,
 }
 
 #[pymethods]
@@ -44,7 +49,16 @@ impl PyControlStep {
             image: vec![0; s * s],
             resolution: cfg.costmap.resolution,
             robot_radius: cfg.robot.radius,
+            map: None,
         })
+    }
+
+    /// The static map (`nav_core.static_map(grid_map)`) to re-plan on when the robot is
+    /// pushed more than `task.replan_distance` off its path, as the env's task does; `None`
+    /// forgets it (the robot then keeps its path, however far off).
+    #[pyo3(signature = (static_map))]
+    fn set_map(&mut self, static_map: Option<PyRef<'_, StaticMap>>) {
+        self.map = static_map.map(|m| (m.inner.clone(), engine::AStar::new()));
     }
 
     /// Follow a new global path `(N >= 1, 2)` [m] (map frame) from `position`; forgets history.
@@ -63,7 +77,8 @@ impl PyControlStep {
     /// (x, y, theta) in the path's frame, `velocity` (v, w). Returns a dict: `costmap` (S, S)
     /// uint8, `waypoint` and `waypoint_robot` (x, y) [m], `waypoint_reached`, `expert_action`,
     /// `expert_legal`, `safe_action`, `backoff_action`, `safe_escalated`,
-    /// `min_obstacle_distance` (footprint distance to the nearest return [m]).
+    /// `scan_clearance` (footprint distance to the nearest return [m]). Pushed off the path,
+    /// it re-plans on the map given to `set_map`, as the env does.
     fn step<'py>(
         &mut self,
         py: Python<'py>,
@@ -94,20 +109,28 @@ impl PyControlStep {
         let size = self.costmap.size();
         let view = planners::CostmapView::new(&self.image, size, self.resolution)
             .map_err(|e| to_py(e.into()))?;
+        let map = &mut self.map;
+        let mut replan = |a: [f32; 2], b: [f32; 2]| -> Option<Vec<[f32; 2]>> {
+            let (m, astar) = map.as_mut()?;
+            m.plan(astar, a, b, m.snap_radius).ok().map(|p| p.points)
+        };
         let reached = self
             .inner
-            .step(&engine::Sensing {
-                pose: pose3,
-                velocity: [velocity.0, velocity.1],
-                scan: planners::Scan {
-                    ranges: r,
-                    angle_min,
-                    angle_increment,
+            .step(
+                &engine::Sensing {
+                    pose: pose3,
+                    velocity: [velocity.0, velocity.1],
+                    scan: planners::Scan {
+                        ranges: r,
+                        angle_min,
+                        angle_increment,
+                    },
+                    costmap: view,
+                    min_obstacle_distance: min_d,
+                    robot_radius: self.robot_radius,
                 },
-                costmap: view,
-                min_obstacle_distance: min_d,
-                robot_radius: self.robot_radius,
-            })
+                &mut replan,
+            )
             .py()?;
         let c = &self.inner;
         let pair = |a: [f32; 2]| (a[0], a[1]);

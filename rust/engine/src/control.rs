@@ -32,6 +32,9 @@ pub struct ControlConfig {
     pub recovery_steps: u32,
     /// See `stuck_steps` [m].
     pub critical_distance: f32,
+    /// Farther than this from the path (pushed off by a back-off or a detour round people),
+    /// the robot plans back onto it, [`REJOIN_AHEAD`] ahead of the nearest point [m].
+    pub replan_distance: f32,
     /// DWA, the expert.
     pub dwa: DwaConfig,
     /// The safe policy, the back-off and their escalation.
@@ -47,6 +50,7 @@ impl Default for ControlConfig {
             stuck_distance: 0.15,
             recovery_steps: 10,
             critical_distance: 0.3,
+            replan_distance: 1.0,
             dwa: DwaConfig::default(),
             safety: SafetyConfig::default(),
         }
@@ -70,6 +74,7 @@ impl ControlConfig {
         )?;
         check_range("task.critical_distance", self.critical_distance, 0.0, 10.0)?;
         check_range("task.stuck_distance", self.stuck_distance, 0.0, 10.0)?;
+        check_range("task.replan_distance", self.replan_distance, 0.1, 100.0)?;
         self.dwa.validate()?;
         self.safety.validate()?;
         Ok(())
@@ -116,6 +121,12 @@ pub struct ControlStep {
 const LOCAL_PATH_POINTS: usize = 80;
 /// How far ahead of the last nearest index the nearest path point is searched.
 const NEAREST_WINDOW: usize = 200;
+/// A robot pushed off its path plans back onto the path point this far ahead [m].
+pub const REJOIN_AHEAD: f32 = 3.0;
+
+/// A global planner for re-joining the path: the path from `start` to `goal` (world frame),
+/// or `None` when there is none (or no map to plan on).
+pub type Replanner<'a> = dyn FnMut([f32; 2], [f32; 2]) -> Option<Vec<[f32; 2]>> + 'a;
 
 impl ControlStep {
     /// A control step with the path "here" until [`ControlStep::set_path`].
@@ -190,17 +201,43 @@ impl ControlStep {
         reached
     }
 
-    /// One whole control period on the robot: [`ControlStep::advance`], the recovery's
-    /// progress check, [`ControlStep::update`]; the first call after
-    /// [`ControlStep::set_path`] only updates (the robot has not moved on this path yet, as at
-    /// an env reset). Returns whether a waypoint was reached.
-    pub fn step(&mut self, s: &Sensing<'_>) -> Result<bool> {
+    /// Farther than `replan_distance` from the path: plans back onto it [`REJOIN_AHEAD`]
+    /// ahead of the nearest point and keeps the rest of the path (a short search: the static
+    /// map has not changed), or, when that fails, all the way to the path's end. Returns
+    /// whether the path was replaced (history kept, as [`ControlStep::replace_path`]).
+    pub fn rejoin_path(&mut self, position: [f32; 2], plan: &mut Replanner<'_>) -> Result<bool> {
+        let near = self.path_index;
+        if dist(position, self.path[near]) <= self.cfg.replan_distance {
+            return Ok(false);
+        }
+        let (k, rejoin) = waypoint_ahead(&self.path, position, REJOIN_AHEAD, near);
+        let end = self.path[self.path.len() - 1];
+        let new_path = match plan(position, rejoin) {
+            Some(p) => Some([&p[..], &self.path[k + 1..]].concat()),
+            None => plan(position, end),
+        };
+        match new_path {
+            Some(path) if !path.is_empty() => {
+                self.replace_path(path, position)?;
+                Ok(true)
+            }
+            _ => Ok(false),
+        }
+    }
+
+    /// One whole control period on the robot: [`ControlStep::advance`], re-joining the path
+    /// when pushed off it ([`ControlStep::rejoin_path`] with `plan`), the recovery's progress
+    /// check, [`ControlStep::update`]; the first call after [`ControlStep::set_path`] only
+    /// updates (the robot has not moved on this path yet, as at an env reset). The env's task
+    /// runs the same sequence. Returns whether a waypoint was reached.
+    pub fn step(&mut self, s: &Sensing<'_>, plan: &mut Replanner<'_>) -> Result<bool> {
         if std::mem::take(&mut self.fresh) {
             self.update(s)?;
             return Ok(false);
         }
         let position = [s.pose[0], s.pose[1]];
         let reached = self.advance(position);
+        self.rejoin_path(position, plan)?;
         self.track_progress(position, s.min_obstacle_distance);
         self.update(s)?;
         Ok(reached)

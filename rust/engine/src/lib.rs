@@ -27,7 +27,7 @@ pub mod world;
 
 pub use astar::{waypoint_ahead, AStar, CostGrid, Path, PlannerConfig};
 pub use batch::BatchWorld;
-pub use control::{scan_clearance, ControlConfig, ControlStep, Sensing};
+pub use control::{scan_clearance, ControlConfig, ControlStep, Replanner, Sensing, REJOIN_AHEAD};
 pub use error::{EngineError, Result};
 pub use grid::{Grid, Rect};
 pub use sensing::{CostmapBuilder, CostmapConfig, LidarConfig};

@@ -5,7 +5,6 @@
 use nav_core_planners::{CostmapView, DwaConfig, SafetyConfig, Scan};
 use rayon::prelude::*;
 
-use crate::astar::waypoint_ahead;
 use crate::control::{dist, scan_clearance, ControlConfig, ControlStep, Sensing};
 use crate::error::{check_range, config_error, Result};
 use crate::world::World;
@@ -203,6 +202,7 @@ impl TaskConfig {
             stuck_distance: self.stuck_distance,
             recovery_steps: self.recovery_steps,
             critical_distance: self.critical_distance,
+            replan_distance: self.replan_distance,
             dwa: self.dwa.clone(),
             safety: self.safety.clone(),
         }
@@ -307,20 +307,10 @@ impl NavTask {
             min_obstacle_distance: min_d,
         };
         self.done = terminated || truncated;
-        let near = self.control.path_index();
-        if !self.done && dist(pos, self.control.path()[near]) > c.replan_distance {
-            // Pushed off the path (back-off, a detour round people): plan back onto it a
-            // little ahead (a short search, the static map has not changed), or all the way
-            // to the goal when that fails.
-            let path = self.control.path();
-            let (k, rejoin) = waypoint_ahead(path, pos, REJOIN_AHEAD, near);
-            let new_path = match self.world.plan(pos, rejoin) {
-                Ok(p) => Some([&p.points[..], &path[k + 1..]].concat()),
-                Err(_) => self.world.plan(pos, self.goal).ok().map(|p| p.points),
-            };
-            if let Some(path) = new_path {
-                self.control.replace_path(path, pos)?;
-            }
+        if !self.done {
+            let world = &mut self.world;
+            self.control
+                .rejoin_path(pos, &mut |a, b| world.plan(a, b).ok().map(|p| p.points))?;
         }
         let radius = self.world.config().robot.radius;
         let clearance = scan_clearance(self.world.scan(), radius);
@@ -402,9 +392,6 @@ impl NavTask {
     }
 }
 
-/// How far ahead along the path [m] a robot pushed off it plans to rejoin it.
-const REJOIN_AHEAD: f32 = 3.0;
-
 /// Steps every task with its action, in parallel over tasks.
 pub fn step_all(tasks: &mut [NavTask], actions: &[[f32; 2]]) -> Result<Vec<StepInfo>> {
     if actions.len() != tasks.len() {
@@ -442,4 +429,16 @@ pub fn reset_some(tasks: &mut [NavTask], resets: &[Reset]) -> Result<()> {
         .filter_map(|(t, r)| r.map(|r| t.reset(r.1, r.2, r.3)))
         .collect::<Result<Vec<()>>>()?;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_task_defaults_give_the_control_step_defaults() {
+        // ControlConfig::default() (the robot-side control step) and TaskConfig's control part
+        // (the env's) are written in two places: they must agree.
+        assert_eq!(TaskConfig::default().control(), ControlConfig::default());
+    }
 }
