@@ -60,6 +60,8 @@ def test_every_reward_term_as_specified(reward: str) -> None:
         near = info["min_obstacle_distance"] < 0.5
         assert info["r_collision"] == pytest.approx(-(v + 1.0) if near else 0.0, abs=1e-5), t
         assert info["critical"] == (info["min_obstacle_distance"] < 0.3)
+        # the lidar's clearance (the supervisor's input) never sees closer than the truth
+        assert info["scan_clearance"] >= info["min_obstacle_distance"] - 1e-5, t
         shaping = info["progress"] if reward == "dense" else 10.0 * info["waypoint_reached"]
         assert r == pytest.approx(-0.5 + info["r_collision"] + shaping, abs=1e-4), t
         seen_collision |= near
