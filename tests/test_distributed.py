@@ -23,6 +23,7 @@ import torch
 
 import nav_core
 import nav_core_trainer
+from checkpoints import agent_state, assert_same_state
 from nav_core.errors import ConfigError, NavCoreError
 from nav_core.recording import load_episode
 from nav_core_trainer import sweep as sweep_mod
@@ -76,21 +77,6 @@ def _sweep_cfg(out: Path, **kw: Any) -> SweepConfig:
     return SweepConfig(**base)
 
 
-def _state(run_dir: Path) -> dict[str, Any]:
-    return torch.load(Path(run_dir) / "checkpoint" / "agent.pt", weights_only=True)
-
-
-def _assert_same_tensors(a: Any, b: Any, where: str) -> None:
-    if isinstance(a, torch.Tensor):
-        assert torch.equal(a, b), where
-    elif isinstance(a, dict):
-        assert a.keys() == b.keys(), where
-        for k in a:
-            _assert_same_tensors(a[k], b[k], f"{where}/{k}")
-    else:
-        assert a == b, where
-
-
 def _assert_same_runs(got: Any, want: Any) -> None:
     """Every run of ``got`` ended exactly like the same run of ``want`` (weights, CSVs)."""
     assert [r["name"] for r in got.runs] == [r["name"] for r in want.runs]
@@ -99,7 +85,7 @@ def _assert_same_runs(got: Any, want: Any) -> None:
         assert a != b
         for name in ("evals.csv", "episodes.csv"):
             assert (a / name).read_text() == (b / name).read_text(), (g["name"], name)
-        _assert_same_tensors(_state(a), _state(b), g["name"])
+        assert_same_state(agent_state(a), agent_state(b), g["name"])
         assert (a / "export" / "actor.pt2").is_file()
 
 

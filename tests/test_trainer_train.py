@@ -14,6 +14,7 @@ import pytest
 import torch
 import tyro
 
+from checkpoints import agent_state, assert_same_state
 from nav_core.errors import ConfigError, NavCoreError
 from nav_core.policy import load_policy
 from nav_core_trainer.train import (
@@ -94,25 +95,6 @@ def _factory_failing_at(
     return factory
 
 
-def _weights(run_dir: Path) -> dict[str, Any]:
-    return torch.load(run_dir / "checkpoint" / "agent.pt", weights_only=True)
-
-
-def _assert_same_state(a: Any, b: Any, where: str = "") -> None:
-    if isinstance(a, torch.Tensor):
-        assert torch.equal(a, b), where
-    elif isinstance(a, dict):
-        assert a.keys() == b.keys(), where
-        for k in a:
-            _assert_same_state(a[k], b[k], f"{where}/{k}")
-    elif isinstance(a, list | tuple):
-        assert len(a) == len(b), where
-        for i, (x, y) in enumerate(zip(a, b, strict=True)):
-            _assert_same_state(x, y, f"{where}[{i}]")
-    else:
-        assert a == b, where
-
-
 def test_smoke_run_writes_checkpoint_tensorboard_csv_and_export(tmp_path: Path) -> None:
     cfg = small_config(tmp_path, total_steps=200, checkpoint_every=1_000)
     res = train(cfg, make_toy_vector_env)
@@ -163,7 +145,7 @@ def _check_exact_resume(tmp_path: Path, factory: Any, **kw: Any) -> None:
     assert resumed.run_dir == run
     assert resumed.global_step == full.global_step == 320
     assert resumed.updates == full.updates
-    _assert_same_state(_weights(full.run_dir), _weights(resumed.run_dir))
+    assert_same_state(agent_state(full.run_dir), agent_state(resumed.run_dir))
     assert resumed.episodes_csv.read_text() == full.episodes_csv.read_text()
     assert resumed.evals_csv.read_text() == full.evals_csv.read_text()
     assert resumed.final_eval == full.final_eval

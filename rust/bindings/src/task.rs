@@ -206,12 +206,7 @@ impl BatchNavTask {
         // What a robot measures, and what the supervisor decides on in the env and on the robot.
         d.set_item(
             "scan_clearance",
-            Array1::from_iter(
-                self.tasks
-                    .iter()
-                    .map(|t| engine::scan_clearance(t.world.scan(), t.world.config().robot.radius)),
-            )
-            .into_pyarray(py),
+            Array1::from_iter(self.tasks.iter().map(|t| t.scan_clearance())).into_pyarray(py),
         )?;
         d.set_item(
             "safe_escalated",

@@ -190,6 +190,8 @@ pub struct NavTask {
     goal: [f32; 2],
     steps: u32,
     done: bool,
+    /// Footprint distance to the nearest lidar return at the current state [m].
+    clearance: f32,
 }
 
 impl TaskConfig {
@@ -217,6 +219,7 @@ impl NavTask {
         let here = world.robot_pose();
         // Until the first reset the "path" is the robot's own position: never empty.
         control.set_path(vec![[here[0], here[1]]], [here[0], here[1]])?;
+        let clearance = scan_clearance(world.scan(), world.config().robot.radius);
         Ok(Self {
             world,
             cfg,
@@ -224,6 +227,7 @@ impl NavTask {
             goal: [0.0, 0.0],
             steps: 0,
             done: true,
+            clearance,
         })
     }
 
@@ -322,6 +326,7 @@ impl NavTask {
     /// Recomputes the DWA, safe and back-off actions for the current state.
     /// `clearance`: the footprint distance to the nearest lidar return ([`scan_clearance`]).
     fn update_references(&mut self, clearance: f32) -> Result<()> {
+        self.clearance = clearance;
         let w = &self.world;
         let l = w.config().lidar;
         let pose = w.robot_pose();
@@ -369,6 +374,12 @@ impl NavTask {
     /// The back-off action for the current state.
     pub fn backoff_action(&self) -> [f32; 2] {
         self.control.backoff_action()
+    }
+
+    /// Footprint distance to the nearest lidar return [m] ([`scan_clearance`]): what a robot
+    /// measures, and what the supervisor decides on.
+    pub fn scan_clearance(&self) -> f32 {
+        self.clearance
     }
 
     /// Whether the safe action follows a detour (escalated: the robot made no progress).
