@@ -206,6 +206,13 @@ def test_lam_schedule_is_linear_from_the_first_update_to_the_end(tmp_path: Path)
         train(small_config(tmp_path, lam_final=-1.0), make_toy_vector_env)
 
 
+def test_lam_decay_steps_ends_the_decay_early_and_holds_lam_final(tmp_path: Path) -> None:
+    cfg = TrainConfig(lam=5.0, lam_final=1.0, lam_decay_steps=50, total_steps=120, prefill_steps=20)
+    assert [scheduled_lam(cfg, s) for s in (20, 45, 70, 120)] == [5.0, 3.0, 1.0, 1.0]
+    with pytest.raises(ConfigError, match="lam_decay_steps must be > 0, got 0"):
+        train(small_config(tmp_path, lam_final=1.0, lam_decay_steps=0), make_toy_vector_env)
+
+
 def test_final_observations_reads_both_final_obs_layouts() -> None:
     nxt = {"velocity": np.array([[1.0, 1.0], [2.0, 2.0]], np.float32)}
     done = np.array([False, True])

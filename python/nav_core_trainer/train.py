@@ -86,6 +86,9 @@ class TrainConfig:
     lam_final: float | None = None
     """If set, ``lam`` decays linearly from ``lam`` at the first RL update to this value at
     ``total_steps`` (the expert's pull loosens as the critic matures); None keeps it fixed."""
+    lam_decay_steps: int | None = None
+    """With ``lam_final``: env steps after the pre-fill over which ``lam`` decays, then held at
+    ``lam_final`` (default: until ``total_steps``; set it to train on at ``lam_final``)."""
     normalize_lambda: bool = True
     """Divide the actor's Q term by mean |Q| (TD3+BC style) so ``lam`` is a relative weight
     (without it the MSE is swamped once |Q| grows); no effect on td3."""
@@ -340,6 +343,8 @@ def _validate(cfg: TrainConfig) -> None:
             problems.append(f"{name} must be >= 0, got {getattr(cfg, name)}")
     if cfg.lam_final is not None and cfg.lam_final < 0:
         problems.append(f"lam_final must be >= 0, got {cfg.lam_final}")
+    if cfg.lam_decay_steps is not None and cfg.lam_decay_steps <= 0:
+        problems.append(f"lam_decay_steps must be > 0, got {cfg.lam_decay_steps}")
     if not 0.0 < cfg.tau <= 1.0:
         problems.append(f"tau must be in (0, 1], got {cfg.tau}")
     if not 0.0 <= cfg.gamma <= 1.0:
@@ -356,7 +361,7 @@ def scheduled_lam(cfg: TrainConfig, global_step: int) -> float:
     """``lam`` at ``global_step``: linear from ``lam`` (first RL update) to ``lam_final``."""
     if cfg.lam_final is None:
         return cfg.lam
-    span = max(cfg.total_steps - cfg.prefill_steps, 1)
+    span = cfg.lam_decay_steps or max(cfg.total_steps - cfg.prefill_steps, 1)
     frac = min(max((global_step - cfg.prefill_steps) / span, 0.0), 1.0)
     return cfg.lam + frac * (cfg.lam_final - cfg.lam)
 
