@@ -2,6 +2,9 @@
 
 * the traced door-jamb state (route room_14 -> room_10, train seed 0): supervised DWA used to
   cycle "pure pursuit forward to d < 0.3 m, back off one step" beside the jamb; it must pass;
+* a door too narrow for the safe action's usual 0.35 m margin (route room_01 -> room_06, test
+  split): supervised DWA used to stop in it, the safe action turning in place left and right
+  forever; escalated, the safe action squeezes through (``escalation.squeeze_clearance``);
 * a corridor blocked by a standing pedestrian: the safe layer (``nav_core.SafetyController``, the
   same controller the env's tasks and the robot node run) escalates to a detour instead of
   waiting in front of the person forever;
@@ -22,6 +25,7 @@ from nav_core.env import HospitalNavEnv
 from nav_core.supervisor import Mode
 
 DOOR_JAMB_START = (32.33, 14.65, -3.0)  # [m, m, rad] where the old supervisor livelocked
+NARROW_DOOR_START = (4.62, 7.11, 1.6)  # in the door of room_01, 0.31 m from both jambs
 
 
 def _run_supervised_dwa(env: HospitalNavEnv, obs, info, sup: Supervisor, steps: int):
@@ -60,6 +64,24 @@ def test_the_whole_door_jamb_episode_reaches_its_goal() -> None:
     assert env.route == ("room_14", "room_10")  # the traced episode
     success, steps, modes = _run_supervised_dwa(env, obs, info, Supervisor(), 400)
     assert success, f"no goal in {steps} steps; modes = {modes}"
+
+
+def test_a_door_narrower_than_the_safe_margin_is_squeezed_through() -> None:
+    # Traced on the held-out routes (test seed 0, world 1, episode 3): from step 160 to the
+    # timeout the robot stood here in SAFE (clearance 0.31 m < r(0) = 0.32 m), every forward arc
+    # came closer to a jamb than now, so the safe action only turned in place.
+    env = HospitalNavEnv(split="test", n_pedestrians=0)
+    obs, info = env.reset(
+        seed=0, options={"route": ("room_01", "room_06"), "start_pose": NARROW_DOOR_START}
+    )
+    success, steps, modes = _run_supervised_dwa(env, obs, info, Supervisor(), 400)
+    assert success, f"no goal in {steps} steps; modes (policy, safe, back-off) = {modes}"
+
+
+def test_the_squeeze_clearance_is_checked() -> None:
+    SafetyController({"escalation.squeeze_clearance": 0.2})  # a known key, in range
+    with pytest.raises(nav_core.ConfigError, match=r"squeeze_clearance. = 2 but it must be in"):
+        SafetyController({"escalation.squeeze_clearance": 2.0})
 
 
 def _to_robot(points: np.ndarray, pose: tuple[float, float, float]) -> np.ndarray:

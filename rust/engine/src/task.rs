@@ -129,7 +129,8 @@ macro_rules! task_fields {
             "escalation.stuck_steps" => safety.escalation.stuck_steps: u32,
             "escalation.stuck_distance" => safety.escalation.stuck_distance: f32,
             "escalation.detour_steps" => safety.escalation.detour_steps: u32,
-            "escalation.clearance_weight" => safety.escalation.clearance_weight: f32
+            "escalation.clearance_weight" => safety.escalation.clearance_weight: f32,
+            "escalation.squeeze_clearance" => safety.escalation.squeeze_clearance: f32
         }
     };
 }

@@ -36,6 +36,11 @@ pub struct EscalationConfig {
     /// longer a detour may be to keep clear of obstacles. Default 0.05 (a cell of cost 100
     /// costs 6x a free one).
     pub clearance_weight: f32,
+    /// While detouring, the safe action may drive the footprint down to this clearance \[m\]
+    /// (instead of `SafetyConfig::clearance`): a robot stuck in a door narrower than the
+    /// usual margin squeezes through instead of turning in place forever. Default 0.15
+    /// (above the supervisor's back-off band, 0.1 m + 0.05 m release, so they do not fight).
+    pub squeeze_clearance: f32,
 }
 
 impl Default for EscalationConfig {
@@ -45,6 +50,7 @@ impl Default for EscalationConfig {
             stuck_distance: 0.2,
             detour_steps: 40,
             clearance_weight: 0.05,
+            squeeze_clearance: 0.15,
         }
     }
 }
@@ -59,6 +65,13 @@ impl EscalationConfig {
             0.0,
             100.0,
             "in [0, 100]",
+        )?;
+        check_range(
+            "squeeze_clearance",
+            self.squeeze_clearance,
+            0.0,
+            1.3,
+            "in [0, 1.3] [m]",
         )
     }
 }
@@ -70,7 +83,7 @@ pub struct SafetyConfig {
     pub pursuit: PurePursuitConfig,
     /// The safe action does not drive the footprint closer than this to an obstacle \[m\]
     /// (predicted over `horizon`); it turns in place instead. Default 0.35 (above the
-    /// supervisor's 0.3 m back-off threshold, so that safe and back-off do not alternate).
+    /// supervisor's back-off band, so that safe and back-off do not alternate).
     pub clearance: f32,
     /// Prediction horizon of the clearance check \[s\]. Default 0.3.
     pub horizon: f32,
@@ -274,7 +287,15 @@ impl SafetyController {
             self.detour_left -= 1;
             safe = self.detour_action(local_path, costmap)?;
         }
-        let safe = self.keep_clear(safe, &near);
+        let floor = if escalated {
+            self.cfg
+                .escalation
+                .squeeze_clearance
+                .min(self.cfg.clearance)
+        } else {
+            self.cfg.clearance
+        };
+        let safe = self.keep_clear(safe, &near, floor);
         Ok(SafetyActions {
             safe,
             backoff: away,
@@ -286,14 +307,14 @@ impl SafetyController {
     /// `cmd` if following it for `horizon` keeps the footprint at least `clearance` from every
     /// return (or no closer than now); else the admissible arc at the same speed whose turn
     /// rate is nearest to `cmd`'s; else a turn in place in `cmd`'s direction.
-    fn keep_clear(&self, cmd: [f32; 2], near: &NearReturns) -> [f32; 2] {
+    fn keep_clear(&self, cmd: [f32; 2], near: &NearReturns, clearance: f32) -> [f32; 2] {
         if cmd[0] == 0.0 {
             return cmd;
         }
         let now = near
             .nearest
             .map_or(f32::INFINITY, |(d, _, _)| d - near.radius);
-        let floor = self.cfg.clearance.min(now);
+        let floor = clearance.min(now);
         // Returns beyond the collected reach stay farther than `clearance` over the horizon.
         let admissible = |c: [f32; 2]| clearance_after(near, c, self.cfg.horizon) >= floor;
         if admissible(cmd) {

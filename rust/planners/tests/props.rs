@@ -164,6 +164,7 @@ fn safety_config() -> impl Strategy<Value = SafetyConfig> {
                     stuck_distance: dist,
                     detour_steps: detour,
                     clearance_weight: weight,
+                    squeeze_clearance: 0.15,
                 },
             },
         )
