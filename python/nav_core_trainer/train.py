@@ -85,7 +85,7 @@ class TrainConfig:
     began, 5 and 20 kept 70-80 %); ignored (forced to 0) for ``algo=td3``."""
     lam_final: float | None = None
     """If set, ``lam`` decays linearly from ``lam`` at the first RL update to this value at
-    ``total_steps`` (the expert's pull loosens as the critic matures); None keeps it fixed."""
+    ``total_steps`` (or after ``lam_decay_steps``), as the critic matures; None keeps it fixed."""
     lam_decay_steps: int | None = None
     """With ``lam_final``: env steps after the pre-fill over which ``lam`` decays, then held at
     ``lam_final`` (default: until ``total_steps``; set it to train on at ``lam_final``)."""
@@ -358,7 +358,8 @@ def _validate(cfg: TrainConfig) -> None:
 
 
 def scheduled_lam(cfg: TrainConfig, global_step: int) -> float:
-    """``lam`` at ``global_step``: linear from ``lam`` (first RL update) to ``lam_final``."""
+    """``lam`` at ``global_step``: linear from ``lam`` (first RL update) to ``lam_final``, reached
+    at ``total_steps`` or ``lam_decay_steps`` after the pre-fill, then held."""
     if cfg.lam_final is None:
         return cfg.lam
     span = cfg.lam_decay_steps or max(cfg.total_steps - cfg.prefill_steps, 1)
