@@ -53,6 +53,7 @@ def test_default_parameters_are_the_documented_ones() -> None:
         "critical_distance": 0.1,
         "hysteresis": 0.0,
         "backoff_release": 0.05,
+        "radius_offset": 0.0,
     }
 
 
@@ -285,6 +286,25 @@ def test_radius_grows_with_speed_in_switching() -> None:
     sup = Supervisor()
     assert sup.decide("p", "s", "b", 0.6, 0.1)[1] == Mode.POLICY
     assert sup.decide("p", "s", "b", 0.6, 1.5)[1] == Mode.SAFE
+
+
+@pytest.mark.parametrize("offset", [0.1, 0.25])
+def test_radius_offset_measures_the_radius_from_the_robot_centre(offset: float) -> None:
+    # SAFE exactly when distance + offset < r(|v|); BACKOFF still on the footprint distance.
+    shifted, plain = Supervisor(SupervisorParams(radius_offset=offset)), Supervisor()
+    for speed in (0.0, 0.5, 1.0, 1.5):
+        r = plain.radius(speed)
+        for d in np.linspace(0.0, 1.3, 131):
+            shifted.reset()
+            plain.reset()
+            mode = shifted.decide("p", "s", "b", float(d), speed)[1]
+            if d < 0.1:
+                assert mode == Mode.BACKOFF
+            else:
+                assert mode == (Mode.SAFE if d + offset < r else Mode.POLICY), (speed, d)
+    batch = Supervisor(SupervisorParams(radius_offset=offset), 3)
+    modes = batch.decide_modes([0.05, r - offset - 0.01, r - offset + 0.01], [1.5] * 3)
+    assert list(modes) == [Mode.BACKOFF, Mode.SAFE, Mode.POLICY]
 
 
 def _run_modes(sup: Supervisor, distances: list[float], world: int = 0) -> list[Mode]:
@@ -602,7 +622,8 @@ def test_bad_sigma_raises_config_error_naming_field_and_range(field: str, value:
     ("field", "value"),
     list(
         itertools.product(
-            ("critical_distance", "hysteresis"), [-0.01, 1.31, math.nan, math.inf, "0.1", False]
+            ("critical_distance", "hysteresis", "radius_offset"),
+            [-0.01, 1.31, math.nan, math.inf, "0.1", False],
         )
     ),
 )

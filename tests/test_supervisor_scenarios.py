@@ -26,6 +26,8 @@ from nav_core.supervisor import Mode
 
 DOOR_JAMB_START = (32.33, 14.65, -3.0)  # [m, m, rad] where the old supervisor livelocked
 NARROW_DOOR_START = (4.62, 7.11, 1.6)  # in the door of room_01, 0.31 m from both jambs
+# At the corridor end of the same 1.1 m wide, 1 m deep door, facing into it.
+NARROW_DOOR_ENTRY = (4.66, 8.55, -1.66)
 
 
 def _run_supervised_dwa(env: HospitalNavEnv, obs, info, sup: Supervisor, steps: int):
@@ -73,6 +75,18 @@ def test_a_door_narrower_than_the_safe_margin_is_squeezed_through() -> None:
     env = HospitalNavEnv(split="test", n_pedestrians=0)
     obs, info = env.reset(
         seed=0, options={"route": ("room_01", "room_06"), "start_pose": NARROW_DOOR_START}
+    )
+    success, steps, modes = _run_supervised_dwa(env, obs, info, Supervisor(), 400)
+    assert success, f"no goal in {steps} steps; modes (policy, safe, back-off) = {modes}"
+
+
+def test_a_detour_that_starts_backwards_does_not_spin_the_robot_in_a_door() -> None:
+    # Traced on the held-out routes (test seed 0, world 6, episode 0, room_06 -> room_01): the
+    # costmap's inflation closes this door, so the escalation's detour began behind the robot;
+    # turning toward it every step spun the robot in place from step 284 to the timeout.
+    env = HospitalNavEnv(split="test", n_pedestrians=0)
+    obs, info = env.reset(
+        seed=0, options={"route": ("room_06", "room_01"), "start_pose": NARROW_DOOR_ENTRY}
     )
     success, steps, modes = _run_supervised_dwa(env, obs, info, Supervisor(), 400)
     assert success, f"no goal in {steps} steps; modes (policy, safe, back-off) = {modes}"

@@ -195,13 +195,17 @@ class SupervisorParams:
     """[m] latch: once backing off, keep backing off until distance >= critical_distance +
     backoff_release, so that the robot regains real clearance before the safe action takes
     over (0: hand back as soon as distance >= critical_distance, as in the paper)."""
+    radius_offset: float = 0.0
+    """[m] added to the footprint distance before it is compared with the fuzzy radius: SAFE
+    when ``distance + radius_offset < r(|v|)``. 0 measures the radius from the footprint; the
+    robot radius (0.25 m) measures it from the robot centre, as the authors' code did."""
 
     def __post_init__(self) -> None:
         lo, hi = SIGMA_RANGE
         for name in ("sigma_v_low", "sigma_v_high", "sigma_r_small", "sigma_r_big"):
             value = _check_number(name, getattr(self, name), lo, hi, open_lo=False)
             object.__setattr__(self, name, value)
-        for name in ("critical_distance", "hysteresis", "backoff_release"):
+        for name in ("critical_distance", "hysteresis", "backoff_release", "radius_offset"):
             value = _check_number(name, getattr(self, name), *_DISTANCE_RANGE, open_lo=False)
             object.__setattr__(self, name, value)
 
@@ -560,7 +564,7 @@ class Supervisor:
         ):
             mode = Mode.BACKOFF
         else:
-            r = self.radius.scalar(float(speed))
+            r = self.radius.scalar(float(speed)) - p.radius_offset
             if d < r or (p.hysteresis > 0.0 and prev != Mode.POLICY and d <= r + p.hysteresis):
                 mode = Mode.SAFE
             else:
@@ -592,8 +596,8 @@ class Supervisor:
     ) -> npt.NDArray[np.int8]:
         """Advance all worlds one step and return their modes (``int8 (N,)``, Mode values)."""
         d = self._per_world("min_distance", min_distance)
-        r = self.radius.array(self._per_world("speed", speed))
         p = self.params
+        r = self.radius.array(self._per_world("speed", speed)) - p.radius_offset
         prev = self._prev
         # Written as negated >= so that a NaN distance backs off and counts as critical.
         backoff = ~(d >= p.critical_distance)

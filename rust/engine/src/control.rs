@@ -302,9 +302,9 @@ impl ControlStep {
         // people to pass just waits.
         let cornered = min_obstacle_distance < self.cfg.critical_distance;
         if self.recovery_left > 0 {
-            if moved.is_some() {
-                self.recovery_left -= 1;
-            }
+            // Every step counts: the window refills only after `stuck_steps`, and a countdown
+            // that waited for it reversed for stuck_steps + recovery_steps (4 s, not 1 s).
+            self.recovery_left -= 1;
         } else if cornered && moved.is_some_and(|m| m < self.cfg.stuck_distance) {
             self.recovery_left = self.cfg.recovery_steps;
             // Forget the stuck history so that one recovery is not followed by another at once.
@@ -388,4 +388,75 @@ pub fn scan_clearance(ranges: &[f32], robot_radius: f32) -> f32 {
 #[inline]
 pub(crate) fn dist(a: [f32; 2], b: [f32; 2]) -> f32 {
     ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A robot standing 0.2 m from a wall ahead (closer than `critical_distance`) is stuck: the
+    /// expert reverses for exactly `recovery_steps` steps, then DWA drives again.
+    #[test]
+    fn the_recovery_lasts_recovery_steps() {
+        let cfg = ControlConfig::default();
+        let mut step = ControlStep::new(cfg.clone()).unwrap();
+        step.set_path(vec![[0.0, 0.0], [5.0, 0.0]], [0.0, 0.0])
+            .unwrap();
+        let costmap = vec![0u8; 60 * 60];
+        // A wall ahead (beams within 60 degrees of forward), nothing behind.
+        let ranges: Vec<f32> = (0..360)
+            .map(|i| {
+                if i <= 60 || i >= 300 {
+                    0.45
+                } else {
+                    f32::INFINITY
+                }
+            })
+            .collect();
+        let sensing = Sensing {
+            pose: [0.0, 0.0, 0.0],
+            velocity: [0.0, 0.0],
+            scan: Scan {
+                ranges: &ranges,
+                angle_min: 0.0,
+                angle_increment: std::f32::consts::TAU / 360.0,
+            },
+            costmap: CostmapView::new(&costmap, 60, 0.1).unwrap(),
+            min_obstacle_distance: 0.2,
+            robot_radius: 0.25,
+        };
+        let mut plan = |_: [f32; 2], _: [f32; 2]| None;
+        // The robot never moves: reversing = the expert's recovery (DWA plans v >= 0).
+        let reversing: Vec<bool> = (0..120)
+            .map(|_| {
+                step.step(&sensing, &mut plan).unwrap();
+                step.expert_action()[0] < 0.0
+            })
+            .collect();
+        let mut runs = Vec::new();
+        let mut k = 0;
+        while k < reversing.len() {
+            if reversing[k] {
+                let start = k;
+                while k < reversing.len() && reversing[k] {
+                    k += 1;
+                }
+                runs.push((start, k - start));
+            } else {
+                k += 1;
+            }
+        }
+        let n = cfg.recovery_steps as usize;
+        assert!(
+            runs.len() >= 2,
+            "expected repeated recoveries, got {runs:?}"
+        );
+        // The last run may be cut off by the end of the loop.
+        for &(_, len) in &runs[..runs.len() - 1] {
+            assert_eq!(len, n, "recoveries {runs:?}");
+        }
+        // Stuck is judged again on a full window (stuck_steps + 1 positions) after each recovery.
+        let gap = runs[1].0 - (runs[0].0 + runs[0].1);
+        assert_eq!(gap, cfg.stuck_steps as usize + 1 - n, "recoveries {runs:?}");
+    }
 }

@@ -21,7 +21,7 @@ use std::collections::BinaryHeap;
 use crate::backoff::{backoff_near, check_scan, BackoffConfig, BackoffMode, NearReturns};
 use crate::costmap::{CostmapView, INSCRIBED, LETHAL};
 use crate::error::{check_positive, check_range, PlannerError};
-use crate::pure_pursuit::{pure_pursuit, PurePursuitConfig};
+use crate::pure_pursuit::{pure_pursuit, target_point, PurePursuitConfig};
 
 /// When the safe policy gives up on the path and plans a detour.
 #[derive(Debug, Clone, PartialEq)]
@@ -146,7 +146,8 @@ pub struct Scan<'a> {
 #[derive(Debug, Clone, Default)]
 pub struct MotionWindow {
     recent: Vec<[f32; 2]>,
-    steps: u64,
+    /// Slot of the oldest position once the window is full.
+    oldest: usize,
     len: usize,
 }
 
@@ -155,7 +156,7 @@ impl MotionWindow {
     pub fn new(len: usize) -> Self {
         Self {
             recent: Vec::with_capacity(len),
-            steps: 0,
+            oldest: 0,
             len,
         }
     }
@@ -163,7 +164,6 @@ impl MotionWindow {
     /// Records this step's position; once the window is full, returns the distance [m] from
     /// the position `len` steps ago.
     pub fn push(&mut self, position: [f32; 2]) -> Option<f32> {
-        self.steps += 1;
         if self.len == 0 {
             return None;
         }
@@ -171,20 +171,20 @@ impl MotionWindow {
             self.recent.push(position);
             return None;
         }
-        let slot = self.steps as usize % self.len;
-        let oldest = std::mem::replace(&mut self.recent[slot], position);
-        Some((position[0] - oldest[0]).hypot(position[1] - oldest[1]))
+        let then = std::mem::replace(&mut self.recent[self.oldest], position);
+        self.oldest = (self.oldest + 1) % self.len;
+        Some((position[0] - then[0]).hypot(position[1] - then[1]))
     }
 
     /// Starts a fresh window (judge what follows on its own movement).
     pub fn clear(&mut self) {
         self.recent.clear();
+        self.oldest = 0;
     }
 
     /// Forgets everything (a new episode).
     pub fn reset(&mut self) {
-        self.recent.clear();
-        self.steps = 0;
+        self.clear();
     }
 }
 
@@ -281,21 +281,30 @@ impl SafetyController {
             &mut self.recovery_turn,
             backoff_near(&near, &self.recovery_cfg),
         );
-        let mut safe = pure_pursuit(local_path, &self.cfg.pursuit)?;
+        let along = pure_pursuit(local_path, &self.cfg.pursuit)?;
         let escalated = self.detour_left > 0;
-        if escalated {
+        let safe = if escalated {
             self.detour_left -= 1;
-            safe = self.detour_action(local_path, costmap)?;
-        }
-        let floor = if escalated {
-            self.cfg
+            let floor = self
+                .cfg
                 .escalation
                 .squeeze_clearance
-                .min(self.cfg.clearance)
+                .min(self.cfg.clearance);
+            let (detour, backwards) = self.detour_action(local_path, costmap)?;
+            let detour = self.keep_clear(detour, &near, floor);
+            let squeeze = self.keep_clear(along, &near, floor);
+            // A detour that leads back behind the robot (in a door that the single-scan
+            // costmap closes, it went back out through gaps in a wall seen at grazing angles)
+            // defers to squeezing along the path: turning toward it every step spun the robot
+            // in the door until the timeout.
+            if backwards && squeeze[0] > 0.0 {
+                squeeze
+            } else {
+                detour
+            }
         } else {
-            self.cfg.clearance
+            self.keep_clear(along, &near, self.cfg.clearance)
         };
-        let safe = self.keep_clear(safe, &near, floor);
         Ok(SafetyActions {
             safe,
             backoff: away,
@@ -347,26 +356,28 @@ impl SafetyController {
     }
 
     /// Pure pursuit on a detour round what blocks the local path; a turn toward the path when
-    /// no detour exists.
+    /// no detour exists. Also says whether the detour's pursuit target lies behind the robot.
     fn detour_action(
         &mut self,
         local_path: &[[f32; 2]],
         costmap: &CostmapView<'_>,
-    ) -> Result<[f32; 2], PlannerError> {
+    ) -> Result<([f32; 2], bool), PlannerError> {
         let weight = self.cfg.escalation.clearance_weight;
         let found = self
             .search
             .detour(costmap, local_path, weight, &mut self.detour);
         if found {
-            return pure_pursuit(&self.detour, &self.cfg.pursuit);
+            let p = &self.cfg.pursuit;
+            let backwards = target_point(&self.detour, p.lookahead, p.rejoin_margin)[0] < 0.0;
+            return Ok((pure_pursuit(&self.detour, p)?, backwards));
         }
         // Boxed in: face the path (turning in place is always safe), then wait.
         let [x, y] = local_path[local_path.len().min(3) - 1];
         let w_max = self.cfg.pursuit.w_max;
         if y.abs() > 0.2 * x.abs() || x < 0.0 {
-            return Ok([0.0, if y >= 0.0 { w_max } else { -w_max }]);
+            return Ok(([0.0, if y >= 0.0 { w_max } else { -w_max }], false));
         }
-        Ok([0.0, 0.0])
+        Ok(([0.0, 0.0], false))
     }
 }
 

@@ -177,3 +177,27 @@ fn bad_inputs_are_errors() {
     let msg = SafetyController::new(cfg).unwrap_err().to_string();
     assert!(msg.contains("`clearance`"), "{msg}");
 }
+
+#[test]
+fn the_motion_window_measures_exactly_len_steps_back() {
+    use nav_core_planners::MotionWindow;
+    let len = 7;
+    let mut w = MotionWindow::new(len);
+    // Position k is (k^2 / 100, 0): every step a different distance, so an off-by-one shows.
+    let pos = |k: usize| [(k * k) as f32 / 100.0, 0.0];
+    let mut start = 0;
+    for k in 0..40 {
+        if k == 23 {
+            w.clear(); // a fresh window: the next full one starts here
+            start = k;
+        }
+        let moved = w.push(pos(k));
+        if k - start < len {
+            assert_eq!(moved, None, "step {k}");
+        } else {
+            let expect = pos(k)[0] - pos(k - len)[0];
+            let got = moved.unwrap();
+            assert!((got - expect).abs() < 1e-4, "step {k}: {got} != {expect}");
+        }
+    }
+}
