@@ -2,9 +2,12 @@
 
 * the traced door-jamb state (route room_14 -> room_10, train seed 0): supervised DWA used to
   cycle "pure pursuit forward to d < 0.3 m, back off one step" beside the jamb; it must pass;
-* a door too narrow for the safe action's usual 0.35 m margin (route room_01 -> room_06, test
+* a door too narrow for the safe action's old 0.35 m margin (route room_01 -> room_06, test
   split): supervised DWA used to stop in it, the safe action turning in place left and right
   forever; escalated, the safe action squeezes through (``escalation.squeeze_clearance``);
+* the same door entered from the corridor (room_06 -> room_01): the escalation's detour led back
+  behind the robot and the robot spun in place until the timeout; such a detour now defers to
+  the squeeze along the path;
 * a corridor blocked by a standing pedestrian: the safe layer (``nav_core.SafetyController``, the
   same controller the env's tasks and the robot node run) escalates to a detour instead of
   waiting in front of the person forever;
@@ -226,3 +229,6 @@ def test_bad_scenario_inputs_are_clear_errors() -> None:
         SafetyController({"escalation.stuck_distance": -1.0})
     with pytest.raises(nav_core.ConfigError, match="unknown safety field"):
         SafetyController({"dwa.v_max": 1.0})
+    SafetyController({"safety.clearance": 0.35})  # the keep-clear margin, as the env's task
+    with pytest.raises(nav_core.ConfigError, match="clearance"):
+        SafetyController({"safety.clearance": 6.0})

@@ -163,20 +163,22 @@ pub(crate) struct SafetyController {
 
 #[pymethods]
 impl SafetyController {
-    /// `overrides`: `pure_pursuit.*`, `backoff.*`, `escalation.*` fields as in the env's `task`.
+    /// `overrides`: `pure_pursuit.*`, `safety.*`, `backoff.*`, `escalation.*` fields as in the
+    /// env's `task`.
     #[new]
     #[pyo3(signature = (overrides=None, *, w_max=1.5))]
     fn new(overrides: Option<&Bound<'_, PyDict>>, w_max: f32) -> PyResult<Self> {
         if let Some(d) = overrides {
             for k in d.keys() {
                 let key: String = k.extract().unwrap_or_default();
-                if !["pure_pursuit.", "backoff.", "escalation."]
+                if !["pure_pursuit.", "safety.", "backoff.", "escalation."]
                     .iter()
                     .any(|p| key.starts_with(p))
                 {
                     return Err(config_error(
                         &key,
-                        "unknown safety field; expected pure_pursuit.*, backoff.* or escalation.*"
+                        "unknown safety field; expected pure_pursuit.*, safety.*, backoff.* or \
+                         escalation.*"
                             .into(),
                     ));
                 }

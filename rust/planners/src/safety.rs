@@ -82,8 +82,10 @@ pub struct SafetyConfig {
     /// The safe policy (the paper: pure pursuit at 0.5 m/s).
     pub pursuit: PurePursuitConfig,
     /// The safe action does not drive the footprint closer than this to an obstacle \[m\]
-    /// (predicted over `horizon`); it turns in place instead. Default 0.35 (above the
-    /// supervisor's back-off band, so that safe and back-off do not alternate).
+    /// (predicted over `horizon`); it turns in place instead. Default 0.2: above the
+    /// supervisor's back-off band (0.1 m + 0.05 m release), so that safe and back-off do not
+    /// alternate, and below the 0.3 m a centred robot keeps in a 1.1 m door (at 0.35 m the safe
+    /// action stalled in every such door; docs/supervisor.md).
     pub clearance: f32,
     /// Prediction horizon of the clearance check \[s\]. Default 0.3.
     pub horizon: f32,
@@ -97,7 +99,7 @@ impl Default for SafetyConfig {
     fn default() -> Self {
         Self {
             pursuit: PurePursuitConfig::default(),
-            clearance: 0.35,
+            clearance: 0.2,
             horizon: 0.3,
             backoff: BackoffConfig::default(),
             escalation: EscalationConfig::default(),
