@@ -4,7 +4,8 @@ Every control step the supervisor chooses which of three actions the robot execu
 
 * ``distance < critical_distance`` (0.1 m)   -> the **back-off** action (reverse after checking
   the rear; the env computes it),
-* ``distance < radius(|v|)``                 -> the **safe** action (pure pursuit at 0.5 m/s),
+* ``distance + radius_offset < radius(|v|)`` -> the **safe** action (pure pursuit at 0.5 m/s;
+  ``radius_offset`` 0 by default),
 * otherwise                                  -> the **policy** action (E2TD3, DWA, anything).
 
 ``distance`` is the footprint distance to the nearest obstacle [m] and ``v`` the robot's linear
@@ -475,7 +476,7 @@ class Supervisor:
     after a reset the previous mode is POLICY, so starting an episode inside the radius counts
     as one switch) and counters, see :attr:`stats`.
 
-    Decision, with ``d`` the footprint distance [m] and ``r = radius(|v|)`` [m]:
+    Decision, with ``d`` the footprint distance [m] and ``r = radius(|v|) - radius_offset`` [m]:
     ``d < critical_distance`` (or the previous mode was BACKOFF and ``d < critical_distance +
     backoff_release``) -> BACKOFF; elif ``d < r`` -> SAFE; elif hysteresis > 0 and the previous
     mode was SAFE or BACKOFF and ``d <= r + hysteresis`` -> SAFE; else POLICY.
