@@ -94,3 +94,25 @@ def test_the_robot_navigator_runs_the_bundled_policy_by_default() -> None:
     np.testing.assert_array_equal(policy(_obs(3)), load_policy("e2td3")(_obs(3)))
     navigator = pytest.importorskip("nav_core_robot.navigator")
     assert navigator.PARAMETERS["policy"][0] == "e2td3"
+
+
+def test_the_bundled_policy_carries_its_tuned_supervisor(tmp_path: Path) -> None:
+    # `rl+dwa+supervisor` and the robot navigator run the bundled policy with the NSGA-II
+    # knee tuned for it (docs/supervisor.md); an explicit file still wins.
+    from nav_core.supervisor import SupervisorParams
+    from nav_core_robot.controller import load_supervisor
+    from nav_core_trainer.evaluate import EvalConfig, make_controller
+
+    tuned = SupervisorParams.load(bundled_policy("e2td3") / "supervisor.json")
+    assert tuned != SupervisorParams()
+    _, sup = make_controller("rl+dwa+supervisor", EvalConfig(), 2)
+    assert sup.params == tuned
+    _, sup = make_controller("dwa+supervisor", EvalConfig(), 2)
+    assert sup.params == SupervisorParams()  # DWA has no folder: the defaults
+    mine = SupervisorParams(hysteresis=0.2)
+    mine.save(tmp_path / "mine.yaml")
+    _, sup = make_controller("rl+dwa+supervisor", EvalConfig(supervisor=tmp_path / "mine.yaml"), 2)
+    assert sup.params == mine
+    assert load_supervisor("", "e2td3").params == tuned
+    assert load_supervisor("", "dwa").params == SupervisorParams()
+    assert load_supervisor(str(tmp_path / "mine.yaml"), "e2td3").params == mine

@@ -685,3 +685,23 @@ def test_params_are_frozen_and_hashable() -> None:
     with pytest.raises(AttributeError):
         DEFAULT.sigma_v_low = 1.0  # type: ignore[misc]
     assert hash(SupervisorParams()) == hash(DEFAULT)
+
+
+def test_params_for_policy_prefers_the_explicit_file_then_the_policy_folder(
+    tmp_path: Path,
+) -> None:
+    from nav_core.supervisor import POLICY_SUPERVISOR_FILE, params_for_policy
+
+    folder = tmp_path / "export"
+    folder.mkdir()
+    assert params_for_policy(folder) == SupervisorParams()  # no tuned file: the defaults
+    assert params_for_policy(None) == SupervisorParams()
+    tuned = SupervisorParams(sigma_v_low=1.2, sigma_r_big=0.3)
+    tuned.save(folder / POLICY_SUPERVISOR_FILE)
+    assert params_for_policy(folder) == tuned
+    explicit = SupervisorParams(hysteresis=0.1)
+    explicit.save(tmp_path / "mine.json")
+    assert params_for_policy(folder, tmp_path / "mine.json") == explicit
+    (folder / POLICY_SUPERVISOR_FILE).write_text("{not json")
+    with pytest.raises(ConfigError, match="supervisor.json"):
+        params_for_policy(folder)

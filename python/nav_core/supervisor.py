@@ -73,6 +73,7 @@ from nav_core.files import atomic_write
 
 __all__ = [
     "CRITICAL_SITUATION_DISTANCE",
+    "POLICY_SUPERVISOR_FILE",
     "RADIUS_BIG_CENTRE",
     "RADIUS_SMALL_CENTRE",
     "RADIUS_UNIVERSE",
@@ -88,6 +89,7 @@ __all__ = [
     "SupervisorParams",
     "SupervisorStats",
     "mamdani_radius",
+    "params_for_policy",
     "radius_skfuzzy",
 ]
 
@@ -281,6 +283,30 @@ class SupervisorParams:
                 f"(e.g. {json.dumps(cls().to_dict())}), got {type(data).__name__}"
             )
         return cls.from_dict(data)
+
+
+POLICY_SUPERVISOR_FILE = "supervisor.json"
+"""A policy export folder may hold the supervisor tuned for that policy (``nav-core
+tune-supervisor``'s ``supervisor.json``, copied there): :func:`params_for_policy` uses it."""
+
+
+def params_for_policy(
+    policy_folder: str | os.PathLike[str] | None,
+    explicit: str | os.PathLike[str] | None = None,
+) -> SupervisorParams:
+    """The supervisor parameters to run a policy with.
+
+    ``explicit`` (a parameter file) wins; else the policy folder's ``supervisor.json`` when it
+    has one (the bundled E2TD3 policy carries the NSGA-II knee tuned for it); else the
+    defaults (the paper's sigmas). ``policy_folder`` None: a policy without a folder (DWA).
+    """
+    if explicit:
+        return SupervisorParams.load(explicit)
+    if policy_folder is not None:
+        tuned = Path(policy_folder) / POLICY_SUPERVISOR_FILE
+        if tuned.is_file():
+            return SupervisorParams.load(tuned)
+    return SupervisorParams()
 
 
 # --------------------------------------------------------------------------------------------

@@ -63,7 +63,9 @@ class EvalConfig:
     """Exported actor folder of the RL+DWA (e2td3) policy used by ``rl+dwa``; None = the E2TD3
     policy shipped with nav_core (trained on the built-in hospital)."""
     supervisor: Path | None = None
-    """Supervisor parameter file (JSON/YAML, ``SupervisorParams.save``); None = the defaults."""
+    """Supervisor parameter file (JSON/YAML, ``SupervisorParams.save``) for every supervised
+    algorithm; None = a learned policy's own ``supervisor.json`` when its folder has one (the
+    bundled E2TD3 policy carries the NSGA-II knee tuned for it), else the defaults."""
     steps: int = 10_000
     """Step budget per algorithm (paper: 1e4, about 40 episodes). Each world runs whole episodes
     until it has used ``steps / num_envs``; the episode crossing that line is run to its end."""
@@ -131,10 +133,11 @@ def make_controller(
     the folder a relative policy path in ``algo`` is read from (default: the cwd).
     """
     from nav_core.policy import load_policy
-    from nav_core.supervisor import SupervisedPolicy, Supervisor, SupervisorParams
+    from nav_core.supervisor import SupervisedPolicy, Supervisor, params_for_policy
 
     base = algo[: -len(SUPERVISED)] if algo.endswith(SUPERVISED) else algo
     policy: Callable[[Any], Any] | None
+    folder: Path | None = None  # the policy's export folder (may carry its tuned supervisor)
     if base == "dwa":
         policy = None
     elif base in ("rl", "rl+dwa"):
@@ -150,6 +153,7 @@ def make_controller(
                 f"(the 'export' folder of a `nav-core train` run)"
             )
         policy = TiledPolicy(load_policy(path), first_row)
+        folder = Path(path) if Path(path).is_dir() else Path(path).parent
     else:
         p = Path(base) if root is None else root / base
         if not p.exists():
@@ -158,6 +162,7 @@ def make_controller(
                 f"exported policy, each optionally followed by '+supervisor'"
             )
         policy = TiledPolicy(load_policy(p), first_row)
+        folder = p if p.is_dir() else p.parent
 
     def expert(obs: dict[str, np.ndarray], info: dict[str, Any]) -> np.ndarray:
         return np.asarray(info["expert_action"], np.float32)
@@ -168,8 +173,7 @@ def make_controller(
             return (lambda obs, info: (expert(obs, info), zeros)), None
         pol = policy
         return (lambda obs, info: (np.asarray(pol(obs), np.float32), zeros)), None
-    params = SupervisorParams.load(cfg.supervisor) if cfg.supervisor else SupervisorParams()
-    sup = Supervisor(params, num_envs)
+    sup = Supervisor(params_for_policy(folder, cfg.supervisor), num_envs)
     if policy is None:
         # DWA under the supervisor: the "policy" is the expert action from info.
         holder: dict[str, Any] = {}

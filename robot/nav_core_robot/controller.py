@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -139,12 +140,21 @@ def load_policy(spec: str) -> PolicyFn | None:
     return fn
 
 
-def load_supervisor(path: str) -> Any:
-    """``nav_core.supervisor.Supervisor`` from a params file (``""`` = the default params)."""
-    from nav_core.supervisor import Supervisor, SupervisorParams
+def load_supervisor(path: str, policy: str = "dwa") -> Any:
+    """``nav_core.supervisor.Supervisor`` from a params file; ``""``: the one tuned for
+    ``policy`` (a policy folder's ``supervisor.json``; the bundled ``e2td3`` carries one), else
+    the default params."""
+    from nav_core.supervisor import Supervisor, params_for_policy
 
-    params = SupervisorParams.load(path) if path else SupervisorParams()
-    return Supervisor(params)
+    spec = policy.strip()
+    folder: Path | None = None
+    if spec.lower() == "e2td3":
+        from nav_core.policy import bundled_policy
+
+        folder = bundled_policy("e2td3")
+    elif spec and spec.lower() != "dwa":
+        folder = Path(spec) if Path(spec).is_dir() else Path(spec).parent
+    return Supervisor(params_for_policy(folder, path or None))
 
 
 def _pair(value: Any, what: str) -> tuple[float, float]:

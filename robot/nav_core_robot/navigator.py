@@ -63,7 +63,10 @@ PARAMETERS: dict[str, tuple[Any, str]] = {
     "base_frame": ("base_link", "frame of TwistStamped commands [frame id]"),
     "use_twist_stamped": (False, "publish TwistStamped instead of Twist"),
     "policy": ("e2td3", "'e2td3' (the bundled learned policy), 'dwa', or an exported actor"),
-    "supervisor_params": ("", "SupervisorParams file (yaml/json); '' = nav_core defaults"),
+    "supervisor_params": (
+        "",
+        "SupervisorParams file (yaml/json); '' = the policy's own supervisor.json, else defaults",
+    ),
     "control_rate": (10.0, "[Hz] control (and watchdog) timer rate"),
     "trigger": ("timer", "'timer': act at control_rate; 'scan': act on every new scan"),
     "scan_timeout": (0.5, "[s] scan older than this -> zero command"),
@@ -111,7 +114,9 @@ class NavigatorNode(Node):
             w_max=float(p["w_max"]),
         )
         self.controller = NavigationController(
-            config, load_policy(str(p["policy"])), load_supervisor(str(p["supervisor_params"]))
+            config,
+            load_policy(str(p["policy"])),
+            load_supervisor(str(p["supervisor_params"]), str(p["policy"])),
         )
         self._period = 1.0 / float(p["control_rate"])
 
