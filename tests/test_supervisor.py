@@ -703,5 +703,5 @@ def test_params_for_policy_prefers_the_explicit_file_then_the_policy_folder(
     explicit.save(tmp_path / "mine.json")
     assert params_for_policy(folder, tmp_path / "mine.json") == explicit
     (folder / POLICY_SUPERVISOR_FILE).write_text("{not json")
-    with pytest.raises(ConfigError, match="supervisor.json"):
+    with pytest.raises(ConfigError, match=r"supervisor\.json"):
         params_for_policy(folder)

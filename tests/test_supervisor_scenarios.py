@@ -71,26 +71,24 @@ def test_the_whole_door_jamb_episode_reaches_its_goal() -> None:
     assert success, f"no goal in {steps} steps; modes = {modes}"
 
 
-def test_a_door_narrower_than_the_safe_margin_is_squeezed_through() -> None:
-    # Traced on the held-out routes (test seed 0, world 1, episode 3): from step 160 to the
-    # timeout the robot stood here in SAFE (clearance 0.31 m < r(0) = 0.32 m), every forward arc
-    # came closer to a jamb than now, so the safe action only turned in place.
+@pytest.mark.parametrize(
+    ("route", "start"),
+    [
+        # Traced on the held-out routes (test seed 0, world 1, episode 3): from step 160 to the
+        # timeout the robot stood here in SAFE (clearance 0.31 m < r(0) = 0.32 m), every
+        # forward arc came closer to a jamb than now, so the safe action only turned in place.
+        pytest.param(("room_01", "room_06"), NARROW_DOOR_START, id="squeezed-through"),
+        # Traced on the held-out routes (test seed 0, world 6, episode 0): the costmap's
+        # inflation closes this door, so the escalation's detour began behind the robot;
+        # turning toward it every step spun the robot in place from step 284 to the timeout.
+        pytest.param(("room_06", "room_01"), NARROW_DOOR_ENTRY, id="no-backward-detour"),
+    ],
+)
+def test_a_door_narrower_than_the_safe_margin_is_passed(
+    route: tuple[str, str], start: tuple[float, float, float]
+) -> None:
     env = HospitalNavEnv(split="test", n_pedestrians=0)
-    obs, info = env.reset(
-        seed=0, options={"route": ("room_01", "room_06"), "start_pose": NARROW_DOOR_START}
-    )
-    success, steps, modes = _run_supervised_dwa(env, obs, info, Supervisor(), 400)
-    assert success, f"no goal in {steps} steps; modes (policy, safe, back-off) = {modes}"
-
-
-def test_a_detour_that_starts_backwards_does_not_spin_the_robot_in_a_door() -> None:
-    # Traced on the held-out routes (test seed 0, world 6, episode 0, room_06 -> room_01): the
-    # costmap's inflation closes this door, so the escalation's detour began behind the robot;
-    # turning toward it every step spun the robot in place from step 284 to the timeout.
-    env = HospitalNavEnv(split="test", n_pedestrians=0)
-    obs, info = env.reset(
-        seed=0, options={"route": ("room_06", "room_01"), "start_pose": NARROW_DOOR_ENTRY}
-    )
+    obs, info = env.reset(seed=0, options={"route": route, "start_pose": start})
     success, steps, modes = _run_supervised_dwa(env, obs, info, Supervisor(), 400)
     assert success, f"no goal in {steps} steps; modes (policy, safe, back-off) = {modes}"
 
