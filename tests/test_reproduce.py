@@ -126,3 +126,31 @@ def test_presets_document_the_budgets() -> None:
     assert paper.tune_generations == 16
     assert paper.eval_steps == 10_000
     assert dataclasses.asdict(quick).keys() == dataclasses.asdict(paper).keys()
+
+
+def test_the_paper_preset_trains_e2td3_with_the_bundled_policys_recipe(tmp_path: Path) -> None:
+    # The paper's 1.35e7 env steps do not fit a CPU; the preset trains as the bundled policy
+    # was trained (docs/learning.md), so a paper run here reproduces that recipe.
+    from nav_core.policy import bundled_policy
+
+    recipe = json.loads((bundled_policy("e2td3") / "train_config.json").read_text())
+    tcfg = rp._train_config(rp.ReproduceConfig(preset="paper", out=tmp_path), "e2td3")
+    for field in (
+        "total_steps",
+        "prefill_steps",
+        "utd",
+        "batch_size",
+        "num_envs",
+        "lam",
+        "lam_final",
+        "lam_decay_steps",
+        "eval_every",
+        "eval_episodes",
+        "checkpoint_every",
+        "network",
+        "lr",
+        "seed",
+    ):
+        assert getattr(tcfg, field) == recipe[field], field
+    quick = rp._train_config(rp.ReproduceConfig(preset="quick", out=tmp_path), "e2td3")
+    assert quick.lam_final is None and quick.lam_decay_steps is None  # unchanged quick preset

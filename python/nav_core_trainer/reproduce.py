@@ -19,7 +19,9 @@ time as two jobs, and the tune and evaluate stages spread their work the same wa
 
 Presets (:data:`PRESETS`): ``quick`` fits in about half an hour on two CPU cores (small budgets:
 the numbers show the pipeline, not the paper's result); ``paper`` uses the paper's budgets
-(60,000 training episodes ~ 1.35e7 env steps, NSGA-II 16 x 16, 1e4 evaluation steps per algorithm).
+(the paper's 60,000 training episodes, ~1.35e7 env steps, do not fit a CPU: the training budget is
+the bundled policy's recipe, 480k env steps with lam 5 -> 0.5; NSGA-II 16 x 16, 1e4 evaluation
+steps per algorithm).
 """
 
 from __future__ import annotations
@@ -84,6 +86,12 @@ class Preset:
     """Worlds stepped together in the evaluation."""
     gif_frames: int
     """Frames (0.1 s each) of each example GIF at most."""
+    lam_final: float | None = None
+    """E2TD3's regulariser weight at the end of its decay from 5 (None: the trainer's default,
+    decay to 0 over the run)."""
+    lam_decay_steps: int | None = None
+    """Env steps after the pre-fill over which lam decays, then holds ``lam_final`` (None:
+    until the end of the run)."""
 
 
 PRESETS: dict[str, Preset] = {
@@ -104,22 +112,28 @@ PRESETS: dict[str, Preset] = {
         eval_envs=8,
         gif_frames=300,
     ),
+    # The paper trained 60,000 episodes (~1.35e7 env steps, ~6 h on its machine); here the
+    # budget is the recipe of the bundled E2TD3 policy (docs/learning.md), which beats DWA
+    # and takes about 105 min per run on one CPU thread: 480k env steps, lam 5 -> 0.5 over
+    # 220k steps after the pre-fill, then held.
     "paper": Preset(
-        train_steps=13_500_000,  # 60,000 episodes x ~225 steps (paper Sec. VI: ~6 hours)
-        prefill_steps=8_000,
-        utd=1.0,
+        train_steps=480_000,
+        prefill_steps=20_000,
+        utd=0.5,
         train_envs=8,
-        train_eval_every=100_000,
+        train_eval_every=20_000,
         train_eval_episodes=10,
-        checkpoint_every=200_000,
-        batch_size=256,
+        checkpoint_every=20_000,
+        batch_size=128,
         tune_population=16,
         tune_generations=16,
-        tune_episodes_per_eval=2,
+        tune_episodes_per_eval=4,
         tune_eval_episodes=20,
         eval_steps=10_000,
         eval_envs=8,
         gif_frames=400,
+        lam_final=0.5,
+        lam_decay_steps=220_000,
     ),
 }
 
@@ -132,7 +146,8 @@ class ReproduceConfig:
     """Train RL and RL+DWA, tune the supervisor, evaluate the four, write the report."""
 
     preset: Literal["quick", "paper"] = "quick"
-    """Budgets: ``quick`` (~30 min on 2 CPU cores) or ``paper`` (the paper's; days on a CPU)."""
+    """Budgets: ``quick`` (~30 min on 2 CPU cores) or ``paper`` (the bundled policy's training
+    recipe, NSGA-II 16 x 16, 1e4 evaluation steps; about 2 h per training on one CPU thread)."""
     out: Path = Path("out/reproduce")
     """Output folder; rerunning with the same folder continues a stopped run."""
     seed: int = 0
@@ -219,6 +234,8 @@ def _train_config(cfg: ReproduceConfig, algo: str) -> Any:
         eval_episodes=p.train_eval_episodes,
         checkpoint_every=p.checkpoint_every,
         batch_size=p.batch_size,
+        lam_final=p.lam_final,
+        lam_decay_steps=p.lam_decay_steps,
         map=None if cfg.map == "hospital" else cfg.map,
         n_pedestrians=cfg.n_pedestrians,
         torch_threads=cfg.torch_threads,
