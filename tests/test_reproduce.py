@@ -153,4 +153,5 @@ def test_the_paper_preset_trains_e2td3_with_the_bundled_policys_recipe(tmp_path:
     ):
         assert getattr(tcfg, field) == recipe[field], field
     quick = rp._train_config(rp.ReproduceConfig(preset="quick", out=tmp_path), "e2td3")
-    assert quick.lam_final is None and quick.lam_decay_steps is None  # unchanged quick preset
+    assert quick.lam_final is None  # the quick preset is unchanged
+    assert quick.lam_decay_steps is None
