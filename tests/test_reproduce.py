@@ -6,6 +6,7 @@ import dataclasses
 import json
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 pytest.importorskip("torch")
@@ -78,8 +79,10 @@ def test_reproduce_runs_every_stage_then_skips_them(
     assert "RL+DWA+Supervisor" in table
     assert "64.8 ± 30.9" in table
     claims = json.loads((report / "claims.json").read_text())["claims"]
-    assert len(claims) == 3
+    assert len(claims) == 5  # Table I's three, learning speed (AUC), NSGA-II over generations
     assert all(isinstance(c["holds"], bool) for c in claims)
+    assert claims[3]["seeds"] == {"e2td3": 1, "td3": 1}
+    assert claims[3]["significant"] is False  # one seed each: no interval
 
     logs: list[str] = []
     tiny_preset.clear()
@@ -155,3 +158,53 @@ def test_the_paper_preset_trains_e2td3_with_the_bundled_policys_recipe(tmp_path:
     quick = rp._train_config(rp.ReproduceConfig(preset="quick", out=tmp_path), "e2td3")
     assert quick.lam_final is None  # the quick preset is unchanged
     assert quick.lam_decay_steps is None
+
+
+def _summary(e2td3: list[float], td3: list[float]) -> dict:
+    def algo(aucs: list[float]) -> dict:
+        from nav_core_trainer.curves import _ci95
+
+        mean, half = _ci95(np.asarray(aucs))
+        m = {"auc_mean": mean, "auc_ci95_half": half, "auc_per_seed": aucs}
+        return {"seeds": list(range(len(aucs))), "metrics": {"success_rate": m}}
+
+    return {"e2td3": algo(e2td3), "td3": algo(td3)}
+
+
+def test_the_learning_claim_compares_areas_over_seeds() -> None:
+    c = rp.check_learning_claim(_summary([0.6, 0.7, 0.65], [0.0, 0.01, 0.0]))
+    assert c["holds"] is True
+    assert c["significant"] is True
+    c = rp.check_learning_claim(_summary([0.3, 0.7, 0.1], [0.2, 0.0, 0.4]))
+    assert c["holds"] is True
+    assert c["significant"] is False  # the intervals overlap
+    c = rp.check_learning_claim(_summary([0.6], [0.0]))
+    assert c["significant"] is False  # one seed: no interval, never significant
+    assert rp.check_learning_claim(_summary([0.1, 0.2], [0.5, 0.6]))["holds"] is False
+
+
+def test_the_tuning_claim_needs_both_objectives_to_fall() -> None:
+    def gen(g: int, sw: float, crit: float, std: float = 1.0) -> dict:
+        return {
+            "generation": g,
+            "evaluated": 16,
+            "switches_mean": sw,
+            "switches_std": std,
+            "critical_mean": crit,
+            "critical_std": std,
+        }
+
+    c = rp.check_tuning_claim({"generations": [gen(1, 10, 46), gen(2, 9, 40), gen(16, 5, 30)]})
+    assert c["holds"] is True
+    assert c["significant"] is True
+    assert set(c["numbers"]) == {
+        "switches, generation 1",
+        "switches, generation 16",
+        "critical, generation 1",
+        "critical, generation 16",
+    }
+    c = rp.check_tuning_claim({"generations": [gen(1, 10, 46, 7), gen(16, 8, 32, 7)]})
+    assert c["holds"] is True
+    assert c["significant"] is False  # wide spread: the intervals overlap
+    c = rp.check_tuning_claim({"generations": [gen(1, 10, 46), gen(16, 11, 30)]})
+    assert c["holds"] is False  # switches rose

@@ -46,6 +46,8 @@ __all__ = [
     "Preset",
     "ReproduceConfig",
     "check_claims",
+    "check_learning_claim",
+    "check_tuning_claim",
     "cli_reproduce",
     "render_episode_gif",
     "reproduce",
@@ -373,7 +375,8 @@ def render_episode_gif(
 
 
 def check_claims(agg: Mapping[str, Mapping[str, Any]]) -> list[dict[str, Any]]:
-    """The paper's three simulation claims, tested on our aggregates.
+    """The paper's three Table I claims, tested on our aggregates (claims 4 and 5:
+    :func:`check_learning_claim`, :func:`check_tuning_claim`).
 
     Each entry: ``claim``, ``holds`` (means ordered as claimed), ``significant`` (the 95 %
     intervals do not overlap) and the numbers compared.
@@ -423,6 +426,61 @@ def check_claims(agg: Mapping[str, Mapping[str, Any]]) -> list[dict[str, Any]]:
     return rows
 
 
+def _t_interval(mean: float, std: float, n: int) -> tuple[float, float]:
+    """Mean and 95 % half-width (Student t) of a mean from its sample std over ``n``."""
+    if n < 2 or not math.isfinite(std):
+        return float(mean), math.nan
+    from scipy import stats
+
+    return float(mean), float(stats.t.ppf(0.975, n - 1) * std / math.sqrt(n))
+
+
+def check_learning_claim(summary: Mapping[str, Mapping[str, Any]]) -> dict[str, Any]:
+    """Claim 4: E2TD3 learns faster than TD3, as the area under the held-out success curve
+    over the env steps both reached (``nav_core_trainer.curves.summarize`` of the training
+    runs). Significant only with >= 2 seeds per algorithm and separate 95 % intervals."""
+    numbers: dict[str, tuple[float, float]] = {}
+    seeds = {}
+    for algo in ("e2td3", "td3"):
+        m = summary[algo]["metrics"]["success_rate"]
+        seeds[algo] = len(summary[algo]["seeds"])
+        half = m["auc_ci95_half"] if seeds[algo] >= 2 else math.nan
+        numbers[algo] = (float(m["auc_mean"]), float(half))
+    e, t = numbers["e2td3"], numbers["td3"]
+    holds = e[0] > t[0]
+    apart = all(math.isfinite(v) for v in (*e, *t)) and e[0] - t[0] > e[1] + t[1]
+    return {
+        "claim": "E2TD3 learns faster than TD3 (area under the held-out success curve)",
+        "holds": bool(holds),
+        "significant": bool(holds and apart),
+        "numbers": numbers,
+        "seeds": seeds,
+    }
+
+
+def check_tuning_claim(history: Mapping[str, Any]) -> dict[str, Any]:
+    """Claim 5: NSGA-II lowers both switch events and critical steps per episode, first
+    generation against last (population means with Student-t 95 % intervals over the
+    individuals evaluated in each; the tuner's ``history.json``)."""
+    gens = history["generations"]
+    first, last = gens[0], gens[-1]
+    numbers = {}
+    holds, apart = True, True
+    for key in ("switches", "critical"):
+        a = _t_interval(first[f"{key}_mean"], first[f"{key}_std"], int(first["evaluated"]))
+        b = _t_interval(last[f"{key}_mean"], last[f"{key}_std"], int(last["evaluated"]))
+        numbers[f"{key}, generation {first['generation']}"] = a
+        numbers[f"{key}, generation {last['generation']}"] = b
+        holds &= b[0] < a[0]
+        apart &= all(math.isfinite(v) for v in (*a, *b)) and a[0] - b[0] > a[1] + b[1]
+    return {
+        "claim": "NSGA-II lowers both switches and critical situations over the generations",
+        "holds": bool(holds),
+        "significant": bool(holds and apart),
+        "numbers": numbers,
+    }
+
+
 def _report_stage(
     cfg: ReproduceConfig, done: Mapping[str, Mapping[str, Any]], wall: float
 ) -> dict[str, Any]:
@@ -464,6 +522,16 @@ def _report_stage(
                 )
             )
     claims = check_claims(agg)
+    try:
+        from nav_core_trainer.curves import load_eval_curves, summarize
+
+        claims.append(check_learning_claim(summarize(load_eval_curves([Path(cfg.out) / "train"]))))
+    except (ConfigError, KeyError) as err:  # a run without evaluations: say so, do not guess
+        log_missing = f"learning claim not tested: {err}"
+        claims.append({"claim": "E2TD3 learns faster than TD3", "holds": None, "note": log_missing})
+    history = Path(cfg.out) / "tune" / "history.json"
+    if history.is_file():
+        claims.append(check_tuning_claim(json.loads(history.read_text())))
     stamp = time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())
     lines = [
         f"# Reproduction of Table I — preset `{cfg.preset}`",
@@ -485,13 +553,19 @@ def _report_stage(
         "",
     ]
     for c in claims:
+        if c["holds"] is None:
+            lines.append(f"- {c['claim']}: **not tested** — {c['note']}")
+            continue
         verdict = "holds" if c["holds"] else "does NOT hold"
         sig = (
             " (95 % intervals apart)"
             if c["significant"]
             else (" (but the 95 % intervals overlap)" if c["holds"] else "")
         )
-        nums = ", ".join(f"{k} {v[0]:.1f} ± {v[1]:.1f}" for k, v in c["numbers"].items())
+        nums = ", ".join(
+            f"{k} {v[0]:.{3 if abs(v[0]) < 10 else 1}f} ± {v[1]:.{3 if abs(v[0]) < 10 else 1}f}"
+            for k, v in c["numbers"].items()
+        )
         lines.append(f"- {c['claim']}: **{verdict}**{sig} — {nums}")
     lines += [
         "",
