@@ -208,3 +208,39 @@ def test_the_tuning_claim_needs_both_objectives_to_fall() -> None:
     assert c["significant"] is False  # wide spread: the intervals overlap
     c = rp.check_tuning_claim({"generations": [gen(1, 10, 46), gen(16, 11, 30)]})
     assert c["holds"] is False  # switches rose
+
+
+@pytest.mark.slow
+def test_a_preset_with_seeds_and_layouts_runs_their_stages(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.setitem(rp.PRESETS, "quick", dataclasses.replace(TINY, seeds=2, layouts=(7001,)))
+    cfg = _cfg(tmp_path / "repro")
+    assert rp.stages(cfg) == [
+        "train_rl",
+        "train_rl_dwa",
+        "train_rl_seed1",
+        "train_rl_dwa_seed1",
+        "tune",
+        "evaluate",
+        "evaluate_seed1",
+        "evaluate_layout7001",
+        "report",
+    ]
+    assert rp.train_stages(cfg)["train_rl_dwa_seed1"] == ("e2td3", 1)
+    done = rp.reproduce(cfg, log=lambda s: None)
+    assert list(done) == rp.stages(cfg)
+    assert done["train_rl_dwa_seed1"]["export"] != done["train_rl_dwa"]["export"]
+    seed1 = json.loads((tmp_path / "repro/eval_seed1/results.json").read_text())
+    assert list(seed1["aggregates"]) == ["rl", "rl+dwa", "rl+dwa+supervisor"]
+    layout = json.loads((tmp_path / "repro/eval_layout7001/results.json").read_text())
+    assert layout["config"]["map"] == "layout:7001"
+    assert layout["config"]["split"] == "all"
+    report = tmp_path / "repro/report"
+    spread = (report / "table_seeds.md").read_text()
+    assert "RL+DWA+Supervisor" in spread
+    assert "| DWA |" not in spread  # DWA does not depend on the seed: not rerun
+    assert "layout:7001" in (report / "README.md").read_text()
+    assert (report / "table_i_layout7001.md").is_file()
+    claims = json.loads((report / "claims.json").read_text())["claims"]
+    assert claims[3]["seeds"] == {"e2td3": 2, "td3": 2}

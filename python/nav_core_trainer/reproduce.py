@@ -11,7 +11,14 @@ continues from its last checkpoint, a stopped tuning from its last generation):
 4. ``evaluate``      DWA, RL, RL+DWA, RL+DWA+Supervisor on the same held-out episodes
                      (:mod:`nav_core_trainer.evaluate`)                      -> ``{out}/eval``
 5. ``report``        Table I beside the paper's, learning curves, the GA figure, example GIFs
-                     and which of the paper's claims hold                    -> ``{out}/report``
+                     and which of the paper's five claims hold              -> ``{out}/report``
+
+A preset with several ``seeds`` trains each algorithm once per seed (``train_rl_seed<s>``,
+``train_rl_dwa_seed<s>``) and evaluates the other seeds' policies on Table I's episodes
+(``evaluate_seed<s>``, -> ``{out}/eval_seed<s>``; the report adds the spread over seeds); one
+with ``layouts`` evaluates the four algorithms on those generated layouts too
+(``evaluate_layout<L>``, -> ``{out}/eval_layout<L>``; one Table I each). :func:`stages` lists a
+preset's stages in order.
 
 With ``--jobs N`` (local processes) or ``--ray auto|ADDRESS`` the two trainings run at the same
 time as two jobs, and the tune and evaluate stages spread their work the same way
@@ -51,6 +58,9 @@ __all__ = [
     "cli_reproduce",
     "render_episode_gif",
     "reproduce",
+    "seed_spread_markdown",
+    "stages",
+    "train_stages",
 ]
 
 
@@ -94,6 +104,12 @@ class Preset:
     lam_decay_steps: int | None = None
     """Env steps after the pre-fill over which lam decays, then holds ``lam_final`` (None:
     until the end of the run)."""
+    seeds: int = 1
+    """Training seeds per algorithm (``seed``, ``seed + 1``, ...): Table I comes from the first,
+    the spread of every metric over all of them is reported beside it."""
+    layouts: tuple[int, ...] = ()
+    """Seeds of generated layouts (``layout:<seed>``, never trained on) on which the four
+    algorithms are evaluated too, one Table I each (beyond the paper)."""
 
 
 PRESETS: dict[str, Preset] = {
@@ -136,11 +152,39 @@ PRESETS: dict[str, Preset] = {
         gif_frames=400,
         lam_final=0.5,
         lam_decay_steps=220_000,
+        seeds=3,
+        layouts=(7001, 7002, 7003),
     ),
 }
 
 STAGES = ("train_rl", "train_rl_dwa", "tune", "evaluate", "report")
+"""The stages of a one-seed preset without layouts; :func:`stages` gives a preset's own."""
 TRAIN_STAGES = {"train_rl": "td3", "train_rl_dwa": "e2td3"}
+
+
+def _seeds(cfg: ReproduceConfig) -> list[int]:
+    return [cfg.seed + k for k in range(PRESETS[cfg.preset].seeds)]
+
+
+def train_stages(cfg: ReproduceConfig) -> dict[str, tuple[str, int]]:
+    """Training stage -> (algorithm, seed): ``train_rl`` / ``train_rl_dwa`` for the first
+    seed, ``train_rl_seed<s>`` / ``train_rl_dwa_seed<s>`` for the others."""
+    out: dict[str, tuple[str, int]] = {}
+    for k, seed in enumerate(_seeds(cfg)):
+        suffix = "" if k == 0 else f"_seed{seed}"
+        for stage, algo in TRAIN_STAGES.items():
+            out[stage + suffix] = (algo, seed)
+    return out
+
+
+def stages(cfg: ReproduceConfig) -> list[str]:
+    """Every stage of ``cfg``'s preset, in order: trainings, ``tune``, ``evaluate`` (Table I,
+    first seed), ``evaluate_seed<s>`` (the other seeds' policies on the same episodes),
+    ``evaluate_layout<L>`` (the generated layouts), ``report``."""
+    p = PRESETS[cfg.preset]
+    extra = [f"evaluate_seed{s}" for s in _seeds(cfg)[1:]]
+    extra += [f"evaluate_layout{layout}" for layout in p.layouts]
+    return [*train_stages(cfg), "tune", "evaluate", *extra, "report"]
 
 
 @dataclass
@@ -214,11 +258,11 @@ def _check_same_setup(cfg: ReproduceConfig) -> None:
 
 
 # ---------------------------------------------------------------------------- stages
-def _train_stage(cfg: ReproduceConfig, algo: str) -> dict[str, Any]:
-    return _run_train(_train_config(cfg, algo))
+def _train_stage(cfg: ReproduceConfig, algo: str, seed: int | None = None) -> dict[str, Any]:
+    return _run_train(_train_config(cfg, algo, seed))
 
 
-def _train_config(cfg: ReproduceConfig, algo: str) -> Any:
+def _train_config(cfg: ReproduceConfig, algo: str, seed: int | None = None) -> Any:
     """The TrainConfig of a training stage (built here: a worker does not see ``PRESETS``)."""
     from nav_core_trainer.train import TrainConfig
 
@@ -227,7 +271,7 @@ def _train_config(cfg: ReproduceConfig, algo: str) -> Any:
         algo=algo,  # type: ignore[arg-type]
         reward="sparse",
         total_steps=p.train_steps,
-        seed=cfg.seed,
+        seed=cfg.seed if seed is None else seed,
         num_envs=p.train_envs,
         out=Path(cfg.out) / "train",
         prefill_steps=p.prefill_steps,
@@ -303,24 +347,36 @@ def _tune_stage(cfg: ReproduceConfig, policy: str) -> dict[str, Any]:
     }
 
 
-def _evaluate_stage(cfg: ReproduceConfig, rl: str, rl_dwa: str, supervisor: str) -> dict[str, Any]:
+def _evaluate_stage(
+    cfg: ReproduceConfig,
+    rl: str,
+    rl_dwa: str,
+    supervisor: str,
+    *,
+    algos: tuple[str, ...] = ("dwa", "rl", "rl+dwa", "rl+dwa+supervisor"),
+    map_spec: str | None = None,
+    folder: str = "eval",
+) -> dict[str, Any]:
+    """The algorithms on held-out episodes of ``map_spec`` (default: the run's map, test
+    routes; a generated layout: all its routes, none was trained on), into ``{out}/{folder}``."""
     from nav_core_trainer.evaluate import EvalConfig, evaluate
 
     p = PRESETS[cfg.preset]
+    map_spec = cfg.map if map_spec is None else map_spec
     result = evaluate(
         EvalConfig(
-            algos=("dwa", "rl", "rl+dwa", "rl+dwa+supervisor"),
+            algos=algos,
             rl_policy=Path(rl),
             rl_dwa_policy=Path(rl_dwa),
             supervisor=Path(supervisor),
             steps=p.eval_steps,
             num_envs=p.eval_envs,
-            split="test",
+            split="test" if map_spec == cfg.map else "all",
             n_pedestrians=cfg.n_pedestrians,
-            map=cfg.map,
+            map=map_spec,
             reward="sparse",
             seed=cfg.seed,
-            out=Path(cfg.out) / "eval",
+            out=Path(cfg.out) / folder,
             progress=cfg.progress,
             jobs=cfg.jobs,
             ray=cfg.ray,
@@ -481,27 +537,57 @@ def check_tuning_claim(history: Mapping[str, Any]) -> dict[str, Any]:
     }
 
 
+def _load_aggregates(results_json: str | Path) -> dict[str, dict[str, Any]]:
+    """``evaluate``'s results.json aggregates as Aggregate objects (NaN was written as null)."""
+    from nav_core_trainer.metrics import Aggregate
+
+    results = json.loads(Path(results_json).read_text())
+
+    def from_json(a: Mapping[str, Any]) -> Aggregate:
+        mean, half = (math.nan if a[k] is None else float(a[k]) for k in ("mean", "ci95"))
+        return Aggregate(mean, half, int(a["n"]))
+
+    return {
+        algo: {k: from_json(a) for k, a in res.items()}
+        for algo, res in results["aggregates"].items()
+    }
+
+
+def seed_spread_markdown(per_seed: Mapping[int, Mapping[str, Mapping[str, Any]]]) -> str:
+    """Table I's metrics over training seeds: per algorithm, the mean of the per-seed means
+    +- the 95 % half-width (Student t over seeds), and the per-seed means themselves."""
+    import numpy as np
+
+    from nav_core_trainer import report
+
+    keys = (*report.TABLE_I_METRICS, *report.TABLE_I_EXTRA)
+    seeds = sorted(per_seed)
+    algos = [a for a in per_seed[seeds[0]] if all(a in per_seed[s] for s in seeds)]
+    head = "| Algorithm | " + " | ".join(report.METRICS[k].label for k in keys) + " |"
+    lines = [head, "|---|" + "---:|" * len(keys)]
+    for algo in algos:
+        cells = []
+        for k in keys:
+            vals = [float(per_seed[s][algo][k].mean) for s in seeds if k in per_seed[s][algo]]
+            std = float(np.std(vals, ddof=1)) if len(vals) > 1 else math.nan
+            mean, half = _t_interval(float(np.mean(vals)), std, len(vals))
+            each = ", ".join(f"{v:.1f}" for v in vals)
+            cells.append(f"{report.fmt(mean, half)} ({each})")
+        lines.append(f"| {report.label(algo)} | " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
 def _report_stage(
     cfg: ReproduceConfig, done: Mapping[str, Mapping[str, Any]], wall: float
 ) -> dict[str, Any]:
     import platform
 
     from nav_core_trainer import report
-    from nav_core_trainer.metrics import Aggregate
     from nav_core_trainer.plots import load_runs, plot_rewards
 
     out = Path(cfg.out) / "report"
     out.mkdir(parents=True, exist_ok=True)
-    results = json.loads(Path(done["evaluate"]["results_json"]).read_text())
-
-    def from_json(a: Mapping[str, Any]) -> Aggregate:  # results.json writes NaN as null
-        mean, half = (math.nan if a[k] is None else float(a[k]) for k in ("mean", "ci95"))
-        return Aggregate(mean, half, int(a["n"]))
-
-    agg = {
-        algo: {k: from_json(a) for k, a in res.items()}
-        for algo, res in results["aggregates"].items()
-    }
+    agg = _load_aggregates(done["evaluate"]["results_json"])
     files: dict[str, str] = {}
     curves = load_runs([Path(cfg.out) / "train"])
     files["learning_curves"] = str(plot_rewards(curves, out / "learning_curves.png", bins=20))
@@ -567,6 +653,35 @@ def _report_stage(
             for k, v in c["numbers"].items()
         )
         lines.append(f"- {c['claim']}: **{verdict}**{sig} — {nums}")
+    seeds = _seeds(cfg)
+    if len(seeds) > 1:
+        per_seed = {seeds[0]: agg}
+        for s in seeds[1:]:
+            per_seed[s] = _load_aggregates(done[f"evaluate_seed{s}"]["results_json"])
+        spread = seed_spread_markdown(per_seed)
+        files["table_seeds"] = str(atomic_write(out / "table_seeds.md", spread, parents=True))
+        lines += [
+            "",
+            f"## Over the training seeds {', '.join(map(str, seeds))}",
+            "",
+            "Each seed's policies on Table I's episodes (the supervisor tuned for the first "
+            "seed's RL+DWA policy); mean of the per-seed means ± 95 % CI over seeds, the "
+            "per-seed means in brackets:",
+            "",
+            spread,
+        ]
+    for layout in p.layouts:
+        table = report.table_i_markdown(
+            _load_aggregates(done[f"evaluate_layout{layout}"]["results_json"])
+        )
+        name = f"table_i_layout{layout}.md"
+        files[f"table_i_layout{layout}"] = str(atomic_write(out / name, table, parents=True))
+        lines += [
+            "",
+            f"## Generated layout `layout:{layout}` (never trained on; all its routes)",
+            "",
+            table,
+        ]
     lines += [
         "",
         "## Figures",
@@ -619,7 +734,8 @@ def _parallel_trainings(
     cpus = float(max(cfg.torch_threads, 1))
     jobs = []
     for stage in stages:
-        tcfg = _train_config(cfg, TRAIN_STAGES[stage])
+        algo, seed = train_stages(cfg)[stage]
+        tcfg = _train_config(cfg, algo, seed)
         # absolute out: a worker may start in another folder; no two progress bars at once
         tcfg = replace(tcfg, out=Path(tcfg.out).resolve(), progress=False)
         jobs.append(Job(stage, _run_train, (tcfg,), cpus))
@@ -641,23 +757,25 @@ def _stages(
 ) -> dict[str, dict[str, Any]]:
     out = Path(cfg.out)
     done: dict[str, dict[str, Any]] = {}
-    wall = sum(float((_read_marker(out, s) or {}).get("seconds", 0.0)) for s in STAGES)
-    for stage in STAGES:
+    trainings = train_stages(cfg)
+    order = stages(cfg)
+    wall = sum(float((_read_marker(out, s) or {}).get("seconds", 0.0)) for s in order)
+    for stage in order:
         marker = _read_marker(out, stage)
         if marker is not None:
             log(f"[reproduce] {stage}: done earlier ({_marker(out, stage)}), skipped")
             done[stage] = marker
             continue
-        if stage in TRAIN_STAGES and backend.parallel:
-            todo = [s for s in TRAIN_STAGES if _read_marker(out, s) is None]
+        if stage in trainings and backend.parallel:
+            todo = [s for s in trainings if _read_marker(out, s) is None]
             t0 = time.perf_counter()
             done.update(_parallel_trainings(cfg, todo, backend, log))
             wall += time.perf_counter() - t0
             continue
         log(f"[reproduce] {stage}: running")
         t0 = time.perf_counter()
-        if stage in TRAIN_STAGES:
-            data = _train_stage(cfg, TRAIN_STAGES[stage])
+        if stage in trainings:
+            data = _train_stage(cfg, *trainings[stage])
         elif stage == "tune":
             data = _tune_stage(cfg, done["train_rl_dwa"]["export"])
         elif stage == "evaluate":
@@ -666,6 +784,28 @@ def _stages(
                 done["train_rl"]["export"],
                 done["train_rl_dwa"]["export"],
                 done["tune"]["supervisor"],
+            )
+        elif stage.startswith("evaluate_seed"):
+            # The other seeds' policies on Table I's episodes, with the supervisor tuned for
+            # the first seed's policy (DWA does not depend on the seed: not rerun).
+            seed = stage.removeprefix("evaluate_seed")
+            data = _evaluate_stage(
+                cfg,
+                done[f"train_rl_seed{seed}"]["export"],
+                done[f"train_rl_dwa_seed{seed}"]["export"],
+                done["tune"]["supervisor"],
+                algos=("rl", "rl+dwa", "rl+dwa+supervisor"),
+                folder=f"eval_seed{seed}",
+            )
+        elif stage.startswith("evaluate_layout"):
+            layout = stage.removeprefix("evaluate_layout")
+            data = _evaluate_stage(
+                cfg,
+                done["train_rl"]["export"],
+                done["train_rl_dwa"]["export"],
+                done["tune"]["supervisor"],
+                map_spec=f"layout:{layout}",
+                folder=f"eval_layout{layout}",
             )
         else:
             data = _report_stage(cfg, done, wall + time.perf_counter() - t0)
