@@ -73,7 +73,7 @@ def test_reproduce_runs_every_stage_then_skips_them(
     assert Path(done["train_rl_dwa"]["export"], "actor.pt2").is_file()
     report = out / "report"
     for name in ("README.md", "table_i.md", "learning_curves.png", "metrics.png", "dwa.gif",
-                 "rl_dwa_supervisor.gif", "claims.json"):  # fmt: skip
+                 "rl.gif", "rl_dwa.gif", "rl_dwa_supervisor.gif", "claims.json"):  # fmt: skip
         assert (report / name).is_file(), name
     table = (report / "table_i.md").read_text()
     assert "RL+DWA+Supervisor" in table

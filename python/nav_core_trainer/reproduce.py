@@ -599,7 +599,12 @@ def _report_stage(
         shutil.copyfile(done["evaluate"]["table_md"], out / "table_all_metrics.md")
     )
     p = PRESETS[cfg.preset]
-    for algo, name in (("dwa", "dwa"), ("rl+dwa+supervisor", "rl_dwa_supervisor")):
+    for algo, name in (
+        ("dwa", "dwa"),
+        ("rl", "rl"),
+        ("rl+dwa", "rl_dwa"),
+        ("rl+dwa+supervisor", "rl_dwa_supervisor"),
+    ):
         recs = done["evaluate"]["recordings"].get(algo) or []
         if recs:
             files[f"gif_{name}"] = str(
@@ -689,7 +694,8 @@ def _report_stage(
         "- learning_curves.png — total reward per training episode, RL vs RL + DWA",
         "- ga.png — NSGA-II objectives per generation (switch events, critical steps)",
         "- metrics.png — every metric, mean ± 95 % CI",
-        "- dwa.gif, rl_dwa_supervisor.gif — the first evaluation episode of each (same route)",
+        "- dwa.gif, rl.gif, rl_dwa.gif, rl_dwa_supervisor.gif — the first evaluation episode "
+        "of each algorithm (the same route)",
         "",
     ]
     files["report"] = str(atomic_write(out / "README.md", "\n".join(lines), parents=True))
