@@ -244,3 +244,41 @@ def test_a_preset_with_seeds_and_layouts_runs_their_stages(
     assert (report / "table_i_layout7001.md").is_file()
     claims = json.loads((report / "claims.json").read_text())["claims"]
     assert claims[3]["seeds"] == {"e2td3": 2, "td3": 2}
+
+
+@pytest.mark.slow
+def test_a_committed_run_continues_from_a_fresh_checkout(
+    tmp_path: Path, tiny_preset: dict[str, int]
+) -> None:
+    # Run up to the evaluation here, commit what the run's own .gitignore lets through, clone
+    # it elsewhere and finish there: only the report runs, from the committed products.
+    import shutil
+    import subprocess
+
+    repo = tmp_path / "repo"
+    out = repo / "results" / "repro"
+    rp.reproduce(_cfg(out), log=lambda s: None)
+    (out / "stages" / "report.json").unlink()
+    shutil.rmtree(out / "report")
+
+    def git(*args: str, cwd: Path = repo) -> str:
+        return subprocess.run(
+            ["git", *args], cwd=cwd, check=True, capture_output=True, text=True
+        ).stdout
+
+    git("init", "-q")
+    git("add", "-A")
+    files = git("ls-files").split()
+    assert not any("/checkpoint/" in f or f.endswith("checkpoint.pkl") for f in files)
+    assert any(f.endswith("export/actor.pt2") for f in files)
+    assert all(f.endswith("w0_e000.npz") for f in files if f.endswith(".npz"))
+    assert sum(f.endswith(".npz") for f in files) == 4  # one recording per algorithm
+    git("-c", "user.name=t", "-c", "user.email=t@t", "commit", "-qm", "run")
+    clone = tmp_path / "elsewhere"
+    git("clone", "-q", str(repo), str(clone), cwd=tmp_path)
+
+    tiny_preset.clear()
+    done = rp.reproduce(_cfg(clone / "results" / "repro"), log=lambda s: None)
+    assert tiny_preset == {"_report_stage": 1}
+    assert Path(done["train_rl_dwa"]["export"]).is_relative_to(clone)
+    assert (clone / "results/repro/report/rl_dwa_supervisor.gif").is_file()

@@ -220,17 +220,58 @@ def _marker(out: Path, stage: str) -> Path:
     return out / "stages" / f"{stage}.json"
 
 
+OUT_TOKEN = "@out/"
+"""Markers store paths inside ``out`` as ``@out/<relative path>``, so that a run committed to
+git (its small products; see :data:`OUT_GITIGNORE`) continues from a fresh checkout anywhere."""
+
+OUT_GITIGNORE = """\
+# Written by nav-core reproduce: what not to commit of a reproduction. The rest (stage
+# markers, exported policies, CSV logs, results.json, figures, the first recording per
+# algorithm for the report's GIFs) is small and lets a fresh checkout continue the run.
+train/*/checkpoint/
+train/*/tb/
+tune/checkpoint.pkl
+eval*/episodes/*/*.npz
+!eval*/episodes/*/w0_e000.npz
+"""
+
+
+def _map_paths(data: Any, fn: Callable[[str], str]) -> Any:
+    if isinstance(data, str):
+        return fn(data)
+    if isinstance(data, Mapping):
+        return {k: _map_paths(v, fn) for k, v in data.items()}
+    if isinstance(data, list | tuple):
+        return [_map_paths(v, fn) for v in data]
+    return data
+
+
 def _read_marker(out: Path, stage: str) -> dict[str, Any] | None:
     path = _marker(out, stage)
     if not path.is_file():
         return None
-    return dict(json.loads(path.read_text()))
+
+    def local(v: str) -> str:
+        return str(out / v[len(OUT_TOKEN) :]) if v.startswith(OUT_TOKEN) else v
+
+    return dict(_map_paths(json.loads(path.read_text()), local))
 
 
 def _write_marker(out: Path, stage: str, data: Mapping[str, Any]) -> None:
     from nav_core_trainer.report import write_json
 
-    write_json(data, _marker(out, stage))
+    roots = [out.resolve(), Path(os.path.abspath(out))]
+
+    def portable(v: str) -> str:
+        if not (v.startswith(("/", ".")) or v.startswith(str(out))):
+            return v
+        p = Path(os.path.abspath(v))
+        for root in roots:
+            if p == root or root in p.parents:
+                return OUT_TOKEN + p.relative_to(root).as_posix()
+        return v
+
+    write_json(_map_paths(data, portable), _marker(out, stage))
 
 
 def _check_same_setup(cfg: ReproduceConfig) -> None:
@@ -728,6 +769,8 @@ def reproduce(
     out = Path(cfg.out)
     out.mkdir(parents=True, exist_ok=True)
     _check_same_setup(cfg)
+    if not (out / ".gitignore").exists():
+        atomic_write(out / ".gitignore", OUT_GITIGNORE)
     with open_backend(cfg.jobs, cfg.ray) as backend:
         return _stages(cfg, backend, log)
 
