@@ -29,6 +29,7 @@ __all__ = [
     "TorchPolicy",
     "bundled_policy",
     "load_policy",
+    "policy_folder",
 ]
 
 POLICY_FILE = "actor.pt2"
@@ -51,6 +52,15 @@ def bundled_policy(name: str = "e2td3") -> Path:
             "reinstall nav-core or pass the export folder of a `nav-core train` run"
         )
     return folder
+
+
+def policy_folder(path: str | Path) -> Path:
+    """The export folder of a policy given as a bundled name, its folder or its actor file
+    (the folder may also hold the supervisor tuned for the policy)."""
+    if isinstance(path, str) and path in BUNDLED_POLICIES:
+        return bundled_policy(path)
+    p = Path(path)
+    return p if p.is_dir() else p.parent
 
 
 class TorchPolicy:

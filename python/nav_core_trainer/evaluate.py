@@ -132,7 +132,7 @@ def make_controller(
     ``first_row`` is the global index of the batch's first world (a job's chunk); ``root``
     the folder a relative policy path in ``algo`` is read from (default: the cwd).
     """
-    from nav_core.policy import load_policy
+    from nav_core.policy import load_policy, policy_folder
     from nav_core.supervisor import SupervisedPolicy, Supervisor, params_for_policy
 
     base = algo[: -len(SUPERVISED)] if algo.endswith(SUPERVISED) else algo
@@ -153,7 +153,7 @@ def make_controller(
                 f"(the 'export' folder of a `nav-core train` run)"
             )
         policy = TiledPolicy(load_policy(path), first_row)
-        folder = Path(path) if Path(path).is_dir() else Path(path).parent
+        folder = policy_folder(path)
     else:
         p = Path(base) if root is None else root / base
         if not p.exists():
@@ -162,7 +162,7 @@ def make_controller(
                 f"exported policy, each optionally followed by '+supervisor'"
             )
         policy = TiledPolicy(load_policy(p), first_row)
-        folder = p if p.is_dir() else p.parent
+        folder = policy_folder(p)
 
     def expert(obs: dict[str, np.ndarray], info: dict[str, Any]) -> np.ndarray:
         return np.asarray(info["expert_action"], np.float32)

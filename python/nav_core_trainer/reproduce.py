@@ -600,6 +600,7 @@ def seed_spread_markdown(per_seed: Mapping[int, Mapping[str, Mapping[str, Any]]]
     import numpy as np
 
     from nav_core_trainer import report
+    from nav_core_trainer.curves import _ci95
 
     keys = (*report.TABLE_I_METRICS, *report.TABLE_I_EXTRA)
     seeds = sorted(per_seed)
@@ -610,8 +611,7 @@ def seed_spread_markdown(per_seed: Mapping[int, Mapping[str, Mapping[str, Any]]]
         cells = []
         for k in keys:
             vals = [float(per_seed[s][algo][k].mean) for s in seeds if k in per_seed[s][algo]]
-            std = float(np.std(vals, ddof=1)) if len(vals) > 1 else math.nan
-            mean, half = _t_interval(float(np.mean(vals)), std, len(vals))
+            mean, half = _ci95(np.asarray(vals))
             each = ", ".join(f"{v:.1f}" for v in vals)
             cells.append(f"{report.fmt(mean, half)} ({each})")
         lines.append(f"| {report.label(algo)} | " + " | ".join(cells) + " |")
@@ -659,8 +659,8 @@ def _report_stage(
 
         claims.append(check_learning_claim(summarize(load_eval_curves([Path(cfg.out) / "train"]))))
     except (ConfigError, KeyError) as err:  # a run without evaluations: say so, do not guess
-        log_missing = f"learning claim not tested: {err}"
-        claims.append({"claim": "E2TD3 learns faster than TD3", "holds": None, "note": log_missing})
+        note = f"learning claim not tested: {err}"
+        claims.append({"claim": "E2TD3 learns faster than TD3", "holds": None, "note": note})
     history = Path(cfg.out) / "tune" / "history.json"
     if history.is_file():
         claims.append(check_tuning_claim(json.loads(history.read_text())))
@@ -695,8 +695,9 @@ def _report_stage(
             else (" (but the 95 % intervals overlap)" if c["holds"] else "")
         )
         nums = ", ".join(
-            f"{k} {v[0]:.{3 if abs(v[0]) < 10 else 1}f} ± {v[1]:.{3 if abs(v[0]) < 10 else 1}f}"
+            f"{k} {v[0]:.{d}f} ± {v[1]:.{d}f}"
             for k, v in c["numbers"].items()
+            for d in [3 if abs(v[0]) < 10 else 1]  # shares and AUCs need more digits
         )
         lines.append(f"- {c['claim']}: **{verdict}**{sig} — {nums}")
     seeds = _seeds(cfg)

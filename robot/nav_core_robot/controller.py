@@ -11,7 +11,6 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -146,14 +145,11 @@ def load_supervisor(path: str, policy: str = "dwa") -> Any:
     the default params."""
     from nav_core.supervisor import Supervisor, params_for_policy
 
-    spec = policy.strip()
-    folder: Path | None = None
-    if spec.lower() == "e2td3":
-        from nav_core.policy import bundled_policy
+    folder = None
+    if policy.strip() and policy.strip().lower() != "dwa":
+        from nav_core.policy import policy_folder
 
-        folder = bundled_policy("e2td3")
-    elif spec and spec.lower() != "dwa":
-        folder = Path(spec) if Path(spec).is_dir() else Path(spec).parent
+        folder = policy_folder(policy.strip())
     return Supervisor(params_for_policy(folder, path or None))
 
 

@@ -293,17 +293,14 @@ impl SafetyController {
                 .squeeze_clearance
                 .min(self.cfg.clearance);
             let (detour, backwards) = self.detour_action(local_path, costmap)?;
-            let detour = self.keep_clear(detour, &near, floor);
-            let squeeze = self.keep_clear(along, &near, floor);
             // A detour that leads back behind the robot (in a door that the single-scan
             // costmap closes, it went back out through gaps in a wall seen at grazing angles)
             // defers to squeezing along the path: turning toward it every step spun the robot
             // in the door until the timeout.
-            if backwards && squeeze[0] > 0.0 {
-                squeeze
-            } else {
-                detour
-            }
+            let squeeze = backwards
+                .then(|| self.keep_clear(along, &near, floor))
+                .filter(|s| s[0] > 0.0);
+            squeeze.unwrap_or_else(|| self.keep_clear(detour, &near, floor))
         } else {
             self.keep_clear(along, &near, self.cfg.clearance)
         };
