@@ -137,7 +137,9 @@ def test_the_paper_preset_trains_e2td3_with_the_bundled_policys_recipe(tmp_path:
     from nav_core.policy import bundled_policy
 
     recipe = json.loads((bundled_policy("e2td3") / "train_config.json").read_text())
-    tcfg = rp._train_config(rp.ReproduceConfig(preset="paper", out=tmp_path), "e2td3")
+    tcfg = rp._train_config(
+        rp.ReproduceConfig(preset="paper", out=tmp_path), rp.TrainStage("e2td3", 0)
+    )
     for field in (
         "total_steps",
         "prefill_steps",
@@ -155,7 +157,9 @@ def test_the_paper_preset_trains_e2td3_with_the_bundled_policys_recipe(tmp_path:
         "seed",
     ):
         assert getattr(tcfg, field) == recipe[field], field
-    quick = rp._train_config(rp.ReproduceConfig(preset="quick", out=tmp_path), "e2td3")
+    quick = rp._train_config(
+        rp.ReproduceConfig(preset="quick", out=tmp_path), rp.TrainStage("e2td3", 0)
+    )
     assert quick.lam_final is None  # the quick preset is unchanged
     assert quick.lam_decay_steps is None
 
@@ -211,39 +215,82 @@ def test_the_tuning_claim_needs_both_objectives_to_fall() -> None:
 
 
 @pytest.mark.slow
-def test_a_preset_with_seeds_and_layouts_runs_their_stages(
+def test_a_preset_with_seeds_layouts_and_the_dense_reward_runs_their_stages(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    monkeypatch.setitem(rp.PRESETS, "quick", dataclasses.replace(TINY, seeds=2, layouts=(7001,)))
+    preset = dataclasses.replace(TINY, seeds=2, layouts=(7001,), dense_train_steps=144)
+    monkeypatch.setitem(rp.PRESETS, "quick", preset)
     cfg = _cfg(tmp_path / "repro")
+    # Table I's stages first, so --until gives the main result before the extra trainings
     assert rp.stages(cfg) == [
         "train_rl",
         "train_rl_dwa",
-        "train_rl_seed1",
-        "train_rl_dwa_seed1",
         "tune",
         "evaluate",
-        "evaluate_seed1",
         "evaluate_layout7001",
+        "train_rl_seed1",
+        "train_rl_dwa_seed1",
+        "train_rl_dense",
+        "train_rl_dwa_dense",
+        "evaluate_seed1",
         "report",
     ]
-    assert rp.train_stages(cfg)["train_rl_dwa_seed1"] == ("e2td3", 1)
+    assert rp.train_stages(cfg)["train_rl_dwa_seed1"] == rp.TrainStage("e2td3", 1, "sparse")
+    assert rp.train_stages(cfg)["train_rl_dense"] == rp.TrainStage("td3", 0, "dense")
+
+    # up to the layouts: a provisional report, no extra training started
+    done = rp.reproduce(dataclasses.replace(cfg, until="evaluate_layout7001"), log=lambda s: None)
+    assert list(done) == [*rp.stages(cfg)[:5], "report"]
+    assert len(list((tmp_path / "repro/train").iterdir())) == 2
+    report = tmp_path / "repro/report"
+    text = (report / "README.md").read_text()
+    assert "**Provisional**" in text
+    assert "train_rl_seed1" in text
+    assert "layout:7001" in text
+    assert not (report / "table_seeds.md").exists()
+    claims = json.loads((report / "claims.json").read_text())["claims"]
+    assert claims[3]["seeds"] == {"e2td3": 1, "td3": 1}
+
+    # the rest: the finished stages are skipped, the report is written again over all of them
     done = rp.reproduce(cfg, log=lambda s: None)
     assert list(done) == rp.stages(cfg)
+    assert sorted(done["report"]["covers"]) == sorted(rp.stages(cfg)[:-1])
     assert done["train_rl_dwa_seed1"]["export"] != done["train_rl_dwa"]["export"]
+    dense = json.loads((Path(done["train_rl_dwa_dense"]["run_dir"]) / "config.json").read_text())
+    assert (dense["reward"], dense["total_steps"], dense["seed"]) == ("dense", 144, 0)
+    assert done["train_rl_dwa_dense"]["global_step"] >= 144
     seed1 = json.loads((tmp_path / "repro/eval_seed1/results.json").read_text())
     assert list(seed1["aggregates"]) == ["rl", "rl+dwa", "rl+dwa+supervisor"]
     layout = json.loads((tmp_path / "repro/eval_layout7001/results.json").read_text())
     assert layout["config"]["map"] == "layout:7001"
     assert layout["config"]["split"] == "all"
-    report = tmp_path / "repro/report"
+    text = (report / "README.md").read_text()
+    assert "Provisional" not in text
     spread = (report / "table_seeds.md").read_text()
     assert "RL+DWA+Supervisor" in spread
     assert "| DWA |" not in spread  # DWA does not depend on the seed: not rerun
-    assert "layout:7001" in (report / "README.md").read_text()
     assert (report / "table_i_layout7001.md").is_file()
     claims = json.loads((report / "claims.json").read_text())["claims"]
-    assert claims[3]["seeds"] == {"e2td3": 2, "td3": 2}
+    assert claims[3]["seeds"] == {"e2td3": 2, "td3": 2}  # the dense runs are not in claim 4
+
+    logs: list[str] = []
+    rp.reproduce(cfg, log=logs.append)  # nothing new: the report is not written again
+    assert any("report: done earlier" in line for line in logs)
+
+
+def test_until_must_name_a_stage_of_the_preset(tmp_path: Path) -> None:
+    cfg = dataclasses.replace(_cfg(tmp_path / "repro"), until="evaluate_layout9")
+    with pytest.raises(ConfigError, match="--until must be a stage of the quick preset"):
+        rp.reproduce(cfg)
+    assert not (tmp_path / "repro").exists()  # refused before anything was written
+
+
+def test_the_report_gives_the_command_that_made_it() -> None:
+    cfg = rp.ReproduceConfig(preset="paper", out=Path("out/paper"), jobs=2, progress=False)
+    assert rp.command_line(cfg) == (
+        "nav-core reproduce --preset paper --out out/paper --no-progress --jobs 2"
+    )
+    assert rp.command_line(dataclasses.replace(cfg, until="evaluate")) == rp.command_line(cfg)
 
 
 @pytest.mark.slow

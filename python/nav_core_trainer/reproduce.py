@@ -17,8 +17,12 @@ A preset with several ``seeds`` trains each algorithm once per seed (``train_rl_
 ``train_rl_dwa_seed<s>``) and evaluates the other seeds' policies on Table I's episodes
 (``evaluate_seed<s>``, -> ``{out}/eval_seed<s>``; the report adds the spread over seeds); one
 with ``layouts`` evaluates the four algorithms on those generated layouts too
-(``evaluate_layout<L>``, -> ``{out}/eval_layout<L>``; one Table I each). :func:`stages` lists a
-preset's stages in order.
+(``evaluate_layout<L>``, -> ``{out}/eval_layout<L>``; one Table I each); one with
+``dense_train_steps`` also trains both on the dense reward (``train_rl_dense``,
+``train_rl_dwa_dense``, first seed), for the reward figure's second panel. :func:`stages` lists
+a preset's stages in order: the first seed's trainings and everything Table I needs come first,
+so that ``--until`` (stop after a stage, then write the report over what is done) gives the
+main result before the extra seeds and the dense reward have trained.
 
 With ``--jobs N`` (local processes) or ``--ray auto|ADDRESS`` the two trainings run at the same
 time as two jobs, and the tune and evaluate stages spread their work the same way
@@ -41,7 +45,7 @@ import time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import asdict, dataclass, replace
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any, Literal, NamedTuple
 
 from nav_core.errors import ConfigError, NavCoreError
 from nav_core.files import atomic_write
@@ -52,10 +56,12 @@ __all__ = [
     "STAGES",
     "Preset",
     "ReproduceConfig",
+    "TrainStage",
     "check_claims",
     "check_learning_claim",
     "check_tuning_claim",
     "cli_reproduce",
+    "command_line",
     "render_episode_gif",
     "reproduce",
     "seed_spread_markdown",
@@ -110,6 +116,9 @@ class Preset:
     layouts: tuple[int, ...] = ()
     """Seeds of generated layouts (``layout:<seed>``, never trained on) on which the four
     algorithms are evaluated too, one Table I each (beyond the paper)."""
+    dense_train_steps: int | None = None
+    """Env steps of TD3 and E2TD3 on the dense reward (first seed, same recipe, cut here), for
+    the second panel of the reward figure; None: no dense-reward trainings."""
 
 
 PRESETS: dict[str, Preset] = {
@@ -154,6 +163,9 @@ PRESETS: dict[str, Preset] = {
         lam_decay_steps=220_000,
         seeds=3,
         layouts=(7001, 7002, 7003),
+        # A quarter of the sparse budget (two 26-min runs): enough to see both learn (E2TD3
+        # reaches goals within 60k steps on the sparse reward), affordable beside 3 x 2 runs.
+        dense_train_steps=120_000,
     ),
 }
 
@@ -166,25 +178,41 @@ def _seeds(cfg: ReproduceConfig) -> list[int]:
     return [cfg.seed + k for k in range(PRESETS[cfg.preset].seeds)]
 
 
-def train_stages(cfg: ReproduceConfig) -> dict[str, tuple[str, int]]:
-    """Training stage -> (algorithm, seed): ``train_rl`` / ``train_rl_dwa`` for the first
-    seed, ``train_rl_seed<s>`` / ``train_rl_dwa_seed<s>`` for the others."""
-    out: dict[str, tuple[str, int]] = {}
+class TrainStage(NamedTuple):
+    """What one training stage trains."""
+
+    algo: str
+    seed: int
+    reward: str = "sparse"
+
+
+def train_stages(cfg: ReproduceConfig) -> dict[str, TrainStage]:
+    """Training stage -> what it trains: ``train_rl`` / ``train_rl_dwa`` for the first seed,
+    ``train_rl_seed<s>`` / ``train_rl_dwa_seed<s>`` for the others, then ``train_rl_dense`` /
+    ``train_rl_dwa_dense`` (first seed, dense reward) when the preset has
+    ``dense_train_steps``."""
+    out: dict[str, TrainStage] = {}
     for k, seed in enumerate(_seeds(cfg)):
         suffix = "" if k == 0 else f"_seed{seed}"
         for stage, algo in TRAIN_STAGES.items():
-            out[stage + suffix] = (algo, seed)
+            out[stage + suffix] = TrainStage(algo, seed)
+    if PRESETS[cfg.preset].dense_train_steps:
+        for stage, algo in TRAIN_STAGES.items():
+            out[stage + "_dense"] = TrainStage(algo, cfg.seed, "dense")
     return out
 
 
 def stages(cfg: ReproduceConfig) -> list[str]:
-    """Every stage of ``cfg``'s preset, in order: trainings, ``tune``, ``evaluate`` (Table I,
-    first seed), ``evaluate_seed<s>`` (the other seeds' policies on the same episodes),
-    ``evaluate_layout<L>`` (the generated layouts), ``report``."""
+    """Every stage of ``cfg``'s preset, in order: the first seed's trainings, ``tune``,
+    ``evaluate`` (Table I), ``evaluate_layout<L>`` (the generated layouts), then the other
+    seeds' and the dense-reward trainings, ``evaluate_seed<s>`` (the other seeds' policies on
+    Table I's episodes), ``report``."""
     p = PRESETS[cfg.preset]
-    extra = [f"evaluate_seed{s}" for s in _seeds(cfg)[1:]]
-    extra += [f"evaluate_layout{layout}" for layout in p.layouts]
-    return [*train_stages(cfg), "tune", "evaluate", *extra, "report"]
+    trainings = list(train_stages(cfg))
+    first, later = trainings[: len(TRAIN_STAGES)], trainings[len(TRAIN_STAGES) :]
+    layouts = [f"evaluate_layout{layout}" for layout in p.layouts]
+    seeds = [f"evaluate_seed{s}" for s in _seeds(cfg)[1:]]
+    return [*first, "tune", "evaluate", *layouts, *later, *seeds, "report"]
 
 
 @dataclass
@@ -213,6 +241,9 @@ class ReproduceConfig:
     trainings at once, tuning and evaluation spread over N); with ``ray``, 0 = cluster-sized."""
     ray: str | None = None
     """``auto`` (start Ray on this machine) or a Ray cluster address (``host:6379``)."""
+    until: str | None = None
+    """Stop after this stage and write the report over what is done (it lists what is not);
+    rerunning without it continues. None: every stage."""
 
 
 # ---------------------------------------------------------------------------- stage markers
@@ -299,20 +330,21 @@ def _check_same_setup(cfg: ReproduceConfig) -> None:
 
 
 # ---------------------------------------------------------------------------- stages
-def _train_stage(cfg: ReproduceConfig, algo: str, seed: int | None = None) -> dict[str, Any]:
-    return _run_train(_train_config(cfg, algo, seed))
+def _train_stage(cfg: ReproduceConfig, what: TrainStage) -> dict[str, Any]:
+    return _run_train(_train_config(cfg, what))
 
 
-def _train_config(cfg: ReproduceConfig, algo: str, seed: int | None = None) -> Any:
+def _train_config(cfg: ReproduceConfig, what: TrainStage) -> Any:
     """The TrainConfig of a training stage (built here: a worker does not see ``PRESETS``)."""
     from nav_core_trainer.train import TrainConfig
 
     p = PRESETS[cfg.preset]
+    dense = what.reward == "dense"
     return TrainConfig(
-        algo=algo,  # type: ignore[arg-type]
-        reward="sparse",
-        total_steps=p.train_steps,
-        seed=cfg.seed if seed is None else seed,
+        algo=what.algo,  # type: ignore[arg-type]
+        reward=what.reward,  # type: ignore[arg-type]
+        total_steps=int(p.dense_train_steps or 0) if dense else p.train_steps,
+        seed=what.seed,
         num_envs=p.train_envs,
         out=Path(cfg.out) / "train",
         prefill_steps=p.prefill_steps,
@@ -630,7 +662,10 @@ def _report_stage(
     out.mkdir(parents=True, exist_ok=True)
     agg = _load_aggregates(done["evaluate"]["results_json"])
     files: dict[str, str] = {}
-    curves = load_runs([Path(cfg.out) / "train"])
+    trainings = train_stages(cfg)
+    # Finished trainings only (a run still training would cut every curve at its length).
+    runs = {s: Path(done[s]["run_dir"]) for s in trainings if s in done}
+    curves = load_runs(runs.values())
     files["learning_curves"] = str(plot_rewards(curves, out / "learning_curves.png", bins=20))
     ga = done["tune"].get("ga")
     if ga and Path(ga).is_file():
@@ -657,7 +692,8 @@ def _report_stage(
     try:
         from nav_core_trainer.curves import load_eval_curves, summarize
 
-        claims.append(check_learning_claim(summarize(load_eval_curves([Path(cfg.out) / "train"]))))
+        sparse = [r for s, r in runs.items() if trainings[s].reward == "sparse"]
+        claims.append(check_learning_claim(summarize(load_eval_curves(sparse))))
     except (ConfigError, KeyError) as err:  # a run without evaluations: say so, do not guess
         note = f"learning claim not tested: {err}"
         claims.append({"claim": "E2TD3 learns faster than TD3", "holds": None, "note": note})
@@ -665,9 +701,21 @@ def _report_stage(
     if history.is_file():
         claims.append(check_tuning_claim(json.loads(history.read_text())))
     stamp = time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())
+    left = [s for s in stages(cfg) if s not in done and s != "report"]
     lines = [
         f"# Reproduction of Table I — preset `{cfg.preset}`",
         "",
+        f"Command: `{command_line(cfg)}`",
+        "",
+        *(
+            [
+                f"**Provisional**: not yet run: {', '.join(left)} (rerun the command "
+                "without `--until` to continue; this report is then written again).",
+                "",
+            ]
+            if left
+            else []
+        ),
         f"Date {stamp}; machine: {platform.node() or 'unknown'} ({platform.machine()}, "
         f"{_cpu_count()} of {os.cpu_count()} CPU cores usable by this process, torch "
         f"{_torch_version()}), Python {platform.python_version()}; wall time of the "
@@ -700,7 +748,7 @@ def _report_stage(
             for d in [3 if abs(v[0]) < 10 else 1]  # shares and AUCs need more digits
         )
         lines.append(f"- {c['claim']}: **{verdict}**{sig} — {nums}")
-    seeds = _seeds(cfg)
+    seeds = [cfg.seed] + [s for s in _seeds(cfg)[1:] if f"evaluate_seed{s}" in done]
     if len(seeds) > 1:
         per_seed = {seeds[0]: agg}
         for s in seeds[1:]:
@@ -717,7 +765,7 @@ def _report_stage(
             "",
             spread,
         ]
-    for layout in p.layouts:
+    for layout in (x for x in p.layouts if f"evaluate_layout{x}" in done):
         table = report.table_i_markdown(
             _load_aggregates(done[f"evaluate_layout{layout}"]["results_json"])
         )
@@ -729,11 +777,17 @@ def _report_stage(
             "",
             table,
         ]
+    dense_note = (
+        f" (the dense reward trained for {p.dense_train_steps:,} env steps)"
+        if p.dense_train_steps
+        else ""
+    )
     lines += [
         "",
         "## Figures",
         "",
-        "- learning_curves.png — total reward per training episode, RL vs RL + DWA",
+        "- learning_curves.png — total reward per training episode, RL vs RL + DWA, one "
+        f"panel per reward function{dense_note}",
         "- ga.png — NSGA-II objectives per generation (switch events, critical steps)",
         "- metrics.png — every metric, mean ± 95 % CI",
         "- dwa.gif, rl.gif, rl_dwa.gif, rl_dwa_supervisor.gif — the first evaluation episode "
@@ -745,6 +799,21 @@ def _report_stage(
     files["table_i"] = str(atomic_write(out / "table_i.md", table_i, parents=True))
     report.write_json({"claims": claims}, out / "claims.json")
     return {"files": files, "claims": claims}
+
+
+def command_line(cfg: ReproduceConfig) -> str:
+    """The ``nav-core reproduce`` command that makes ``cfg`` (its non-default options)."""
+    args = ["nav-core reproduce"]
+    for field, default in asdict(ReproduceConfig()).items():
+        value = getattr(cfg, field)
+        if field == "until" or value == default:
+            continue
+        flag = "--" + field.replace("_", "-")
+        if isinstance(value, bool):
+            args.append(flag if value else "--no-" + field.replace("_", "-"))
+        else:
+            args.append(f"{flag} {value}")
+    return " ".join(args)
 
 
 def _torch_version() -> str:
@@ -767,6 +836,11 @@ def reproduce(
     if cfg.preset not in PRESETS:
         raise ConfigError(f"preset must be one of {sorted(PRESETS)}, got {cfg.preset!r}")
     check_options(cfg.jobs, cfg.ray)
+    if cfg.until is not None and cfg.until not in stages(cfg):
+        raise ConfigError(
+            f"--until must be a stage of the {cfg.preset} preset ({', '.join(stages(cfg))}), "
+            f"got {cfg.until!r}"
+        )
     out = Path(cfg.out)
     out.mkdir(parents=True, exist_ok=True)
     _check_same_setup(cfg)
@@ -784,8 +858,7 @@ def _parallel_trainings(
     cpus = float(max(cfg.torch_threads, 1))
     jobs = []
     for stage in stages:
-        algo, seed = train_stages(cfg)[stage]
-        tcfg = _train_config(cfg, algo, seed)
+        tcfg = _train_config(cfg, train_stages(cfg)[stage])
         # absolute out: a worker may start in another folder; no two progress bars at once
         tcfg = replace(tcfg, out=Path(tcfg.out).resolve(), progress=False)
         jobs.append(Job(stage, _run_train, (tcfg,), cpus))
@@ -809,23 +882,40 @@ def _stages(
     done: dict[str, dict[str, Any]] = {}
     trainings = train_stages(cfg)
     order = stages(cfg)
+    if cfg.until is not None:
+        order = [*order[: order.index(cfg.until) + 1], "report"]
     wall = sum(float((_read_marker(out, s) or {}).get("seconds", 0.0)) for s in order)
-    for stage in order:
+    for i, stage in enumerate(order):
+        if stage in done:  # a training that ran in an earlier stage's block
+            continue
         marker = _read_marker(out, stage)
+        if stage == "report" and marker is not None and marker.get("covers") != sorted(done):
+            marker = None  # more stages are done than the last report saw: write it again
         if marker is not None:
             log(f"[reproduce] {stage}: done earlier ({_marker(out, stage)}), skipped")
             done[stage] = marker
             continue
+        if stage == "report" and "evaluate" not in done:
+            log("[reproduce] report: not written (Table I needs the evaluate stage)")
+            break
         if stage in trainings and backend.parallel:
-            todo = [s for s in trainings if _read_marker(out, s) is None]
+            # this stage and the trainings right after it, at once
+            block = []
+            for s in order[i:]:
+                if s not in trainings:
+                    break
+                if _read_marker(out, s) is None:
+                    block.append(s)
+                else:
+                    done[s] = _read_marker(out, s) or {}
             t0 = time.perf_counter()
-            done.update(_parallel_trainings(cfg, todo, backend, log))
+            done.update(_parallel_trainings(cfg, block, backend, log))
             wall += time.perf_counter() - t0
             continue
         log(f"[reproduce] {stage}: running")
         t0 = time.perf_counter()
         if stage in trainings:
-            data = _train_stage(cfg, *trainings[stage])
+            data = _train_stage(cfg, trainings[stage])
         elif stage == "tune":
             data = _tune_stage(cfg, done["train_rl_dwa"]["export"])
         elif stage == "evaluate":
@@ -858,14 +948,20 @@ def _stages(
                 folder=f"eval_layout{layout}",
             )
         else:
+            covers = sorted(done)
             data = _report_stage(cfg, done, wall + time.perf_counter() - t0)
+            data["covers"] = covers
         seconds = time.perf_counter() - t0
         wall += seconds
         data["seconds"] = seconds
         _write_marker(out, stage, data)
         done[stage] = data
         log(f"[reproduce] {stage}: done in {seconds / 60:.1f} min")
-    log(f"[reproduce] all stages done; report: {out / 'report' / 'README.md'}")
+    left = [s for s in stages(cfg) if s not in done and s != "report"]
+    if left:
+        log(f"[reproduce] stopped before {', '.join(left)}; rerun without --until to continue")
+    else:
+        log(f"[reproduce] all stages done; report: {out / 'report' / 'README.md'}")
     return done
 
 
