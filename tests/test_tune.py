@@ -149,6 +149,8 @@ def test_resume_with_a_different_config_is_refused(tmp_path: Path) -> None:
         ("n_pedestrians", -1, "n_pedestrians"),
         ("policy", "/nonexistent/actor", "policy"),
         ("workers", -2, "workers"),
+        ("max_success_drop", -0.1, "max_success_drop"),
+        ("max_success_drop", 1.5, "max_success_drop"),
     ],
 )
 def test_bad_config_raises_config_error(
@@ -157,6 +159,43 @@ def test_bad_config_raises_config_error(
     with pytest.raises(ConfigError, match=match):
         tune(_tiny(tmp_path / "bad", **{field: value}))
     assert not (tmp_path / "bad" / CHECKPOINT).exists()
+
+
+def test_a_success_floor_keeps_the_chosen_supervisor_among_those_reaching_goals(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    # A made-up fitness: wide small-radius sigmas (sigma_r_small > 0.7) score best on both
+    # objectives but reach no goal, like a supervisor that keeps the robot in SAFE.
+    import nav_core_trainer.tune as tune_module
+
+    def fitness(x: np.ndarray) -> np.ndarray:
+        stays_safe = x[:, 2] > 0.7
+        switches = np.where(stays_safe, 1.0, 5.0) + x[:, 0]
+        critical = np.where(stays_safe, 10.0, 30.0) + x[:, 1]
+        return np.c_[switches, critical, np.where(stays_safe, 0.0, 1.0)]
+
+    monkeypatch.setattr(tune_module, "_evaluator", lambda cfg, policy, backend: fitness)
+    monkeypatch.setattr(tune_module, "unsupervised_success", lambda cfg, policy: 1.0)
+
+    free = tune(_tiny(tmp_path / "free", population=8, generations=3, eval_episodes=0))
+    assert free.chosen.sigma_r_small > 0.7  # the paper's problem picks the one in SAFE
+
+    run = tune(
+        _tiny(
+            tmp_path / "floor",
+            population=8,
+            generations=3,
+            eval_episodes=0,
+            max_success_drop=0.25,
+        )
+    )
+    assert run.chosen.sigma_r_small <= 0.7
+    pareto = json.loads((run.out / "pareto.json").read_text())
+    assert pareto["constraint"]["success_floor"] == pytest.approx(0.75)
+    assert all(p["success"] == 1.0 for p in pareto["points"])
+    evaluations = json.loads((run.out / "history.json").read_text())["evaluations"]
+    assert any(e["success"] == 0.0 for e in evaluations)  # the constraint did bind
+    assert pareto["feasible_evaluations"] < len(evaluations)
 
 
 def test_same_params_on_the_same_episodes_score_the_same() -> None:

@@ -52,6 +52,7 @@ import math
 import os
 import pickle
 import time
+import warnings
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -145,6 +146,12 @@ class TuneConfig:
     """Seeds NSGA-II and the episodes (episode e uses env seed ``seed + e``)."""
     eval_episodes: int = 20
     """Held-out episodes for before_after.json (default vs chosen params; 0 skips it)."""
+    max_success_drop: float | None = None
+    """None: the paper's problem (two objectives, no constraint). A number in [0, 1]: also
+    the constraint that an individual's success rate on the tuning episodes is at most this
+    far below the unsupervised policy's on the same episodes; NSGA-II ranks feasible
+    individuals first and the knee is chosen among them (the paper's two objectives reward a
+    supervisor that stays in SAFE and so reaches few goals within the step cap)."""
     out: Path = Path("runs/tune")
     """Output folder (resumed when it holds a checkpoint of the same config)."""
     workers: int = 0
@@ -242,6 +249,14 @@ def validate(cfg: TuneConfig) -> None:
     _check_int("workers", cfg.workers, 0)
     _check_int("seed", cfg.seed, 0)
     check_options(cfg.jobs, cfg.ray)
+    drop = cfg.max_success_drop
+    if drop is not None and (
+        isinstance(drop, bool) or not isinstance(drop, int | float) or not 0.0 <= drop <= 1.0
+    ):
+        raise ConfigError(
+            f"TuneConfig.max_success_drop must be None or a success-rate drop in [0, 1] "
+            f"(e.g. 0.25), got {drop!r}"
+        )
     noise = cfg.action_noise
     if (
         isinstance(noise, bool)
@@ -464,11 +479,14 @@ def _cached(key: tuple[Any, ...], build: Callable[[], Any]) -> Any:
 
 
 def _genome_fitness(stats: Sequence[EpisodeStats]) -> np.ndarray:
-    return np.array([[s.switches.mean(), s.critical.mean()] for s in stats], np.float64)
+    """``(k, 3)``: switches and critical steps per episode (the objectives), success rate."""
+    return np.array(
+        [[s.switches.mean(), s.critical.mean(), s.success.mean()] for s in stats], np.float64
+    )
 
 
 def evaluate_chunk(cfg: TuneConfig, x: np.ndarray, first: int) -> np.ndarray:
-    """Fitness ``(k, 2)`` of the genomes ``x`` (``(k, 4)``), individuals ``first..first+k-1``.
+    """Fitness ``(k, 3)`` of the genomes ``x`` (``(k, 4)``), individuals ``first..first+k-1``.
 
     One job of a distributed generation: the same episodes, noise and policy rows as those
     individuals get in the serial run's single vector env.
@@ -511,21 +529,34 @@ class ClipToBounds(Repair):  # type: ignore[misc]
 
 
 class SupervisorProblem(Problem):  # type: ignore[misc]
-    """4 sigmas in SIGMA_TUNING_BOUNDS -> (switches, critical) per episode, both minimised.
+    """4 sigmas in SIGMA_TUNING_BOUNDS -> (switches, critical) per episode, both minimised;
+    with a ``success_floor``, also the constraint success rate >= floor (pymoo's ``G <= 0``).
 
-    ``evaluate_batch`` (``(k, 4) -> (k, 2)``) does the work; it holds the Rust env, so it is
-    not pickled with the checkpoint and is attached again on resume.
+    ``evaluate_batch`` (``(k, 4) -> (k, 3)``, the third column the success rate) does the
+    work; it holds the Rust env, so it is not pickled with the checkpoint and is attached
+    again on resume.
     """
 
-    def __init__(self, evaluate_batch: Callable[[np.ndarray], np.ndarray] | None = None) -> None:
+    def __init__(
+        self,
+        evaluate_batch: Callable[[np.ndarray], np.ndarray] | None = None,
+        success_floor: float | None = None,
+    ) -> None:
         lo, hi = SIGMA_TUNING_BOUNDS
-        super().__init__(n_var=4, n_obj=2, xl=np.full(4, lo), xu=np.full(4, hi))
+        n_ieq = 0 if success_floor is None else 1
+        super().__init__(n_var=4, n_obj=2, n_ieq_constr=n_ieq, xl=np.full(4, lo), xu=np.full(4, hi))
         self.evaluate_batch = evaluate_batch
+        self.success_floor = success_floor
 
     def _evaluate(self, x: np.ndarray, out: dict[str, Any], *args: Any, **kwargs: Any) -> None:
         if self.evaluate_batch is None:
             raise NavCoreError("SupervisorProblem has no evaluator attached")
-        out["F"] = self.evaluate_batch(np.clip(x, *SIGMA_TUNING_BOUNDS))
+        res = self.evaluate_batch(np.clip(x, *SIGMA_TUNING_BOUNDS))
+        out["F"] = res[:, :2]
+        out["success"] = res[:, 2]
+        floor = getattr(self, "success_floor", None)  # (checkpoints from before the option)
+        if floor is not None:
+            out["G"] = floor - res[:, 2:3]
 
     def __getstate__(self) -> dict[str, Any]:
         state = dict(self.__dict__)
@@ -533,7 +564,9 @@ class SupervisorProblem(Problem):  # type: ignore[misc]
         return state
 
 
-def _build_algorithm(cfg: TuneConfig, evaluate: Callable[[np.ndarray], np.ndarray]) -> Any:
+def _build_algorithm(
+    cfg: TuneConfig, evaluate: Callable[[np.ndarray], np.ndarray], success_floor: float | None
+) -> Any:
     """NSGA-II (SBX eta 15, PM eta 20, clipping repair), set up for ask/tell."""
     algorithm = NSGA2(
         pop_size=cfg.population,
@@ -543,15 +576,19 @@ def _build_algorithm(cfg: TuneConfig, evaluate: Callable[[np.ndarray], np.ndarra
         eliminate_duplicates=True,
     )
     algorithm.setup(
-        SupervisorProblem(evaluate), termination=("n_gen", 10**9), seed=cfg.seed, verbose=False
+        SupervisorProblem(evaluate, success_floor),
+        termination=("n_gen", 10**9),
+        seed=cfg.seed,
+        verbose=False,
     )
     return algorithm
 
 
-def _generation_summary(gen: int, f: np.ndarray) -> dict[str, Any]:
+def _generation_summary(gen: int, f: np.ndarray, success: np.ndarray) -> dict[str, Any]:
     return {
         "generation": gen,
         "evaluated": int(f.shape[0]),
+        "success_mean": float(success.mean()),
         "switches_mean": float(f[:, 0].mean()),
         "switches_std": float(f[:, 0].std()),
         "critical_mean": float(f[:, 1].mean()),
@@ -589,10 +626,15 @@ def plot_ga(history: Sequence[Mapping[str, Any]], path: Path) -> Path:
 
 
 def plot_pareto(
-    archive: Sequence[Mapping[str, Any]], front: np.ndarray, knee: int, path: Path
+    archive: Sequence[Mapping[str, Any]],
+    front: np.ndarray,
+    knee: int,
+    path: Path,
+    success_floor: float | None = None,
 ) -> Path:
     """Every evaluated individual, the Pareto front (``front``: (K, 2) switches, critical,
-    sorted by switches) and the chosen knee point."""
+    sorted by switches) and the chosen knee point; with a ``success_floor``, the individuals
+    below it grey."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -601,7 +643,12 @@ def plot_pareto(
     fig, ax = plt.subplots(figsize=(5.5, 4.2), constrained_layout=True)
     f = np.array([[a["switches"], a["critical"]] for a in archive], np.float64)
     gen = np.array([a["generation"] for a in archive])
-    sc = ax.scatter(f[:, 0], f[:, 1], c=gen, cmap="viridis", s=12, alpha=0.6, label="evaluated")
+    ok = np.ones(len(archive), bool)
+    if success_floor is not None:
+        ok = np.array([a.get("success", math.nan) >= success_floor - 1e-9 for a in archive])
+        ax.scatter(*f[~ok].T, marker="x", color="0.6", s=12, label="below the success floor")
+    label = "evaluated" if success_floor is None else "feasible"
+    sc = ax.scatter(*f[ok].T, c=gen[ok], cmap="viridis", s=12, alpha=0.6, label=label)
     fig.colorbar(sc, ax=ax, label="generation")
     ax.plot(front[:, 0], front[:, 1], "-o", color="tab:red", ms=4, label="Pareto front")
     ax.plot(*front[knee], "*", color="black", ms=14, label="chosen (knee)")
@@ -647,10 +694,10 @@ def tune(cfg: TuneConfig) -> TuneResult:
     policy = make_policy(cfg.policy)
     with open_backend(cfg.jobs, cfg.ray) as backend:
         evaluate = _evaluator(cfg, policy, backend)
-        history, archive = _generations(cfg, evaluate, tqdm)
+        constraint, history, archive = _generations(cfg, evaluate, policy, tqdm)
     if not archive:
         raise NavCoreError(f"no generation was evaluated in {str(cfg.out)!r}")
-    return _finish(cfg, history, archive, policy)
+    return _finish(cfg, constraint, history, archive, policy)
 
 
 def _evaluator(cfg: TuneConfig, policy: PolicyFn, backend: Any) -> Callable[[np.ndarray], Any]:
@@ -691,14 +738,45 @@ def _evaluator(cfg: TuneConfig, policy: PolicyFn, backend: Any) -> Callable[[np.
     return here
 
 
+def unsupervised_success(cfg: TuneConfig, policy: PolicyFn) -> float:
+    """Success rate of the behaviour policy without a supervisor on the tuning episodes (the
+    same episodes, noise and step cap as every individual)."""
+    env = _make_env(cfg, cfg.episodes_per_eval)
+    stats = run_episodes(
+        env,
+        [None],
+        [cfg.seed + e for e in range(cfg.episodes_per_eval)],
+        policy,
+        action_noise=cfg.action_noise,
+        max_steps=cfg.max_steps,
+        noise_seed=cfg.seed,
+    )
+    return float(stats[0].success.mean())
+
+
 def _generations(
-    cfg: TuneConfig, evaluate: Callable[[np.ndarray], np.ndarray], tqdm: Any
-) -> tuple[list[dict[str, Any]], list[dict[str, Any]]]:
-    """NSGA-II from the checkpoint (or the start) to ``cfg.generations``; history, archive."""
+    cfg: TuneConfig, evaluate: Callable[[np.ndarray], np.ndarray], policy: PolicyFn, tqdm: Any
+) -> tuple[dict[str, Any], list[dict[str, Any]], list[dict[str, Any]]]:
+    """NSGA-II from the checkpoint (or the start) to ``cfg.generations``; the run's
+    constraint (``success_floor``, None without one), history, archive."""
     state = _load_checkpoint(cfg)
     if state is None:
-        algorithm = _build_algorithm(cfg, evaluate)
-        state = {"config": _config_dict(cfg), "generation": 0, "history": [], "archive": []}
+        constraint: dict[str, Any] = {"success_floor": None}
+        if cfg.max_success_drop is not None:
+            base = unsupervised_success(cfg, policy)
+            constraint = {
+                "unsupervised_success": base,
+                "max_success_drop": cfg.max_success_drop,
+                "success_floor": base - cfg.max_success_drop,
+            }
+        algorithm = _build_algorithm(cfg, evaluate, constraint["success_floor"])
+        state = {
+            "config": _config_dict(cfg),
+            "constraint": constraint,
+            "generation": 0,
+            "history": [],
+            "archive": [],
+        }
         _write_json(cfg.out / "config.json", state["config"])
     else:
         algorithm = state["algorithm"]
@@ -719,15 +797,18 @@ def _generations(
         pop = algorithm.ask()
         algorithm.evaluator.eval(algorithm.problem, pop)
         algorithm.tell(infills=pop)
-        x, f = pop.get("X"), pop.get("F")
-        history.append({**_generation_summary(gen, f), "seconds": time.perf_counter() - t0})
-        for xi, fi in zip(x, f, strict=True):
+        x, f, success = pop.get("X"), pop.get("F"), pop.get("success")
+        history.append(
+            {**_generation_summary(gen, f, success), "seconds": time.perf_counter() - t0}
+        )
+        for xi, fi, si in zip(x, f, success, strict=True):
             archive.append(
                 {
                     "generation": gen,
                     **dict(zip(SIGMA_NAMES, map(float, xi), strict=True)),
                     "switches": float(fi[0]),
                     "critical": float(fi[1]),
+                    "success": float(si),
                 }
             )
         state.update(algorithm=algorithm, generation=gen)
@@ -735,20 +816,33 @@ def _generations(
         bar.update(1)
         bar.set_postfix(switches=f"{f[:, 0].mean():.2f}", critical=f"{f[:, 1].mean():.1f}")
     bar.close()
-    return history, archive
+    return state.get("constraint", {"success_floor": None}), history, archive
 
 
 def _finish(
     cfg: TuneConfig,
+    constraint: Mapping[str, Any],
     history: list[dict[str, Any]],
     archive: list[dict[str, Any]],
     policy: PolicyFn,
 ) -> TuneResult:
-    """Pareto front, knee, files, GA figure and the before/after evaluation."""
+    """Pareto front (of the feasible individuals, with a constraint), knee, files, GA figure
+    and the before/after evaluation."""
     files: dict[str, Path] = {}
-    f_all = np.array([[a["switches"], a["critical"]] for a in archive])
+    floor = constraint.get("success_floor")
+    candidates = archive
+    if floor is not None:
+        candidates = [a for a in archive if a.get("success", math.nan) >= floor - 1e-9]
+        if not candidates:
+            warnings.warn(
+                f"no evaluated supervisor reached the success floor {floor:.2f} on the tuning "
+                "episodes; the front is taken over all of them (unconstrained)",
+                stacklevel=2,
+            )
+            candidates = archive
+    f_all = np.array([[a["switches"], a["critical"]] for a in candidates])
     mask = pareto_mask(f_all)
-    front = [a for a, m in zip(archive, mask, strict=True) if m]
+    front = [a for a, m in zip(candidates, mask, strict=True) if m]
     # One row per distinct genome (the same point may have been re-evaluated identically).
     unique: dict[tuple[float, ...], dict[str, Any]] = {}
     for a in front:
@@ -759,10 +853,14 @@ def _finish(
     chosen_row = front[k]
     chosen = params_from_genome([chosen_row[n] for n in SIGMA_NAMES])
 
-    fields = ["generation", *SIGMA_NAMES, "switches", "critical", "chosen"]
+    fields = ["generation", *SIGMA_NAMES, "switches", "critical", "success", "chosen"]
     lines = [",".join(fields)]
     for i, a in enumerate(front):
-        lines.append(",".join(str(int(i == k)) if c == "chosen" else repr(a[c]) for c in fields))
+        lines.append(
+            ",".join(
+                str(int(i == k)) if c == "chosen" else repr(a.get(c, math.nan)) for c in fields
+            )
+        )
     files["pareto_csv"] = cfg.out / "pareto.csv"
     atomic_write(files["pareto_csv"], "\n".join(lines) + "\n")
     files["pareto_json"] = cfg.out / "pareto.json"
@@ -775,6 +873,10 @@ def _finish(
             },
             "chosen_rule": "knee: Pareto point closest to the utopia point (0, 0) after "
             "normalising each objective to [0, 1] over the front",
+            "constraint": dict(constraint)
+            if floor is not None
+            else "none (the paper's problem: two objectives)",
+            "feasible_evaluations": len(candidates) if floor is not None else len(archive),
             "chosen_index": k,
             "points": [{**a, "chosen": i == k} for i, a in enumerate(front)],
         },
@@ -784,7 +886,7 @@ def _finish(
     files["history"] = cfg.out / "history.json"
     _write_json(files["history"], {"generations": history, "evaluations": archive})
     files["ga"] = plot_ga(history, cfg.out / "ga.png")
-    files["pareto_png"] = plot_pareto(archive, f_front, k, cfg.out / "pareto.png")
+    files["pareto_png"] = plot_pareto(archive, f_front, k, cfg.out / "pareto.png", floor)
 
     before_after: dict[str, dict[str, Any]] | None = None
     if cfg.eval_episodes > 0:
