@@ -75,6 +75,7 @@ def test_every_metric_of_a_hand_made_episode(tmp_path: Path) -> None:
         "intrusion_pct": 100 / 3,  # 0.4 < 0.45 m at one of the three steps with people
         # a = (5, 5, -2) m/s^2 at the midpoints, jerk (0, -70) m/s^3
         "jerk_rms": math.sqrt((0 + 70**2) / 2),
+        "stalled_pct": 25.0,  # measured 0, 0.5, 1.0, 0.8 m/s: only the first below 0.05
         "safe_pct": 25.0,
         "backoff_pct": 25.0,
         "switch_events": 2,  # POLICY->SAFE and POLICY->BACKOFF

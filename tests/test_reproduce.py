@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import math
 from pathlib import Path
 
 import numpy as np
@@ -173,6 +174,33 @@ def _summary(e2td3: list[float], td3: list[float]) -> dict:
         return {"seeds": list(range(len(aucs))), "metrics": {"success_rate": m}}
 
     return {"e2td3": algo(e2td3), "td3": algo(td3)}
+
+
+def test_the_reward_claim_needs_the_goals_too() -> None:
+    from nav_core_trainer.metrics import Aggregate
+
+    def agg(success_rl_dwa: float) -> dict:
+        a = {
+            "dwa": {"total_reward": (-220, 30), "success": (95, 6), "stalled_pct": (2, 1)},
+            "rl": {"total_reward": (-210, 10), "success": (0, 0), "stalled_pct": (60, 5)},
+            "rl+dwa": {"total_reward": (-100, 20), "success": (success_rl_dwa, 5)},
+            "rl+dwa+supervisor": {},
+        }
+        for k in ("mse_expert_pct", "critical_pct"):
+            for row in a.values():
+                row[k] = (5, 1)
+        return {
+            algo: {k: Aggregate(m, h, 40) for k, (m, h) in row.items()} for algo, row in a.items()
+        }
+
+    reward, mse, _ = rp.check_claims(agg(100.0))
+    assert reward["holds"] is True
+    assert reward["significant"] is True
+    assert reward["numbers"]["success dwa"] == (95, 6)
+    # standing still earns about DWA's reward: a higher return with fewer goals does not count
+    assert rp.check_claims(agg(80.0))[0]["holds"] is False
+    assert mse["context"]["stalled % rl"] == (60, 5)
+    assert all(math.isnan(v) for v in mse["context"]["stalled % rl+dwa"])  # not measured
 
 
 def test_the_learning_claim_compares_areas_over_seeds() -> None:

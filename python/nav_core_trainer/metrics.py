@@ -87,6 +87,10 @@ PERSONAL_SPACE = 0.45
 0.45 m is the edge of Hall's intimate zone: with the default radii (robot 0.25 m, person
 0.25 m) an intrusion is a person centre closer than 0.95 m to the robot's centre. Our choice;
 the social-navigation survey (Francis et al. 2023) asks for the count, not a radius."""
+STALL_SPEED = 0.05
+"""[m/s] a step is *stalled* when the measured linear speed is below this (standing or
+turning in place): two policies that both stall agree on the action (0, ~0), which makes
+MSE(dwa, pi) small without either going anywhere."""
 DEFAULT_PEDESTRIAN_RADIUS = 0.25
 """[m] person radius when the recording does not say (``meta.extra["pedestrian_radius"]``);
 the simulator's default ``crowd.radius``."""
@@ -123,6 +127,7 @@ METRICS: dict[str, MetricInfo] = {
     "min_person_distance": MetricInfo("Min distance to people", "m"),
     "intrusion_pct": MetricInfo("Personal-space intrusion %", "%"),
     "jerk_rms": MetricInfo("Jerk (RMS)", "m/s^3"),
+    "stalled_pct": MetricInfo("Stalled %", "%"),
     "safe_pct": MetricInfo("Safe-policy %", "%"),
     "backoff_pct": MetricInfo("Back-off %", "%"),
     "switch_events": MetricInfo("Switch events", ""),
@@ -249,6 +254,7 @@ def episode_metrics(episode: Episode) -> dict[str, float]:
         "min_person_distance": float(pd[known_pd].min()) if known_pd.any() else math.nan,
         "intrusion_pct": _share_pct(pd < PERSONAL_SPACE, known_pd),
         "jerk_rms": jerk_rms(episode.t, episode.velocity[:, 0]),
+        "stalled_pct": _share_pct(speed < STALL_SPEED, np.isfinite(speed)),
         "safe_pct": _share_pct(mode == Mode.SAFE, np.ones(n, bool)),
         "backoff_pct": _share_pct(mode == Mode.BACKOFF, np.ones(n, bool)),
         "switch_events": float(switches),

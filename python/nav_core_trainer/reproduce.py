@@ -512,8 +512,8 @@ def check_claims(agg: Mapping[str, Mapping[str, Any]]) -> list[dict[str, Any]]:
     """
 
     def m(a: str, k: str) -> tuple[float, float]:
-        x = agg[a][k]
-        return float(x.mean), float(x.ci95)
+        x = agg[a].get(k)  # (results.json written before a metric existed: NaN)
+        return (math.nan, math.nan) if x is None else (float(x.mean), float(x.ci95))
 
     def apart(x: tuple[float, float], y: tuple[float, float]) -> bool:
         if not all(math.isfinite(v) for v in (*x, *y)):
@@ -522,12 +522,15 @@ def check_claims(agg: Mapping[str, Mapping[str, Any]]) -> list[dict[str, Any]]:
 
     rows = []
     r, rd, d = m("rl", "total_reward"), m("rl+dwa", "total_reward"), m("dwa", "total_reward")
+    srd, sd = m("rl+dwa", "success"), m("dwa", "success")
+    # Standing still earns about DWA's reward: the reward claim counts only with the goals.
+    beats = rd[0] > r[0] and rd[0] > d[0] and srd[0] >= sd[0]
     rows.append(
         {
-            "claim": "RL+DWA beats RL and DWA on total reward",
-            "holds": rd[0] > r[0] and rd[0] > d[0],
-            "significant": rd[0] > r[0] and rd[0] > d[0] and apart(rd, r) and apart(rd, d),
-            "numbers": {"rl+dwa": rd, "rl": r, "dwa": d},
+            "claim": "RL+DWA beats RL and DWA on total reward, and its success is not below DWA's",
+            "holds": beats,
+            "significant": beats and apart(rd, r) and apart(rd, d),
+            "numbers": {"rl+dwa": rd, "rl": r, "dwa": d, "success rl+dwa": srd, "success dwa": sd},
         }
     )
     mr, mrd = m("rl", "mse_expert_pct"), m("rl+dwa", "mse_expert_pct")
@@ -537,6 +540,12 @@ def check_claims(agg: Mapping[str, Mapping[str, Any]]) -> list[dict[str, Any]]:
             "holds": mrd[0] < mr[0],
             "significant": mrd[0] < mr[0] and apart(mrd, mr),
             "numbers": {"rl+dwa": mrd, "rl": mr},
+            # both slow makes the MSE small by construction: the stalled share beside it
+            "context": {
+                "stalled % rl+dwa": m("rl+dwa", "stalled_pct"),
+                "stalled % rl": m("rl", "stalled_pct"),
+                "stalled % dwa": m("dwa", "stalled_pct"),
+            },
         }
     )
     cs, crd, cd = (
@@ -550,6 +559,11 @@ def check_claims(agg: Mapping[str, Mapping[str, Any]]) -> list[dict[str, Any]]:
             "holds": cs[0] < crd[0] and cs[0] < cd[0],
             "significant": cs[0] < crd[0] and cs[0] < cd[0] and apart(cs, crd) and apart(cs, cd),
             "numbers": {"rl+dwa+supervisor": cs, "rl+dwa": crd, "dwa": cd},
+            "context": {
+                "success rl+dwa+supervisor": m("rl+dwa+supervisor", "success"),
+                "success rl+dwa": srd,
+                "success dwa": sd,
+            },
         }
     )
     return rows
@@ -747,7 +761,15 @@ def _report_stage(
             for k, v in c["numbers"].items()
             for d in [3 if abs(v[0]) < 10 else 1]  # shares and AUCs need more digits
         )
-        lines.append(f"- {c['claim']}: **{verdict}**{sig} — {nums}")
+        context = ", ".join(
+            f"{k} {v[0]:.1f} ± {v[1]:.1f}"
+            for k, v in c.get("context", {}).items()
+            if math.isfinite(v[0])
+        )
+        lines.append(
+            f"- {c['claim']}: **{verdict}**{sig} — {nums}"
+            + (f" (beside it: {context})" if context else "")
+        )
     seeds = [cfg.seed] + [s for s in _seeds(cfg)[1:] if f"evaluate_seed{s}" in done]
     if len(seeds) > 1:
         per_seed = {seeds[0]: agg}
