@@ -243,10 +243,13 @@ def test_the_tuning_claim_needs_both_objectives_to_fall() -> None:
 
 
 @pytest.mark.slow
-def test_a_preset_with_seeds_layouts_and_the_dense_reward_runs_their_stages(
+def test_a_preset_with_every_extra_stage_runs_them(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    preset = dataclasses.replace(TINY, seeds=2, layouts=(7001,), dense_train_steps=144)
+    # seeds, layouts, the dense reward and the success-constrained tuning
+    preset = dataclasses.replace(
+        TINY, seeds=2, layouts=(7001,), dense_train_steps=144, tune_max_success_drop=0.5
+    )
     monkeypatch.setitem(rp.PRESETS, "quick", preset)
     cfg = _cfg(tmp_path / "repro")
     # Table I's stages first, so --until gives the main result before the extra trainings
@@ -255,6 +258,8 @@ def test_a_preset_with_seeds_layouts_and_the_dense_reward_runs_their_stages(
         "train_rl_dwa",
         "tune",
         "evaluate",
+        "tune_constrained",
+        "evaluate_constrained",
         "evaluate_layout7001",
         "train_rl_seed1",
         "train_rl_dwa_seed1",
@@ -268,7 +273,7 @@ def test_a_preset_with_seeds_layouts_and_the_dense_reward_runs_their_stages(
 
     # up to the layouts: a provisional report, no extra training started
     done = rp.reproduce(dataclasses.replace(cfg, until="evaluate_layout7001"), log=lambda s: None)
-    assert list(done) == [*rp.stages(cfg)[:5], "report"]
+    assert list(done) == [*rp.stages(cfg)[:7], "report"]
     assert len(list((tmp_path / "repro/train").iterdir())) == 2
     report = tmp_path / "repro/report"
     text = (report / "README.md").read_text()
@@ -278,6 +283,12 @@ def test_a_preset_with_seeds_layouts_and_the_dense_reward_runs_their_stages(
     assert not (report / "table_seeds.md").exists()
     claims = json.loads((report / "claims.json").read_text())["claims"]
     assert claims[3]["seeds"] == {"e2td3": 1, "td3": 1}
+    assert claims[5]["claim"].startswith("beyond the paper")
+    assert "NSGA-II with a success constraint" in text
+    pareto = json.loads((tmp_path / "repro/tune_constrained/pareto.json").read_text())
+    assert pareto["constraint"]["max_success_drop"] == 0.5
+    constrained = json.loads((tmp_path / "repro/eval_constrained/results.json").read_text())
+    assert list(constrained["aggregates"]) == ["rl+dwa+supervisor"]
 
     # the rest: the finished stages are skipped, the report is written again over all of them
     done = rp.reproduce(cfg, log=lambda s: None)

@@ -119,6 +119,11 @@ class Preset:
     dense_train_steps: int | None = None
     """Env steps of TD3 and E2TD3 on the dense reward (first seed, same recipe, cut here), for
     the second panel of the reward figure; None: no dense-reward trainings."""
+    tune_max_success_drop: float | None = None
+    """Beyond the paper: also tune with the constraint that a supervisor's success on the
+    tuning episodes is at most this far below the unsupervised policy's
+    (``tune-supervisor --max-success-drop``; stages ``tune_constrained`` and
+    ``evaluate_constrained``). None: only the paper's unconstrained tuning."""
 
 
 PRESETS: dict[str, Preset] = {
@@ -166,6 +171,9 @@ PRESETS: dict[str, Preset] = {
         # A quarter of the sparse budget (two 26-min runs): enough to see both learn (E2TD3
         # reaches goals within 60k steps on the sparse reward), affordable beside 3 x 2 runs.
         dense_train_steps=120_000,
+        # The paper's two objectives favour a supervisor that stays in SAFE (few switches,
+        # few critical steps, few goals): one lost goal in the 4 tuning episodes at most.
+        tune_max_success_drop=0.25,
     ),
 }
 
@@ -212,7 +220,10 @@ def stages(cfg: ReproduceConfig) -> list[str]:
     first, later = trainings[: len(TRAIN_STAGES)], trainings[len(TRAIN_STAGES) :]
     layouts = [f"evaluate_layout{layout}" for layout in p.layouts]
     seeds = [f"evaluate_seed{s}" for s in _seeds(cfg)[1:]]
-    return [*first, "tune", "evaluate", *layouts, *later, *seeds, "report"]
+    constrained = (
+        ["tune_constrained", "evaluate_constrained"] if p.tune_max_success_drop is not None else []
+    )
+    return [*first, "tune", "evaluate", *constrained, *layouts, *later, *seeds, "report"]
 
 
 @dataclass
@@ -261,7 +272,7 @@ OUT_GITIGNORE = """\
 # algorithm for the report's GIFs) is small and lets a fresh checkout continue the run.
 train/*/checkpoint/
 train/*/tb/
-tune/checkpoint.pkl
+tune*/checkpoint.pkl
 eval*/episodes/*/*.npz
 !eval*/episodes/*/w0_e000.npz
 """
@@ -383,7 +394,13 @@ def _run_train(tcfg: Any) -> dict[str, Any]:
     return {"algo": algo, **result.summary(), "resumed": tcfg.resume}
 
 
-def _tune_stage(cfg: ReproduceConfig, policy: str) -> dict[str, Any]:
+def _tune_stage(
+    cfg: ReproduceConfig,
+    policy: str,
+    *,
+    max_success_drop: float | None = None,
+    folder: str = "tune",
+) -> dict[str, Any]:
     try:
         from nav_core_trainer.tune import TuneConfig, tune
     except ImportError as err:
@@ -404,7 +421,8 @@ def _tune_stage(cfg: ReproduceConfig, policy: str) -> dict[str, Any]:
             n_pedestrians=cfg.n_pedestrians,
             seed=cfg.seed,
             eval_episodes=p.tune_eval_episodes,
-            out=Path(cfg.out) / "tune",
+            max_success_drop=max_success_drop,
+            out=Path(cfg.out) / folder,
             workers=cfg.torch_threads,
             progress=cfg.progress,
             jobs=cfg.jobs,
@@ -714,6 +732,19 @@ def _report_stage(
     history = Path(cfg.out) / "tune" / "history.json"
     if history.is_file():
         claims.append(check_tuning_claim(json.loads(history.read_text())))
+    constrained_table = ""
+    if "evaluate_constrained" in done:
+        sup = _load_aggregates(done["evaluate_constrained"]["results_json"])
+        both = {**agg, "rl+dwa+supervisor": sup["rl+dwa+supervisor"]}
+        claim = check_claims(both)[2]
+        claim["claim"] = (
+            "beyond the paper: the supervisor tuned with a success constraint brings Critical %"
+            " below RL+DWA and DWA"
+        )
+        claims.append(claim)
+        constrained_table = report.table_i_markdown(
+            {a: both[a] for a in ("dwa", "rl+dwa", "rl+dwa+supervisor")}
+        )
     stamp = time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())
     left = [s for s in stages(cfg) if s not in done and s != "report"]
     lines = [
@@ -786,6 +817,24 @@ def _report_stage(
             "per-seed means in brackets:",
             "",
             spread,
+        ]
+    if constrained_table:
+        chosen = done["tune_constrained"]["chosen"]
+        sigma_names = ("sigma_v_low", "sigma_v_high", "sigma_r_small", "sigma_r_big")
+        sigmas = ", ".join(f"{chosen[k]:.3f}" for k in sigma_names)
+        lines += [
+            "",
+            "## Beyond the paper: NSGA-II with a success constraint",
+            "",
+            "The paper's two objectives (switch events, critical steps) favour a supervisor "
+            "that keeps the robot in SAFE: it switches rarely and meets few obstacles because "
+            "it reaches few goals within the step cap. `tune_constrained` runs the same NSGA-II "
+            f"with the constraint that a supervisor's success on the tuning episodes is at most "
+            f"{p.tune_max_success_drop} below the unsupervised policy's (tune_constrained/; "
+            f"chosen sigmas {sigmas}); RL+DWA+Supervisor below uses it, on Table I's "
+            "episodes (the DWA and RL+DWA rows are Table I's):",
+            "",
+            constrained_table,
         ]
     for layout in (x for x in p.layouts if f"evaluate_layout{x}" in done):
         table = report.table_i_markdown(
@@ -866,8 +915,9 @@ def reproduce(
     out = Path(cfg.out)
     out.mkdir(parents=True, exist_ok=True)
     _check_same_setup(cfg)
-    if not (out / ".gitignore").exists():
-        atomic_write(out / ".gitignore", OUT_GITIGNORE)
+    ignore = out / ".gitignore"
+    if not ignore.is_file() or ignore.read_text() != OUT_GITIGNORE:  # (a newer version's)
+        atomic_write(ignore, OUT_GITIGNORE)
     with open_backend(cfg.jobs, cfg.ray) as backend:
         return _stages(cfg, backend, log)
 
@@ -946,6 +996,24 @@ def _stages(
                 done["train_rl"]["export"],
                 done["train_rl_dwa"]["export"],
                 done["tune"]["supervisor"],
+            )
+        elif stage == "tune_constrained":
+            data = _tune_stage(
+                cfg,
+                done["train_rl_dwa"]["export"],
+                max_success_drop=PRESETS[cfg.preset].tune_max_success_drop,
+                folder="tune_constrained",
+            )
+        elif stage == "evaluate_constrained":
+            # RL+DWA with the constrained supervisor on Table I's episodes (the other rows
+            # do not depend on the supervisor: not rerun)
+            data = _evaluate_stage(
+                cfg,
+                done["train_rl"]["export"],
+                done["train_rl_dwa"]["export"],
+                done["tune_constrained"]["supervisor"],
+                algos=("rl+dwa+supervisor",),
+                folder="eval_constrained",
             )
         elif stage.startswith("evaluate_seed"):
             # The other seeds' policies on Table I's episodes, with the supervisor tuned for
