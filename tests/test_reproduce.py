@@ -315,6 +315,11 @@ def test_a_preset_with_every_extra_stage_runs_them(
     logs: list[str] = []
     rp.reproduce(cfg, log=logs.append)  # nothing new: the report is not written again
     assert any("report: done earlier" in line for line in logs)
+    # --until before finished stages: the report still covers them (nothing to rewrite)
+    logs.clear()
+    done = rp.reproduce(dataclasses.replace(cfg, until="evaluate"), log=logs.append)
+    assert any("report: done earlier" in line for line in logs)
+    assert set(done) == set(rp.stages(cfg))
 
 
 def test_until_must_name_a_stage_of_the_preset(tmp_path: Path) -> None:

@@ -960,6 +960,10 @@ def _stages(
     for i, stage in enumerate(order):
         if stage in done:  # a training that ran in an earlier stage's block
             continue
+        if stage == "report":  # over everything done, also past --until
+            for s in stages(cfg):
+                if s not in done and s != "report" and (m := _read_marker(out, s)) is not None:
+                    done[s] = m
         marker = _read_marker(out, stage)
         if stage == "report" and marker is not None and marker.get("covers") != sorted(done):
             marker = None  # more stages are done than the last report saw: write it again
