@@ -764,7 +764,8 @@ def _report_stage(
         f"Date {stamp}; machine: {platform.node() or 'unknown'} ({platform.machine()}, "
         f"{_cpu_count()} of {os.cpu_count()} CPU cores usable by this process, torch "
         f"{_torch_version()}), Python {platform.python_version()}; wall time of the "
-        f"stages so far {wall / 60:.1f} min. Seed {cfg.seed}, map {cfg.map}, "
+        f"stages so far {wall / 60:.1f} min (a resumed stage counts its last run). Seed "
+        f"{cfg.seed}, map {cfg.map}, "
         f"{cfg.n_pedestrians} pedestrians, sparse reward, held-out (test) routes.",
         f"Budgets: {json.dumps(asdict(p))}",
         "",
