@@ -948,6 +948,67 @@ def _parallel_trainings(
     return {s: finished[s] for s in stages}  # stage order, whichever finished first
 
 
+def _run_stage(
+    cfg: ReproduceConfig, stage: str, done: Mapping[str, Mapping[str, Any]], wall: float
+) -> dict[str, Any]:
+    """Run one stage (not a parallel block of trainings) from the products of ``done``;
+    ``wall``: the stages' wall time so far, for the report."""
+    trainings = train_stages(cfg)
+    if stage in trainings:
+        return _train_stage(cfg, trainings[stage])
+    if stage == "tune":
+        return _tune_stage(cfg, done["train_rl_dwa"]["export"])
+    if stage == "evaluate":
+        return _evaluate_stage(
+            cfg,
+            done["train_rl"]["export"],
+            done["train_rl_dwa"]["export"],
+            done["tune"]["supervisor"],
+        )
+    if stage == "tune_constrained":
+        return _tune_stage(
+            cfg,
+            done["train_rl_dwa"]["export"],
+            max_success_drop=PRESETS[cfg.preset].tune_max_success_drop,
+            folder="tune_constrained",
+        )
+    if stage == "evaluate_constrained":
+        # RL+DWA with the constrained supervisor on Table I's episodes (the other rows
+        # do not depend on the supervisor: not rerun)
+        return _evaluate_stage(
+            cfg,
+            done["train_rl"]["export"],
+            done["train_rl_dwa"]["export"],
+            done["tune_constrained"]["supervisor"],
+            algos=("rl+dwa+supervisor",),
+            folder="eval_constrained",
+        )
+    if stage.startswith("evaluate_seed"):
+        # The other seeds' policies on Table I's episodes, with the supervisor tuned for
+        # the first seed's policy (DWA does not depend on the seed: not rerun).
+        seed = stage.removeprefix("evaluate_seed")
+        return _evaluate_stage(
+            cfg,
+            done[f"train_rl_seed{seed}"]["export"],
+            done[f"train_rl_dwa_seed{seed}"]["export"],
+            done["tune"]["supervisor"],
+            algos=("rl", "rl+dwa", "rl+dwa+supervisor"),
+            folder=f"eval_seed{seed}",
+        )
+    if stage.startswith("evaluate_layout"):
+        layout = stage.removeprefix("evaluate_layout")
+        return _evaluate_stage(
+            cfg,
+            done["train_rl"]["export"],
+            done["train_rl_dwa"]["export"],
+            done["tune"]["supervisor"],
+            map_spec=f"layout:{layout}",
+            folder=f"eval_layout{layout}",
+        )
+    covers = sorted(done)  # the report: what it was written over
+    return {**_report_stage(cfg, done, wall), "covers": covers}
+
+
 def _stages(
     cfg: ReproduceConfig, backend: Any, log: Callable[[str], None]
 ) -> dict[str, dict[str, Any]]:
@@ -991,61 +1052,7 @@ def _stages(
             continue
         log(f"[reproduce] {stage}: running")
         t0 = time.perf_counter()
-        if stage in trainings:
-            data = _train_stage(cfg, trainings[stage])
-        elif stage == "tune":
-            data = _tune_stage(cfg, done["train_rl_dwa"]["export"])
-        elif stage == "evaluate":
-            data = _evaluate_stage(
-                cfg,
-                done["train_rl"]["export"],
-                done["train_rl_dwa"]["export"],
-                done["tune"]["supervisor"],
-            )
-        elif stage == "tune_constrained":
-            data = _tune_stage(
-                cfg,
-                done["train_rl_dwa"]["export"],
-                max_success_drop=PRESETS[cfg.preset].tune_max_success_drop,
-                folder="tune_constrained",
-            )
-        elif stage == "evaluate_constrained":
-            # RL+DWA with the constrained supervisor on Table I's episodes (the other rows
-            # do not depend on the supervisor: not rerun)
-            data = _evaluate_stage(
-                cfg,
-                done["train_rl"]["export"],
-                done["train_rl_dwa"]["export"],
-                done["tune_constrained"]["supervisor"],
-                algos=("rl+dwa+supervisor",),
-                folder="eval_constrained",
-            )
-        elif stage.startswith("evaluate_seed"):
-            # The other seeds' policies on Table I's episodes, with the supervisor tuned for
-            # the first seed's policy (DWA does not depend on the seed: not rerun).
-            seed = stage.removeprefix("evaluate_seed")
-            data = _evaluate_stage(
-                cfg,
-                done[f"train_rl_seed{seed}"]["export"],
-                done[f"train_rl_dwa_seed{seed}"]["export"],
-                done["tune"]["supervisor"],
-                algos=("rl", "rl+dwa", "rl+dwa+supervisor"),
-                folder=f"eval_seed{seed}",
-            )
-        elif stage.startswith("evaluate_layout"):
-            layout = stage.removeprefix("evaluate_layout")
-            data = _evaluate_stage(
-                cfg,
-                done["train_rl"]["export"],
-                done["train_rl_dwa"]["export"],
-                done["tune"]["supervisor"],
-                map_spec=f"layout:{layout}",
-                folder=f"eval_layout{layout}",
-            )
-        else:
-            covers = sorted(done)
-            data = _report_stage(cfg, done, wall + time.perf_counter() - t0)
-            data["covers"] = covers
+        data = _run_stage(cfg, stage, done, wall)
         seconds = time.perf_counter() - t0
         wall += seconds
         data["seconds"] = seconds
