@@ -212,7 +212,8 @@ def train_stages(cfg: ReproduceConfig) -> dict[str, TrainStage]:
 
 def stages(cfg: ReproduceConfig) -> list[str]:
     """Every stage of ``cfg``'s preset, in order: the first seed's trainings, ``tune``,
-    ``evaluate`` (Table I), ``evaluate_layout<L>`` (the generated layouts), then the other
+    ``evaluate`` (Table I), ``tune_constrained`` / ``evaluate_constrained`` (beyond the
+    paper), ``evaluate_layout<L>`` (the generated layouts), then the other
     seeds' and the dense-reward trainings, ``evaluate_seed<s>`` (the other seeds' policies on
     Table I's episodes), ``report``."""
     p = PRESETS[cfg.preset]
@@ -954,17 +955,18 @@ def _run_stage(
     """Run one stage (not a parallel block of trainings) from the products of ``done``;
     ``wall``: the stages' wall time so far, for the report."""
     trainings = train_stages(cfg)
+
+    def first_seed(tuned_by: str, **kw: Any) -> dict[str, Any]:
+        """Evaluate the first seed's policies with the supervisor of stage ``tuned_by``."""
+        rl, rl_dwa = done["train_rl"]["export"], done["train_rl_dwa"]["export"]
+        return _evaluate_stage(cfg, rl, rl_dwa, done[tuned_by]["supervisor"], **kw)
+
     if stage in trainings:
         return _train_stage(cfg, trainings[stage])
     if stage == "tune":
         return _tune_stage(cfg, done["train_rl_dwa"]["export"])
     if stage == "evaluate":
-        return _evaluate_stage(
-            cfg,
-            done["train_rl"]["export"],
-            done["train_rl_dwa"]["export"],
-            done["tune"]["supervisor"],
-        )
+        return first_seed("tune")
     if stage == "tune_constrained":
         return _tune_stage(
             cfg,
@@ -975,13 +977,8 @@ def _run_stage(
     if stage == "evaluate_constrained":
         # RL+DWA with the constrained supervisor on Table I's episodes (the other rows
         # do not depend on the supervisor: not rerun)
-        return _evaluate_stage(
-            cfg,
-            done["train_rl"]["export"],
-            done["train_rl_dwa"]["export"],
-            done["tune_constrained"]["supervisor"],
-            algos=("rl+dwa+supervisor",),
-            folder="eval_constrained",
+        return first_seed(
+            "tune_constrained", algos=("rl+dwa+supervisor",), folder="eval_constrained"
         )
     if stage.startswith("evaluate_seed"):
         # The other seeds' policies on Table I's episodes, with the supervisor tuned for
@@ -997,14 +994,7 @@ def _run_stage(
         )
     if stage.startswith("evaluate_layout"):
         layout = stage.removeprefix("evaluate_layout")
-        return _evaluate_stage(
-            cfg,
-            done["train_rl"]["export"],
-            done["train_rl_dwa"]["export"],
-            done["tune"]["supervisor"],
-            map_spec=f"layout:{layout}",
-            folder=f"eval_layout{layout}",
-        )
+        return first_seed("tune", map_spec=f"layout:{layout}", folder=f"eval_layout{layout}")
     covers = sorted(done)  # the report: what it was written over
     return {**_report_stage(cfg, done, wall), "covers": covers}
 
@@ -1018,7 +1008,7 @@ def _stages(
     order = stages(cfg)
     if cfg.until is not None:
         order = [*order[: order.index(cfg.until) + 1], "report"]
-    wall = sum(float((_read_marker(out, s) or {}).get("seconds", 0.0)) for s in order)
+    wall = sum(float((_read_marker(out, s) or {}).get("seconds", 0.0)) for s in stages(cfg))
     for i, stage in enumerate(order):
         if stage in done:  # a training that ran in an earlier stage's block
             continue
@@ -1042,10 +1032,10 @@ def _stages(
             for s in order[i:]:
                 if s not in trainings:
                     break
-                if _read_marker(out, s) is None:
+                if (m := _read_marker(out, s)) is None:
                     block.append(s)
                 else:
-                    done[s] = _read_marker(out, s) or {}
+                    done[s] = m
             t0 = time.perf_counter()
             done.update(_parallel_trainings(cfg, block, backend, log))
             wall += time.perf_counter() - t0

@@ -643,9 +643,8 @@ def plot_pareto(
     fig, ax = plt.subplots(figsize=(5.5, 4.2), constrained_layout=True)
     f = np.array([[a["switches"], a["critical"]] for a in archive], np.float64)
     gen = np.array([a["generation"] for a in archive])
-    ok = np.ones(len(archive), bool)
+    ok = np.array([_feasible(a, success_floor) for a in archive], bool)
     if success_floor is not None:
-        ok = np.array([a.get("success", math.nan) >= success_floor - 1e-9 for a in archive])
         ax.scatter(*f[~ok].T, marker="x", color="0.6", s=12, label="below the success floor")
     label = "evaluated" if success_floor is None else "feasible"
     sc = ax.scatter(*f[ok].T, c=gen[ok], cmap="viridis", s=12, alpha=0.6, label=label)
@@ -738,20 +737,35 @@ def _evaluator(cfg: TuneConfig, policy: PolicyFn, backend: Any) -> Callable[[np.
     return here
 
 
-def unsupervised_success(cfg: TuneConfig, policy: PolicyFn) -> float:
-    """Success rate of the behaviour policy without a supervisor on the tuning episodes (the
-    same episodes, noise and step cap as every individual)."""
-    env = _make_env(cfg, cfg.episodes_per_eval)
-    stats = run_episodes(
+def _run_in_new_env(
+    cfg: TuneConfig, sets: list[SupervisorParams | None], seeds: list[int], policy: PolicyFn
+) -> list[EpisodeStats]:
+    """``sets`` (None: no supervisor) on episodes ``seeds`` with the tuning's noise and cap,
+    in an env made for them."""
+    env = _make_env(cfg, len(sets) * len(seeds))
+    return run_episodes(
         env,
-        [None],
-        [cfg.seed + e for e in range(cfg.episodes_per_eval)],
+        sets,
+        seeds,
         policy,
         action_noise=cfg.action_noise,
         max_steps=cfg.max_steps,
         noise_seed=cfg.seed,
     )
-    return float(stats[0].success.mean())
+
+
+def unsupervised_success(cfg: TuneConfig, policy: PolicyFn) -> float:
+    """Success rate of the behaviour policy without a supervisor on the tuning episodes (the
+    same episodes, noise and step cap as every individual)."""
+    seeds = [cfg.seed + e for e in range(cfg.episodes_per_eval)]
+    return float(_run_in_new_env(cfg, [None], seeds, policy)[0].success.mean())
+
+
+def _feasible(evaluation: Mapping[str, Any], success_floor: float | None) -> bool:
+    """Whether an archive row meets the success floor (always, without one)."""
+    if success_floor is None:
+        return True
+    return bool(evaluation.get("success", math.nan) >= success_floor - 1e-9)
 
 
 def _generations(
@@ -830,16 +844,15 @@ def _finish(
     and the before/after evaluation."""
     files: dict[str, Path] = {}
     floor = constraint.get("success_floor")
-    candidates = archive
-    if floor is not None:
-        candidates = [a for a in archive if a.get("success", math.nan) >= floor - 1e-9]
-        if not candidates:
-            warnings.warn(
-                f"no evaluated supervisor reached the success floor {floor:.2f} on the tuning "
-                "episodes; the front is taken over all of them (unconstrained)",
-                stacklevel=2,
-            )
-            candidates = archive
+    feasible = [a for a in archive if _feasible(a, floor)]
+    candidates = feasible
+    if not feasible:
+        warnings.warn(
+            f"no evaluated supervisor reached the success floor {floor:.2f} on the tuning "
+            "episodes; the front is taken over all of them (unconstrained)",
+            stacklevel=2,
+        )
+        candidates = archive
     f_all = np.array([[a["switches"], a["critical"]] for a in candidates])
     mask = pareto_mask(f_all)
     front = [a for a, m in zip(candidates, mask, strict=True) if m]
@@ -876,7 +889,7 @@ def _finish(
             "constraint": dict(constraint)
             if floor is not None
             else "none (the paper's problem: two objectives)",
-            "feasible_evaluations": len(candidates) if floor is not None else len(archive),
+            "feasible_evaluations": len(feasible),
             "chosen_index": k,
             "points": [{**a, "chosen": i == k} for i, a in enumerate(front)],
         },
@@ -891,17 +904,7 @@ def _finish(
     before_after: dict[str, dict[str, Any]] | None = None
     if cfg.eval_episodes > 0:
         seeds = [cfg.seed + EVAL_SEED_OFFSET + e for e in range(cfg.eval_episodes)]
-        sets: list[SupervisorParams | None] = [SupervisorParams(), chosen, None]
-        env = _make_env(cfg, len(sets) * len(seeds))
-        stats = run_episodes(
-            env,
-            sets,
-            seeds,
-            policy,
-            action_noise=cfg.action_noise,
-            max_steps=cfg.max_steps,
-            noise_seed=cfg.seed,
-        )
+        stats = _run_in_new_env(cfg, [SupervisorParams(), chosen, None], seeds, policy)
         before_after = {
             "default": {"params": SupervisorParams().to_dict(), **stats[0].summary()},
             "chosen": {"params": chosen.to_dict(), **stats[1].summary()},
