@@ -119,6 +119,25 @@ def test_obstacle_inside_the_radius_uses_the_safe_policy() -> None:
     assert res.safe_action[0] == pytest.approx(0.5)  # pure pursuit at 0.5 m/s
 
 
+def test_the_action_aware_supervisor_judges_the_policys_command_on_the_real_scan() -> None:
+    from nav_core.supervisor import SupervisorParams
+
+    sup = Supervisor(SupervisorParams(command_horizon=0.3))
+    d = 0.25  # inside the radius, outside the back-off band
+    wall = _wall_ahead(d + 0.25)
+    # A policy that drives along the wall (turning in place here) keeps control ...
+    along = NavigationController(ControllerConfig(), lambda obs: np.array([0.0, 1.0]), sup)
+    along.set_path(PATH)
+    res = along.step(wall, (0.0, 0.0, 0.0), (0.0, 0.0))
+    assert res.mode == Mode.POLICY
+    assert res.action == pytest.approx((0.0, 1.0))
+    # ... one that drives at it hands over to the safe layer.
+    sup.reset()
+    at_it = NavigationController(ControllerConfig(), lambda obs: np.array([1.0, 0.0]), sup)
+    at_it.set_path(PATH)
+    assert at_it.step(wall, (0.0, 0.0, 0.0), (0.0, 0.0)).mode == Mode.SAFE
+
+
 def test_policy_gets_the_documented_observation_and_drives() -> None:
     seen: list[dict[str, np.ndarray]] = []
 

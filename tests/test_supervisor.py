@@ -54,6 +54,7 @@ def test_default_parameters_are_the_documented_ones() -> None:
         "hysteresis": 0.0,
         "backoff_release": 0.05,
         "radius_offset": 0.0,
+        "command_horizon": 0.0,
     }
 
 
@@ -705,3 +706,78 @@ def test_params_for_policy_prefers_the_explicit_file_then_the_policy_folder(
     (folder / POLICY_SUPERVISOR_FILE).write_text("{not json")
     with pytest.raises(ConfigError, match=r"supervisor\.json"):
         params_for_policy(folder)
+
+
+# ---------------------------------------------------------------------------------------------
+# Action-aware supervisor (command_horizon > 0)
+# ---------------------------------------------------------------------------------------------
+
+AWARE = SupervisorParams(command_horizon=0.3)
+
+
+def test_action_aware_leaves_the_policy_in_control_unless_its_command_closes_in() -> None:
+    sup = Supervisor(AWARE, num_worlds=5)
+    d = np.full(5, 0.25)  # inside the radius (0.32 m standing), outside the back-off band
+    clearance = np.array([0.25, 0.40, 0.20, np.nan, 0.25])
+    escalated = np.array([False, False, False, False, True])
+    modes = sup.decide_modes(d, np.zeros(5), command_clearance=clearance, escalated=escalated)
+    # along (keeps 0.25 m), away, closing in, unknown (NaN counts as closing), stuck.
+    assert modes.tolist() == [Mode.POLICY, Mode.POLICY, Mode.SAFE, Mode.SAFE, Mode.SAFE]
+    # The paper's rule on the same inputs: all SAFE.
+    paper = Supervisor(DEFAULT, num_worlds=5).decide_modes(d, np.zeros(5))
+    assert paper.tolist() == [Mode.SAFE] * 5
+
+
+def test_action_aware_never_changes_the_back_off_or_the_outside() -> None:
+    sup = Supervisor(AWARE, num_worlds=2)
+    modes = sup.decide_modes(
+        np.array([0.05, 2.0]), np.zeros(2), command_clearance=np.array([1.0, 0.1])
+    )
+    assert modes.tolist() == [Mode.BACKOFF, Mode.POLICY]
+
+
+def test_action_aware_single_world_equals_batched() -> None:
+    rng = np.random.default_rng(0)
+    single, batch = Supervisor(AWARE), Supervisor(AWARE, num_worlds=1)
+    for _ in range(300):
+        d, v = rng.uniform(0.0, 1.2), rng.uniform(-0.5, 1.5)
+        cc, esc = d + rng.uniform(-0.2, 0.2), bool(rng.random() < 0.1)
+        _, mode = single.decide(1, 2, 3, d, v, command_clearance=cc, escalated=esc)
+        modes = batch.decide_modes(
+            np.array([d]), np.array([v]), command_clearance=np.array([cc]), escalated=[esc]
+        )
+        assert modes[0] == mode
+
+
+def test_action_aware_needs_the_command_clearance() -> None:
+    with pytest.raises(ConfigError, match="needs command_clearance"):
+        Supervisor(AWARE).decide(1, 2, 3, 0.25, 0.0)
+    with pytest.raises(ConfigError, match="needs command_clearance"):
+        Supervisor(AWARE, num_worlds=2).decide_modes(np.full(2, 0.25), np.zeros(2))
+    with pytest.raises(ConfigError, match=r"command_clearance=env\.command_clearance"):
+        SupervisedPolicy(lambda obs: obs, Supervisor(AWARE))
+    with pytest.raises(ConfigError, match="command_horizon"):
+        SupervisorParams(command_horizon=-0.1)
+
+
+def test_supervised_policy_asks_the_env_for_the_command_clearance() -> None:
+    asked = []
+
+    def clearance(actions: np.ndarray, horizon: float) -> np.ndarray:
+        asked.append((actions.copy(), horizon))
+        return np.array([0.3, 0.1])  # world 0 drives along, world 1 closes in
+
+    n = 2
+    sup = Supervisor(AWARE, num_worlds=n)
+    wrapped = SupervisedPolicy(lambda obs: np.tile([1.0, 0.0], (n, 1)), sup, clearance)
+    info = {
+        "safe_action": np.full((n, 2), 0.5, dtype=np.float32),
+        "backoff_action": np.full((n, 2), -0.25, dtype=np.float32),
+        "scan_clearance": np.array([0.3, 0.3], dtype=np.float32),
+        "safe_escalated": np.zeros(n, dtype=bool),
+    }
+    actions, modes = wrapped.act(_obs(np.zeros((n, 2))), info)
+    assert modes.tolist() == [Mode.POLICY, Mode.SAFE]
+    np.testing.assert_array_equal(actions[:, 0], [1.0, 0.5])
+    assert asked[0][1] == pytest.approx(0.3)
+    np.testing.assert_array_equal(asked[0][0], np.tile([1.0, 0.0], (n, 1)))

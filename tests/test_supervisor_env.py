@@ -65,3 +65,49 @@ def test_a_contact_is_the_robots_when_it_drives_toward_the_person() -> None:
     assert not robot_caused(pose, 0.0, person_ahead)  # standing, turning
     assert not robot_caused((1.0, 1.0, np.pi), 0.5, person_ahead)  # driving away from them
     assert not robot_caused(pose, 0.5, np.zeros((0, 4)))
+
+
+def test_the_env_measures_the_clearance_a_command_leads_to() -> None:
+    import nav_core
+    from nav_core.env import HospitalNavEnv, make_vector_env
+
+    env = HospitalNavEnv(split="train", n_pedestrians=4)
+    _, info = env.reset(seed=3)
+    now = float(info["scan_clearance"])
+    # Turning in place comes no closer to anything; some straight run at 1 m/s does.
+    assert env.command_clearance([0.0, 1.5], 0.3) == pytest.approx(now, abs=1e-3)
+    a0, inc, _ = env.scan_angles
+    for cmd in ([1.0, 0.0], [0.5, -1.0], [-0.3, 0.4]):
+        direct = nav_core.command_clearance(env.scan(), a0, inc, tuple(cmd), env.robot_radius, 0.3)
+        assert env.command_clearance(cmd, 0.3) == pytest.approx(direct)
+    with pytest.raises(nav_core.ConfigError, match=r"shape \(2,\)"):
+        env.command_clearance([1.0, 0.0, 0.0], 0.3)
+    vec = make_vector_env(3, split="train", n_pedestrians=0)
+    vec.reset(seed=[0, 1, 2])
+    assert vec.command_clearance(np.zeros((3, 2)), 0.3).shape == (3,)
+    with pytest.raises(nav_core.ConfigError, match="commands"):
+        vec.command_clearance(np.zeros((2, 2)), 0.3)
+    with pytest.raises(nav_core.ConfigError, match="horizon"):
+        vec.command_clearance(np.zeros((3, 2)), -1.0)
+
+
+def test_an_action_aware_supervisor_keeps_a_random_policy_off_the_walls(tmp_path) -> None:
+    from nav_core.supervisor import SupervisorParams
+
+    path = tmp_path / "aware.json"
+    SupervisorParams(command_horizon=0.3).save(path)
+    cfg = SafetyCheckConfig(
+        episodes=EPISODES,
+        worlds=10,
+        episode_steps=150,
+        n_pedestrians=6,
+        seed=0,
+        supervisor=str(path),
+        progress=False,
+    )
+    c = random_policy_contacts(cfg)["supervised"].to_dict()
+    assert c["episodes"] >= EPISODES
+    assert c["wall_contact_steps"] == 0, c
+    assert c["robot_caused_person_contact_steps"] == 0, c
+    assert c["safe_steps"] > 0
+    assert c["backoff_steps"] > 0

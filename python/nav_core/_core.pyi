@@ -19,6 +19,7 @@ __all__ = [
     "StaticMap",
     "World",
     "backoff",
+    "command_clearance",
     "costmap_from_scan",
     "default_config",
     "default_task_config",
@@ -122,6 +123,14 @@ def backoff(
     speed: float = 0.15,
     rear_clearance: float = 0.3,
 ) -> tuple[float, float]: ...
+def command_clearance(
+    ranges: _F32,
+    angle_min: float,
+    angle_increment: float,
+    command: tuple[float, float],
+    robot_radius: float = 0.25,
+    horizon: float = 0.3,
+) -> float: ...
 
 @final
 class ControlStep:
@@ -267,4 +276,5 @@ class BatchNavTask:
     def scan(self, i: int) -> _F32: ...
     def pedestrians(self, i: int) -> _F32: ...
     def robot_pose(self, i: int) -> tuple[float, float, float]: ...
+    def command_clearance(self, commands: _F32, horizon: float) -> _F32: ...
     def scan_angles(self) -> tuple[float, float, float]: ...

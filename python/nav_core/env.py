@@ -31,6 +31,7 @@ from typing import Any, ClassVar
 
 import gymnasium as gym
 import numpy as np
+import numpy.typing as npt
 from gymnasium import spaces
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
@@ -414,6 +415,15 @@ class HospitalNavEnv(gym.Env):
         :attr:`scan_angles`."""
         return self._core.batch.scan(0)
 
+    def command_clearance(self, action: npt.ArrayLike, horizon: float) -> float:
+        """Footprint clearance [m] to the nearest return of the current scan while following
+        ``action`` (v, w) for ``horizon`` s (``inf``: nothing seen); the action-aware
+        supervisor's input (:class:`nav_core.supervisor.SupervisedPolicy`)."""
+        a = np.asarray(action, dtype=np.float32)
+        if a.shape != (2,):
+            raise ConfigError(f"action must have shape (2,) (v, w), got {a.shape}")
+        return float(self._core.batch.command_clearance(a.reshape(1, 2), float(horizon))[0])
+
     @property
     def scan_angles(self) -> tuple[float, float, float]:
         """(angle_min, angle_increment, range_max) of the lidar [rad, rad, m]."""
@@ -486,6 +496,12 @@ class HospitalNavVectorEnv(VectorEnv):
     def scene(self, i: int) -> dict[str, Any]:
         """World ``i``'s state beyond the observation (see :meth:`HospitalNavEnv.scene`)."""
         return self._core.scene(i)
+
+    def command_clearance(self, actions: npt.ArrayLike, horizon: float) -> np.ndarray:
+        """(N,) footprint clearance [m] to the nearest return of each world's current scan while
+        following its row of ``actions`` (N, 2) for ``horizon`` s (``inf``: nothing seen)."""
+        a = np.ascontiguousarray(actions, dtype=np.float32)
+        return np.asarray(self._core.batch.command_clearance(a, float(horizon)))
 
     def robot_poses(self) -> np.ndarray:
         """(N, 3) float32 (x, y, theta) of every robot [m, m, rad] (cheaper than scenes)."""

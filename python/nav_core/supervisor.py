@@ -117,6 +117,9 @@ is the metric counted in :attr:`Supervisor.stats` (one definition across the pro
 not move when ``SupervisorParams.critical_distance`` (the back-off trigger) is changed."""
 
 _DISTANCE_RANGE: tuple[float, float] = (0.0, RADIUS_UNIVERSE[1])  # critical_distance, hysteresis
+_HORIZON_RANGE: tuple[float, float] = (0.0, 2.0)  # command_horizon [s]
+CLOSING_TOLERANCE = 1e-3
+"""[m] a command "closes in" when it brings the clearance more than this below the clearance now."""
 
 # Lookup-table resolution of the fast path and the grid of the numpy Mamdani it is filled from.
 _LUT_SPEED_STEP = 0.001  # [m/s]
@@ -202,6 +205,13 @@ class SupervisorParams:
     """[m] added to the footprint distance before it is compared with the fuzzy radius: SAFE
     when ``distance + radius_offset < r(|v|)``. 0 measures the radius from the footprint; the
     robot radius (0.25 m) measures it from the robot centre, as the authors' code did."""
+    command_horizon: float = 0.0
+    """[s] 0: the paper's rule (SAFE whenever ``d < r``). > 0: *action-aware* (beyond the
+    paper): inside the radius the policy keeps control while its command, followed for this
+    long, does not bring the clearance below the clearance now (it drives along or away from
+    what is near) and the safe layer has not escalated (the robot is making progress). It
+    takes the SAFE mode's cost in pace only where the policy closes in (measured:
+    docs/supervisor.md)."""
 
     def __post_init__(self) -> None:
         lo, hi = SIGMA_RANGE
@@ -211,6 +221,15 @@ class SupervisorParams:
         for name in ("critical_distance", "hysteresis", "backoff_release", "radius_offset"):
             value = _check_number(name, getattr(self, name), *_DISTANCE_RANGE, open_lo=False)
             object.__setattr__(self, name, value)
+        value = _check_number(
+            "command_horizon", self.command_horizon, *_HORIZON_RANGE, open_lo=False
+        )
+        object.__setattr__(self, "command_horizon", value)
+
+    @property
+    def action_aware(self) -> bool:
+        """Whether SAFE needs the policy's command to close in (``command_horizon > 0``)."""
+        return self.command_horizon > 0.0
 
     @property
     def sigmas(self) -> tuple[float, float, float, float]:
@@ -312,6 +331,16 @@ def params_for_policy(
 # --------------------------------------------------------------------------------------------
 # Fuzzy radius
 # --------------------------------------------------------------------------------------------
+
+
+def _require_clearance(value: Any) -> Any:
+    if value is None:
+        raise ConfigError(
+            "an action-aware supervisor (command_horizon > 0) needs command_clearance: the "
+            "clearance while following the policy's command (nav_core.command_clearance, or "
+            "the env's command_clearance method)"
+        )
+    return value
 
 
 def _gauss(x: npt.NDArray[np.float64], centre: float, sigma: float) -> npt.NDArray[np.float64]:
@@ -505,7 +534,10 @@ class Supervisor:
     Decision, with ``d`` the footprint distance [m] and ``r = radius(|v|) - radius_offset`` [m]:
     ``d < critical_distance`` (or the previous mode was BACKOFF and ``d < critical_distance +
     backoff_release``) -> BACKOFF; elif ``d < r`` -> SAFE; elif hysteresis > 0 and the previous
-    mode was SAFE or BACKOFF and ``d <= r + hysteresis`` -> SAFE; else POLICY.
+    mode was SAFE or BACKOFF and ``d <= r + hysteresis`` -> SAFE; else POLICY. Action-aware
+    (``params.command_horizon > 0``), SAFE also needs the policy's command to close in
+    (``command_clearance < d - CLOSING_TOLERANCE``; NaN counts as closing) or the safe layer to
+    have escalated; otherwise the policy keeps control.
     """
 
     def __init__(self, params: SupervisorParams | None = None, num_worlds: int = 1) -> None:
@@ -575,11 +607,16 @@ class Supervisor:
         speed: float,
         *,
         world: int = 0,
+        command_clearance: float | None = None,
+        escalated: bool = False,
     ) -> tuple[Any, Mode]:
         """Pick the action for one world; returns ``(the chosen action object, its Mode)``.
 
         ``min_distance`` [m] is the footprint distance to the nearest obstacle (NaN counts as
-        0), ``speed`` [m/s] the linear velocity (its magnitude is used).
+        0), ``speed`` [m/s] the linear velocity (its magnitude is used). Action-aware
+        supervisors also need ``command_clearance`` [m] (the clearance while following the
+        policy's action for ``command_horizon``: ``nav_core.command_clearance``) and
+        ``escalated`` (the safe layer's no-progress flag).
         """
         d = float(min_distance)
         if d != d:
@@ -592,10 +629,11 @@ class Supervisor:
             mode = Mode.BACKOFF
         else:
             r = self.radius.scalar(float(speed)) - p.radius_offset
-            if d < r or (p.hysteresis > 0.0 and prev != Mode.POLICY and d <= r + p.hysteresis):
-                mode = Mode.SAFE
-            else:
-                mode = Mode.POLICY
+            inside = d < r or (p.hysteresis > 0.0 and prev != Mode.POLICY and d <= r + p.hysteresis)
+            if inside and p.action_aware:
+                cc = _require_clearance(command_clearance)
+                inside = bool(escalated) or not cc >= d - CLOSING_TOLERANCE
+            mode = Mode.SAFE if inside else Mode.POLICY
         if prev == Mode.POLICY and mode != Mode.POLICY:
             self._switches[world] += 1
         if d < CRITICAL_SITUATION_DISTANCE:
@@ -619,9 +657,18 @@ class Supervisor:
         return arr
 
     def decide_modes(
-        self, min_distance: npt.ArrayLike, speed: npt.ArrayLike
+        self,
+        min_distance: npt.ArrayLike,
+        speed: npt.ArrayLike,
+        *,
+        command_clearance: npt.ArrayLike | None = None,
+        escalated: npt.ArrayLike | None = None,
     ) -> npt.NDArray[np.int8]:
-        """Advance all worlds one step and return their modes (``int8 (N,)``, Mode values)."""
+        """Advance all worlds one step and return their modes (``int8 (N,)``, Mode values).
+
+        ``command_clearance`` [m] and ``escalated`` (bool), both ``(N,)``: see :meth:`decide`
+        (needed by action-aware supervisors only; ``escalated`` defaults to all False).
+        """
         d = self._per_world("min_distance", min_distance)
         p = self.params
         r = self.radius.array(self._per_world("speed", speed)) - p.radius_offset
@@ -633,6 +680,12 @@ class Supervisor:
         safe = d < r
         if p.hysteresis > 0.0:
             safe |= (prev != _POLICY) & (d <= r + p.hysteresis)
+        if p.action_aware:
+            cc = self._per_world("command_clearance", _require_clearance(command_clearance))
+            closing = ~(cc >= d - CLOSING_TOLERANCE)
+            if escalated is not None:
+                closing |= np.asarray(escalated, dtype=bool).reshape(self.num_worlds)
+            safe &= closing
         # BACKOFF (2) wins over SAFE (1) wins over POLICY (0).
         mode = np.maximum(safe.view(np.int8), backoff.view(np.int8) << 1)
         self._switches += (prev == _POLICY) & (mode != _POLICY)
@@ -648,12 +701,16 @@ class Supervisor:
         backoff_action: npt.ArrayLike,
         min_distance: npt.ArrayLike,
         speed: npt.ArrayLike,
+        *,
+        command_clearance: npt.ArrayLike | None = None,
+        escalated: npt.ArrayLike | None = None,
     ) -> tuple[npt.NDArray[Any], npt.NDArray[np.int8]]:
         """Pick the actions of all N worlds at once (no Python loop over worlds).
 
         Actions have a leading world axis ``(N, ...)`` (normally ``(N, 2)`` of ``(v, w)``);
-        ``min_distance`` [m] and ``speed`` [m/s] are ``(N,)``. Returns the chosen actions
-        ``(N, ...)`` and the modes ``int8 (N,)``.
+        ``min_distance`` [m] and ``speed`` [m/s] are ``(N,)``; ``command_clearance`` and
+        ``escalated`` as in :meth:`decide_modes`. Returns the chosen actions ``(N, ...)`` and
+        the modes ``int8 (N,)``.
         """
         pa, sa, ba = (np.asarray(a) for a in (policy_action, safe_action, backoff_action))
         for name, a in (("policy_action", pa), ("safe_action", sa), ("backoff_action", ba)):
@@ -662,7 +719,9 @@ class Supervisor:
                     f"{name} must have a leading world axis of length {self.num_worlds}, "
                     f"got shape {a.shape}"
                 )
-        mode = self.decide_modes(min_distance, speed)
+        mode = self.decide_modes(
+            min_distance, speed, command_clearance=command_clearance, escalated=escalated
+        )
         sel = mode.reshape((-1,) + (1,) * (pa.ndim - 1))
         return np.choose(sel, (pa, sa, ba)), mode
 
@@ -693,11 +752,26 @@ class SupervisedPolicy:
     The policy is called every step, whichever action is executed, so a stateful policy sees
     every observation. When episodes end, call ``supervisor.reset(done_mask)`` (or
     ``reset(done_mask, keep_stats=True)``) so that a new episode does not start latched.
+
+    An action-aware supervisor (``command_horizon > 0``) also needs
+    ``command_clearance(actions, horizon) -> clearances`` (the env's method of that name) and
+    reads ``info["safe_escalated"]`` when the env puts it there.
     """
 
-    def __init__(self, policy: Callable[[Any], Any], supervisor: Supervisor) -> None:
+    def __init__(
+        self,
+        policy: Callable[[Any], Any],
+        supervisor: Supervisor,
+        command_clearance: Callable[[Any, float], Any] | None = None,
+    ) -> None:
+        if supervisor.params.action_aware and command_clearance is None:
+            raise ConfigError(
+                "the supervisor is action-aware (command_horizon > 0): pass "
+                "command_clearance=env.command_clearance to SupervisedPolicy"
+            )
         self.policy = policy
         self.supervisor = supervisor
+        self.command_clearance = command_clearance
         self.last_mode: Mode | npt.NDArray[np.int8] | None = None
 
     @staticmethod
@@ -723,6 +797,11 @@ class SupervisedPolicy:
         backoff = self._get(info, INFO_BACKOFF_ACTION)
         distance = self._get(info, INFO_MIN_DISTANCE)
         policy_action = self.policy(obs)
+        clearance = escalated = None
+        if self.command_clearance is not None and self.supervisor.params.action_aware:
+            commands = np.asarray(policy_action, dtype=np.float32)
+            clearance = self.command_clearance(commands, self.supervisor.params.command_horizon)
+            escalated = info.get("safe_escalated") if isinstance(info, Mapping) else None
         if velocity.ndim == 1:
             action, mode = self.supervisor.decide(
                 np.asarray(policy_action),
@@ -730,12 +809,20 @@ class SupervisedPolicy:
                 np.asarray(backoff),
                 float(distance),
                 float(velocity[0]),
+                command_clearance=None if clearance is None else float(clearance),
+                escalated=bool(escalated) if escalated is not None else False,
             )
             self.last_mode = mode
             return action, mode
         if velocity.ndim == 2:
             actions, modes = self.supervisor.decide_batch(
-                policy_action, safe, backoff, distance, velocity[:, 0]
+                policy_action,
+                safe,
+                backoff,
+                distance,
+                velocity[:, 0],
+                command_clearance=clearance,
+                escalated=escalated,
             )
             self.last_mode = modes
             return actions, modes

@@ -124,13 +124,19 @@ Controller = Callable[[dict[str, np.ndarray], dict[str, Any]], tuple[np.ndarray,
 
 
 def make_controller(
-    algo: str, cfg: EvalConfig, num_envs: int, first_row: int = 0, root: Path | None = None
+    algo: str,
+    cfg: EvalConfig,
+    num_envs: int,
+    first_row: int = 0,
+    root: Path | None = None,
+    command_clearance: Callable[[Any, float], Any] | None = None,
 ) -> tuple[Controller, Any]:
     """``(controller, supervisor or None)`` for an algorithm key.
 
     ``controller(obs, info) -> (actions (N, 2), modes int8 (N,))`` for a batched observation;
     ``first_row`` is the global index of the batch's first world (a job's chunk); ``root``
-    the folder a relative policy path in ``algo`` is read from (default: the cwd).
+    the folder a relative policy path in ``algo`` is read from (default: the cwd);
+    ``command_clearance`` the env's method of that name (an action-aware supervisor needs it).
     """
     from nav_core.policy import load_policy, policy_folder
     from nav_core.supervisor import SupervisedPolicy, Supervisor, params_for_policy
@@ -181,7 +187,7 @@ def make_controller(
         def dwa_policy(obs: Any) -> np.ndarray:
             return np.asarray(holder["info"]["expert_action"], np.float32)
 
-        wrapped = SupervisedPolicy(dwa_policy, sup)
+        wrapped = SupervisedPolicy(dwa_policy, sup, command_clearance)
 
         def run(obs: dict[str, np.ndarray], info: dict[str, Any]) -> tuple[np.ndarray, np.ndarray]:
             holder["info"] = info
@@ -189,7 +195,7 @@ def make_controller(
             return np.asarray(a, np.float32), np.asarray(m, np.int8)
 
         return run, sup
-    wrapped = SupervisedPolicy(policy, sup)
+    wrapped = SupervisedPolicy(policy, sup, command_clearance)
 
     def run_sup(obs: dict[str, np.ndarray], info: dict[str, Any]) -> tuple[np.ndarray, np.ndarray]:
         a, m = wrapped.act(obs, info)
@@ -247,7 +253,9 @@ def run_algo(
         map=resolve_map(cfg.map),
         n_pedestrians=cfg.n_pedestrians,
     )
-    controller, supervisor = make_controller(algo, cfg, n, first_row=mine.start, root=root)
+    controller, supervisor = make_controller(
+        algo, cfg, n, first_row=mine.start, root=root, command_clearance=env.command_clearance
+    )
     folder = Path(cfg.out) / "episodes" / _slug(algo)
     folder.mkdir(parents=True, exist_ok=True)
     if worlds is None:
@@ -440,9 +448,13 @@ def evaluate(cfg: EvalConfig) -> EvalResult:
     _validate(cfg)
     out = Path(cfg.out)
     out.mkdir(parents=True, exist_ok=True)
+
     # Resolve every controller before the first simulation, so a bad path fails at once.
+    def unused(actions: Any, horizon: float) -> Any:
+        raise AssertionError("only resolves the controllers; never steps them")
+
     for algo in cfg.algos:
-        make_controller(algo, cfg, 1)
+        make_controller(algo, cfg, 1, command_clearance=unused)
     recordings: dict[str, list[Path]] = {}
     total = None if cfg.episodes > 0 else cfg.steps * len(cfg.algos)
     with (

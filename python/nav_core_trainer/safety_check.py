@@ -134,12 +134,18 @@ def random_policy_contacts(cfg: SafetyCheckConfig) -> dict[str, VariantCounts]:
     while min(c.episodes for c in counts.values()) < cfg.episodes:
         proposal = rng.uniform(ACTION_LOW, ACTION_HIGH, size=(w, 2)).astype(np.float32)
         s = slice(0, w)
+        clearance = None
+        if params.action_aware:
+            both = np.concatenate([proposal, proposal])  # one command per world of the env
+            clearance = env.command_clearance(both, params.command_horizon)[s]
         supervised, modes = sup.decide_batch(
             proposal,
             info["safe_action"][s],
             info["backoff_action"][s],
             info["scan_clearance"][s],
             obs["velocity"][s, 0],
+            command_clearance=clearance,
+            escalated=info["safe_escalated"][s],
         )
         distance = np.asarray(info["min_obstacle_distance"])
         executed = np.concatenate([supervised, proposal])

@@ -152,6 +152,10 @@ class TuneConfig:
     far below the unsupervised policy's on the same episodes; NSGA-II ranks feasible
     individuals first and the knee is chosen among them (the paper's two objectives reward a
     supervisor that stays in SAFE and so reaches few goals within the step cap)."""
+    command_horizon: float = 0.0
+    """[s] 0: the paper's supervisor. > 0: tune the action-aware supervisor (SAFE only where
+    the policy's command, followed this long, closes in; ``SupervisorParams.command_horizon``),
+    which the chosen ``supervisor.json`` then carries."""
     out: Path = Path("runs/tune")
     """Output folder (resumed when it holds a checkpoint of the same config)."""
     workers: int = 0
@@ -267,6 +271,10 @@ def validate(cfg: TuneConfig) -> None:
             f"TuneConfig.action_noise must be a finite number >= 0 (std in action half-ranges, "
             f"e.g. 0.3), got {noise!r}"
         )
+    try:
+        SupervisorParams(command_horizon=cfg.command_horizon)
+    except ConfigError as err:
+        raise ConfigError(f"TuneConfig.command_horizon: {err}") from None
     if cfg.split not in ("train", "test", "all"):
         raise ConfigError(f"TuneConfig.split must be 'train', 'test' or 'all', got {cfg.split!r}")
     if cfg.policy != "dwa" and not Path(cfg.policy).exists():
@@ -286,12 +294,11 @@ def _config_dict(cfg: TuneConfig) -> dict[str, Any]:
     return d
 
 
-def params_from_genome(x: Sequence[float]) -> SupervisorParams:
+def params_from_genome(x: Sequence[float], command_horizon: float = 0.0) -> SupervisorParams:
     """SupervisorParams with the four sigmas of ``x`` (clipped to the tuning bounds)."""
     lo, hi = SIGMA_TUNING_BOUNDS
-    return SupervisorParams(
-        **{n: float(np.clip(v, lo, hi)) for n, v in zip(SIGMA_NAMES, x, strict=True)}
-    )
+    sigmas = {n: float(np.clip(v, lo, hi)) for n, v in zip(SIGMA_NAMES, x, strict=True)}
+    return SupervisorParams(**sigmas, command_horizon=command_horizon)
 
 
 def pareto_mask(f: npt.ArrayLike) -> npt.NDArray[np.bool_]:
@@ -396,12 +403,24 @@ def run_episodes(
         d = np.asarray(info["scan_clearance"], dtype=np.float64)  # what the supervisor sees
         d_true = np.asarray(info["min_obstacle_distance"], dtype=np.float64)
         speed = np.asarray(obs["velocity"], dtype=np.float64)[:, 0]
+        clearance = None
+        if any(sup is not None and sup.params.action_aware for sup in sups):
+            # One horizon for the whole population (TuneConfig holds one supervisor template).
+            horizon = next(sup.params.command_horizon for sup in sups if sup is not None)
+            clearance = env.command_clearance(noisy, horizon)
+        escalated = np.asarray(info["safe_escalated"], dtype=bool)
         for i, sup in enumerate(sups):
             if sup is None:
                 continue
             w = slice(i * n_ep, (i + 1) * n_ep)
             actions[w], _ = sup.decide_batch(
-                noisy[w], info["safe_action"][w], info["backoff_action"][w], d[w], speed[w]
+                noisy[w],
+                info["safe_action"][w],
+                info["backoff_action"][w],
+                d[w],
+                speed[w],
+                command_clearance=None if clearance is None else clearance[w],
+                escalated=escalated[w],
             )
         critical = ~(d_true >= CRITICAL_SITUATION_DISTANCE)
         obs, _r, term, trunc, info = env.step(actions)
@@ -498,7 +517,7 @@ def evaluate_chunk(cfg: TuneConfig, x: np.ndarray, first: int) -> np.ndarray:
                      lambda: make_policy(cfg.policy, first_row=first * n_ep))  # fmt: skip
     stats = run_episodes(
         env,
-        [params_from_genome(row) for row in x],
+        [params_from_genome(row, cfg.command_horizon) for row in x],
         [cfg.seed + e for e in range(n_ep)],
         policy,
         action_noise=cfg.action_noise,
@@ -673,6 +692,7 @@ def _load_checkpoint(cfg: TuneConfig) -> dict[str, Any] | None:
         ) from e
     mine = {k: v for k, v in _config_dict(cfg).items() if k not in _RESUMABLE}
     theirs = {k: v for k, v in state["config"].items() if k not in _RESUMABLE}
+    theirs.setdefault("command_horizon", 0.0)  # checkpoints from before the option
     if mine != theirs:
         diff = sorted(k for k in set(mine) | set(theirs) if mine.get(k) != theirs.get(k))
         raise ConfigError(
@@ -720,7 +740,9 @@ def _evaluator(cfg: TuneConfig, policy: PolicyFn, backend: Any) -> Callable[[np.
     env = _make_env(cfg, cfg.population * cfg.episodes_per_eval)
 
     def here(x: np.ndarray) -> np.ndarray:
-        sets: list[SupervisorParams | None] = [params_from_genome(row) for row in x]
+        sets: list[SupervisorParams | None] = [
+            params_from_genome(row, cfg.command_horizon) for row in x
+        ]
         if len(sets) < cfg.population:  # pymoo may drop duplicates: pad, ignore the extras
             sets += [sets[0]] * (cfg.population - len(sets))
         stats = run_episodes(
@@ -864,7 +886,7 @@ def _finish(
     f_front = np.array([[a["switches"], a["critical"]] for a in front])
     k = knee_point(f_front)
     chosen_row = front[k]
-    chosen = params_from_genome([chosen_row[n] for n in SIGMA_NAMES])
+    chosen = params_from_genome([chosen_row[n] for n in SIGMA_NAMES], cfg.command_horizon)
 
     fields = ["generation", *SIGMA_NAMES, "switches", "critical", "success", "chosen"]
     lines = [",".join(fields)]
@@ -904,9 +926,10 @@ def _finish(
     before_after: dict[str, dict[str, Any]] | None = None
     if cfg.eval_episodes > 0:
         seeds = [cfg.seed + EVAL_SEED_OFFSET + e for e in range(cfg.eval_episodes)]
-        stats = _run_in_new_env(cfg, [SupervisorParams(), chosen, None], seeds, policy)
+        default = SupervisorParams(command_horizon=cfg.command_horizon)
+        stats = _run_in_new_env(cfg, [default, chosen, None], seeds, policy)
         before_after = {
-            "default": {"params": SupervisorParams().to_dict(), **stats[0].summary()},
+            "default": {"params": default.to_dict(), **stats[0].summary()},
             "chosen": {"params": chosen.to_dict(), **stats[1].summary()},
             "no_supervisor": stats[2].summary(),
         }
@@ -926,7 +949,9 @@ def _finish(
         out=cfg.out,
         chosen=chosen,
         chosen_objectives=(float(chosen_row["switches"]), float(chosen_row["critical"])),
-        pareto_params=[params_from_genome([a[n] for n in SIGMA_NAMES]) for a in front],
+        pareto_params=[
+            params_from_genome([a[n] for n in SIGMA_NAMES], cfg.command_horizon) for a in front
+        ],
         pareto_objectives=f_front,
         history=history,
         before_after=before_after,

@@ -14,7 +14,9 @@ use pyo3::prelude::*;
 
 use config::{default_config, default_task_config};
 use control::{PyControlStep, SafetyController};
-use planners::{backoff, costmap_from_scan, dwa_plan, pure_pursuit, waypoint_ahead};
+use planners::{
+    backoff, command_clearance, costmap_from_scan, dwa_plan, pure_pursuit, waypoint_ahead,
+};
 use static_map::StaticMap;
 use task::BatchNavTask;
 use world::{BatchWorld, World};
@@ -30,6 +32,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(dwa_plan, m)?)?;
     m.add_function(wrap_pyfunction!(pure_pursuit, m)?)?;
     m.add_function(wrap_pyfunction!(backoff, m)?)?;
+    m.add_function(wrap_pyfunction!(command_clearance, m)?)?;
     m.add_function(wrap_pyfunction!(default_config, m)?)?;
     m.add_function(wrap_pyfunction!(default_task_config, m)?)?;
     m.add_function(wrap_pyfunction!(costmap_from_scan, m)?)?;

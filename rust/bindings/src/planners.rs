@@ -140,6 +140,28 @@ pub(crate) fn pure_pursuit(
     Ok((a[0], a[1]))
 }
 
+/// Footprint clearance [m] to the nearest lidar return while following (v, w) for `horizon`
+/// seconds (the least over the arc; `inf` with no return): what the action-aware supervisor
+/// compares with the clearance now.
+#[pyfunction]
+#[pyo3(signature = (ranges, angle_min, angle_increment, command, robot_radius=0.25, horizon=0.3))]
+pub(crate) fn command_clearance(
+    ranges: PyReadonlyArray1<'_, f32>,
+    angle_min: f32,
+    angle_increment: f32,
+    command: (f32, f32),
+    robot_radius: f32,
+    horizon: f32,
+) -> PyResult<f32> {
+    let scan = planners::Scan {
+        ranges: ranges.as_slice()?,
+        angle_min,
+        angle_increment,
+    };
+    planners::command_clearance(scan, robot_radius, [command.0, command.1], horizon)
+        .map_err(|e| to_py(e.into()))
+}
+
 /// Back-off: move slowly away from close returns (backward or forward, steering away) when
 /// the way is clear, else turn in place away or stop: returns (v, w).
 #[pyfunction]

@@ -262,6 +262,35 @@ impl BatchNavTask {
         Ok((p[0], p[1], p[2]))
     }
 
+    /// Per world, the footprint clearance [m] to the nearest return of its current scan while
+    /// following its row of `commands` (N, 2) for `horizon` seconds.
+    fn command_clearance<'py>(
+        &self,
+        py: Python<'py>,
+        commands: PyReadonlyArray2<'_, f32>,
+        horizon: f32,
+    ) -> PyResult<Bound<'py, PyArray1<f32>>> {
+        let c = commands.as_array();
+        let n = self.tasks.len();
+        if c.shape() != [n, 2] {
+            return Err(config_error(
+                "commands",
+                format!(
+                    "shape {:?}; expected ({n}, 2): one (v, w) per world",
+                    c.shape()
+                ),
+            ));
+        }
+        let out: Vec<f32> = self
+            .tasks
+            .iter()
+            .zip(c.rows())
+            .map(|(t, r)| t.command_clearance([r[0], r[1]], horizon))
+            .collect::<Result<_, _>>()
+            .py()?;
+        Ok(Array1::from(out).into_pyarray(py))
+    }
+
     fn scan_angles(&self) -> (f32, f32, f32) {
         let l = self
             .tasks

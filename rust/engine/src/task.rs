@@ -383,6 +383,24 @@ impl NavTask {
         self.clearance
     }
 
+    /// Footprint clearance to the nearest lidar return of the current scan while following
+    /// `cmd` for `horizon` seconds ([`nav_core_planners::command_clearance`]).
+    pub fn command_clearance(&self, cmd: [f32; 2], horizon: f32) -> Result<f32> {
+        let w = &self.world;
+        let l = w.config().lidar;
+        let scan = Scan {
+            ranges: w.scan(),
+            angle_min: l.angle_min,
+            angle_increment: l.angle_increment,
+        };
+        Ok(nav_core_planners::command_clearance(
+            scan,
+            w.config().robot.radius,
+            cmd,
+            horizon,
+        )?)
+    }
+
     /// Whether the safe action follows a detour (escalated: the robot made no progress).
     pub fn safe_escalated(&self) -> bool {
         self.control.safe_escalated()

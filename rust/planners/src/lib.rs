@@ -25,5 +25,6 @@ pub use dwa::{
 pub use error::PlannerError;
 pub use pure_pursuit::{pure_pursuit, PurePursuitConfig};
 pub use safety::{
-    EscalationConfig, MotionWindow, SafetyActions, SafetyConfig, SafetyController, Scan,
+    command_clearance, EscalationConfig, MotionWindow, SafetyActions, SafetyConfig,
+    SafetyController, Scan,
 };

@@ -394,6 +394,38 @@ fn latch_turn(turn: &mut f32, [v, w]: [f32; 2]) -> [f32; 2] {
     }
 }
 
+/// The footprint clearance \[m\] to the nearest lidar return while following `cmd` = `(v, w)`
+/// for `horizon` seconds (unicycle arcs; the least over the arc's quarter points, the start
+/// excluded); infinite with no return. The action-aware supervisor compares it with the clearance now:
+/// a command that keeps it or opens it stays with the policy.
+pub fn command_clearance(
+    scan: Scan<'_>,
+    robot_radius: f32,
+    cmd: [f32; 2],
+    horizon: f32,
+) -> Result<f32, PlannerError> {
+    check_scan(scan.angle_min, scan.angle_increment, robot_radius)?;
+    crate::error::check_point("command", cmd)?;
+    crate::error::check_range("horizon", horizon, 0.0, 10.0, "in [0, 10] s")?;
+    // Every return the arc can come within 1.5 m of (beyond, the clearance is not in doubt).
+    let reach = robot_radius + cmd[0].abs() * horizon + 1.5;
+    let near = NearReturns::collect(
+        scan.ranges,
+        scan.angle_min,
+        scan.angle_increment,
+        robot_radius,
+        reach,
+    );
+    if near.close.is_empty() {
+        return Ok(near
+            .nearest
+            .map_or(f32::INFINITY, |(d, _, _)| d - robot_radius));
+    }
+    Ok((1..=4)
+        .map(|k| clearance_after(&near, cmd, horizon * k as f32 / 4.0))
+        .fold(f32::INFINITY, f32::min))
+}
+
 /// Footprint distance to the nearest collected return after following `[v, w]` for `t`
 /// seconds (unicycle, exact arcs); infinite without returns.
 fn clearance_after(near: &NearReturns, [v, w]: [f32; 2], t: f32) -> f32 {

@@ -201,3 +201,36 @@ fn the_motion_window_measures_exactly_len_steps_back() {
         }
     }
 }
+
+#[test]
+fn command_clearance_is_the_least_clearance_along_the_arc() {
+    use nav_core_planners::command_clearance;
+    // A wall 0.8 m ahead across the whole front: footprint clearance 0.55 m now.
+    let ranges: Vec<f32> = (0..N)
+        .map(|i| {
+            let a = -PI + i as f32 * INC;
+            if a.cos() > 0.05 {
+                (0.8 / a.cos()).min(10.0)
+            } else {
+                f32::INFINITY
+            }
+        })
+        .collect();
+    let cc = |cmd: [f32; 2]| command_clearance(scan(&ranges), R, cmd, 0.3).unwrap();
+    // Straight at it at 1 m/s for 0.3 s: 0.3 m closer.
+    assert!((cc([1.0, 0.0]) - 0.25).abs() < 0.01, "{}", cc([1.0, 0.0]));
+    // Turning in place or backing away never comes closer than now.
+    assert!((cc([0.0, 1.5]) - 0.55).abs() < 0.01, "{}", cc([0.0, 1.5]));
+    assert!(cc([-0.3, 0.0]) >= 0.55 - 0.01, "{}", cc([-0.3, 0.0]));
+    // Nothing seen: infinite.
+    let empty = vec![f32::INFINITY; N];
+    assert_eq!(
+        command_clearance(scan(&empty), R, [1.0, 0.0], 0.3).unwrap(),
+        f32::INFINITY
+    );
+    // Bad inputs are errors naming the input.
+    let err = command_clearance(scan(&ranges), R, [f32::NAN, 0.0], 0.3).unwrap_err();
+    assert!(err.to_string().contains("command"), "{err}");
+    let err = command_clearance(scan(&ranges), R, [1.0, 0.0], -1.0).unwrap_err();
+    assert!(err.to_string().contains("horizon"), "{err}");
+}
