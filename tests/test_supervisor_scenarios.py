@@ -37,12 +37,16 @@ def _run_supervised_dwa(env: HospitalNavEnv, obs, info, sup: Supervisor, steps: 
     """DWA under the supervisor until the episode ends; returns (success, steps, modes)."""
     modes = []
     for _ in range(steps):
+        expert = np.asarray(info["expert_action"])
+        horizon = sup.params.command_horizon
         action, mode = sup.decide(
-            np.asarray(info["expert_action"]),
+            expert,
             np.asarray(info["safe_action"]),
             np.asarray(info["backoff_action"]),
             float(info["scan_clearance"]),
             float(obs["velocity"][0]),
+            command_clearance=env.command_clearance(expert, horizon) if horizon > 0 else None,
+            escalated=bool(info["safe_escalated"]),
         )
         modes.append(int(mode))
         obs, _, terminated, truncated, info = env.step(action)
@@ -51,23 +55,33 @@ def _run_supervised_dwa(env: HospitalNavEnv, obs, info, sup: Supervisor, steps: 
     return False, len(modes), np.bincount(modes, minlength=3)
 
 
-def test_the_door_jamb_livelock_is_gone() -> None:
+# The paper's rule and the action-aware one (SAFE only where the command closes in).
+BOTH_RULES = pytest.mark.parametrize(
+    "params",
+    [SupervisorParams(), SupervisorParams(command_horizon=0.3)],
+    ids=["paper-rule", "action-aware"],
+)
+
+
+@BOTH_RULES
+def test_the_door_jamb_livelock_is_gone(params: SupervisorParams) -> None:
     env = HospitalNavEnv(split="train", n_pedestrians=12)
     obs, info = env.reset(
         seed=0, options={"route": ("room_14", "room_10"), "start_pose": DOOR_JAMB_START}
     )
     assert env.route == ("room_14", "room_10")
-    success, steps, modes = _run_supervised_dwa(env, obs, info, Supervisor(), 400)
+    success, steps, modes = _run_supervised_dwa(env, obs, info, Supervisor(params), 400)
     # Through the door and on to the goal, backing off only now and then.
     assert success, f"no goal in {steps} steps; modes (policy, safe, back-off) = {modes}"
     assert modes[Mode.BACKOFF] < 0.2 * steps, modes
 
 
-def test_the_whole_door_jamb_episode_reaches_its_goal() -> None:
+@BOTH_RULES
+def test_the_whole_door_jamb_episode_reaches_its_goal(params: SupervisorParams) -> None:
     env = HospitalNavEnv(split="train", n_pedestrians=12)
     obs, info = env.reset(seed=0)
     assert env.route == ("room_14", "room_10")  # the traced episode
-    success, steps, modes = _run_supervised_dwa(env, obs, info, Supervisor(), 400)
+    success, steps, modes = _run_supervised_dwa(env, obs, info, Supervisor(params), 400)
     assert success, f"no goal in {steps} steps; modes = {modes}"
 
 
@@ -84,12 +98,13 @@ def test_the_whole_door_jamb_episode_reaches_its_goal() -> None:
         pytest.param(("room_06", "room_01"), NARROW_DOOR_ENTRY, id="no-backward-detour"),
     ],
 )
+@BOTH_RULES
 def test_a_door_narrower_than_the_safe_margin_is_passed(
-    route: tuple[str, str], start: tuple[float, float, float]
+    route: tuple[str, str], start: tuple[float, float, float], params: SupervisorParams
 ) -> None:
     env = HospitalNavEnv(split="test", n_pedestrians=0)
     obs, info = env.reset(seed=0, options={"route": route, "start_pose": start})
-    success, steps, modes = _run_supervised_dwa(env, obs, info, Supervisor(), 400)
+    success, steps, modes = _run_supervised_dwa(env, obs, info, Supervisor(params), 400)
     assert success, f"no goal in {steps} steps; modes (policy, safe, back-off) = {modes}"
 
 
