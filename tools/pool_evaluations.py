@@ -3,6 +3,7 @@ table: mean ± Student-t 95 % CI over all their episodes, per algorithm.
 
     python tools/pool_evaluations.py runs/eval_s0 runs/eval_s1000 --out pooled.md
     python tools/pool_evaluations.py runs/eval_s* --metrics critical_pct success timesteps
+    python tools/pool_evaluations.py runs/eval_s* --algos dwa rl+dwa
 
 Each folder must hold the results.json that `nav-core evaluate` writes; an algorithm is pooled
 over the folders that evaluated it (their count is printed).
@@ -20,9 +21,11 @@ from nav_core_trainer.metrics import METRICS, ci95
 DEFAULT_METRICS = ("critical_pct", "success", "timesteps", "total_reward", "switch_events")
 
 
-def pool(folders: list[Path]) -> tuple[dict[str, dict[str, list[float]]], dict[str, int]]:
+def pool(
+    folders: list[Path], algos: list[str] | None = None
+) -> tuple[dict[str, dict[str, list[float]]], dict[str, int]]:
     """``{algo: {metric: [per-episode values over every folder]}}`` (success etc. in %) and
-    ``{algo: number of folders that evaluated it}``."""
+    ``{algo: number of folders that evaluated it}``; only ``algos`` when given."""
     pooled: dict[str, dict[str, list[float]]] = {}
     runs: dict[str, int] = {}
     for folder in folders:
@@ -32,6 +35,8 @@ def pool(folders: list[Path]) -> tuple[dict[str, dict[str, list[float]]], dict[s
         except (OSError, KeyError, json.JSONDecodeError) as err:
             raise SystemExit(f"{path}: not an evaluation's results.json ({err})") from None
         for algo, rows in episodes.items():
+            if algos is not None and algo not in algos:
+                continue
             per = pooled.setdefault(algo, {})
             runs[algo] = runs.get(algo, 0) + 1
             for row in rows:
@@ -65,12 +70,13 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("folders", nargs="+", type=Path, help="evaluation output folders")
     ap.add_argument("--metrics", nargs="+", default=list(DEFAULT_METRICS))
+    ap.add_argument("--algos", nargs="+", help="only these algorithms (default: all)")
     ap.add_argument("--out", type=Path, help="also write the table (Markdown) here")
     args = ap.parse_args(argv)
     unknown = [m for m in args.metrics if m not in METRICS]
     if unknown:
         ap.error(f"unknown metric(s) {unknown}; known: {sorted(METRICS)}")
-    text = table(*pool(args.folders), args.metrics)
+    text = table(*pool(args.folders, args.algos), args.metrics)
     sys.stdout.write(text)
     if args.out is not None:
         args.out.write_text(f"Pooled over {', '.join(str(f) for f in args.folders)}\n\n{text}")
