@@ -12,7 +12,7 @@ import pytest
 pytest.importorskip("torch")
 
 from nav_core.cli import main
-from nav_core.errors import NavCoreError, PolicyError
+from nav_core.errors import ConfigError, NavCoreError, PolicyError
 from nav_core.policy import BUNDLED_POLICIES, bundled_policy, load_policy
 
 
@@ -105,13 +105,25 @@ def test_the_bundled_policy_carries_its_tuned_supervisor(tmp_path: Path) -> None
 
     tuned = SupervisorParams.load(bundled_policy("e2td3") / "supervisor.json")
     assert tuned != SupervisorParams()
-    _, sup = make_controller("rl+dwa+supervisor", EvalConfig(), 2)
+    assert tuned.action_aware  # it needs the command clearance of the env it drives
+    with pytest.raises(ConfigError, match="command_clearance"):
+        make_controller("rl+dwa+supervisor", EvalConfig(), 2)
+
+    def clearance(actions: object, horizon: float) -> object:
+        raise AssertionError("not stepped here")
+
+    _, sup = make_controller("rl+dwa+supervisor", EvalConfig(), 2, command_clearance=clearance)
     assert sup.params == tuned
     _, sup = make_controller("dwa+supervisor", EvalConfig(), 2)
     assert sup.params == SupervisorParams()  # DWA has no folder: the defaults
     mine = SupervisorParams(hysteresis=0.2)
     mine.save(tmp_path / "mine.yaml")
-    _, sup = make_controller("rl+dwa+supervisor", EvalConfig(supervisor=tmp_path / "mine.yaml"), 2)
+    _, sup = make_controller(
+        "rl+dwa+supervisor",
+        EvalConfig(supervisor=tmp_path / "mine.yaml"),
+        2,
+        command_clearance=clearance,
+    )
     assert sup.params == mine
     assert load_supervisor("", "e2td3").params == tuned
     assert load_supervisor("", "dwa").params == SupervisorParams()
