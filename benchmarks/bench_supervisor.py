@@ -8,7 +8,9 @@ code's cost and the rest is other load; inputs vary every call so nothing comes 
 * ``Supervisor.decide_batch`` for N = 16 worlds, per call and per world;
 * ``radius_skfuzzy`` (skfuzzy ``ControlSystemSimulation.compute`` per call), on the reference
   universes (1 mm/s, 1 mm) and on coarse ones (1 cm/s, 1 cm);
-* building a ``FuzzyRadius`` (once per parameter set, e.g. per NSGA-II individual).
+* building a ``FuzzyRadius`` (once per parameter set, e.g. per NSGA-II individual);
+* the action-aware rule's extra work: ``nav_core.command_clearance`` on one 720-beam scan (the
+  robot node), the env's ``command_clearance`` for N worlds, and ``decide_batch`` with it.
 
 Run on one core:  ``taskset -c 0 python benchmarks/bench_supervisor.py``
 (with ``PYTHONPATH=python`` until the package is installed).
@@ -99,6 +101,41 @@ def main() -> None:
         lambda: sup_n.decide_modes(next_bdist(), next_bspeed()), args.calls, args.repeats
     )
     rows.append((f"Supervisor.decide_modes (modes only), N={n}", us, us / n))
+
+    # The action-aware rule (command_horizon > 0): the command clearance on real scans.
+    import nav_core
+
+    env = nav_core.make_vector_env(n, split="train", n_pedestrians=12)
+    env.reset(seed=list(range(n)))
+    scan = np.ascontiguousarray(env._core.batch.scan(0))
+    a0, inc, _ = env._core.batch.scan_angles()
+    cmds = [tuple(c) for c in rng.uniform([-0.5, -1.5], [1.5, 1.5], size=(k, 2)).tolist()]
+    next_cmd = _cycler(cmds)
+    batch_cmds = [rng.uniform([-0.5, -1.5], [1.5, 1.5], size=(n, 2)).astype(np.float32)
+                  for _ in range(64)]  # fmt: skip
+    next_bcmd = _cycler(batch_cmds)
+    us = _per_call_us(
+        lambda: nav_core.command_clearance(scan, a0, inc, next_cmd(), 0.25, 0.3),
+        args.calls // 4,
+        args.repeats,
+    )
+    rows.append(("nav_core.command_clearance, one 720-beam scan", us, us))
+    us = _per_call_us(
+        lambda: env.command_clearance(next_bcmd(), 0.3), args.calls // 4, args.repeats
+    )
+    rows.append((f"env.command_clearance, N={n} worlds", us, us / n))
+    aware = Supervisor(SupervisorParams(command_horizon=0.3), num_worlds=n)
+    clearances = [rng.uniform(0.0, 1.5, n) for _ in range(64)]
+    next_cc = _cycler(clearances)
+    us = _per_call_us(
+        lambda: aware.decide_batch(
+            pa, sa, ba, next_bdist(), next_bspeed(), command_clearance=next_cc()
+        ),
+        args.calls,
+        args.repeats,
+    )
+    rows.append((f"Supervisor.decide_batch, action-aware, N={n}", us, us / n))
+    env.close()
 
     for step, label in ((0.001, "1 mm/s, 1 mm (reference)"), (0.01, "1 cm/s, 1 cm")):
         radius_skfuzzy(0.3, params, speed_step=step, radius_step=step)  # build outside timing
