@@ -212,6 +212,23 @@ def test_same_params_on_the_same_episodes_score_the_same() -> None:
     assert np.all(a.switches <= a.safe_steps + a.backoff_steps)  # events, not steps
 
 
+def test_action_aware_and_paper_rule_individuals_share_one_evaluation() -> None:
+    # Each individual judged by its own rule (and horizon) in the shared vector env: an
+    # action-aware set scores as it does alone, and differently from the paper's rule.
+    cfg = _tiny(Path("unused"), max_steps=40)
+    aware = SupervisorParams(command_horizon=0.3)
+    paper, seeds = SupervisorParams(), [5, 6]
+    policy = make_policy("dwa")
+    mixed = run_episodes(
+        _make_env(cfg, 3 * 2), [paper, aware, SupervisorParams(command_horizon=0.6)], seeds,
+        policy, action_noise=0.3, max_steps=40,
+    )  # fmt: skip
+    alone = run_episodes(_make_env(cfg, 2), [aware], seeds, policy, action_noise=0.3, max_steps=40)
+    for key in ("switches", "critical", "steps", "safe_steps", "backoff_steps"):
+        np.testing.assert_array_equal(getattr(mixed[1], key), getattr(alone[0], key))
+    assert mixed[1].safe_steps.sum() < mixed[0].safe_steps.sum()
+
+
 def test_run_episodes_checks_the_number_of_worlds() -> None:
     env = _make_env(_tiny(Path("unused"), max_steps=10), 3)
     with pytest.raises(ConfigError, match="worlds"):

@@ -798,7 +798,8 @@ class SupervisedPolicy:
         distance = self._get(info, INFO_MIN_DISTANCE)
         policy_action = self.policy(obs)
         clearance = escalated = None
-        if self.command_clearance is not None and self.supervisor.params.action_aware:
+        if self.supervisor.params.action_aware:  # (the constructor checked command_clearance)
+            assert self.command_clearance is not None
             commands = np.asarray(policy_action, dtype=np.float32)
             clearance = self.command_clearance(commands, self.supervisor.params.command_horizon)
             escalated = info.get("safe_escalated") if isinstance(info, Mapping) else None

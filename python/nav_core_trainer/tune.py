@@ -387,6 +387,7 @@ def run_episodes(
             f"episodes need {n}"
         )
     sups = [None if p is None else Supervisor(p, n_ep) for p in param_sets]
+    horizons = {p.command_horizon for p in param_sets if p is not None and p.action_aware}
     noise = np.stack(
         [episode_noise(noise_seed, s, max_steps + 1, action_noise) for s in episode_seeds], axis=1
     )  # (T, E, 2)
@@ -403,23 +404,21 @@ def run_episodes(
         d = np.asarray(info["scan_clearance"], dtype=np.float64)  # what the supervisor sees
         d_true = np.asarray(info["min_obstacle_distance"], dtype=np.float64)
         speed = np.asarray(obs["velocity"], dtype=np.float64)[:, 0]
-        clearance = None
-        if any(sup is not None and sup.params.action_aware for sup in sups):
-            # One horizon for the whole population (TuneConfig holds one supervisor template).
-            horizon = next(sup.params.command_horizon for sup in sups if sup is not None)
-            clearance = env.command_clearance(noisy, horizon)
+        # The command clearance once per horizon in use (all worlds: one scan pass each).
+        clearance = {h: env.command_clearance(noisy, h) for h in horizons}
         escalated = np.asarray(info["safe_escalated"], dtype=bool)
         for i, sup in enumerate(sups):
             if sup is None:
                 continue
             w = slice(i * n_ep, (i + 1) * n_ep)
+            mine = clearance.get(sup.params.command_horizon)  # None: the paper's rule
             actions[w], _ = sup.decide_batch(
                 noisy[w],
                 info["safe_action"][w],
                 info["backoff_action"][w],
                 d[w],
                 speed[w],
-                command_clearance=None if clearance is None else clearance[w],
+                command_clearance=None if mine is None else mine[w],
                 escalated=escalated[w],
             )
         critical = ~(d_true >= CRITICAL_SITUATION_DISTANCE)

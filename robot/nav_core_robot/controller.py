@@ -302,9 +302,11 @@ class NavigationController:
             policy_action = _pair(raw, "policy action")
         safe_action = _pair(out["safe_action"], "safe action")
         backoff_action = _pair(out["backoff_action"], "backoff action")
-        aware = getattr(getattr(self.supervisor, "params", None), "action_aware", False)
-        if aware:  # the action-aware supervisor also judges the policy's command (as the env)
-            clearance = self._call(
+        # The action-aware supervisor also judges the policy's command on the scan (as the env);
+        # other supervisors get the plain call.
+        aware: dict[str, Any] = {}
+        if getattr(getattr(self.supervisor, "params", None), "action_aware", False):
+            aware["command_clearance"] = self._call(
                 "command_clearance",
                 scan.ranges,
                 scan.angle_min,
@@ -313,19 +315,10 @@ class NavigationController:
                 cfg.robot_radius,
                 self.supervisor.params.command_horizon,
             )
-            chosen, mode = self.supervisor.decide(
-                policy_action,
-                safe_action,
-                backoff_action,
-                min_distance,
-                speed,
-                command_clearance=clearance,
-                escalated=bool(out["safe_escalated"]),
-            )
-        else:
-            chosen, mode = self.supervisor.decide(
-                policy_action, safe_action, backoff_action, min_distance, speed
-            )
+            aware["escalated"] = bool(out["safe_escalated"])
+        chosen, mode = self.supervisor.decide(
+            policy_action, safe_action, backoff_action, min_distance, speed, **aware
+        )
         v, w = _pair(chosen, "supervisor action")
         action = (
             min(max(v, cfg.v_min), cfg.v_max),

@@ -329,18 +329,13 @@ impl NavTask {
     fn update_references(&mut self, clearance: f32) -> Result<()> {
         self.clearance = clearance;
         let w = &self.world;
-        let l = w.config().lidar;
         let pose = w.robot_pose();
         let costmap =
             CostmapView::new(w.costmap(), w.costmap_size(), w.config().costmap.resolution)?;
         self.control.update(&Sensing {
             pose,
             velocity: w.robot_velocity(),
-            scan: Scan {
-                ranges: w.scan(),
-                angle_min: l.angle_min,
-                angle_increment: l.angle_increment,
-            },
+            scan: lidar_scan(w),
             costmap,
             min_obstacle_distance: clearance,
             robot_radius: w.config().robot.radius,
@@ -387,14 +382,8 @@ impl NavTask {
     /// `cmd` for `horizon` seconds ([`nav_core_planners::command_clearance`]).
     pub fn command_clearance(&self, cmd: [f32; 2], horizon: f32) -> Result<f32> {
         let w = &self.world;
-        let l = w.config().lidar;
-        let scan = Scan {
-            ranges: w.scan(),
-            angle_min: l.angle_min,
-            angle_increment: l.angle_increment,
-        };
         Ok(nav_core_planners::command_clearance(
-            scan,
+            lidar_scan(w),
             w.config().robot.radius,
             cmd,
             horizon,
@@ -459,6 +448,16 @@ pub fn reset_some(tasks: &mut [NavTask], resets: &[Reset]) -> Result<()> {
         .filter_map(|(t, r)| r.map(|r| t.reset(r.1, r.2, r.3)))
         .collect::<Result<Vec<()>>>()?;
     Ok(())
+}
+
+/// The world's current lidar scan with its geometry.
+fn lidar_scan(w: &World) -> Scan<'_> {
+    let l = w.config().lidar;
+    Scan {
+        ranges: w.scan(),
+        angle_min: l.angle_min,
+        angle_increment: l.angle_increment,
+    }
 }
 
 #[cfg(test)]

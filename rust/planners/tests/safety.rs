@@ -49,6 +49,20 @@ fn scan_of_disc(centre: [f32; 2], r: f32) -> Vec<f32> {
         .collect()
 }
 
+/// A scan of a wall across the whole front, `distance` [m] ahead of the lidar.
+fn wall_ahead(distance: f32) -> Vec<f32> {
+    (0..N)
+        .map(|i| {
+            let a = -PI + i as f32 * INC;
+            if a.cos() > 0.05 {
+                (distance / a.cos()).min(10.0)
+            } else {
+                f32::INFINITY
+            }
+        })
+        .collect()
+}
+
 fn straight_path(len: f32) -> Vec<[f32; 2]> {
     (1..=(len / 0.1) as usize)
         .map(|i| [i as f32 * 0.1, 0.0])
@@ -99,16 +113,7 @@ fn escalates_after_the_stuck_window_and_detours_round_the_blocker() {
 #[test]
 fn the_safe_action_keeps_clear_instead_of_driving_at_a_wall() {
     // A wall 0.4 m ahead across the whole front (footprint 0.15 m from it), path straight on.
-    let ranges: Vec<f32> = (0..N)
-        .map(|i| {
-            let a = -PI + i as f32 * INC;
-            if a.cos() > 0.05 {
-                (0.4 / a.cos()).min(10.0)
-            } else {
-                f32::INFINITY
-            }
-        })
-        .collect();
+    let ranges = wall_ahead(0.4);
     let map = vec![0u8; SIZE * SIZE];
     let view = CostmapView::new(&map, SIZE, RES).unwrap();
     let mut ctl = SafetyController::new(SafetyConfig::default()).unwrap();
@@ -206,16 +211,7 @@ fn the_motion_window_measures_exactly_len_steps_back() {
 fn command_clearance_is_the_least_clearance_along_the_arc() {
     use nav_core_planners::command_clearance;
     // A wall 0.8 m ahead across the whole front: footprint clearance 0.55 m now.
-    let ranges: Vec<f32> = (0..N)
-        .map(|i| {
-            let a = -PI + i as f32 * INC;
-            if a.cos() > 0.05 {
-                (0.8 / a.cos()).min(10.0)
-            } else {
-                f32::INFINITY
-            }
-        })
-        .collect();
+    let ranges = wall_ahead(0.8);
     let cc = |cmd: [f32; 2]| command_clearance(scan(&ranges), R, cmd, 0.3).unwrap();
     // Straight at it at 1 m/s for 0.3 s: 0.3 m closer.
     assert!((cc([1.0, 0.0]) - 0.25).abs() < 0.01, "{}", cc([1.0, 0.0]));
