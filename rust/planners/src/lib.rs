@@ -26,5 +26,5 @@ pub use error::PlannerError;
 pub use pure_pursuit::{pure_pursuit, PurePursuitConfig};
 pub use safety::{
     command_clearance, EscalationConfig, MotionWindow, SafetyActions, SafetyConfig,
-    SafetyController, Scan,
+    SafetyController, Scan, COMMAND_HORIZON_RANGE,
 };

@@ -394,6 +394,14 @@ fn latch_turn(turn: &mut f32, [v, w]: [f32; 2]) -> [f32; 2] {
     }
 }
 
+/// The horizons [`command_clearance`] accepts \[s\], inclusive: the one bound of the
+/// action-aware supervisor's `command_horizon` (Python reads it as
+/// `nav_core._core.COMMAND_HORIZON_RANGE`). 2 s at the default top speed (1.5 m/s) looks 3 m
+/// ahead, the half-width of the costmap; farther the straight-arc prediction means little.
+pub const COMMAND_HORIZON_RANGE: (f32, f32) = (0.0, 2.0);
+/// [`COMMAND_HORIZON_RANGE`] as the error message states it.
+const COMMAND_HORIZON_EXPECTED: &str = "in [0, 2] s";
+
 /// The footprint clearance \[m\] to the nearest lidar return while following `cmd` = `(v, w)`
 /// for `horizon` seconds (unicycle arcs; the least over the arc's quarter points, the start
 /// excluded); infinite with no return. The action-aware supervisor compares it with the clearance now:
@@ -406,7 +414,8 @@ pub fn command_clearance(
 ) -> Result<f32, PlannerError> {
     check_scan(scan.angle_min, scan.angle_increment, robot_radius)?;
     crate::error::check_point("command", cmd)?;
-    crate::error::check_range("horizon", horizon, 0.0, 10.0, "in [0, 10] s")?;
+    let (lo, hi) = COMMAND_HORIZON_RANGE;
+    crate::error::check_range("horizon", horizon, lo, hi, COMMAND_HORIZON_EXPECTED)?;
     // Every return the arc can come within 1.5 m of (beyond, the clearance is not in doubt).
     let reach = robot_radius + cmd[0].abs() * horizon + 1.5;
     let near = NearReturns::collect(

@@ -230,3 +230,17 @@ fn command_clearance_is_the_least_clearance_along_the_arc() {
     let err = command_clearance(scan(&ranges), R, [1.0, 0.0], -1.0).unwrap_err();
     assert!(err.to_string().contains("horizon"), "{err}");
 }
+
+#[test]
+fn command_clearance_accepts_exactly_the_declared_horizons() {
+    use nav_core_planners::{command_clearance, COMMAND_HORIZON_RANGE};
+    // One bound for the supervisor's command_horizon: both ends in, just past the top out.
+    let ranges = wall_ahead(0.8);
+    let (lo, hi) = COMMAND_HORIZON_RANGE;
+    assert_eq!((lo, hi), (0.0, 2.0));
+    for h in [lo, hi] {
+        assert!(command_clearance(scan(&ranges), R, [1.0, 0.0], h).is_ok(), "{h}");
+    }
+    let err = command_clearance(scan(&ranges), R, [1.0, 0.0], hi + 0.01).unwrap_err();
+    assert!(err.to_string().contains("[0, 2] s"), "{err}");
+}
