@@ -161,8 +161,63 @@ def _process_context() -> Any:
     return ctx
 
 
+DRIVER_GONE_EXIT = 70
+"""Exit status of a local worker that stopped because the command that started it died."""
+
+
+def _watch_driver(driver_pid: int) -> None:
+    """Pool initializer: end this worker as soon as the driver (the command) is gone.
+
+    A ``kill -9`` of the driver runs none of its clean-up, and a worker's parent is the fork
+    server (alive as long as any worker holds its pipe), so without this the workers would
+    train on as orphans, writing run folders that a rerun resumes at the same time. A daemon
+    thread waits on a pidfd of the driver (Linux; elsewhere it polls the pid every second) and
+    then ``os._exit`` s: a worker killed mid-write is what the checkpoints already survive.
+    When the last worker is gone the fork server and the resource tracker see their pipes
+    close and exit too.
+    """
+    import sys
+    import threading
+
+    def gone() -> None:
+        print(
+            f"nav-core worker {os.getpid()}: its command (pid {driver_pid}) is gone; stopping",
+            file=sys.stderr,
+            flush=True,
+        )
+        os._exit(DRIVER_GONE_EXIT)
+
+    pidfd: int | None = None
+    try:
+        pidfd = os.pidfd_open(driver_pid)  # type: ignore[attr-defined,unused-ignore]
+    except ProcessLookupError:
+        gone()
+    except (AttributeError, OSError):  # not Linux >= 5.3: poll
+        pidfd = None
+
+    def watch() -> None:
+        if pidfd is not None:
+            import select
+
+            select.select([pidfd], [], [])  # readable once the driver has exited
+        else:
+            while True:
+                time.sleep(1.0)
+                try:
+                    os.kill(driver_pid, 0)
+                except ProcessLookupError:
+                    break
+                except PermissionError:  # alive (another user's pid would be a reuse)
+                    pass
+        gone()
+
+    threading.Thread(target=watch, name="nav-core-driver-watch", daemon=True).start()
+
+
 class ProcessBackend:
-    """``workers`` local processes; the pool lives until :meth:`close` (one start per run)."""
+    """``workers`` local processes; the pool lives until :meth:`close` (one start per run).
+
+    The workers end with the driver, even on ``kill -9`` (:func:`_watch_driver`)."""
 
     parallel = True
 
@@ -171,7 +226,12 @@ class ProcessBackend:
 
         self.workers = workers
         self.where = f"{workers} local processes"
-        self._pool = ProcessPoolExecutor(workers, mp_context=_process_context())
+        self._pool = ProcessPoolExecutor(
+            workers,
+            mp_context=_process_context(),
+            initializer=_watch_driver,
+            initargs=(os.getpid(),),
+        )
 
     def capacity(self, cpus_per_job: float = 1.0) -> int:
         return self.workers

@@ -27,6 +27,7 @@ velocity, footprint obstacle distance, pedestrians, the expert's action for that
 from __future__ import annotations
 
 import math
+import shutil
 import tempfile
 from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, field, replace
@@ -43,6 +44,7 @@ from nav_core_trainer.distributed import (
     open_backend,
     split_evenly,
 )
+from nav_core_trainer.folder_lock import hold_folder
 from nav_core_trainer.metrics import Aggregate, aggregate, episode_metrics
 
 __all__ = ["EvalConfig", "EvalResult", "cli_evaluate", "evaluate", "make_controller"]
@@ -438,16 +440,98 @@ def _run_in_jobs(cfg: EvalConfig, backend: Any, bar: Any) -> dict[str, list[Path
     return {algo: sorted(files) for algo, files in recordings.items()}
 
 
+def _siblings(out: Path) -> tuple[Path, Path, Path]:
+    """Beside ``out``: its lock, the folder being built, and the previous one being swapped out."""
+    return (
+        out.with_name(f".{out.name}.lock"),
+        out.with_name(f".{out.name}.partial"),
+        out.with_name(f".{out.name}.old"),
+    )
+
+
+def _carry_over(old: Path, out: Path) -> None:
+    """Move into the new ``out`` what the previous folder held beyond this evaluation's own
+    products (other files, other algorithms' recordings), then delete the previous folder."""
+    for entry in [*old.iterdir(), *(old / "episodes").glob("*")]:
+        dest = out / entry.relative_to(old)
+        if entry.exists() and not dest.exists():
+            entry.rename(dest)
+    shutil.rmtree(old)
+
+
+def _recover(out: Path) -> None:
+    """Finish or undo what a killed evaluation left beside ``out`` (run under the lock)."""
+    _, staging, old = _siblings(out)
+    if old.exists():
+        if out.exists():  # killed after the swap: the new folder is complete
+            _carry_over(old, out)
+        else:  # killed between the two renames: the previous folder is the complete one
+            old.rename(out)
+    if staging.exists():  # an evaluation killed before its end
+        shutil.rmtree(staging)
+
+
+def _swap_in(staging: Path, out: Path) -> None:
+    _, _, old = _siblings(out)
+    if out.exists():
+        out.rename(old)
+    staging.rename(out)
+    if old.exists():
+        _carry_over(old, out)
+
+
+def _rebase(result: EvalResult, staging: Path, out: Path) -> EvalResult:
+    def moved(p: Path) -> Path:
+        return out / p.relative_to(staging)
+
+    return replace(
+        result,
+        out=out,
+        table_md=moved(result.table_md),
+        table_csv=moved(result.table_csv),
+        results_json=moved(result.results_json),
+        plot=moved(result.plot),
+        recordings={a: [moved(f) for f in fs] for a, fs in result.recordings.items()},
+    )
+
+
 def evaluate(cfg: EvalConfig) -> EvalResult:
-    """Run every algorithm of ``cfg``, record, compute metrics from the files, write the report."""
+    """Run every algorithm of ``cfg``, record, compute metrics from the files, write the report.
+
+    Everything is built in ``.{out}.partial`` beside ``out`` and swapped in at the end, so a
+    kill leaves ``out`` as the previous complete evaluation (never new recordings under an old
+    ``results.json``); the next run cleans up what the kill left. One evaluation per ``out`` at
+    a time (a lock file ``.{out}.lock`` beside it).
+    """
+    _validate(cfg)
+    out = Path(cfg.out)
+    here = Path.cwd().resolve()
+    if not out.resolve().name or here == out.resolve() or out.resolve() in here.parents:
+        raise ConfigError(
+            f"--out {out} is the folder evaluate runs in (or holds it): it is replaced as a "
+            f"whole at the end, so give a folder of its own, e.g. --out {out / 'eval'}"
+        )
+    lock, staging, _ = _siblings(out)
+    with hold_folder(out, "nav-core evaluate", lock=lock):
+        _recover(out)
+        staging.mkdir(parents=True)
+        try:
+            result = _evaluate_into(cfg, staging)
+        except BaseException:
+            shutil.rmtree(staging, ignore_errors=True)
+            raise
+        _swap_in(staging, out)
+    return _rebase(result, staging, out)
+
+
+def _evaluate_into(cfg: EvalConfig, out: Path) -> EvalResult:
+    """:func:`evaluate`, every file written into the (new, empty) folder ``out``."""
     from tqdm.auto import tqdm
 
     from nav_core.recording import load_episode
     from nav_core_trainer import report
 
-    _validate(cfg)
-    out = Path(cfg.out)
-    out.mkdir(parents=True, exist_ok=True)
+    work = replace(cfg, out=out)  # cfg itself (its real --out) goes into results.json
 
     # Resolve every controller before the first simulation, so a bad path fails at once.
     def unused(actions: Any, horizon: float) -> Any:
@@ -464,11 +548,11 @@ def evaluate(cfg: EvalConfig) -> EvalResult:
         ) as bar,
     ):
         if backend.parallel:
-            recordings = _run_in_jobs(cfg, backend, bar)
+            recordings = _run_in_jobs(work, backend, bar)
         else:
             for algo in cfg.algos:
                 bar.set_postfix_str(algo)
-                recordings[algo] = run_algo(algo, cfg, bar)
+                recordings[algo] = run_algo(algo, work, bar)
 
     per_episode: dict[str, list[dict[str, Any]]] = {}
     aggregates: dict[str, dict[str, Aggregate]] = {}

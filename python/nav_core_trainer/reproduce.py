@@ -50,6 +50,7 @@ from typing import Any, Literal, NamedTuple
 from nav_core.errors import ConfigError, NavCoreError
 from nav_core.files import atomic_write
 from nav_core_trainer.distributed import Job, check_options, open_backend
+from nav_core_trainer.folder_lock import hold_folder
 
 __all__ = [
     "PRESETS",
@@ -243,7 +244,7 @@ class ReproduceConfig:
     n_pedestrians: int = 12
     """People walking room to room."""
     torch_threads: int = 0
-    """CPU threads for torch (0 = torch's default)."""
+    """CPU threads for torch (0 = auto: one thread; :mod:`nav_core_trainer.threads`)."""
     device: str = "auto"
     """Torch device of the training (``auto``, ``cpu``, ``cuda``)."""
     progress: bool = True
@@ -276,6 +277,11 @@ train/*/tb/
 tune*/checkpoint.pkl
 eval*/episodes/*/*.npz
 !eval*/episodes/*/w0_e000.npz
+# the writers' folder locks, and an evaluation being built or swapped in
+.lock
+.*.lock
+.eval*.partial/
+.eval*.old/
 """
 
 
@@ -916,12 +922,13 @@ def reproduce(
         )
     out = Path(cfg.out)
     out.mkdir(parents=True, exist_ok=True)
-    _check_same_setup(cfg)
-    ignore = out / ".gitignore"
-    if not ignore.is_file() or ignore.read_text() != OUT_GITIGNORE:  # (a newer version's)
-        atomic_write(ignore, OUT_GITIGNORE)
-    with open_backend(cfg.jobs, cfg.ray) as backend:
-        return _stages(cfg, backend, log)
+    with hold_folder(out, "nav-core reproduce"):  # one reproduction per --out at a time
+        _check_same_setup(cfg)
+        ignore = out / ".gitignore"
+        if not ignore.is_file() or ignore.read_text() != OUT_GITIGNORE:  # (a newer version's)
+            atomic_write(ignore, OUT_GITIGNORE)
+        with open_backend(cfg.jobs, cfg.ray) as backend:
+            return _stages(cfg, backend, log)
 
 
 def _parallel_trainings(

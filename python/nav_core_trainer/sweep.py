@@ -33,6 +33,7 @@ from typing import Any
 from nav_core.errors import ConfigError, NavCoreError
 from nav_core.files import atomic_write
 from nav_core_trainer.distributed import MAX_RETRIES, Done, Job, RayBackend, open_backend
+from nav_core_trainer.folder_lock import hold_folder
 from nav_core_trainer.train import TrainConfig
 
 __all__ = ["SweepConfig", "SweepResult", "cli_sweep", "job_dir", "sweep", "train_job"]
@@ -100,15 +101,18 @@ def train_job(cfg: TrainConfig) -> dict[str, Any]:
     """One run of a sweep (also on a worker): skip it if finished, else train or resume it."""
     from nav_core_trainer.train import _find_run_dir, train
 
-    done = finished_run(cfg.out)
-    if done is not None:  # e.g. a retried task whose first attempt had finished
-        return {"status": "skipped", "run_dir": str(done), "export": str(done / "export")}
-    try:
-        _find_run_dir(replace(cfg, resume=True))  # the same rule as `train --resume`
-        resume = True
-    except ConfigError:
-        resume = False
-    result = train(replace(cfg, resume=resume, run_dir=None))
+    # The job folder's lock, held from the choice (skip, resume, start) to the end: a second
+    # writer (an earlier attempt still running) is refused rather than choosing alongside it.
+    with hold_folder(cfg.out, f"nav-core sweep job {Path(cfg.out).name}"):
+        done = finished_run(cfg.out)
+        if done is not None:  # e.g. a retried task whose first attempt had finished
+            return {"status": "skipped", "run_dir": str(done), "export": str(done / "export")}
+        try:
+            _find_run_dir(replace(cfg, resume=True))  # the same rule as `train --resume`
+            resume = True
+        except ConfigError:
+            resume = False
+        result = train(replace(cfg, resume=resume, run_dir=None))
     status = "interrupted" if result.interrupted else ("resumed" if resume else "trained")
     return {"status": status, **result.summary()}
 
@@ -145,6 +149,11 @@ def sweep(cfg: SweepConfig, *, log: Any = print) -> SweepResult:
     _validate(cfg)
     out = Path(cfg.out).resolve()  # a worker may start in another folder
     out.mkdir(parents=True, exist_ok=True)
+    with hold_folder(out, "nav-core sweep"):  # one sweep per --out at a time
+        return _sweep(cfg, out, log)
+
+
+def _sweep(cfg: SweepConfig, out: Path, log: Any) -> SweepResult:
     grid = [(a, r, s) for s in cfg.seeds for a in cfg.algos for r in cfg.rewards]
     runs: list[dict[str, Any]] = []
     for algo, reward, seed in grid:

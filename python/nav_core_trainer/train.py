@@ -23,6 +23,7 @@ Episodes cut by these resets are logged with ``cut = 1`` (their returns are part
 from __future__ import annotations
 
 import csv
+import io
 import json
 import shutil
 import signal
@@ -39,9 +40,12 @@ import numpy as np
 import torch
 
 from nav_core.errors import ConfigError, NavCoreError
+from nav_core.files import atomic_write
 from nav_core_trainer.agent import AgentConfig, E2TD3Agent, resolve_device
 from nav_core_trainer.export import export_actor
+from nav_core_trainer.folder_lock import hold_folder
 from nav_core_trainer.replay import ReplayBuffer
+from nav_core_trainer.threads import resolve_torch_threads
 
 __all__ = ["TrainConfig", "TrainResult", "cli_train", "env_reset_seed", "train"]
 
@@ -138,7 +142,8 @@ class TrainConfig:
     device: str = "auto"
     """Torch device: ``auto`` (cuda if available, else cpu), ``cpu``, ``cuda``, ``cuda:1``."""
     torch_threads: int = 0
-    """CPU threads for torch (0 = torch's default)."""
+    """CPU threads for torch (0 = auto: one thread, which holds up on a busy machine;
+    :mod:`nav_core_trainer.threads`)."""
     map: str | None = None
     """Env map: None (built-in hospital), ``empty_room``, a map file path, or a layout seed."""
     n_pedestrians: int = 12
@@ -428,9 +433,15 @@ class _CsvLog:
                 csv.writer(f).writerow(self.fields)
             self.rows = 0
         else:
-            lines = path.read_text().splitlines(keepends=True)
-            path.write_text("".join(lines[: 1 + keep_rows]))
-            self.rows = min(keep_rows, len(lines) - 1)
+            # Keep the header and the first keep_rows rows (those the checkpoint saw), written
+            # back through the csv module so every line ends as new rows do (\r\n, also for a
+            # file an older version cut with \n), and atomically: a kill here keeps the old file.
+            with path.open(newline="") as f:
+                rows = list(csv.reader(f))[: 1 + keep_rows] or [self.fields]
+            buf = io.StringIO(newline="")
+            csv.writer(buf).writerows(rows)
+            atomic_write(path, buf.getvalue())
+            self.rows = max(len(rows) - 1, 0)
         self._f = path.open("a", newline="")
         self._w = csv.writer(self._f)
 
@@ -613,8 +624,9 @@ def train(cfg: TrainConfig, env_factory: EnvFactory | None = None) -> TrainResul
 
     _validate(cfg)
     factory = env_factory or default_env_factory
-    if cfg.torch_threads:
-        torch.set_num_threads(cfg.torch_threads)
+    threads = resolve_torch_threads(cfg.torch_threads)
+    if threads:
+        torch.set_num_threads(threads)
 
     # ---- run directory (new or resumed)
     if cfg.resume:
@@ -627,9 +639,11 @@ def train(cfg: TrainConfig, env_factory: EnvFactory | None = None) -> TrainResul
             raise ConfigError(f"cannot resume {run} with a different config ({pairs})")
     else:
         run = _new_run_dir(cfg)
-    (run / "config.json").write_text(json.dumps(_config_json(cfg), indent=2))
 
     with ExitStack() as stack:
+        # one writer per run folder (a second `train --resume`, or a worker left running)
+        stack.enter_context(hold_folder(run, f"nav-core train, {cfg.algo} seed {cfg.seed}"))
+        atomic_write(run / "config.json", json.dumps(_config_json(cfg), indent=2))
         # ---- seeds, envs, agent, buffer (everything seeded here)
         seeds = seed_everything(cfg.seed)
         rng = np.random.default_rng(seeds["trainer"])

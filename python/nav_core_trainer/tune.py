@@ -84,6 +84,7 @@ from nav_core_trainer.distributed import (
     open_backend,
     split_evenly,
 )
+from nav_core_trainer.folder_lock import hold_folder
 
 PymooConfig.warnings["not_compiled"] = False  # pymoo prints a notice otherwise
 
@@ -710,12 +711,14 @@ def tune(cfg: TuneConfig) -> TuneResult:
 
     cfg.out.mkdir(parents=True, exist_ok=True)
     policy = make_policy(cfg.policy)
-    with open_backend(cfg.jobs, cfg.ray) as backend:
-        evaluate = _evaluator(cfg, policy, backend)
-        constraint, history, archive = _generations(cfg, evaluate, policy, tqdm)
-    if not archive:
-        raise NavCoreError(f"no generation was evaluated in {str(cfg.out)!r}")
-    return _finish(cfg, constraint, history, archive, policy)
+    # one tuner per out folder: two would resume the same checkpoint.pkl and overwrite it
+    with hold_folder(cfg.out, "nav-core tune-supervisor"):
+        with open_backend(cfg.jobs, cfg.ray) as backend:
+            evaluate = _evaluator(cfg, policy, backend)
+            constraint, history, archive = _generations(cfg, evaluate, policy, tqdm)
+        if not archive:
+            raise NavCoreError(f"no generation was evaluated in {str(cfg.out)!r}")
+        return _finish(cfg, constraint, history, archive, policy)
 
 
 def _evaluator(cfg: TuneConfig, policy: PolicyFn, backend: Any) -> Callable[[np.ndarray], Any]:
