@@ -32,6 +32,7 @@ import itertools
 import json
 import math
 import tempfile
+import warnings
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any, TypeVar
@@ -48,7 +49,7 @@ import nav_core
 from nav_core.env import ACTION_HIGH, ACTION_LOW
 from nav_core.errors import ConfigError, MapError, NavCoreError, PlanningError
 from nav_core.maps import FREE, OCCUPIED, UNKNOWN, GridMap, load_map
-from nav_core.supervisor import Supervisor, SupervisorParams
+from nav_core.supervisor import MissingParametersWarning, Supervisor, SupervisorParams
 from nav_core_robot import trials  # pure numpy/scipy, no ROS
 
 T = TypeVar("T")
@@ -827,7 +828,9 @@ def test_supervisor_parameter_files_load_or_raise_a_config_error_naming_the_prob
         path = Path(d) / f"params{suffix}"
         path.write_text(text, encoding="utf-8")
         try:
-            params = SupervisorParams.load(path)
+            with warnings.catch_warnings(record=True) as caught:
+                warnings.simplefilter("always")
+                params = SupervisorParams.load(path)
         except ConfigError as exc:
             msg = str(exc)
             assert (
@@ -838,6 +841,11 @@ def test_supervisor_parameter_files_load_or_raise_a_config_error_naming_the_prob
             return
     data = yaml.safe_load(text) if suffix in (".yaml", ".yml") else json.loads(text)
     assert isinstance(data, dict)
+    # a missing field takes its default, and a warning names every one that did
+    missing = [n for n in FIELD_NAMES if n not in data]
+    said = [str(w.message) for w in caught if w.category is MissingParametersWarning]
+    assert bool(said) == bool(missing), said
+    assert all(f"{n}=" in said[0] for n in missing)
     assert set(data) <= set(FIELD_NAMES)
     for name, value in params.to_dict().items():
         assert math.isfinite(value)

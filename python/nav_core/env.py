@@ -62,6 +62,8 @@ _ENDPOINT_PREFIXES = ("room", "lobby", "waiting", "nurse_station", "centre", "co
 
 
 Route = tuple[str, str]
+RESET_OPTIONS = ("route", "start_pose")
+"""The keys ``reset(options=...)`` accepts (any other key is a ConfigError)."""
 
 
 # Routes whose A* path is at most this long [m] fit the 400-step (40 s) budget at about
@@ -107,12 +109,74 @@ def _feasible_routes(grid_map: GridMap, names: list[str], max_length: float) -> 
     return routes
 
 
-def route_split(grid_map: GridMap, split: str, max_length: float = MAX_ROUTE_LENGTH) -> list[Route]:
+def _robot_fits(grid_map: GridMap, point: tuple[float, float], radius: float) -> bool:
+    """Whether a robot of ``radius`` [m] centred at ``point`` lies inside the map with no
+    obstacle cell (centre within the radius) under it."""
+    x, y = point
+    ox, oy, _ = grid_map.origin
+    res = grid_map.resolution
+    h, w = grid_map.occupancy.shape
+    if x - radius < ox or y - radius < oy or x + radius > ox + w * res or y + radius > oy + h * res:
+        return False
+    c0, c1 = int((x - radius - ox) / res), min(int((x + radius - ox) / res), w - 1)
+    r0, r1 = int((y - radius - oy) / res), min(int((y + radius - oy) / res), h - 1)
+    cols = ox + (np.arange(c0, c1 + 1) + 0.5) * res
+    rows = oy + (np.arange(r0, r1 + 1) + 0.5) * res
+    under = np.hypot(cols[None, :] - x, rows[:, None] - y) <= radius
+    return not bool(grid_map.obstacle_mask()[r0 : r1 + 1, c0 : c1 + 1][under].any())
+
+
+def _drivable_pairs(
+    grid_map: GridMap, names: list[str], robot_radius: float, goal_tolerance: float
+) -> list[Route]:
+    """Every ordered pair of ``names`` an episode can be driven on: both ends hold the robot,
+    more than ``goal_tolerance`` apart (else the episode starts at its goal) and a path joins
+    them. A ConfigError saying why when there is none (a map too small for the robot)."""
+    places = grid_map.places
+    fits = [n for n in names if _robot_fits(grid_map, places[n], robot_radius)]
+    pairs = [
+        (a, b)
+        for a in fits
+        for b in fits
+        if a != b and math.dist(places[a], places[b]) > goal_tolerance
+    ]
+    if pairs:
+        starts = np.asarray([places[a] for a, _ in pairs], np.float32)
+        goals = np.asarray([places[b] for _, b in pairs], np.float32)
+        paths = static_map(grid_map).plan_routes(starts, goals)
+        pairs = [p for p, path in zip(pairs, paths, strict=True) if path is not None]
+    if pairs:
+        return pairs
+    w, h = grid_map.size_m
+    misfits = sorted(set(names) - set(fits))
+    why = (
+        f"the robot (radius {robot_radius:g} m) does not fit at {misfits}"
+        if misfits
+        else "no two places are connected and more than the goal tolerance apart"
+    )
+    raise ConfigError(
+        f"the map ({w:g} x {h:g} m) has no route an episode can be driven on: a route needs "
+        f"two places more than {goal_tolerance:g} m apart (else it starts at its goal), each "
+        f"with room for the robot, and a path between them; {why}"
+    )
+
+
+def route_split(
+    grid_map: GridMap,
+    split: str,
+    max_length: float = MAX_ROUTE_LENGTH,
+    *,
+    robot_radius: float = 0.25,
+    goal_tolerance: float = 0.5,
+) -> list[Route]:
     """The ordered (start, goal) place pairs of a split ("train", "test" or "all").
 
     Ends are rooms or common areas whose A* path is 2 m to `max_length` long. A pair is held
     out for "test" when the CRC32 of its sorted names is divisible by 5, so both directions of
-    a held-out pair are test routes, and the split is stable across runs.
+    a held-out pair are test routes, and the split is stable across runs. A map too small for
+    such routes uses every pair that can be driven (``robot_radius`` [m] fits at both ends,
+    more than ``goal_tolerance`` [m] apart, a path between them) for every split, and a map
+    with none is a ConfigError.
     """
     if split not in ("train", "test", "all"):
         raise ConfigError(f"split must be 'train', 'test' or 'all', got {split!r}")
@@ -128,8 +192,8 @@ def route_split(grid_map: GridMap, split: str, max_length: float = MAX_ROUTE_LEN
         or (split == "test") == (zlib.crc32("|".join(sorted((a, b))).encode()) % 5 == 0)
     ]
     if not routes:
-        # Tiny maps (a single room): every pair serves both splits.
-        routes = [(a, b) for a in names for b in names if a != b]
+        # Tiny maps (a single room): every drivable pair serves both splits.
+        routes = _drivable_pairs(grid_map, names, robot_radius, goal_tolerance)
     return routes
 
 
@@ -189,7 +253,9 @@ class _Core:
         ):
             raise ConfigError(f"n_pedestrians must be an integer >= 0, got {n_pedestrians!r}")
         self.grid_map = resolve_map(map)
-        self.routes = route_split(self.grid_map, split)
+        self.routes = route_split(
+            self.grid_map, split, robot_radius=float((config or {}).get("robot.radius", 0.25))
+        )
         cfg = dict(config or {})
         cfg["crowd.n_pedestrians"] = int(n_pedestrians)
         self.config = cfg
@@ -213,15 +279,12 @@ class _Core:
     ) -> None:
         """New routes for `indices`, drawn from each world's own generator (so a batch equals
         N single envs with the same seeds)."""
+        route = self._route_option(options)
         starts, goals, seeds = [], [], []
         for i in indices:
             rng = self.rngs[i]
-            if options and "route" in options:
-                a, b = options["route"]
-                if a not in self.grid_map.places or b not in self.grid_map.places:
-                    raise ConfigError(
-                        f"route {options['route']!r}: both places must be in the map's places"
-                    )
+            if route is not None:
+                a, b = route
             else:
                 a, b = self.routes[int(rng.integers(len(self.routes)))]
             self.episode_routes[i] = (a, b)
@@ -238,6 +301,44 @@ class _Core:
             np.asarray(goals, np.float32).reshape(-1, 2),
             seeds,
         )
+
+    def _route_option(self, options: Mapping[str, Any] | None) -> Route | None:
+        """The checked ``route`` option (None without one); unknown options are refused, so a
+        misspelt key never goes unnoticed."""
+        if options is None:
+            return None
+        accepted = "'route' (a pair of place names) and 'start_pose' ((x, y, theta) [m, m, rad])"
+        if not isinstance(options, Mapping):
+            raise ConfigError(
+                f"reset options must be a dict; accepted keys are {accepted}, "
+                f"got {type(options).__name__}"
+            )
+        unknown = sorted(repr(k) for k in options if k not in RESET_OPTIONS)
+        if unknown:
+            raise ConfigError(
+                f"unknown reset option(s) {', '.join(unknown)}; accepted are {accepted}"
+            )
+        if "route" not in options:
+            return None
+        route = options["route"]
+        places = self.grid_map.places
+        if (
+            isinstance(route, str | bytes)
+            or not isinstance(route, Sequence | np.ndarray)
+            or len(route) != 2
+            or not all(isinstance(p, str) for p in route)
+        ):
+            raise ConfigError(
+                f"reset option 'route' must be a pair of place names (start, goal) such as "
+                f"{tuple(sorted(places)[:2])!r}, got {route!r}"
+            )
+        missing = [p for p in route if p not in places]
+        if missing:
+            raise ConfigError(
+                f"reset option 'route' {tuple(route)!r}: {', '.join(map(repr, missing))} is not "
+                f"a place of the map; its places are {sorted(places)}"
+            )
+        return (route[0], route[1])
 
     def _start_pose(self, pose: Any) -> tuple[float, float, float]:
         """A ``start_pose`` option, checked: (x, y, theta) [m, m, rad] inside the map."""

@@ -83,6 +83,7 @@ __all__ = [
     "VELOCITY_LOW_CENTRE",
     "VELOCITY_UNIVERSE",
     "FuzzyRadius",
+    "MissingParametersWarning",
     "Mode",
     "SupervisedPolicy",
     "Supervisor",
@@ -149,6 +150,10 @@ class Mode(enum.IntEnum):
 # --------------------------------------------------------------------------------------------
 # Parameters
 # --------------------------------------------------------------------------------------------
+
+
+class MissingParametersWarning(UserWarning):
+    """A supervisor parameter file lacks fields: the defaults named in the message stand in."""
 
 
 def _check_number(name: str, value: object, lo: float, hi: float, *, open_lo: bool) -> float:
@@ -301,7 +306,19 @@ class SupervisorParams:
                 f"supervisor parameter file {str(path)!r} must hold a mapping of field -> number "
                 f"(e.g. {json.dumps(cls().to_dict())}), got {type(data).__name__}"
             )
-        return cls.from_dict(data)
+        params = cls.from_dict(data)
+        # A file from an older version (or typed by hand) may lack fields: say which defaults
+        # stand in, so that a run never uses a value nobody chose without a word.
+        missing = [f.name for f in dataclasses.fields(cls) if f.name not in data]
+        if missing:
+            taken = ", ".join(f"{n}={getattr(params, n)!r}" for n in missing)
+            warnings.warn(
+                f"supervisor parameter file {str(path)!r} lacks {missing}; "
+                f"took the defaults {taken}",
+                MissingParametersWarning,
+                stacklevel=2,
+            )
+        return params
 
 
 POLICY_SUPERVISOR_FILE = "supervisor.json"
