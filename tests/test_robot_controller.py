@@ -256,3 +256,161 @@ def test_pushed_off_the_path_the_robot_replans_as_the_env() -> None:
     _, replans, reached = _drive_both(env, obs, info)
     assert replans >= 1
     assert reached
+
+
+# --- degenerate scan geometry: zero and a reason, never a decision on a meaningless scan
+
+
+def _wall_scan_msg(**fields: float) -> convert.LaserScan:
+    """The LaserScan of a wall 0.6 m ahead, with ``fields`` (angle_increment, ...) overridden."""
+    msg = convert.scan_from_numpy(_wall_ahead(0.6).ranges, ANGLE_MIN, ANGLE_INC, 10.0)
+    msg.range_min = 0.05
+    for name, value in fields.items():
+        setattr(msg, name, value)
+    return msg
+
+
+DEGENERATE_SCANS = [
+    ({"angle_increment": 0.0}, "angle_increment 0 rad is (nearly) 0"),
+    ({"angle_increment": -0.0}, "is (nearly) 0"),
+    ({"angle_increment": 1e-9}, "is (nearly) 0"),
+    ({"angle_increment": math.nan}, "angle_increment is nan (not finite)"),
+    ({"angle_increment": math.inf}, "angle_increment is inf (not finite)"),
+    ({"angle_increment": 0.1}, "720 beams 0.1 rad apart span 71.900 rad, more than a full turn"),
+    ({"angle_increment": -2 * ANGLE_INC}, "more than a full turn"),
+    ({"angle_min": math.nan}, "angle_min is nan (not finite)"),
+    ({"angle_min": -math.inf}, "angle_min is -inf (not finite)"),
+    ({"angle_min": 1e30}, "more than two turns (4 pi) from forward"),
+    ({"range_max": 0.05}, "range_max 0.05 m is not above range_min 0.05 m"),
+    ({"range_max": 0.0}, "range_max 0 m is not above range_min"),
+    ({"range_max": -math.inf}, "not above range_min"),
+    ({"range_max": math.nan}, "range_max is NaN"),
+]
+
+
+@pytest.mark.parametrize(("fields", "reason"), DEGENERATE_SCANS)
+def test_degenerate_scan_geometry_gives_zero_and_a_reason(
+    fields: dict[str, float], reason: str
+) -> None:
+    """A 0 increment once put all 720 beams along angle_min (straight behind): with a wall
+    0.6 m ahead the bundled policy then commanded +1.07 m/s in POLICY mode."""
+    ctrl = NavigationController(ControllerConfig(), lambda obs: np.array([1.07, 0.0]), Supervisor())
+    ctrl.set_path(PATH)
+    scan = convert.scan_to_numpy(_wall_scan_msg(**fields))
+    assert scan.fault is not None
+    assert reason in scan.fault
+    res = ctrl.step(scan, (0.0, 0.0, 0.0), (0.5, 0.0))
+    assert res.fault == f"degenerate scan geometry: {scan.fault}"
+    assert res.action == (0.0, 0.0)
+    assert res.policy_action == res.safe_action == res.backoff_action == (0.0, 0.0)
+    assert res.mode == -1
+    assert res.mode_name == "STOPPED"
+    assert not res.goal_reached
+    # the same scan with its geometry put right drives again (the fault is not sticky)
+    good = convert.scan_to_numpy(_wall_scan_msg())
+    assert good.fault is None
+    assert ctrl.step(good, (0.0, 0.0, 0.0), (0.5, 0.0)).fault is None
+
+
+@pytest.mark.parametrize(
+    ("angle_min", "angle_increment", "reason"),
+    [(ANGLE_MIN, 0.0, "(nearly) 0"), (50.0, ANGLE_INC, "two turns"), (ANGLE_MIN, 1.0, "full turn")],
+)
+def test_degenerate_angles_of_a_scan_built_in_code_are_caught_too(
+    angle_min: float, angle_increment: float, reason: str
+) -> None:
+    """A ScanData built without a message (or shifted by the mount offset) is checked on its
+    own angles at every step."""
+    ranges = _wall_ahead(0.6).ranges
+    scan = convert.ScanData(ranges, angle_min, angle_increment, 10.0, 0, 0.0)
+    ctrl = _controller()
+    ctrl.set_path(PATH)
+    res = ctrl.step(scan, (0.0, 0.0, 0.0), (0.0, 0.0))
+    assert res.action == (0.0, 0.0)
+    assert res.fault is not None
+    assert reason in res.fault
+
+
+@pytest.mark.parametrize(
+    ("n", "angle_increment"),
+    [
+        (720, 2 * math.pi / 720),  # a full turn, last beam one increment short of the first
+        (721, 2 * math.pi / 720),  # a full turn with the first beam repeated (angle_max = pi)
+        (1081, math.radians(0.25)),  # 270 degrees (Hokuyo UTM-30LX)
+        (360, -2 * math.pi / 360),  # mounted upside down
+        (0, ANGLE_INC),  # no beams: the navigator reports "empty scan" instead
+    ],
+)
+def test_real_scan_geometries_are_not_faults(n: int, angle_increment: float) -> None:
+    assert convert.scan_geometry_fault(n, -math.pi, angle_increment, 0.1, 30.0) is None
+    assert convert.scan_geometry_fault(n, -math.pi, angle_increment, 0.1, math.inf) is None
+
+
+def test_the_binding_refuses_degenerate_scan_geometry() -> None:
+    """nav_core.ControlStep.step and nav_core.command_clearance checked only finiteness: a 0
+    increment gave a costmap with the wall ahead missing. Any caller now gets a ConfigError."""
+    import nav_core
+    from nav_core.errors import ConfigError
+
+    step = nav_core.ControlStep()
+    step.set_path(PATH.astype(np.float32), (0.0, 0.0))
+    ranges = _wall_ahead(0.6).ranges
+    out = step.step(ranges, ANGLE_MIN, ANGLE_INC, (0.0, 0.0, 0.0), (0.0, 0.0))
+    assert out["costmap"].max() > 0  # the wall is in the costmap with the right increment
+    for bad in (0.0, 1e-9, math.nan, 0.1):
+        with pytest.raises(ConfigError, match="angle_increment"):
+            step.step(ranges, ANGLE_MIN, bad, (0.0, 0.0, 0.0), (0.0, 0.0))
+        with pytest.raises(ConfigError, match="angle_increment"):
+            nav_core.command_clearance(ranges, ANGLE_MIN, bad, (1.0, 0.0))
+    with pytest.raises(ConfigError, match="angle_min: must be finite and within two turns"):
+        step.step(ranges, 1e30, ANGLE_INC, (0.0, 0.0, 0.0), (0.0, 0.0))
+
+
+# --- global paths: absurd ones are refused (nav_core_robot.controller.path_fault)
+
+
+def test_path_fault_refuses_absurd_coordinates_with_or_without_a_map() -> None:
+    import nav_core
+    from nav_core_robot.controller import PATH_COORD_LIMIT, path_fault
+
+    room = nav_core.empty_room(6.0, 4.0)  # free interior [0.2, 6.2] x [0.2, 4.2] m
+    good = [[1.0, 1.0], [5.0, 3.0]]
+    assert path_fault(good) is None
+    assert path_fault(good, room) is None
+    fault = path_fault([[1.0, 1.0], [5.0, 1e30]])
+    assert fault == "point 1 (5, 1e+30) m is more than 100000 m from the origin"
+    assert path_fault([[1.0, 1.0], [1.0, -2 * PATH_COORD_LIMIT]]) is not None
+    assert "not finite" in (path_fault([[1.0, 1.0], [math.inf, 1.0]]) or "")
+    assert path_fault(np.zeros((0, 2))) == "the path has no points"
+    # 1 km is a sane coordinate, but not on a 6.4 m x 4.4 m map
+    assert path_fault([[1.0, 1.0], [1000.0, 1.0]]) is None
+    fault = path_fault([[1.0, 1.0], [1000.0, 1.0]], room)
+    assert fault == "point 1 (1000.00, 1.00) m is outside the map [0.00, 6.40] x [0.00, 4.40] m"
+
+
+def test_path_fault_refuses_paths_through_walls_on_the_known_map() -> None:
+    import nav_core
+    from nav_core.maps import OCCUPIED, UNKNOWN
+    from nav_core_robot.controller import path_fault
+
+    occ = nav_core.empty_room(6.0, 4.0).occupancy.copy()
+    occ[:, 60] = OCCUPIED  # a wall one cell (5 cm) thick at x in [3.0, 3.05) m
+    occ[10:30, 60] = 0  # with a door in y [0.5, 1.5) m
+    occ[50:70, 100] = UNKNOWN  # and an unexplored patch near (5.0, 3.0) m
+    room = nav_core.GridMap(occ, 0.05)
+    through = path_fault([[1.0, 3.0], [5.0, 3.0]], room)
+    assert through is not None
+    assert through.startswith("segment 0 (1.00, 3.00) -> (5.00, 3.00) m runs through an occupied")
+    assert "at (3.0" in through
+    # slanted, through the one-cell wall between two samples' cells
+    assert path_fault([[1.0, 2.0], [5.0, 3.9]], room) is not None
+    # through the door, and through the unknown patch: fine
+    assert path_fault([[1.0, 1.0], [5.0, 1.0]], room) is None
+    assert path_fault([[4.5, 2.5], [5.2, 3.4]], room) is None
+    # the wall check names the segment, not the first one
+    fault = path_fault([[1.0, 1.0], [2.0, 1.0], [2.0, 3.0], [4.0, 3.0]], room)
+    assert fault is not None
+    assert fault.startswith("segment 2 ")
+    # a single point in a wall
+    fault = path_fault([[3.01, 3.0]], room)
+    assert fault == "point 0 (3.01, 3.00) m is in an occupied cell of the map"

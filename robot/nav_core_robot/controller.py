@@ -18,7 +18,7 @@ import numpy.typing as npt
 
 from nav_core.errors import ConfigError
 
-from .convert import ScanData
+from .convert import ScanData, scan_geometry_fault
 
 __all__ = [
     "ControlResult",
@@ -27,6 +27,7 @@ __all__ = [
     "NavigationController",
     "load_policy",
     "load_supervisor",
+    "path_fault",
     "world_to_robot",
 ]
 
@@ -99,6 +100,9 @@ class ControlResult:
     policy_action: tuple[float, float]
     safe_action: tuple[float, float]
     backoff_action: tuple[float, float]
+    fault: str | None = None
+    """Why the step commanded zero without deciding (a degenerate scan geometry), else None.
+    With a fault every action is (0, 0), ``mode`` is -1 (``"STOPPED"``), distances are NaN."""
 
 
 def world_to_robot(
@@ -160,6 +164,81 @@ def _pair(value: Any, what: str) -> tuple[float, float]:
     return float(arr[0]), float(arr[1])
 
 
+PATH_COORD_LIMIT = 1e5
+"""[m] Largest ``|x|``, ``|y|`` of a path point: paths are float32, whose spacing there is 8 mm
+(beyond, a point is nonsense; one at 1e30 was once followed without a word)."""
+_WALL_SAMPLES_MAX = 2_000_000
+"""Most points the wall check samples along a path (a longer path is sampled more coarsely)."""
+
+
+def path_fault(
+    path_xy: npt.ArrayLike, grid_map: Any | None = None, *, limit: float = PATH_COORD_LIMIT
+) -> str | None:
+    """Why a global path ``(N, 2)`` [m] must not be followed, or None.
+
+    Refused: no points; a point not finite or farther than ``limit`` from the origin on
+    either axis; with ``grid_map`` (a ``nav_core.GridMap``) also a point outside the map, or a
+    segment through an occupied cell (value 100; unknown cells are not walls). Segments are
+    sampled every half cell, so a wall one cell thick is always seen; a path that only clips
+    a cell's corner may pass.
+    """
+    pts = np.asarray(path_xy, dtype=np.float64).reshape(-1, 2)
+    if pts.shape[0] == 0:
+        return "the path has no points"
+    bad = ~np.isfinite(pts).all(axis=1)
+    if bad.any():
+        k = int(np.argmax(bad))
+        return f"point {k} ({pts[k, 0]}, {pts[k, 1]}) is not finite"
+    far = (np.abs(pts) > limit).any(axis=1)
+    if far.any():
+        k = int(np.argmax(far))
+        x, y = pts[k]
+        return f"point {k} ({x:g}, {y:g}) m is more than {limit:g} m from the origin"
+    if grid_map is None:
+        return None
+    from nav_core.maps import OCCUPIED
+
+    res = float(grid_map.resolution)
+    x0, y0 = float(grid_map.origin[0]), float(grid_map.origin[1])
+    occ = np.asarray(grid_map.occupancy)
+    h, w = occ.shape
+    # GridMap.contains, vectorised: the cell test with its 1e-9-cell tolerance.
+    u = (pts[:, 0] - x0) / res + 1e-9
+    v = (pts[:, 1] - y0) / res + 1e-9
+    outside = ~((u >= 0) & (u < w) & (v >= 0) & (v < h))
+    if outside.any():
+        k = int(np.argmax(outside))
+        return (
+            f"point {k} ({pts[k, 0]:.2f}, {pts[k, 1]:.2f}) m is outside the map "
+            f"[{x0:.2f}, {x0 + w * res:.2f}] x [{y0:.2f}, {y0 + h * res:.2f}] m"
+        )
+    # Samples every half cell along each segment (its start included, the path's end too).
+    seg = np.diff(pts, axis=0)
+    lengths = np.hypot(seg[:, 0], seg[:, 1])
+    step = max(0.5 * res, float(lengths.sum()) / _WALL_SAMPLES_MAX)
+    counts = np.maximum(np.ceil(lengths / step), 1).astype(np.int64)
+    ids = np.repeat(np.arange(seg.shape[0]), counts)
+    first = np.repeat(np.cumsum(counts) - counts, counts)
+    t = (np.arange(ids.shape[0]) - first) / np.repeat(counts, counts)
+    samples = np.concatenate([pts[ids] + t[:, None] * seg[ids], pts[-1:]])
+    ids = np.concatenate([ids, [max(seg.shape[0] - 1, 0)]])
+    cols = np.clip(np.floor((samples[:, 0] - x0) / res + 1e-9).astype(np.int64), 0, w - 1)
+    rows = np.clip(np.floor((samples[:, 1] - y0) / res + 1e-9).astype(np.int64), 0, h - 1)
+    wall = occ[rows, cols] >= OCCUPIED
+    if not wall.any():
+        return None
+    j = int(np.argmax(wall))
+    cx, cy = samples[j]
+    if seg.shape[0] == 0:
+        return f"point 0 ({cx:.2f}, {cy:.2f}) m is in an occupied cell of the map"
+    i = int(ids[j])
+    (ax, ay), (bx, by) = pts[i], pts[i + 1]
+    return (
+        f"segment {i} ({ax:.2f}, {ay:.2f}) -> ({bx:.2f}, {by:.2f}) m runs through an occupied "
+        f"cell of the map at ({cx:.2f}, {cy:.2f}) m"
+    )
+
+
 class NavigationController:
     """Runs the control chain for one robot; keeps the path and the progress along it.
 
@@ -218,6 +297,12 @@ class NavigationController:
         if callable(reset):
             reset()
 
+    @staticmethod
+    def scan_fault(scan: ScanData) -> str | None:
+        """Why ``scan``'s geometry is degenerate (its message's :attr:`ScanData.fault`, or
+        its angles as they stand now, e.g. after a mount offset), or None."""
+        return scan.fault or scan_geometry_fault(scan.n_beams, scan.angle_min, scan.angle_increment)
+
     def set_map(self, grid_map: Any | None) -> None:
         """The map (a ``nav_core.GridMap``) to re-plan on when the robot is pushed more than
         ``task.replan_distance`` off its path, as the env's task does; None keeps the path."""
@@ -266,6 +351,13 @@ class NavigationController:
         dist_goal = math.hypot(float(gx) - pose[0], float(gy) - pose[1])
         speed = abs(velocity[0])
         radius = float(self.supervisor.radius(speed))
+        fault = self.scan_fault(scan)
+        if fault is not None:  # a 0 increment once read a wall ahead as open space: stop
+            zero, nan = (0.0, 0.0), math.nan
+            return ControlResult(
+                zero, -1, "STOPPED", nan, radius, dist_goal, False, (nan, nan), zero, zero, zero,
+                fault=f"degenerate scan geometry: {fault}",
+            )  # fmt: skip
         if not self._path_sent:
             self._call("ControlStep.set_path", self.path, (pose[0], pose[1]))
             self._path_sent = True

@@ -41,6 +41,7 @@ __all__ = [
     "pose_stamped_to_pose",
     "quaternion_from_yaw",
     "scan_from_numpy",
+    "scan_geometry_fault",
     "scan_to_numpy",
     "seconds_to_stamp",
     "stamp_to_seconds",
@@ -127,6 +128,9 @@ class ScanData:
     """Beams that were NaN (an erroneous reading, REP 117) or otherwise unusable."""
     stamp: float
     """Header stamp [s]."""
+    fault: str | None = None
+    """Why the message's geometry makes the scan unusable (:func:`scan_geometry_fault` of its
+    angles and range limits), or None."""
 
     @property
     def n_beams(self) -> int:
@@ -143,6 +147,67 @@ class ScanData:
         return float(np.min(self.ranges)) if self.n_beams else math.inf
 
 
+MAX_ABS_ANGLE_MIN = 4.0 * math.pi
+"""[rad] Largest ``|angle_min|``: beam 0 within two turns of forward (a lidar's own start plus a
+mount offset); beyond, float32 beam angles lose the increment (at 1e30 every beam is one)."""
+MIN_ABS_ANGLE_INCREMENT = 1e-6
+"""[rad] Smallest ``|angle_increment|``: no lidar spaces beams a millionth of a radian apart; a
+smaller value is a driver's 0, which puts every beam in one direction."""
+SPAN_TOLERANCE = 1e-3
+"""[rad] Rounding allowed when the beams cover exactly a full turn (first and last coincide)."""
+
+
+def _f32(value: float) -> float:
+    """``value`` as the float32 the control step receives (inf beyond float32's range)."""
+    with np.errstate(over="ignore"):
+        return float(np.float32(value))
+
+
+def scan_geometry_fault(
+    n_beams: int,
+    angle_min: float,
+    angle_increment: float,
+    range_min: float = 0.0,
+    range_max: float = math.inf,
+) -> str | None:
+    """Why a scan's geometry is degenerate (the reason, for the log and the status), or None.
+
+    Degenerate: ``angle_min`` not finite or more than :data:`MAX_ABS_ANGLE_MIN` from forward;
+    ``angle_increment`` not finite or smaller in size than :data:`MIN_ABS_ANGLE_INCREMENT`
+    (a 0 increment puts every beam straight along ``angle_min``); the beams spanning more
+    than a full turn (``(n - 1) |angle_increment| > 2 pi``, up to :data:`SPAN_TOLERANCE`);
+    ``range_max`` NaN or not above ``range_min`` (negative or non-finite ``range_min`` counts
+    as 0, as in :func:`scan_to_numpy`). The angles are judged as the float32 values the
+    control step gets; ``nav_core.ControlStep.step`` and ``nav_core.command_clearance`` refuse
+    the same angles.
+    """
+    a0, inc = _f32(angle_min), _f32(angle_increment)
+    if not math.isfinite(a0):
+        return f"angle_min is {a0} (not finite)"
+    if abs(a0) > MAX_ABS_ANGLE_MIN:
+        return f"angle_min {a0:g} rad is more than two turns (4 pi) from forward"
+    if not math.isfinite(inc):
+        return f"angle_increment is {inc} (not finite)"
+    if abs(inc) < MIN_ABS_ANGLE_INCREMENT:
+        return (
+            f"angle_increment {inc:g} rad is (nearly) 0: every beam would point along "
+            f"angle_min (need |angle_increment| >= {MIN_ABS_ANGLE_INCREMENT:g} rad)"
+        )
+    span = max(n_beams - 1, 0) * abs(inc)
+    if span > 2.0 * math.pi + SPAN_TOLERANCE:
+        return (
+            f"{n_beams} beams {inc:g} rad apart span {span:.3f} rad, more than a full turn "
+            "(2 pi): beams would overlap"
+        )
+    r_min = max(float(range_min), 0.0) if math.isfinite(range_min) else 0.0
+    r_max = float(range_max)
+    if math.isnan(r_max):
+        return "range_max is NaN"
+    if not r_max > r_min:
+        return f"range_max {r_max:g} m is not above range_min {r_min:g} m: no range is valid"
+    return None
+
+
 def scan_to_numpy(msg: LaserScan) -> ScanData:
     """Clean a ``sensor_msgs/LaserScan`` into :class:`ScanData`.
 
@@ -151,7 +216,8 @@ def scan_to_numpy(msg: LaserScan) -> ScanData:
     reading); NaN = an erroneous reading (becomes ``inf`` and counts in ``n_invalid``).
     Finite values below ``range_min`` or above ``range_max`` are outside the sensor's valid
     band and are treated like NaN (many drivers report 0 for "no echo"). A negative or
-    non-finite ``range_min`` counts as 0 (no range is negative).
+    non-finite ``range_min`` counts as 0 (no range is negative). A degenerate geometry
+    (:func:`scan_geometry_fault`) is kept in ``fault``: the controller then commands zero.
     """
     ranges = np.asarray(msg.ranges, dtype=np.float32).copy()
     range_min = max(float(msg.range_min), 0.0) if math.isfinite(msg.range_min) else 0.0
@@ -169,6 +235,13 @@ def scan_to_numpy(msg: LaserScan) -> ScanData:
         range_max=range_max,
         n_invalid=int(np.count_nonzero(nan | out_of_band)),
         stamp=stamp_to_seconds(msg.header.stamp),
+        fault=scan_geometry_fault(
+            int(ranges.shape[0]),
+            float(msg.angle_min),
+            float(msg.angle_increment),
+            float(msg.range_min),
+            float(msg.range_max),
+        ),
     )
 
 
@@ -288,9 +361,11 @@ def twist_to_action(msg: Twist | TwistStamped) -> tuple[float, float]:
 # --------------------------------------------------------------------------------------------
 
 
-def path_to_numpy(msg: Path) -> npt.NDArray[np.float32]:
-    """``nav_msgs/Path`` -> ``float32 (N, 2)`` positions [m] (N may be 0)."""
-    pts = np.array([(p.pose.position.x, p.pose.position.y) for p in msg.poses], dtype=np.float32)
+def path_to_numpy(msg: Path, dtype: npt.DTypeLike = np.float32) -> npt.NDArray[Any]:
+    """``nav_msgs/Path`` -> ``(N, 2)`` positions [m] (N may be 0), float32 unless ``dtype``
+    (float64 keeps values beyond float32's range, which become inf in float32)."""
+    with np.errstate(over="ignore"):
+        pts = np.array([(p.pose.position.x, p.pose.position.y) for p in msg.poses], dtype=dtype)
     return pts.reshape(-1, 2)
 
 

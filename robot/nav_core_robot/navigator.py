@@ -13,11 +13,12 @@ Run: ``ros2 run nav_core_robot navigator --ros-args --params-file config/navigat
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import sys
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import Any
 
 import numpy as np
@@ -39,11 +40,13 @@ from nav_core.errors import ConfigError, NavCoreError
 from . import convert
 from ._runtime import declare_parameters, run_node
 from .controller import (
+    PATH_COORD_LIMIT,
     ControllerConfig,
     ControllerError,
     NavigationController,
     load_policy,
     load_supervisor,
+    path_fault,
 )
 
 __all__ = ["NavigatorNode", "main"]
@@ -133,6 +136,8 @@ class NavigatorNode(Node):
         self._pending_goal: tuple[float, float] | None = None
         self._stop_until = -math.inf
         self._last_log: dict[str, float] = {}
+        self._held_back: dict[str, int] = {}
+        self._refused: str | None = None  # why the last path or goal was refused, until the next
         self.ticks = 0
 
         cmd_type = TwistStamped if p["use_twist_stamped"] else Twist
@@ -144,15 +149,16 @@ class NavigatorNode(Node):
             durability=DurabilityPolicy.TRANSIENT_LOCAL,
             reliability=ReliabilityPolicy.RELIABLE,
         )
-        self.create_subscription(LaserScan, p["scan_topic"], self._on_scan, sensor_qos)
-        self.create_subscription(Odometry, p["odom_topic"], self._on_odom, sensor_qos)
+        sub = self._subscribe
+        sub(LaserScan, p["scan_topic"], self._on_scan, sensor_qos)
+        sub(Odometry, p["odom_topic"], self._on_odom, sensor_qos)
         if p["pose_topic"]:
-            self.create_subscription(PoseWithCovarianceStamped, p["pose_topic"], self._on_pose, 10)
-        self.create_subscription(Path, p["plan_topic"], self._on_plan, 1)
-        self.create_subscription(PoseStamped, p["goal_topic"], self._on_goal, 10)
-        self.create_subscription(OccupancyGrid, p["map_topic"], self._on_map, latched)
+            sub(PoseWithCovarianceStamped, p["pose_topic"], self._on_pose, 10)
+        sub(Path, p["plan_topic"], self._on_plan, 1)
+        sub(PoseStamped, p["goal_topic"], self._on_goal, 10)
+        sub(OccupancyGrid, p["map_topic"], self._on_map, latched)
         if p["expert_topic"]:
-            self.create_subscription(Twist, p["expert_topic"], self._on_expert, 10)
+            sub(Twist, p["expert_topic"], self._on_expert, 10)
         self._timer = self.create_timer(self._period, self._on_timer)
         self.get_logger().info(
             f"navigator ready: policy={p['policy']}, trigger={p['trigger']}, "
@@ -166,12 +172,52 @@ class NavigatorNode(Node):
         return self.get_clock().now().nanoseconds * 1e-9
 
     def _log(self, level: str, key: str, message: str) -> None:
-        """Log ``message`` at most once per ``log_throttle`` seconds (wall) per ``key``."""
+        """Log ``message`` at most once per ``log_throttle`` seconds (wall) per ``key``; the
+        next line that passes says how many were held back. Never raises."""
         wall = time.monotonic()
         if wall - self._last_log.get(key, -math.inf) < float(self.p["log_throttle"]):
+            self._held_back[key] = self._held_back.get(key, 0) + 1
             return
         self._last_log[key] = wall
-        getattr(self.get_logger(), level)(message)
+        held = self._held_back.pop(key, 0)
+        if held:
+            message += f" (and {held} more like it since the last such line)"
+        logger = self.get_logger()
+        try:
+            # One call site per severity: rclpy refuses a second severity from one line
+            # ("Logger severity cannot be changed between calls"), which once killed the node.
+            if level == "error":
+                logger.error(message)
+            elif level == "warning":
+                logger.warning(message)
+            else:
+                logger.info(message)
+        except Exception as exc:  # a log line must never take the node down
+            print(f"[navigator] {level}: {message} (logger failed: {exc!r})", file=sys.stderr)
+
+    def _subscribe(
+        self, msg_type: Any, topic: str, callback: Callable[[Any], None], qos: Any
+    ) -> None:
+        """Subscribe ``callback`` behind a guard: whatever it raises on a message, the node
+        commands zero, logs why and lives on (an exception in a callback ends rclpy's spin)."""
+        name = getattr(callback, "__name__", "callback")
+
+        def guarded(msg: Any) -> None:
+            try:
+                callback(msg)
+            except Exception as exc:
+                self._log(
+                    "error",
+                    f"callback-{name}",
+                    f"ignoring a {msg_type.__name__} on {topic} ({name} failed), "
+                    f"commanding zero: {exc!r}",
+                )
+                try:
+                    self.publish_command(0.0, 0.0)
+                except Exception as again:  # e.g. while shutting down
+                    self._log("error", "publish", f"cannot publish a zero command: {again!r}")
+
+        self.create_subscription(msg_type, topic, guarded, qos)
 
     def publish_command(self, v: float, w: float) -> None:
         """Publish ``(v [m/s], w [rad/s])`` as Twist or TwistStamped."""
@@ -202,14 +248,7 @@ class NavigatorNode(Node):
         scan = convert.scan_to_numpy(msg)
         offset = float(self.p["scan_angle_offset"])
         if offset:
-            scan = convert.ScanData(
-                scan.ranges,
-                scan.angle_min + offset,
-                scan.angle_increment,
-                scan.range_max,
-                scan.n_invalid,
-                scan.stamp,
-            )
+            scan = dataclasses.replace(scan, angle_min=scan.angle_min + offset)
         self._scan = scan
         self._scan_rx = self._now()
         if self.p["trigger"] == "scan":
@@ -249,25 +288,41 @@ class NavigatorNode(Node):
     def _on_plan(self, msg: Path) -> None:
         if not self._frame_ok(msg.header.frame_id, "path"):
             return
-        path = convert.path_to_numpy(msg)
-        if path.shape[0] == 0:
-            self.get_logger().info("empty path received: stopping")
+        points = convert.path_to_numpy(msg, dtype=np.float64)
+        if points.shape[0] == 0:
+            self._log("info", "path-empty", "empty path received: stopping")
             self._cancel()
             return
+        # An absurd path (1e30, off the map, through a wall) stops the robot: it says that the
+        # planner or its map is broken, so the old path is no safer to keep.
+        fault = path_fault(points, self._grid_map)
+        if fault is not None:
+            self._refuse("path", f"refusing the path on {self.p['plan_topic']}, stopping: {fault}")
+            return
+        path = points.astype(np.float32)
         try:
             self.controller.set_path(path)
         except ValueError as exc:
-            self._log("error", "plan", f"ignoring path: {exc}")
+            self._refuse("path", f"refusing the path on {self.p['plan_topic']}, stopping: {exc}")
             return
         self._pending_goal = None
-        self.get_logger().info(f"following a path of {path.shape[0]} points")
+        self._refused = None
+        self._log("info", "path-ok", f"following a path of {path.shape[0]} points")
 
     def _on_goal(self, msg: PoseStamped) -> None:
         if not self._frame_ok(msg.header.frame_id, "goal"):
             return
         x, y, _ = convert.pose_stamped_to_pose(msg)
+        # A new goal replaces the old one, so one that cannot be followed stops the robot.
         if not (math.isfinite(x) and math.isfinite(y)):
-            self._log("error", "goal", f"ignoring a goal that is not finite: ({x}, {y})")
+            self._refuse("goal", f"refusing a goal that is not finite, stopping: ({x}, {y})")
+            return
+        if max(abs(x), abs(y)) > PATH_COORD_LIMIT:
+            self._refuse(
+                "goal",
+                f"refusing a goal more than {PATH_COORD_LIMIT:g} m from the origin, stopping: "
+                f"({x:g}, {y:g})",
+            )
             return
         current = self.controller.goal
         if current is not None and math.hypot(current[0] - x, current[1] - y) < 0.01:
@@ -291,8 +346,10 @@ class NavigatorNode(Node):
             self.controller.set_map(self._grid_map)  # re-planning when pushed off the path
         except ControllerError as exc:
             self._log("error", "map", f"cannot re-plan on the map: {exc}")
-        self.get_logger().info(
-            f"map received: {msg.info.width} x {msg.info.height} cells at {msg.info.resolution} m"
+        self._log(
+            "info",
+            "map-ok",
+            f"map received: {msg.info.width} x {msg.info.height} cells at {msg.info.resolution} m",
         )
         self._try_plan()
 
@@ -308,10 +365,16 @@ class NavigatorNode(Node):
             path = np.asarray(nav_core.plan(self._grid_map, start, goal), dtype=np.float32)
             self.controller.set_path(path)
         except (NavCoreError, AttributeError, TypeError, ValueError) as exc:
-            self._log("error", "planning", f"cannot plan from {start} to {goal}: {exc}")
-            self._cancel()
+            self._refuse("planning", f"cannot plan from {start} to {goal}, stopping: {exc}")
             return
-        self.get_logger().info(f"planned {path.shape[0]} points from {start} to {goal}")
+        self._refused = None
+        self._log("info", "planned", f"planned {path.shape[0]} points from {start} to {goal}")
+
+    def _refuse(self, key: str, reason: str) -> None:
+        """Stop following any path and say why (the log, and ``refused`` in the status)."""
+        self._log("error", key, reason)
+        self._refused = reason
+        self._cancel()
 
     def _cancel(self) -> None:
         self.controller.clear_path()
@@ -333,6 +396,9 @@ class NavigatorNode(Node):
             return f"scan is stale ({age:.2f} s old > scan_timeout {p['scan_timeout']} s)"
         if scan.n_beams == 0:
             return "empty scan (0 beams)"
+        geometry = self.controller.scan_fault(scan)
+        if geometry is not None:
+            return f"degenerate scan geometry: {geometry}"
         if scan.valid_fraction < float(p["min_valid_beam_fraction"]):
             return (
                 f"scan unusable: {scan.n_invalid} of {scan.n_beams} beams NaN or out of range "
@@ -365,7 +431,7 @@ class NavigatorNode(Node):
             if now <= self._stop_until:
                 self.publish_command(0.0, 0.0)
             if act:
-                self._publish_status(now, "idle", reason=fault)
+                self._publish_status(now, "idle", reason=fault, refused=self._refused)
             return
         if fault is not None:
             self.publish_command(0.0, 0.0)
@@ -388,6 +454,11 @@ class NavigatorNode(Node):
             )
             self._publish_status(now, "stopped", reason=reason)
             self._log("error", "controller", f"commanding zero: {reason}")
+            return
+        if result.fault is not None:
+            self.publish_command(0.0, 0.0)
+            self._publish_status(now, "stopped", reason=result.fault)
+            self._log("warning", "fault", f"commanding zero: {result.fault}")
             return
         fields = {
             "mode": result.mode_name,

@@ -19,6 +19,52 @@ use crate::static_map::StaticMap;
 /// A `(v, w)` command [m/s, rad/s].
 pub(crate) type Command = (f32, f32);
 
+/// Largest `|angle_min|` \[rad\]: beam 0 within two turns of forward (farther, the float32 beam
+/// angles lose the increment). Python: `nav_core_robot.convert.MAX_ABS_ANGLE_MIN`.
+const MAX_ABS_ANGLE_MIN: f64 = 4.0 * std::f64::consts::PI;
+/// Smallest `|angle_increment|` \[rad\]: a smaller one is a driver's 0, every beam one way.
+const MIN_ABS_ANGLE_INCREMENT: f64 = 1e-6;
+/// Rounding allowed \[rad\] when the beams cover exactly one full turn.
+const SPAN_TOLERANCE: f64 = 1e-3;
+
+/// Refuses a degenerate scan geometry (a `ConfigError` naming the field), as the robot's
+/// `scan_geometry_fault` does: `angle_min` not finite or beyond two turns, `angle_increment`
+/// not finite or (nearly) 0, or `n_beams` spanning more than a full turn. A 0 increment once
+/// passed: every beam then lay along `angle_min`, and a wall ahead looked like open space.
+pub(crate) fn check_scan_geometry(
+    n_beams: usize,
+    angle_min: f32,
+    angle_increment: f32,
+) -> PyResult<()> {
+    if !angle_min.is_finite() || f64::from(angle_min).abs() > MAX_ABS_ANGLE_MIN {
+        return Err(config_error(
+            "angle_min",
+            format!("must be finite and within two turns (4 pi rad) of forward, got {angle_min}"),
+        ));
+    }
+    let inc = f64::from(angle_increment).abs();
+    if !angle_increment.is_finite() || inc < MIN_ABS_ANGLE_INCREMENT {
+        return Err(config_error(
+            "angle_increment",
+            format!(
+                "must be finite with |angle_increment| >= 1e-6 rad (with 0 every beam points \
+                 along angle_min), got {angle_increment}"
+            ),
+        ));
+    }
+    let span = n_beams.saturating_sub(1) as f64 * inc;
+    if span > 2.0 * std::f64::consts::PI + SPAN_TOLERANCE {
+        return Err(config_error(
+            "angle_increment",
+            format!(
+                "{n_beams} beams {angle_increment} rad apart span {span:.3} rad, more than a \
+                 full turn (2 pi)"
+            ),
+        ));
+    }
+    Ok(())
+}
+
 /// The control step of the env's tasks, for a robot: from (scan, pose, velocity, global path)
 /// to the costmap, the waypoint and the DWA, safe and back-off actions, with the same state
 /// (path progress, waypoint, expert recovery, safe-layer memory) and the same settings
@@ -94,14 +140,13 @@ impl PyControlStep {
             ("pose.theta", pose.2),
             ("velocity.v", velocity.0),
             ("velocity.w", velocity.1),
-            ("angle_min", angle_min),
-            ("angle_increment", angle_increment),
         ] {
             if !v.is_finite() {
                 return Err(config_error(what, format!("must be finite, got {v}")));
             }
         }
         let r = ranges.as_slice()?;
+        check_scan_geometry(r.len(), angle_min, angle_increment)?;
         self.costmap
             .build(r, angle_min, angle_increment, &mut self.image);
         let min_d = engine::scan_clearance(r, self.robot_radius);

@@ -153,8 +153,10 @@ pub(crate) fn command_clearance(
     robot_radius: f32,
     horizon: f32,
 ) -> PyResult<f32> {
+    let r = ranges.as_slice()?;
+    crate::control::check_scan_geometry(r.len(), angle_min, angle_increment)?;
     let scan = planners::Scan {
-        ranges: ranges.as_slice()?,
+        ranges: r,
         angle_min,
         angle_increment,
     };
