@@ -7,7 +7,7 @@ use rayon::prelude::*;
 
 use crate::control::{dist, scan_clearance, ControlConfig, ControlStep, Sensing};
 use crate::error::{check_range, config_error, Result};
-use crate::world::World;
+use crate::world::{World, WorldConfig};
 
 /// Which of the paper's reward functions.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -67,7 +67,22 @@ pub struct TaskConfig {
 }
 
 impl Default for TaskConfig {
+    /// The settings for the default world ([`TaskConfig::for_world`]).
     fn default() -> Self {
+        Self::for_world(&WorldConfig::default())
+    }
+}
+
+impl TaskConfig {
+    /// The default settings for `world`: DWA samples the robot's own limits (`dwa.v_max`,
+    /// `dwa.w_max`, `dwa.acc_v`, `dwa.acc_w` follow `robot.*`) in a dynamic window sized by the
+    /// world's control period, and the safe policy turns at most at `robot.w_max`
+    /// (`pure_pursuit.w_max`). Overrides of those keys, applied afterwards, win. `dwa.v_min`
+    /// stays 0 whatever `robot.v_min` (DWA does not plan reversing, as ROS's `min_vel_x`).
+    pub fn for_world(world: &WorldConfig) -> Self {
+        let r = &world.robot;
+        let mut safety = SafetyConfig::default();
+        safety.pursuit.w_max = r.w_max;
         Self {
             reward: RewardKind::Sparse,
             max_steps: 400,
@@ -82,8 +97,15 @@ impl Default for TaskConfig {
             stuck_steps: 30,
             stuck_distance: 0.15,
             recovery_steps: 10,
-            dwa: DwaConfig::default(),
-            safety: SafetyConfig::default(),
+            dwa: DwaConfig {
+                v_max: r.v_max,
+                w_max: r.w_max,
+                acc_v: r.acc_v,
+                acc_w: r.acc_w,
+                control_period: world.timing.control_period,
+                ..DwaConfig::default()
+            },
+            safety,
         }
     }
 }

@@ -235,17 +235,22 @@ impl WorldConfig {
     config_fields!(impl_get);
     config_fields!(impl_set);
 
-    /// Applies `(key, value)` overrides, then validates (a consistent default for the lidar
-    /// increment: when only `lidar.n_beams` changes, beams stay spread over 360 degrees).
+    /// Applies `(key, value)` overrides, then validates. Derived settings follow their source
+    /// unless their own key is among the overrides ("set explicitly" = given here, whatever
+    /// the value): `lidar.angle_increment` spreads `lidar.n_beams` over 360 degrees and
+    /// `costmap.inscribed_radius` is `robot.radius` (the task's settings that follow the
+    /// world: `TaskConfig::for_world`).
     pub fn with_overrides(mut self, overrides: &[(String, f64)]) -> Result<Self> {
-        let mut increment_given = false;
         for (k, v) in overrides {
             self.set(k, *v)?;
-            increment_given |= k == "lidar.angle_increment";
         }
-        if !increment_given {
+        let given = |key: &str| overrides.iter().any(|(k, _)| k == key);
+        if !given("lidar.angle_increment") {
             self.lidar.angle_increment =
                 2.0 * std::f32::consts::PI / self.lidar.n_beams.max(1) as f32;
+        }
+        if !given("costmap.inscribed_radius") {
+            self.costmap.inscribed_radius = self.robot.radius;
         }
         self.validate()?;
         Ok(self)
