@@ -30,23 +30,43 @@ pub(crate) fn parse_config(overrides: Option<&Bound<'_, PyDict>>) -> PyResult<Wo
 /// Every config field and its default, as `{dotted.name: value}`.
 #[pyfunction]
 pub(crate) fn default_config(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
-    let d = PyDict::new(py);
-    let cfg = WorldConfig::default().with_overrides(&[]).py()?;
-    for (k, v) in cfg.fields() {
-        d.set_item(k, v)?;
-    }
-    Ok(d)
+    world_dict(py, &WorldConfig::default().with_overrides(&[]).py()?)
 }
 
 /// Every task setting with its default, as the env's `task` overrides spell them (the
 /// controller limits follow the default robot, as in an env).
 #[pyfunction]
 pub(crate) fn default_task_config(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
-    let t = parse_task(None, &engine::RobotConfig::default())?;
+    task_dict(py, &parse_task(None, &WorldConfig::default())?)
+}
+
+/// `cfg`'s numeric fields as `{dotted.name: value}` (`nav_core.default_config()` keys).
+pub(crate) fn world_dict<'py>(py: Python<'py>, cfg: &WorldConfig) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
-    d.set_item("reward", "sparse")?;
-    d.set_item("distance_reference", "footprint")?;
-    d.set_item("backoff.mode", "away")?;
+    for (k, v) in cfg.fields() {
+        d.set_item(k, v)?;
+    }
+    Ok(d)
+}
+
+/// `t` as `{key: value}` (`nav_core.default_task_config()` keys, strings included).
+pub(crate) fn task_dict<'py>(py: Python<'py>, t: &TaskConfig) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    let reward = match t.reward {
+        RewardKind::Dense => "dense",
+        RewardKind::Sparse => "sparse",
+    };
+    let reference = match t.distance_reference {
+        engine::DistanceReference::Footprint => "footprint",
+        engine::DistanceReference::Centre => "centre",
+    };
+    let mode = match t.safety.backoff.mode {
+        planners::BackoffMode::Away => "away",
+        planners::BackoffMode::Reverse => "reverse",
+    };
+    d.set_item("reward", reward)?;
+    d.set_item("distance_reference", reference)?;
+    d.set_item("backoff.mode", mode)?;
     for (k, v) in t.fields() {
         d.set_item(k, v)?;
     }
@@ -75,18 +95,13 @@ pub(crate) fn choice<T: Copy>(
 }
 
 /// Reads task overrides: `reward` ("dense" | "sparse"), `distance_reference` ("footprint" |
-/// "centre") and numeric `task.*`, `dwa.*`, `pure_pursuit.*`, `backoff.*`, `escalation.*` fields.
+/// "centre") and numeric `task.*`, `dwa.*`, `pure_pursuit.*`, `backoff.*`, `escalation.*` fields,
+/// over the defaults for `world` (DWA and pure pursuit follow its robot unless given).
 pub(crate) fn parse_task(
     overrides: Option<&Bound<'_, PyDict>>,
-    robot: &engine::RobotConfig,
+    world: &WorldConfig,
 ) -> PyResult<TaskConfig> {
-    let mut t = TaskConfig::default();
-    // DWA samples the robot's own limits unless told otherwise.
-    t.dwa.v_max = robot.v_max;
-    t.dwa.w_max = robot.w_max;
-    t.dwa.acc_v = robot.acc_v;
-    t.dwa.acc_w = robot.acc_w;
-    t.safety.pursuit.w_max = robot.w_max;
+    let mut t = TaskConfig::for_world(world);
     if let Some(d) = overrides {
         for (k, v) in d.iter() {
             let key: String = k

@@ -86,7 +86,7 @@ impl PyControlStep {
     #[pyo3(signature = (config=None, task=None))]
     fn new(config: Option<&Bound<'_, PyDict>>, task: Option<&Bound<'_, PyDict>>) -> PyResult<Self> {
         let cfg = parse_config(config)?;
-        let t = parse_task(task, &cfg.robot)?;
+        let t = parse_task(task, &cfg)?;
         let costmap = CostmapBuilder::new(cfg.costmap).py()?;
         let s = costmap.size();
         Ok(Self {
@@ -209,10 +209,10 @@ pub(crate) struct SafetyController {
 #[pymethods]
 impl SafetyController {
     /// `overrides`: `pure_pursuit.*`, `safety.*`, `backoff.*`, `escalation.*` fields as in the
-    /// env's `task`.
+    /// env's `task`; `w_max` [rad/s]: the robot's turn limit (None: the default robot's).
     #[new]
-    #[pyo3(signature = (overrides=None, *, w_max=1.5))]
-    fn new(overrides: Option<&Bound<'_, PyDict>>, w_max: f32) -> PyResult<Self> {
+    #[pyo3(signature = (overrides=None, *, w_max=None))]
+    fn new(overrides: Option<&Bound<'_, PyDict>>, w_max: Option<f32>) -> PyResult<Self> {
         if let Some(d) = overrides {
             for k in d.keys() {
                 let key: String = k.extract().unwrap_or_default();
@@ -229,11 +229,9 @@ impl SafetyController {
                 }
             }
         }
-        let robot = engine::RobotConfig {
-            w_max,
-            ..engine::RobotConfig::default()
-        };
-        let t = parse_task(overrides, &robot)?;
+        let mut world = engine::WorldConfig::default();
+        world.robot.w_max = w_max.unwrap_or(world.robot.w_max);
+        let t = parse_task(overrides, &world)?;
         Ok(Self {
             inner: planners::SafetyController::new(t.safety).map_err(|e| to_py(e.into()))?,
         })

@@ -37,5 +37,10 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(default_task_config, m)?)?;
     m.add_function(wrap_pyfunction!(costmap_from_scan, m)?)?;
     m.add_function(wrap_pyfunction!(waypoint_ahead, m)?)?;
+    // The one bound of the supervisor's command_horizon [s] (nav_core.supervisor reads it).
+    m.add(
+        "COMMAND_HORIZON_RANGE",
+        nav_core_planners::COMMAND_HORIZON_RANGE,
+    )?;
     Ok(())
 }

@@ -67,8 +67,9 @@ pub(crate) fn waypoint_ahead(
 }
 
 /// DWA (ROS dwa_local_planner semantics) on a robot-frame costmap: returns (v, w, legal).
+/// The limits left None are the default robot's (`robot.v_max`, `robot.w_max`, ...).
 #[pyfunction]
-#[pyo3(signature = (costmap, path_robot, goal_robot, velocity, *, resolution=0.1, v_max=1.5, w_max=1.5, acc_v=2.5, acc_w=3.2, sim_time=1.7, v_samples=20, w_samples=40))]
+#[pyo3(signature = (costmap, path_robot, goal_robot, velocity, *, resolution=0.1, v_max=None, w_max=None, acc_v=None, acc_w=None, sim_time=1.7, v_samples=20, w_samples=40))]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn dwa_plan(
     py: Python<'_>,
@@ -77,10 +78,10 @@ pub(crate) fn dwa_plan(
     goal_robot: (f32, f32),
     velocity: (f32, f32),
     resolution: f32,
-    v_max: f32,
-    w_max: f32,
-    acc_v: f32,
-    acc_w: f32,
+    v_max: Option<f32>,
+    w_max: Option<f32>,
+    acc_v: Option<f32>,
+    acc_w: Option<f32>,
     sim_time: f32,
     v_samples: usize,
     w_samples: usize,
@@ -94,11 +95,12 @@ pub(crate) fn dwa_plan(
     }
     let data: Vec<u8> = c.iter().copied().collect();
     let path = rows2(&path_robot, "path_robot")?;
+    let robot = engine::RobotConfig::default();
     let cfg = planners::DwaConfig {
-        v_max,
-        w_max,
-        acc_v,
-        acc_w,
+        v_max: v_max.unwrap_or(robot.v_max),
+        w_max: w_max.unwrap_or(robot.w_max),
+        acc_v: acc_v.unwrap_or(robot.acc_v),
+        acc_w: acc_w.unwrap_or(robot.acc_w),
         sim_time,
         v_samples,
         w_samples,
@@ -121,19 +123,20 @@ pub(crate) fn dwa_plan(
 }
 
 /// Pure pursuit toward the path point `lookahead` ahead, at fixed `speed`: returns (v, w).
+/// `w_max` None: the default robot's `robot.w_max`.
 #[pyfunction]
-#[pyo3(signature = (path_robot, lookahead=0.3, speed=0.5, w_max=1.5))]
+#[pyo3(signature = (path_robot, lookahead=0.3, speed=0.5, w_max=None))]
 pub(crate) fn pure_pursuit(
     path_robot: PyReadonlyArray2<'_, f32>,
     lookahead: f32,
     speed: f32,
-    w_max: f32,
+    w_max: Option<f32>,
 ) -> PyResult<(f32, f32)> {
     let path = rows2(&path_robot, "path_robot")?;
     let cfg = planners::PurePursuitConfig {
         lookahead,
         speed,
-        w_max,
+        w_max: w_max.unwrap_or(engine::RobotConfig::default().w_max),
         ..planners::PurePursuitConfig::default()
     };
     let a = planners::pure_pursuit(&path, &cfg).map_err(|e| to_py(e.into()))?;

@@ -10,7 +10,7 @@ use engine::NavTask;
 use engine::World as EWorld;
 use nav_core_engine as engine;
 
-use crate::config::{parse_config, parse_task};
+use crate::config::{parse_config, parse_task, task_dict, world_dict};
 use crate::convert::{pairs_to_py, points_to_py};
 use crate::errors::{config_error, IntoPyResult};
 use crate::static_map::StaticMap;
@@ -43,7 +43,7 @@ impl BatchNavTask {
         task: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<Self> {
         let cfg = parse_config(config)?;
-        let tcfg = parse_task(task, &cfg.robot)?;
+        let tcfg = parse_task(task, &cfg)?;
         let map = static_map.inner.clone();
         let tasks = py
             .detach(|| {
@@ -289,6 +289,18 @@ impl BatchNavTask {
             .collect::<Result<_, _>>()
             .py()?;
         Ok(Array1::from(out).into_pyarray(py))
+    }
+
+    /// Every engine setting the worlds run with, resolved (defaults, derived values and the
+    /// overrides), as `nav_core.default_config()` spells them: what the env's spaces and
+    /// control period are read from.
+    fn world_config<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        world_dict(py, self.task(0)?.world.config())
+    }
+
+    /// Every task setting, resolved, as `nav_core.default_task_config()` spells them.
+    fn task_config<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        task_dict(py, self.task(0)?.config())
     }
 
     fn scan_angles(&self) -> (f32, f32, f32) {
