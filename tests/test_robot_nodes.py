@@ -10,7 +10,9 @@ from __future__ import annotations
 
 import json
 import math
+import re
 import signal
+import time
 from pathlib import Path
 from typing import Any
 
@@ -19,9 +21,10 @@ import pytest
 
 pytest.importorskip("rclpy", reason="ROS 2 Jazzy wheels (ros-jazzy-*) are not installed")
 
-from geometry_msgs.msg import Twist
-from nav_msgs.msg import Odometry
+from geometry_msgs.msg import PoseStamped, Twist
+from nav_msgs.msg import OccupancyGrid, Odometry
 from nav_msgs.msg import Path as PathMsg
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import LaserScan
 from std_msgs.msg import String
@@ -84,14 +87,17 @@ class NavigatorHarness:
         scan: np.ndarray | None,
         pose: tuple[float, float, float] | None = (0.0, 0.0, 0.0),
         velocity: tuple[float, float] = (0.0, 0.0),
+        scan_fields: dict[str, float] | None = None,
     ) -> tuple[tuple[float, float] | None, dict[str, Any] | None]:
-        """Publish scan/odom at the next time, then the clock; return (cmd, status) of it."""
+        """Publish scan/odom at the next time, then the clock; return (cmd, status) of it.
+        ``scan_fields`` overrides LaserScan fields (angle_increment, range_max, ...)."""
         self.t = round(self.t + PERIOD, 6)
         stamp = convert.seconds_to_stamp(self.t)
         if scan is not None:
-            self.scan_pub.publish(
-                convert.scan_from_numpy(scan, ANGLE_MIN, ANGLE_INC, 10.0, stamp=stamp)
-            )
+            msg = convert.scan_from_numpy(scan, ANGLE_MIN, ANGLE_INC, 10.0, stamp=stamp)
+            for name, value in (scan_fields or {}).items():
+                setattr(msg, name, value)
+            self.scan_pub.publish(msg)
         if pose is not None:
             self.odom_pub.publish(convert.odometry_from_state(pose, velocity, stamp=stamp))
         n_cmd, n_status = len(self.cmds), len(self.statuses)
@@ -343,3 +349,187 @@ def test_sim_bridge_and_navigator_reach_a_goal(tmp_path: Path) -> None:
     x, y, _ = states[-1]["pose"]
     assert math.hypot(x - gx, y - gy) < 0.6  # goal tolerance 0.5 m plus coasting to a stop
     assert states[-1]["contact_wall_steps"] == 0  # counted by the bridge since the start
+
+
+# --- bad robot inputs: the navigator stops, says why, and lives on
+
+ROOM_POSE = (1.0, 1.7, 0.0)  # in the middle of the room's 3 m width, as corridor_scan() sees it
+LATCHED = QoSProfile(
+    depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL, reliability=ReliabilityPolicy.RELIABLE
+)
+
+
+def _room_with_a_wall() -> Any:
+    """Free interior [0.2, 10.2] x [0.2, 3.2] m, and a wall at x in [6.0, 6.05) m with a door
+    below y = 1.0 m."""
+    import nav_core
+
+    occ = nav_core.empty_room(10.0, 3.0).occupancy.copy()
+    occ[20:, 120] = 100
+    return nav_core.GridMap(occ, 0.05)
+
+
+class GoalHarness(NavigatorHarness):
+    """The harness with /map (latched) and /goal_pose publishers too."""
+
+    def __init__(self, peer: Peer) -> None:
+        super().__init__(peer)
+        self.map_pub = peer.node.create_publisher(OccupancyGrid, "/map", LATCHED)
+        self.goal_pub = peer.node.create_publisher(PoseStamped, "/goal_pose", 10)
+
+    def send_map(self, grid_map: Any, nav: NodeProcess) -> None:
+        pubs = (self.map_pub, self.goal_pub)
+        ok = self.peer.spin_until(
+            lambda: all(p.get_subscription_count() > 0 for p in pubs), timeout=30.0
+        )
+        assert ok, f"navigator did not subscribe /map and /goal_pose:\n{nav.log()}"
+        self.map_pub.publish(convert.gridmap_to_occupancy_grid(grid_map))
+
+    def send_goal(self, x: float, y: float) -> None:
+        self.goal_pub.publish(convert.pose_stamped_from_xy(x, y))
+
+    def until(
+        self, what: str, ok: Any, nav: NodeProcess, send: Any = None, **tick: Any
+    ) -> dict[str, Any]:
+        """Tick (calling ``send()`` before each) until ``ok(status)``; bounded."""
+        for _ in range(100):
+            if send is not None:
+                send()
+            _, status = self.tick(corridor_scan(), ROOM_POSE, **tick)
+            if status is not None and ok(status):
+                return status
+            assert nav.alive(), f"navigator exited while waiting for {what}:\n{nav.log()}"
+        pytest.fail(f"never {what}; last status {self.statuses[-1:]}\n{nav.log()}")
+
+    def drive_to(self, goal: tuple[float, float], nav: NodeProcess) -> None:
+        self.until("drove to the goal", lambda s: s["state"] == "driving", nav,
+                   send=lambda: self.send_goal(*goal))  # fmt: skip
+
+    def refused(self, what: str, nav: NodeProcess, send: Any) -> dict[str, Any]:
+        status = self.until(
+            f"refused {what}", lambda s: s["state"] == "idle" and s.get("refused"), nav, send=send
+        )
+        return status
+
+
+def test_navigator_survives_a_warning_then_a_bad_goal_and_logs_both_reasons(
+    tmp_path: Path,
+) -> None:
+    """The navigator logged every severity from one line, which rclpy refuses: a WARN (stale
+    scan), then an ERROR (a goal outside the map) raised ValueError in the /goal_pose callback
+    and the process exited 1; the other way round the stale-scan reason was lost to it."""
+    domain = next_domain_id()
+    with (
+        Peer(domain) as peer,
+        NodeProcess("navigator", _nav_params(), domain_id=domain, workdir=tmp_path) as nav,
+    ):
+        h = GoalHarness(peer)
+        h.wait_for_navigator(nav)
+        h.send_map(_room_with_a_wall(), nav)
+        for _ in range(2):  # warning then error, and (second round) error then warning
+            h.drive_to((5.0, 1.7), nav)
+            for _ in range(3):  # the scan stops: WARN "commanding zero: scan is stale"
+                cmd, status = h.tick(None, ROOM_POSE)
+            assert cmd == (0.0, 0.0)
+            assert status is not None
+            assert "stale" in status["reason"]
+            status = h.refused("a goal outside the map", nav, send=lambda: h.send_goal(50.0, 1.7))
+            assert "cannot plan" in status["refused"]
+            assert "outside the map" in status["refused"]
+            assert nav.alive(), nav.log()
+        h.drive_to((5.0, 1.7), nav)  # and it still drives
+        assert nav.alive(), nav.log()
+        log = nav.log()
+    assert "Logger severity cannot be changed" not in log
+    assert "navigator error" not in log
+    lines = log.splitlines()
+    stale = [i for i, line in enumerate(lines) if "commanding zero: scan is stale" in line]
+    bad_goal = [i for i, line in enumerate(lines) if "cannot plan from" in line]
+    assert len(bad_goal) >= 2, log
+    assert any(i > bad_goal[0] for i in stale), f"no stale-scan reason after an error:\n{log}"
+    assert all("[WARN]" in lines[i] for i in stale), log
+    assert all("[ERROR]" in lines[i] for i in bad_goal), log
+
+
+DEGENERATE_SCAN_FIELDS = [
+    ({"angle_increment": 0.0}, "angle_increment 0 rad is (nearly) 0"),
+    ({"angle_increment": math.nan}, "angle_increment is nan"),
+    ({"angle_increment": 0.1}, "more than a full turn"),
+    ({"angle_min": 1e30}, "more than two turns"),
+    ({"range_max": 0.0}, "range_max 0 m is not above range_min 0 m"),
+]
+
+
+def test_degenerate_scans_and_absurd_paths_stop_the_navigator_with_a_reason(
+    tmp_path: Path,
+) -> None:
+    """A 0 increment drove at a wall at up to 1.14 m/s in POLICY mode without a fault; a /plan
+    through walls or at 1e30 was followed without a word; a burst of goals logged one INFO
+    line each."""
+    domain = next_domain_id()
+    params = _nav_params(log_throttle=2.0)
+    good_path = np.array([[1.0, 1.7], [5.5, 1.7]], np.float32)
+    with (
+        Peer(domain) as peer,
+        NodeProcess("navigator", params, domain_id=domain, workdir=tmp_path) as nav,
+    ):
+        h = GoalHarness(peer)
+        h.wait_for_navigator(nav)
+        h.send_map(_room_with_a_wall(), nav)
+
+        def follow_good_path() -> None:
+            h.until("took the path", lambda s: s["state"] == "driving", nav,
+                    send=lambda: h.send_path(good_path))  # fmt: skip
+
+        follow_good_path()
+        for fields, reason in DEGENERATE_SCAN_FIELDS:
+            for _ in range(2):
+                cmd, status = h.tick(corridor_scan(), ROOM_POSE, scan_fields=fields)
+                assert cmd == (0.0, 0.0), (fields, cmd, status)
+                assert status is not None
+                assert status["state"] == "stopped"
+                assert status["reason"].startswith("degenerate scan geometry: "), status
+                assert reason in status["reason"], status
+            _assert_driving(h.tick(corridor_scan(), ROOM_POSE)[1], nav)
+
+        absurd = {
+            "more than 100000 m from the origin": [[1.0, 1.7], [5.0, 1e30]],
+            "outside the map": [[1.0, 1.7], [20.0, 1.7]],
+            "runs through an occupied cell": [[1.0, 1.7], [9.0, 1.7]],
+        }
+        for reason, points in absurd.items():
+            follow_good_path()
+            pts = np.asarray(points, np.float64)
+            status = h.refused(reason, nav, send=lambda p=pts: h.send_path(p))
+            assert reason in status["refused"], status
+            assert status["refused"].startswith("refusing the path on /plan, stopping: ")
+            cmd, status = h.tick(corridor_scan(), ROOM_POSE)  # it stays stopped
+            assert status is not None
+            assert status["state"] == "idle"
+        follow_good_path()  # a good path is taken again, and the refusal forgotten
+        assert h.statuses[-1].get("refused") is None
+        # a new map with a wall across the path being followed stops the robot too
+        walled = _room_with_a_wall()
+        walled.occupancy[:, 60] = 100  # x in [3.0, 3.05) m
+        h.map_pub.publish(convert.gridmap_to_occupancy_grid(walled))
+        status = h.refused("the path on the new map", nav, send=None)
+        assert status["refused"].startswith("the path does not fit the new map, stopping: ")
+        assert "runs through an occupied cell" in status["refused"]
+        h.map_pub.publish(convert.gridmap_to_occupancy_grid(_room_with_a_wall()))
+
+        # A burst of goals: one "planned" INFO line per log_throttle (2 s), then a count.
+        start = time.monotonic()
+        for i in range(300):
+            h.send_goal(3.0 + 0.5 * (i % 2), 1.7)
+            peer.spin_for(0.002)
+        peer.spin_for(2.5)
+        h.until("took the last goal", lambda s: s["state"] == "driving", nav,
+                send=lambda: h.send_goal(4.5, 1.7))  # fmt: skip
+        windows = 1 + math.ceil((time.monotonic() - start) / 2.0)
+        log = nav.log()
+        assert nav.alive(), log
+    planned = [line for line in log.splitlines() if "]: planned " in line]
+    assert 2 <= len(planned) <= windows, "\n".join(planned)
+    held = [int(m) for m in re.findall(r"\(and (\d+) more like it since the last", log)]
+    assert held, log
+    assert max(held) >= 20, planned  # many goals arrived, and their lines were held back

@@ -138,6 +138,7 @@ class NavigatorNode(Node):
         self._last_log: dict[str, float] = {}
         self._held_back: dict[str, int] = {}
         self._refused: str | None = None  # why the last path or goal was refused, until the next
+        self._path_from_plan = False  # the path came on /plan (not planned here on /map)
         self.ticks = 0
 
         cmd_type = TwistStamped if p["use_twist_stamped"] else Twist
@@ -307,6 +308,7 @@ class NavigatorNode(Node):
             return
         self._pending_goal = None
         self._refused = None
+        self._path_from_plan = True
         self._log("info", "path-ok", f"following a path of {path.shape[0]} points")
 
     def _on_goal(self, msg: PoseStamped) -> None:
@@ -346,6 +348,10 @@ class NavigatorNode(Node):
             self.controller.set_map(self._grid_map)  # re-planning when pushed off the path
         except ControllerError as exc:
             self._log("error", "map", f"cannot re-plan on the map: {exc}")
+        if self.controller.path is not None and self._path_from_plan:  # taken before this map
+            fault = path_fault(self.controller.path, self._grid_map)
+            if fault is not None:
+                self._refuse("path", f"the path does not fit the new map, stopping: {fault}")
         self._log(
             "info",
             "map-ok",
@@ -368,6 +374,7 @@ class NavigatorNode(Node):
             self._refuse("planning", f"cannot plan from {start} to {goal}, stopping: {exc}")
             return
         self._refused = None
+        self._path_from_plan = False
         self._log("info", "planned", f"planned {path.shape[0]} points from {start} to {goal}")
 
     def _refuse(self, key: str, reason: str) -> None:
