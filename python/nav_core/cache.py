@@ -5,7 +5,11 @@ hospital, once per map and planner setting instead of once per process). Files l
 ``$NAV_CORE_CACHE_DIR``, else ``$XDG_CACHE_HOME/nav_core``, else ``~/.cache/nav_core``; set
 ``NAV_CORE_CACHE_DIR=off`` (or to an empty string) to turn the cache off. Deleting the folder is
 always safe. A file is used only by the build of the engine that wrote it, for the same map
-and planning costs (the engine checks the costs again); a damaged file is replaced.
+and planning costs (the engine checks the costs again). The engine also refuses a file whose
+checksum (64-bit FNV-1a over the whole file) does not match, and one whose routes are not the
+map's own as A* plans them: ends other than two of the map's places, points that are not
+finite, leave the route's ends, lie in an obstacle or jump cells. A refused file is logged
+(a warning naming the file and the problem), its routes are planned again and it is replaced.
 """
 
 from __future__ import annotations
@@ -53,7 +57,8 @@ def cache_file(kind: str, *key_parts: object) -> Path | None:
 
 
 def load_routes(static_map: object, path: Path | None) -> bool:
-    """Fills `static_map`'s route cache from `path`; False when there is nothing usable."""
+    """Fills `static_map`'s route cache from `path`; False when there is nothing usable (no
+    file, or one the engine refused: the caller plans again and rewrites it)."""
     if path is None or not path.is_file():
         return False
     try:

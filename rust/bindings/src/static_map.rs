@@ -118,7 +118,8 @@ impl StaticMap {
             .collect())
     }
 
-    /// Writes the remembered episode routes to `path` atomically; returns how many.
+    /// Writes the remembered episode routes between the map's places to `path` atomically,
+    /// checksummed; returns how many.
     /// OSError when the file cannot be written.
     fn save_routes(&self, py: Python<'_>, path: std::path::PathBuf) -> PyResult<usize> {
         let inner = self.inner.clone();
@@ -126,8 +127,9 @@ impl StaticMap {
     }
 
     /// Adds the routes of a file written by `save_routes` (same map and planner settings) to
-    /// the route cache; returns how many the cache holds. OSError (errno EINVAL for a damaged,
-    /// foreign or outdated file) leaves the cache unchanged.
+    /// the route cache; returns how many the cache holds. OSError naming the file and the
+    /// problem (a damaged, foreign or outdated file: checksum, version, costs, or a route that
+    /// is not one of the map's) leaves the cache unchanged.
     fn load_routes(&self, py: Python<'_>, path: std::path::PathBuf) -> PyResult<usize> {
         let inner = self.inner.clone();
         Ok(py.detach(|| inner.load_routes(&path))?)

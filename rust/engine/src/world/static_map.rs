@@ -186,54 +186,123 @@ fn coarse_costs(grid: &Grid, cfg: &PlannerConfig, resolution: f32) -> Result<Cos
 /// Route files start with this, then [`ROUTE_FILE_VERSION`].
 const ROUTE_FILE_MAGIC: &[u8; 8] = b"NCROUTES";
 /// The layout of route files and the planner that filled them: bump it with any change to A*
-/// or the cost model, so that older files are refused instead of served.
-const ROUTE_FILE_VERSION: u32 = 2;
+/// or the cost model, so that older files are refused instead of served. Version 3 ends the
+/// file with an FNV-1a checksum of everything before it.
+const ROUTE_FILE_VERSION: u32 = 3;
+/// Magic, version, costs digest, route count.
+const ROUTE_FILE_HEADER: usize = 8 + 4 + 8 + 4;
+/// The checksum that ends a route file.
+const ROUTE_FILE_TRAILER: usize = 8;
+
+/// 64-bit FNV-1a: a few lines, no dependency, and any change of a single byte (a bit flip, a
+/// moved point) always changes the digest, since each step is a bijection of the state.
+#[derive(Debug, Clone, Copy)]
+struct Fnv1a(u64);
+
+impl Fnv1a {
+    const fn new() -> Self {
+        Self(0xcbf2_9ce4_8422_2325)
+    }
+    fn eat(&mut self, bytes: &[u8]) {
+        for b in bytes {
+            self.0 = (self.0 ^ u64::from(*b)).wrapping_mul(0x0000_0100_0000_01b3);
+        }
+    }
+    fn digest(bytes: &[u8]) -> u64 {
+        let mut h = Self::new();
+        h.eat(bytes);
+        h.0
+    }
+}
 
 impl StaticMap {
     /// FNV-1a digest of the robot's planning costs (size, resolution, origin, penalties): a
     /// route file is valid only for the costs it was planned on.
     fn costs_digest(&self) -> u64 {
         let c = &self.robot_costs;
-        let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-        let mut eat = |bytes: &[u8]| {
-            for b in bytes {
-                h = (h ^ u64::from(*b)).wrapping_mul(0x0000_0100_0000_01b3);
-            }
-        };
-        eat(&(c.width as u64).to_le_bytes());
-        eat(&(c.height as u64).to_le_bytes());
+        let mut h = Fnv1a::new();
+        h.eat(&(c.width as u64).to_le_bytes());
+        h.eat(&(c.height as u64).to_le_bytes());
         for v in [c.resolution, c.origin[0], c.origin[1]]
             .iter()
             .chain(&c.penalty)
         {
-            eat(&v.to_bits().to_le_bytes());
+            h.eat(&v.to_bits().to_le_bytes());
         }
-        h
+        h.0
     }
 
-    /// Writes the remembered episode routes to `path` (through a temporary file and a rename,
-    /// so a reader never sees half a file); returns how many were written.
+    /// Why a route is not one of this map's episode routes as A* plans them, if it is not:
+    /// what a checksum cannot tell (a file written by a faulty build, or damaged and summed
+    /// again). Its ends must be two of the map's places at the map's snap radius, and its
+    /// points finite, from the start to the goal, outside obstacles, a cell or so apart.
+    fn route_problem(&self, key: &[u32; 5], path: &crate::astar::Path) -> Option<String> {
+        let [sx, sy, gx, gy, snap] = key.map(f32::from_bits);
+        if key[4] != self.snap_radius.to_bits() {
+            return Some(format!(
+                "snap radius {snap} m, this map plans with {} m",
+                self.snap_radius
+            ));
+        }
+        let is_place = |x: u32, y: u32| {
+            self.places
+                .iter()
+                .any(|p| p[0].to_bits() == x && p[1].to_bits() == y)
+        };
+        if !is_place(key[0], key[1]) || !is_place(key[2], key[3]) {
+            return Some(format!(
+                "({sx}, {sy}) -> ({gx}, {gy}) is not a route between the map's places"
+            ));
+        }
+        if !(path.cost.is_finite() && path.cost >= 0.0) {
+            return Some(format!("cost {} is not a finite number >= 0", path.cost));
+        }
+        let pts = &path.points;
+        if pts.len() < 2 {
+            return Some(format!("{} points, a path has at least 2", pts.len()));
+        }
+        if let Some(k) = pts
+            .iter()
+            .position(|q| !(q[0].is_finite() && q[1].is_finite()))
+        {
+            return Some(format!("point {k} is {:?}, not finite", pts[k]));
+        }
+        let bits = |q: &[f32; 2]| q.map(f32::to_bits);
+        if bits(&pts[0]) != [key[0], key[1]] || bits(&pts[pts.len() - 1]) != [key[2], key[3]] {
+            return Some(format!(
+                "the path runs from {:?} to {:?}, not from ({sx}, {sy}) to ({gx}, {gy})",
+                pts[0],
+                pts[pts.len() - 1]
+            ));
+        }
+        if let Some(k) = pts.iter().position(|q| self.grid.is_blocked(q[0], q[1])) {
+            return Some(format!("point {k} {:?} is in an obstacle", pts[k]));
+        }
+        // An end to the cell next to its own, then cell to cell (diagonals included).
+        let max_step = 2.5 * self.robot_costs.resolution;
+        let step = |w: &[[f32; 2]]| (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1]);
+        if let Some(k) = pts.windows(2).position(|w| step(w) > max_step) {
+            return Some(format!(
+                "point {} is {} m from the one before (a path moves a cell at a time)",
+                k + 1,
+                step(&pts[k..k + 2])
+            ));
+        }
+        None
+    }
+
+    /// Writes the remembered episode routes between the map's places to `path` (through a
+    /// temporary file and a rename, so a reader never sees half a file), checksummed; returns
+    /// how many were written. Routes from elsewhere (a replan, a chosen start pose) stay out:
+    /// [`StaticMap::load_routes`] would refuse them.
     pub fn save_routes(&self, path: &std::path::Path) -> std::io::Result<usize> {
         let cache = self.route_cache.lock().unwrap_or_else(|e| e.into_inner());
-        let mut entries: Vec<_> = cache.iter().collect();
+        let mut entries: Vec<_> = cache
+            .iter()
+            .filter(|(k, p)| self.route_problem(k, p).is_none())
+            .collect();
         entries.sort_by_key(|(k, _)| **k); // the same routes make the same bytes
-        let mut out = Vec::with_capacity(64 + entries.len() * 512);
-        out.extend_from_slice(ROUTE_FILE_MAGIC);
-        out.extend_from_slice(&ROUTE_FILE_VERSION.to_le_bytes());
-        out.extend_from_slice(&self.costs_digest().to_le_bytes());
-        out.extend_from_slice(&(entries.len() as u32).to_le_bytes());
-        for (key, p) in &entries {
-            for k in key.iter() {
-                out.extend_from_slice(&k.to_le_bytes());
-            }
-            out.extend_from_slice(&p.cost.to_bits().to_le_bytes());
-            out.extend_from_slice(&(p.expansions as u64).to_le_bytes());
-            out.extend_from_slice(&(p.points.len() as u32).to_le_bytes());
-            for q in &p.points {
-                out.extend_from_slice(&q[0].to_bits().to_le_bytes());
-                out.extend_from_slice(&q[1].to_bits().to_le_bytes());
-            }
-        }
+        let out = self.encode_routes(&entries);
         let count = entries.len();
         drop(entries);
         drop(cache);
@@ -250,11 +319,37 @@ impl StaticMap {
         Ok(count)
     }
 
+    /// The bytes of a route file: header, routes, then the checksum of all that.
+    fn encode_routes(&self, entries: &[(&[u32; 5], &crate::astar::Path)]) -> Vec<u8> {
+        let mut out = Vec::with_capacity(64 + entries.len() * 512);
+        out.extend_from_slice(ROUTE_FILE_MAGIC);
+        out.extend_from_slice(&ROUTE_FILE_VERSION.to_le_bytes());
+        out.extend_from_slice(&self.costs_digest().to_le_bytes());
+        out.extend_from_slice(&(entries.len() as u32).to_le_bytes());
+        for (key, p) in entries {
+            for k in key.iter() {
+                out.extend_from_slice(&k.to_le_bytes());
+            }
+            out.extend_from_slice(&p.cost.to_bits().to_le_bytes());
+            out.extend_from_slice(&(p.expansions as u64).to_le_bytes());
+            out.extend_from_slice(&(p.points.len() as u32).to_le_bytes());
+            for q in &p.points {
+                out.extend_from_slice(&q[0].to_bits().to_le_bytes());
+                out.extend_from_slice(&q[1].to_bits().to_le_bytes());
+            }
+        }
+        let checksum = Fnv1a::digest(&out);
+        out.extend_from_slice(&checksum.to_le_bytes());
+        out
+    }
+
     /// Adds the routes of a file written by [`StaticMap::save_routes`] for the same planning
     /// costs to the route cache; returns how many it holds. A file of another version or
-    /// other costs, or a damaged one, is an `InvalidData` error and changes nothing.
+    /// other costs, a damaged one (its checksum), or one holding a route that is not one of
+    /// this map's as A* plans them ([`StaticMap::route_problem`]) is an `InvalidData` error
+    /// naming the problem, and changes nothing: the caller plans again.
     pub fn load_routes(&self, path: &std::path::Path) -> std::io::Result<usize> {
-        let bytes = std::fs::read(path)?;
+        let file = std::fs::read(path)?;
         let bad = |what: &str| {
             std::io::Error::new(
                 std::io::ErrorKind::InvalidData,
@@ -262,7 +357,7 @@ impl StaticMap {
             )
         };
         let mut r = Reader {
-            bytes: &bytes,
+            bytes: &file,
             at: 0,
         };
         if r.take(8) != Some(ROUTE_FILE_MAGIC.as_slice()) {
@@ -274,6 +369,17 @@ impl StaticMap {
                 "version {version}, this build reads {ROUTE_FILE_VERSION}"
             )));
         }
+        if file.len() < ROUTE_FILE_HEADER + ROUTE_FILE_TRAILER {
+            return Err(bad("truncated header"));
+        }
+        let (bytes, trailer) = file.split_at(file.len() - ROUTE_FILE_TRAILER);
+        let stored = u64::from_le_bytes(trailer.try_into().expect("8 bytes"));
+        if Fnv1a::digest(bytes) != stored {
+            return Err(bad(
+                "checksum mismatch (the file is damaged: truncated, cut or altered)",
+            ));
+        }
+        let mut r = Reader { bytes, at: r.at };
         if r.u64().ok_or_else(|| bad("truncated header"))? != self.costs_digest() {
             return Err(bad(
                 "planned on other costs (another map or planner setting)",
@@ -299,17 +405,23 @@ impl StaticMap {
                     [x, f32::from_bits(r.u32().expect("length checked"))]
                 })
                 .collect();
-            routes.push((
-                key,
-                crate::astar::Path {
-                    points,
-                    cost,
-                    expansions,
-                },
-            ));
+            let path = crate::astar::Path {
+                points,
+                cost,
+                expansions,
+            };
+            if let Some(why) = self.route_problem(&key, &path) {
+                return Err(bad(&format!("route {i} of {n}: {why}")));
+            }
+            routes.push((key, path));
         }
         if r.remaining() != 0 {
             return Err(bad("trailing bytes after the last route"));
+        }
+        let mut keys: Vec<_> = routes.iter().map(|(k, _)| *k).collect();
+        keys.sort_unstable();
+        if keys.windows(2).any(|w| w[0] == w[1]) {
+            return Err(bad("a route is listed twice"));
         }
         let mut cache = self.route_cache.lock().unwrap_or_else(|e| e.into_inner());
         for (key, path) in routes {
@@ -371,6 +483,179 @@ mod tests {
 
     fn cached(map: &StaticMap) -> usize {
         map.route_cache.lock().unwrap().len()
+    }
+
+    type Entry = ([u32; 5], crate::astar::Path);
+
+    /// The routes of a route file's bytes (what `encode_routes` wrote), to alter in tests.
+    fn decode(bytes: &[u8]) -> Vec<Entry> {
+        let mut r = Reader {
+            bytes: &bytes[..bytes.len() - ROUTE_FILE_TRAILER],
+            at: ROUTE_FILE_HEADER - 4,
+        };
+        let n = r.u32().unwrap();
+        let f = |r: &mut Reader| f32::from_bits(r.u32().unwrap());
+        (0..n)
+            .map(|_| {
+                let key = [(); 5].map(|()| r.u32().unwrap());
+                let cost = f(&mut r);
+                let expansions = r.u64().unwrap() as usize;
+                let len = r.u32().unwrap();
+                let points = (0..len).map(|_| [f(&mut r), f(&mut r)]).collect();
+                let path = crate::astar::Path {
+                    points,
+                    cost,
+                    expansions,
+                };
+                (key, path)
+            })
+            .collect()
+    }
+
+    /// A route file of `entries` for `map`, checksum included (damage a checksum misses).
+    fn encode(map: &StaticMap, entries: &[Entry]) -> Vec<u8> {
+        let refs: Vec<_> = entries.iter().map(|(k, p)| (k, p)).collect();
+        map.encode_routes(&refs)
+    }
+
+    /// A saved file of the three test routes, its folder, and the map that wrote it.
+    fn saved(tag: &str) -> (std::path::PathBuf, std::path::PathBuf, StaticMap) {
+        let dir = std::env::temp_dir().join(format!("nav_core_{tag}_{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let file = dir.join("routes.bin");
+        let a = room();
+        a.plan_routes(&routes(&a));
+        assert_eq!(a.save_routes(&file).unwrap(), 3);
+        (dir, file, a)
+    }
+
+    #[test]
+    fn fnv1a_gives_the_reference_digests() {
+        // The published FNV-1a 64 test vectors.
+        assert_eq!(Fnv1a::digest(b""), 0xcbf2_9ce4_8422_2325);
+        assert_eq!(Fnv1a::digest(b"a"), 0xaf63_dc4c_8601_ec8c);
+        assert_eq!(Fnv1a::digest(b"foobar"), 0x8594_4171_f739_67e8);
+        let mut h = Fnv1a::new(); // fed in pieces, the same digest
+        h.eat(b"foo");
+        h.eat(b"bar");
+        assert_eq!(h.0, Fnv1a::digest(b"foobar"));
+    }
+
+    #[test]
+    fn every_flipped_bit_of_a_route_file_is_refused() {
+        let (dir, file, a) = saved("routes_flip");
+        let good = std::fs::read(&file).unwrap();
+        assert_eq!(
+            u64::from_le_bytes(good[good.len() - 8..].try_into().unwrap()),
+            Fnv1a::digest(&good[..good.len() - 8])
+        );
+        let b = room();
+        let bad = dir.join("bad.bin");
+        for i in 0..good.len() {
+            for bit in [i % 8, (i + 3) % 8] {
+                let mut bytes = good.clone();
+                bytes[i] ^= 1 << bit;
+                std::fs::write(&bad, &bytes).unwrap();
+                let err = b.load_routes(&bad).unwrap_err();
+                assert_eq!(err.kind(), std::io::ErrorKind::InvalidData, "byte {i}");
+                if i >= 12 {
+                    assert!(err.to_string().contains("checksum"), "byte {i}: {err}");
+                }
+                assert_eq!(cached(&b), 0, "byte {i}");
+            }
+        }
+        assert_eq!(b.load_routes(&file).unwrap(), 3);
+        drop(a);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn altered_routes_with_a_valid_checksum_are_refused() {
+        let (dir, file, a) = saved("routes_content");
+        let good = decode(&std::fs::read(&file).unwrap());
+        assert_eq!(encode(&a, &good), std::fs::read(&file).unwrap());
+        type Damage = fn(&mut Vec<Entry>);
+        let cases: [(&str, Damage, &str); 9] = [
+            (
+                "every point moved 3 m",
+                |e| e[0].1.points.iter_mut().for_each(|q| q[1] += 3.0),
+                "runs from",
+            ),
+            (
+                "inner points moved 3 m",
+                |e| {
+                    let n = e[0].1.points.len();
+                    e[0].1.points[1..n - 1].iter_mut().for_each(|q| q[0] += 3.0);
+                },
+                "route 0 of 3",
+            ),
+            (
+                "keys swapped",
+                |e| {
+                    let k = e[0].0;
+                    e[0].0 = e[1].0;
+                    e[1].0 = k;
+                },
+                "runs from",
+            ),
+            (
+                "a NaN point",
+                |e| e[1].1.points[3][0] = f32::NAN,
+                "not finite",
+            ),
+            ("an infinite cost", |e| e[2].1.cost = f32::INFINITY, "cost"),
+            (
+                "a route not between places",
+                |e| {
+                    e[0].0[0] = 2.0f32.to_bits();
+                    e[0].1.points[0][0] = 2.0;
+                },
+                "the map's places",
+            ),
+            (
+                "another snap radius",
+                |e| e[0].0[4] = 9.0f32.to_bits(),
+                "snap radius",
+            ),
+            (
+                "points left out",
+                |e| drop(e[0].1.points.drain(3..6)),
+                "from the one before",
+            ),
+            (
+                "a route twice",
+                |e| {
+                    let twin = e[0].clone();
+                    e.insert(1, twin);
+                },
+                "twice",
+            ),
+        ];
+        let b = room();
+        let bad = dir.join("bad.bin");
+        for (what, damage, says) in cases {
+            let mut entries = good.clone();
+            damage(&mut entries);
+            std::fs::write(&bad, encode(&a, &entries)).unwrap();
+            let err = b.load_routes(&bad).unwrap_err();
+            assert_eq!(err.kind(), std::io::ErrorKind::InvalidData, "{what}");
+            assert!(err.to_string().contains(says), "{what}: {err}");
+            assert_eq!(cached(&b), 0, "{what}");
+        }
+        assert_eq!(b.load_routes(&file).unwrap(), 3);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn routes_not_between_places_are_not_saved() {
+        let (dir, file, a) = saved("routes_other");
+        let mut planner = AStar::new();
+        a.plan_route(&mut planner, [2.0, 2.0], a.places[1], a.snap_radius)
+            .unwrap();
+        assert_eq!(cached(&a), 4);
+        assert_eq!(a.save_routes(&file).unwrap(), 3);
+        assert_eq!(room().load_routes(&file).unwrap(), 3);
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 
     #[test]
