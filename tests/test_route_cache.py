@@ -211,7 +211,8 @@ def test_content_damage_is_detected_replanned_and_replaced(
     with caplog.at_level(logging.WARNING, logger="nav_core.cache"):
         assert _routes() == want_routes
     assert "ignoring the route cache" in caplog.text
-    assert file.name in caplog.text and says in caplog.text, caplog.text
+    assert file.name in caplog.text
+    assert says in caplog.text, caplog.text
     assert file.read_bytes() == good  # replaced by a fresh plan's file
     for got, want in zip(_paths(), want_paths, strict=True):
         np.testing.assert_array_equal(got, want)
