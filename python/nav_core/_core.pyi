@@ -82,6 +82,10 @@ class _ControlOutput(TypedDict):
 
 def default_config() -> dict[str, float]: ...
 def default_task_config() -> dict[str, float | str]: ...
+
+COMMAND_HORIZON_RANGE: tuple[float, float]
+"""[s] the horizons ``command_clearance`` accepts (the supervisor's ``command_horizon``)."""
+
 def costmap_from_scan(
     ranges: _F32,
     angle_min: float,
@@ -104,16 +108,16 @@ def dwa_plan(
     velocity: tuple[float, float],
     *,
     resolution: float = 0.1,
-    v_max: float = 1.5,
-    w_max: float = 1.5,
-    acc_v: float = 2.5,
-    acc_w: float = 3.2,
+    v_max: float | None = None,
+    w_max: float | None = None,
+    acc_v: float | None = None,
+    acc_w: float | None = None,
     sim_time: float = 1.7,
     v_samples: int = 20,
     w_samples: int = 40,
 ) -> tuple[float, float, bool]: ...
 def pure_pursuit(
-    path_robot: _F32, lookahead: float = 0.3, speed: float = 0.5, w_max: float = 1.5
+    path_robot: _F32, lookahead: float = 0.3, speed: float = 0.5, w_max: float | None = None
 ) -> tuple[float, float]: ...
 def backoff(
     ranges: _F32,
@@ -154,7 +158,7 @@ class ControlStep:
 @final
 class SafetyController:
     def __new__(
-        cls, overrides: Mapping[str, float] | None = None, *, w_max: float = 1.5
+        cls, overrides: Mapping[str, float] | None = None, *, w_max: float | None = None
     ) -> SafetyController: ...
     def reset(self) -> None: ...
     @property
@@ -277,4 +281,6 @@ class BatchNavTask:
     def pedestrians(self, i: int) -> _F32: ...
     def robot_pose(self, i: int) -> tuple[float, float, float]: ...
     def command_clearance(self, commands: _F32, horizon: float) -> _F32: ...
+    def world_config(self) -> dict[str, float]: ...
+    def task_config(self) -> dict[str, float | str]: ...
     def scan_angles(self) -> tuple[float, float, float]: ...

@@ -8,8 +8,10 @@ Observation (Dict):
     costmap  uint8 (60, 60)  egocentric 6 x 6 m costmap, heading up (docs/conventions.md)
     velocity float32 (2,)    measured (v [m/s], w [rad/s])
     waypoint float32 (2,)    next waypoint in the robot frame (x forward, y left) [m]
-Action: Box((2,)) = (v, w) in physical units, v in [-0.5, 1.5] m/s, w in [-1.5, 1.5] rad/s.
-Out-of-bounds actions are clipped to the box; NaN, inf or a wrong shape raise `ConfigError`.
+Action: Box((2,)) = (v, w) in physical units, v in [robot.v_min, robot.v_max] m/s and w in
+[-robot.w_max, robot.w_max] rad/s of the env's own robot (``config`` overrides move it; the
+default robot's box is ``ACTION_LOW`` / ``ACTION_HIGH``). Out-of-bounds actions are clipped to
+the box; NaN, inf or a wrong shape raise `ConfigError`.
 
 Episodes start in one place (a room, the lobby, ...) and end at another at most 28 m away
 along the path (`MAX_ROUTE_LENGTH`), facing a random direction: terminated at the goal
@@ -52,10 +54,17 @@ __all__ = [
     "route_split",
 ]
 
-# The action box is the engine's default robot limits (nav_core.default_config()).
-_ROBOT = _core.default_config()
-ACTION_LOW = np.array([_ROBOT["robot.v_min"], -_ROBOT["robot.w_max"]], np.float32)
-ACTION_HIGH = np.array([_ROBOT["robot.v_max"], _ROBOT["robot.w_max"]], np.float32)
+
+def _action_box(settings: Mapping[str, float]) -> tuple[np.ndarray, np.ndarray]:
+    """(low, high) (v [m/s], w [rad/s]) of a robot's limits (``nav_core.default_config()`` keys)."""
+    low = np.array([settings["robot.v_min"], -settings["robot.w_max"]], np.float32)
+    high = np.array([settings["robot.v_max"], settings["robot.w_max"]], np.float32)
+    return low, high
+
+
+# The default robot's action box (nav_core.default_config()); an env's own box follows its
+# robot (``env.action_space``).
+ACTION_LOW, ACTION_HIGH = _action_box(_core.default_config())
 
 # Places that make route end points: rooms and the big common areas (not corridor points).
 _ENDPOINT_PREFIXES = ("room", "lobby", "waiting", "nurse_station", "centre", "corner")
@@ -197,17 +206,17 @@ def route_split(
     return routes
 
 
-def _observation_space(size: int) -> spaces.Dict:
+def _observation_space(size: int, low: np.ndarray, high: np.ndarray) -> spaces.Dict:
     return spaces.Dict(
         {
             "costmap": spaces.Box(0, 255, (size, size), np.uint8),
-            "velocity": spaces.Box(ACTION_LOW, ACTION_HIGH, dtype=np.float32),
+            "velocity": spaces.Box(low, high, dtype=np.float32),
             "waypoint": spaces.Box(-np.inf, np.inf, (2,), np.float32),
         }
     )
 
 
-def _check_actions(actions: Any, n: int | None) -> np.ndarray:
+def _check_actions(actions: Any, n: int | None, low: np.ndarray, high: np.ndarray) -> np.ndarray:
     try:
         raw = np.asarray(actions)
     except (ValueError, TypeError) as exc:  # ragged nestings such as ([1, 2], 0)
@@ -228,7 +237,7 @@ def _check_actions(actions: Any, n: int | None) -> np.ndarray:
         )
     if not np.all(np.isfinite(a)):
         raise ConfigError(f"action must be finite, got {a.tolist()}")
-    return np.clip(a, ACTION_LOW, ACTION_HIGH)
+    return np.clip(a, low, high)
 
 
 class _Core:
@@ -265,11 +274,14 @@ class _Core:
         self.num_envs = num_envs
         self.rngs = [np.random.default_rng() for _ in range(num_envs)]
         self.episode_routes: list[Route] = [("", "")] * num_envs
-        self.robot_radius = float(cfg.get("robot.radius", 0.25))
-        self.max_steps = int(tcfg.get("task.max_steps", 400))
-        self.control_period = float(
-            cfg.get("timing.control_period", _core.default_config()["timing.control_period"])
-        )
+        # Everything below is read back from the engine, resolved (defaults, derived values,
+        # overrides): one source per setting, whatever was overridden.
+        self.settings: dict[str, float] = self.batch.world_config()
+        self.task_settings: dict[str, Any] = self.batch.task_config()
+        self.robot_radius = float(self.settings["robot.radius"])
+        self.max_steps = int(self.task_settings["task.max_steps"])
+        self.control_period = float(self.settings["timing.control_period"])
+        self.action_low, self.action_high = _action_box(self.settings)
 
     def seed(self, i: int, seed: int | None) -> None:
         self.rngs[i] = np.random.default_rng(seed)
@@ -431,8 +443,9 @@ class HospitalNavEnv(gym.Env):
             raise ConfigError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
         self._core = _Core(1, reward, split, map, n_pedestrians, config, task)
         size = self._core.observe()["costmap"].shape[1]
-        self.observation_space = _observation_space(size)
-        self.action_space = spaces.Box(ACTION_LOW, ACTION_HIGH, dtype=np.float32)
+        low, high = self._core.action_low, self._core.action_high
+        self.observation_space = _observation_space(size, low, high)
+        self.action_space = spaces.Box(low, high, dtype=np.float32)
         self.render_mode = render_mode
         self.reward_kind = reward
         self._background = None
@@ -462,7 +475,7 @@ class HospitalNavEnv(gym.Env):
         return self._obs(), self._scalar_info(_reset_info(self._core.references(), 1))
 
     def step(self, action: Any):
-        a = _check_actions(action, None)
+        a = _check_actions(action, None, self._core.action_low, self._core.action_high)
         step = self._core.batch.step(a[None, :])
         info = self._scalar_info(_step_info(step, self._core.references()))
         return (
@@ -499,6 +512,19 @@ class HospitalNavEnv(gym.Env):
     def robot_radius(self) -> float:
         """[m] the robot's footprint radius."""
         return self._core.robot_radius
+
+    @property
+    def settings(self) -> dict[str, float]:
+        """Every engine setting this env runs with, resolved: the defaults, the values derived
+        from the overrides (``costmap.inscribed_radius`` follows ``robot.radius``, ...) and the
+        overrides (``nav_core.default_config()`` keys)."""
+        return dict(self._core.settings)
+
+    @property
+    def task_settings(self) -> dict[str, Any]:
+        """Every task setting this env runs with, resolved (DWA's limits follow the robot
+        unless given; ``nav_core.default_task_config()`` keys)."""
+        return dict(self._core.task_settings)
 
     @property
     def global_path(self) -> np.ndarray:
@@ -587,8 +613,9 @@ class HospitalNavVectorEnv(VectorEnv):
         self._core = _Core(int(num_envs), reward, split, map, n_pedestrians, config, task)
         self.num_envs = int(num_envs)
         size = self._core.observe()["costmap"].shape[1]
-        self.single_observation_space = _observation_space(size)
-        self.single_action_space = spaces.Box(ACTION_LOW, ACTION_HIGH, dtype=np.float32)
+        low, high = self._core.action_low, self._core.action_high
+        self.single_observation_space = _observation_space(size, low, high)
+        self.single_action_space = spaces.Box(low, high, dtype=np.float32)
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
         self.action_space = batch_space(self.single_action_space, self.num_envs)
         self.reward_kind = reward
@@ -627,6 +654,24 @@ class HospitalNavVectorEnv(VectorEnv):
         return self._core.robot_radius
 
     @property
+    def settings(self) -> dict[str, float]:
+        """Every engine setting this env runs with, resolved: the defaults, the values derived
+        from the overrides (``costmap.inscribed_radius`` follows ``robot.radius``, ...) and the
+        overrides (``nav_core.default_config()`` keys)."""
+        return dict(self._core.settings)
+
+    @property
+    def task_settings(self) -> dict[str, Any]:
+        """Every task setting this env runs with, resolved (DWA's limits follow the robot
+        unless given; ``nav_core.default_task_config()`` keys)."""
+        return dict(self._core.task_settings)
+
+    @property
+    def control_period(self) -> float:
+        """[s] time between two steps (the engine's ``timing.control_period``)."""
+        return self._core.control_period
+
+    @property
     def grid_map(self) -> GridMap:
         return self._core.grid_map
 
@@ -651,7 +696,7 @@ class HospitalNavVectorEnv(VectorEnv):
     def step(self, actions: Any):
         if self._needs_reset:
             raise ConfigError("call reset() before step()")
-        a = _check_actions(actions, self.num_envs)
+        a = _check_actions(actions, self.num_envs, self._core.action_low, self._core.action_high)
         step = self._core.batch.step(a)
         terminated, truncated = step["terminated"], step["truncated"]
         info = _step_info(step, self._core.references())

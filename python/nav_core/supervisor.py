@@ -16,24 +16,29 @@ fire in parallel with their own strengths, which is what the authors' skfuzzy co
 
 Fuzzy model (all memberships Gaussian, ``exp(-(x - c)^2 / (2 sigma^2))``):
 
-=========  ===========  ============  =================  ==========================
-variable   universe     term          centre             width (tuned parameter)
-=========  ===========  ============  =================  ==========================
-velocity   [0, 1.5] m/s low / high    0 / 1.5 m/s        ``sigma_v_low/high`` [m/s]
-radius     [0, 1.3] m   small / big   0 / 1.3 m          ``sigma_r_small/big`` [m]
-=========  ===========  ============  =================  ==========================
+=========  ===============  ============  =================  ==========================
+variable   universe         term          centre             width (tuned parameter)
+=========  ===============  ============  =================  ==========================
+velocity   [0, v_max] m/s   low / high    0 / v_max m/s      ``sigma_v_low/high`` [m/s]
+radius     [0, 1.3] m       small / big   0 / 1.3 m          ``sigma_r_small/big`` [m]
+=========  ===============  ============  =================  ==========================
+
+``v_max`` is the robot's top speed: the engine's ``robot.v_max`` of the default robot unless
+given (``Supervisor(params, v_max=env.single_action_space.high[0])`` for a robot with other
+limits); the radius universe is the paper's and does not move.
 
 Min implication, max aggregation, centroid defuzzification over the radius universe. The radius
 universe is the paper's [0, 1.3] m (not widened): the centroid of a Gaussian truncated to the
 universe never reaches the ends, so the radius lies strictly inside (0, 1.3) m -- with the
-defaults it runs from 0.319 m at standstill to 0.981 m at 1.5 m/s. ``|v|`` is clamped to the
-velocity universe (reverse speeds use ``|v|``; the velocity limits are [-0.5, 1.5] m/s anyway).
+defaults it runs from 0.319 m at standstill to 0.981 m at the default robot's top speed.
+``|v|`` is clamped to the velocity universe (reverse speeds use ``|v|``, which the default
+robot's ``robot.v_min`` keeps inside it anyway).
 
 Two implementations compute the same radius:
 
 * :func:`radius_skfuzzy` -- the reference, built with ``skfuzzy.control`` exactly as the
   authors did (about 1.7 ms per call on one core);
-* :class:`FuzzyRadius` -- the fast path: a lookup table over ``|v|`` in [0, 1.5] m/s every
+* :class:`FuzzyRadius` -- the fast path: a lookup table over ``|v|`` in [0, v_max] every
   1 mm/s, filled once by :func:`mamdani_radius` (vectorised numpy Mamdani + centroid), then
   linearly interpolated (well under a microsecond per scalar call). It matches the reference to
   better than 1e-3 m (measured: 1e-7 m with the defaults, < 5e-5 m at the corners of
@@ -94,11 +99,14 @@ __all__ = [
     "radius_skfuzzy",
 ]
 
-# --- the fuzzy model's fixed shape (paper Sec. V "Learning Supervisor Parameters") -------------
-VELOCITY_UNIVERSE: tuple[float, float] = (0.0, 1.5)  # [m/s] |v| is clamped into it
+# --- the fuzzy model's shape (paper Sec. V "Learning Supervisor Parameters") -------------------
+# The velocity universe is [0, v_max] of the robot; these are the default robot's (the engine's
+# robot.v_max, read from there). A supervisor for another robot is given its v_max.
+_DEFAULT_V_MAX = float(_core.default_config()["robot.v_max"])  # [m/s]
+VELOCITY_UNIVERSE: tuple[float, float] = (0.0, _DEFAULT_V_MAX)  # [m/s] |v| is clamped into it
 RADIUS_UNIVERSE: tuple[float, float] = (0.0, 1.3)  # [m] centroid is taken over it
 VELOCITY_LOW_CENTRE = 0.0  # [m/s]
-VELOCITY_HIGH_CENTRE = 1.5  # [m/s]
+VELOCITY_HIGH_CENTRE = _DEFAULT_V_MAX  # [m/s] the top of the velocity universe
 RADIUS_SMALL_CENTRE = 0.0  # [m]
 RADIUS_BIG_CENTRE = 1.3  # [m]
 
@@ -118,7 +126,8 @@ is the metric counted in :attr:`Supervisor.stats` (one definition across the pro
 not move when ``SupervisorParams.critical_distance`` (the back-off trigger) is changed."""
 
 _DISTANCE_RANGE: tuple[float, float] = (0.0, RADIUS_UNIVERSE[1])  # critical_distance, hysteresis
-_HORIZON_RANGE: tuple[float, float] = (0.0, 2.0)  # command_horizon [s]
+# command_horizon [s]: the engine's one bound (what command_clearance accepts).
+_HORIZON_RANGE: tuple[float, float] = _core.COMMAND_HORIZON_RANGE
 CLOSING_TOLERANCE = 1e-3
 """[m] a command "closes in" when it brings the clearance more than this below the clearance now."""
 
@@ -189,7 +198,7 @@ class SupervisorParams:
     sigma_v_low: float = 0.5
     """[m/s] width of "velocity is low" (Gaussian centred at 0 m/s)."""
     sigma_v_high: float = 0.5
-    """[m/s] width of "velocity is high" (Gaussian centred at 1.5 m/s)."""
+    """[m/s] width of "velocity is high" (Gaussian centred at the top speed ``v_max``)."""
     sigma_r_small: float = 0.4
     """[m] width of "radius is small" (Gaussian centred at 0 m)."""
     sigma_r_big: float = 0.4
@@ -365,10 +374,22 @@ def _gauss(x: npt.NDArray[np.float64], centre: float, sigma: float) -> npt.NDArr
     return np.exp(-((x - centre) ** 2) / (2.0 * sigma * sigma))
 
 
-def _clamp_speed(speed: npt.ArrayLike) -> npt.NDArray[np.float64]:
-    """``|v|`` clamped to the velocity universe; NaN becomes the top (largest radius)."""
+def _top_speed(v_max: float | None) -> float:
+    """[m/s] the velocity universe's top: ``v_max`` checked, or the default robot's."""
+    if v_max is None:
+        return _DEFAULT_V_MAX
+    if isinstance(v_max, bool) or not isinstance(v_max, int | float | np.integer | np.floating):
+        raise ConfigError(f"v_max must be a finite number > 0 [m/s], got {v_max!r}")
+    top = float(v_max)
+    if not (math.isfinite(top) and top > 0.0):
+        raise ConfigError(f"v_max must be a finite number > 0 [m/s], got {v_max!r}")
+    return top
+
+
+def _clamp_speed(speed: npt.ArrayLike, top: float) -> npt.NDArray[np.float64]:
+    """``|v|`` clamped to the velocity universe [0, top]; NaN becomes the top (largest radius)."""
     s = np.abs(np.asarray(speed, dtype=np.float64))
-    return np.clip(np.where(np.isnan(s), VELOCITY_UNIVERSE[1], s), *VELOCITY_UNIVERSE)
+    return np.clip(np.where(np.isnan(s), top, s), 0.0, top)
 
 
 def mamdani_radius(
@@ -376,16 +397,19 @@ def mamdani_radius(
     params: SupervisorParams,
     *,
     radius_step: float = _MAMDANI_RADIUS_STEP,
+    v_max: float | None = None,
 ) -> npt.NDArray[np.float64]:
     """Supervisor radius [m] for speeds [m/s], by a vectorised numpy Mamdani system.
 
-    Rule strengths are the velocity memberships at ``|v|`` (clamped to [0, 1.5] m/s); each
+    Rule strengths are the velocity memberships at ``|v|`` (clamped to [0, v_max], the default
+    robot's ``robot.v_max`` when None; "high" is centred at ``v_max``); each
     rule's output set is its radius membership clipped at that strength (min implication); the
     two are combined with max and defuzzified by the centroid over [0, 1.3] m, integrating the
     piecewise-linear aggregate on a grid of ``radius_step`` [m] exactly (trapezoids), as skfuzzy's
     ``centroid`` does. This is what :class:`FuzzyRadius` tabulates; call that for speed.
     """
-    s = _clamp_speed(speed)
+    top = _top_speed(v_max)
+    s = _clamp_speed(speed, top)
     shape = s.shape
     s = s.ravel()
     n_r = round((RADIUS_UNIVERSE[1] - RADIUS_UNIVERSE[0]) / radius_step) + 1
@@ -393,7 +417,7 @@ def mamdani_radius(
     mu_small = _gauss(r, RADIUS_SMALL_CENTRE, params.sigma_r_small)
     mu_big = _gauss(r, RADIUS_BIG_CENTRE, params.sigma_r_big)
     w_low = _gauss(s, VELOCITY_LOW_CENTRE, params.sigma_v_low)
-    w_high = _gauss(s, VELOCITY_HIGH_CENTRE, params.sigma_v_high)
+    w_high = _gauss(s, top, params.sigma_v_high)
     h = np.diff(r)  # [m] segment widths
     x1 = r[:-1]
     out = np.empty_like(s)
@@ -413,33 +437,38 @@ def mamdani_radius(
 class FuzzyRadius:
     """Fast supervisor radius r(|v|) [m]: a lookup table filled by :func:`mamdani_radius`.
 
-    The table holds the radius every 1 mm/s over [0, 1.5] m/s (1501 entries, built in tens of
-    milliseconds); a call linearly interpolates it. Accepts a scalar (returns ``float``) or an
-    array of any shape (returns an array of that shape). ``|v|`` is used, clamped to the
-    universe; NaN counts as the top speed.
+    The table holds the radius every 1 mm/s over [0, v_max] (1501 entries for the default
+    robot, built in tens of milliseconds); a call linearly interpolates it. Accepts a scalar
+    (returns ``float``) or an array of any shape (returns an array of that shape). ``|v|`` is
+    used, clamped to the universe; NaN counts as the top speed. ``v_max`` [m/s]: the robot's
+    top speed (None: the default robot's ``robot.v_max``).
     """
 
-    __slots__ = ("_inv_step", "_last", "_table_list", "params", "speeds", "table")
+    __slots__ = ("_inv_step", "_last", "_table_list", "params", "speeds", "table", "v_max")
 
-    def __init__(self, params: SupervisorParams | None = None) -> None:
+    def __init__(self, params: SupervisorParams | None = None, v_max: float | None = None) -> None:
         self.params = params if params is not None else SupervisorParams()
-        n = round((VELOCITY_UNIVERSE[1] - VELOCITY_UNIVERSE[0]) / _LUT_SPEED_STEP) + 1
-        self.speeds: npt.NDArray[np.float64] = np.linspace(*VELOCITY_UNIVERSE, n)
+        self.v_max = _top_speed(v_max)
+        """[m/s] top of the velocity universe."""
+        n = round(self.v_max / _LUT_SPEED_STEP) + 1
+        self.speeds: npt.NDArray[np.float64] = np.linspace(0.0, self.v_max, n)
         """[m/s] table nodes."""
-        self.table: npt.NDArray[np.float64] = mamdani_radius(self.speeds, self.params)
+        self.table: npt.NDArray[np.float64] = mamdani_radius(
+            self.speeds, self.params, v_max=self.v_max
+        )
         """[m] radius at each node."""
         self.speeds.setflags(write=False)
         self.table.setflags(write=False)
         self._table_list: list[float] = self.table.tolist()
-        self._inv_step = (n - 1) / (VELOCITY_UNIVERSE[1] - VELOCITY_UNIVERSE[0])
+        self._inv_step = (n - 1) / self.v_max
         self._last = n - 1
 
     def scalar(self, speed: float) -> float:
         """Radius [m] for one speed [m/s], in pure Python (no numpy dispatch)."""
         s = abs(speed)
-        if not s < VELOCITY_UNIVERSE[1]:  # also catches NaN
+        if not s < self.v_max:  # also catches NaN
             return self._table_list[self._last]
-        x = (s - VELOCITY_UNIVERSE[0]) * self._inv_step
+        x = s * self._inv_step
         i = int(x)
         if i >= self._last:
             return self._table_list[self._last]
@@ -458,23 +487,25 @@ class FuzzyRadius:
     def array(self, speed: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
         """Radius [m] for a float64 array of speeds [m/s] (no argument conversion)."""
         # fmin (not minimum) maps NaN to the top speed; np.interp holds the ends beyond.
-        return np.interp(np.fmin(np.abs(speed), VELOCITY_UNIVERSE[1]), self.speeds, self.table)
+        return np.interp(np.fmin(np.abs(speed), self.v_max), self.speeds, self.table)
 
     def __repr__(self) -> str:
-        return f"FuzzyRadius({self.params!r})"
+        return f"FuzzyRadius({self.params!r}, v_max={self.v_max!r})"
 
 
 @functools.lru_cache(maxsize=32)
-def _skfuzzy_simulation(params: SupervisorParams, speed_step: float, radius_step: float) -> Any:
+def _skfuzzy_simulation(
+    params: SupervisorParams, speed_step: float, radius_step: float, top: float
+) -> Any:
     import skfuzzy as fuzz
     from skfuzzy import control as ctrl
 
-    n_v = round((VELOCITY_UNIVERSE[1] - VELOCITY_UNIVERSE[0]) / speed_step) + 1
+    n_v = round(top / speed_step) + 1
     n_r = round((RADIUS_UNIVERSE[1] - RADIUS_UNIVERSE[0]) / radius_step) + 1
-    velocity = ctrl.Antecedent(np.linspace(*VELOCITY_UNIVERSE, n_v), "velocity")
+    velocity = ctrl.Antecedent(np.linspace(0.0, top, n_v), "velocity")
     radius = ctrl.Consequent(np.linspace(*RADIUS_UNIVERSE, n_r), "radius", "centroid")
     velocity["low"] = fuzz.gaussmf(velocity.universe, VELOCITY_LOW_CENTRE, params.sigma_v_low)
-    velocity["high"] = fuzz.gaussmf(velocity.universe, VELOCITY_HIGH_CENTRE, params.sigma_v_high)
+    velocity["high"] = fuzz.gaussmf(velocity.universe, top, params.sigma_v_high)
     radius["small"] = fuzz.gaussmf(radius.universe, RADIUS_SMALL_CENTRE, params.sigma_r_small)
     radius["big"] = fuzz.gaussmf(radius.universe, RADIUS_BIG_CENTRE, params.sigma_r_big)
     rules = [
@@ -491,19 +522,22 @@ def radius_skfuzzy(
     *,
     speed_step: float = _SKFUZZY_SPEED_STEP,
     radius_step: float = _SKFUZZY_RADIUS_STEP,
+    v_max: float | None = None,
 ) -> float:
     """Reference supervisor radius [m] for one speed [m/s], computed by skfuzzy.control.
 
     Antecedent "velocity" and Consequent "radius" with gaussmf terms, the two rules, a
     ``ControlSystemSimulation`` and centroid defuzzification, on universes sampled every
-    ``speed_step`` [m/s] and ``radius_step`` [m]. Slow (~2 ms per call): use :class:`FuzzyRadius`.
+    ``speed_step`` [m/s] and ``radius_step`` [m] (velocity over [0, ``v_max``], the default
+    robot's when None). Slow (~2 ms per call): use :class:`FuzzyRadius`.
     """
     params = params if params is not None else SupervisorParams()
+    top = _top_speed(v_max)
     s = abs(float(speed))
     if math.isnan(s):
-        s = VELOCITY_UNIVERSE[1]
-    sim = _skfuzzy_simulation(params, float(speed_step), float(radius_step))
-    sim.input["velocity"] = min(s, VELOCITY_UNIVERSE[1])
+        s = top
+    sim = _skfuzzy_simulation(params, float(speed_step), float(radius_step), top)
+    sim.input["velocity"] = min(s, top)
     with warnings.catch_warnings():
         # scikit-fuzzy 0.5 calls np.maximum(a, b, out) positionally, deprecated in numpy 2.4.
         warnings.filterwarnings(
@@ -555,15 +589,25 @@ class Supervisor:
     (``params.command_horizon > 0``), SAFE also needs the policy's command to close in
     (``command_clearance < d - CLOSING_TOLERANCE``; NaN counts as closing) or the safe layer to
     have escalated; otherwise the policy keeps control.
+
+    ``v_max`` [m/s]: the robot's top speed, the top of the fuzzy velocity universe (None: the
+    default robot's ``robot.v_max``; for an env with other robot limits pass its
+    ``single_action_space.high[0]``).
     """
 
-    def __init__(self, params: SupervisorParams | None = None, num_worlds: int = 1) -> None:
+    def __init__(
+        self,
+        params: SupervisorParams | None = None,
+        num_worlds: int = 1,
+        *,
+        v_max: float | None = None,
+    ) -> None:
         if isinstance(num_worlds, bool) or not isinstance(num_worlds, int | np.integer):
             raise ConfigError(f"num_worlds must be an int >= 1, got {num_worlds!r}")
         if num_worlds < 1:
             raise ConfigError(f"num_worlds must be an int >= 1, got {num_worlds}")
         self.params = params if params is not None else SupervisorParams()
-        self.radius = FuzzyRadius(self.params)
+        self.radius = FuzzyRadius(self.params, v_max)
         self.num_worlds = int(num_worlds)
         n = self.num_worlds
         self._prev = np.zeros(n, dtype=np.int8)  # Mode of the previous step
