@@ -65,6 +65,7 @@ class ToyNavVectorEnv(VectorEnv):
         self.reward_kind = reward
         self.split_offset = 0 if split == "train" else 1_000_003
         self.max_steps = max_steps
+        self.control_period = DT  # [s] as the nav_core envs report theirs
         self.goal_range = goal_range
         self.single_observation_space = gym.spaces.Dict(
             {

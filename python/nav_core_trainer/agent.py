@@ -47,6 +47,7 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
+from nav_core.env import ACTION_HIGH, ACTION_LOW
 from nav_core_trainer.networks import NETWORKS, make_networks, unscale_action
 from nav_core_trainer.replay import Batch
 
@@ -64,10 +65,11 @@ def resolve_device(device: str) -> torch.device:
 class AgentConfig:
     """Hyper-parameters of :class:`E2TD3Agent` (defaults: TD3 paper / docs/design.md)."""
 
-    action_low: Sequence[float] = (-0.5, -1.5)
-    """Lower action bounds ``(v [m/s], w [rad/s])``."""
-    action_high: Sequence[float] = (1.5, 1.5)
-    """Upper action bounds ``(v [m/s], w [rad/s])``."""
+    action_low: Sequence[float] = tuple(float(x) for x in ACTION_LOW)
+    """Lower action bounds ``(v [m/s], w [rad/s])`` (default: the default robot's; training
+    passes its env's ``single_action_space.low``)."""
+    action_high: Sequence[float] = tuple(float(x) for x in ACTION_HIGH)
+    """Upper action bounds ``(v [m/s], w [rad/s])`` (see ``action_low``)."""
     image_size: int = 60
     """Costmap side [pixels]."""
     waypoint_scale: float = 3.0

@@ -263,8 +263,8 @@ def run_algo(
     if worlds is None:
         for old in folder.glob("*.npz"):
             old.unlink()
-    dt = 0.1
-    ped_radius = float(env.engine_config.get("crowd.radius", 0.25))
+    dt = env.control_period  # [s] the env's own (timing.control_period)
+    ped_radius = float(env.settings["crowd.radius"])
     map_name = cfg.map if not cfg.map.endswith((".yaml", ".yml")) else Path(cfg.map).stem
 
     # Which episodes each world runs: a step share, or a number of episodes (of the full run).

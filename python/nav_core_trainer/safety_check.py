@@ -107,7 +107,6 @@ def _check(cfg: SafetyCheckConfig) -> None:
 def random_policy_contacts(cfg: SafetyCheckConfig) -> dict[str, VariantCounts]:
     """Run both variants to ``cfg.episodes`` episodes each; ``{"supervised", "unsupervised"}``."""
     import nav_core
-    from nav_core.env import ACTION_HIGH, ACTION_LOW
     from nav_core.supervisor import CRITICAL_SITUATION_DISTANCE, Mode, Supervisor, SupervisorParams
 
     _check(cfg)
@@ -120,7 +119,8 @@ def random_policy_contacts(cfg: SafetyCheckConfig) -> dict[str, VariantCounts]:
         task={"task.max_steps": cfg.episode_steps},
     )
     obs, info = env.reset(seed=[cfg.seed + i for i in range(w)] * 2)
-    sup = Supervisor(params, w)
+    low, high = env.single_action_space.low, env.single_action_space.high  # the env's robot
+    sup = Supervisor(params, w, v_max=float(high[0]))
     rng = np.random.default_rng(cfg.seed)
     counts = {"supervised": VariantCounts(), "unsupervised": VariantCounts()}
     variants = (("supervised", slice(0, w)), ("unsupervised", slice(w, 2 * w)))
@@ -132,7 +132,7 @@ def random_policy_contacts(cfg: SafetyCheckConfig) -> dict[str, VariantCounts]:
 
         bar = tqdm(total=2 * cfg.episodes, desc="safety check", unit="episode")
     while min(c.episodes for c in counts.values()) < cfg.episodes:
-        proposal = rng.uniform(ACTION_LOW, ACTION_HIGH, size=(w, 2)).astype(np.float32)
+        proposal = rng.uniform(low, high, size=(w, 2)).astype(np.float32)
         s = slice(0, w)
         clearance = None
         if params.action_aware:

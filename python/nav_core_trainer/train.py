@@ -576,7 +576,7 @@ def evaluate(agent: E2TD3Agent, env: Any, seed: int) -> dict[str, float]:
     success = np.zeros(n, dtype=bool)
     distance = np.zeros(n)
     r_collision = np.zeros(n)
-    dt = float(getattr(env, "control_period", 0.1))
+    dt = float(env.control_period)  # [s] the env's own (timing.control_period)
     sq_err, critical, steps = 0.0, 0, 0
     while not finished.all():
         action = agent.act(obs, noise_std=0.0)

@@ -104,10 +104,10 @@ __all__ = [
 OBJECTIVES = ("switches", "critical")
 """Objective names, in the order of pymoo's ``F`` columns (both minimised, per episode)."""
 SIGMA_NAMES = ("sigma_v_low", "sigma_v_high", "sigma_r_small", "sigma_r_big")
-ACTION_LOW = _env.ACTION_LOW.astype(np.float64)  # [m/s, rad/s] the env's action box
+ACTION_LOW = _env.ACTION_LOW.astype(np.float64)  # [m/s, rad/s] the default robot's action box
 ACTION_HIGH = _env.ACTION_HIGH.astype(np.float64)
 ACTION_HALF_RANGE = (ACTION_HIGH - ACTION_LOW) / 2.0
-"""[m/s, rad/s] unit of ``action_noise``: (1.0, 1.5)."""
+"""[m/s, rad/s] unit of ``action_noise``: the default robot's half-range, (1.0, 1.5)."""
 MUTATION_ETA = 20.0
 """Polynomial-mutation distribution index: mean step 1/(eta+2) of the range (~0.066)."""
 CROSSOVER_ETA = 15.0
@@ -387,7 +387,8 @@ def run_episodes(
             f"the vector env has {env.num_envs} worlds; {n_sets} parameter sets x {n_ep} "
             f"episodes need {n}"
         )
-    sups = [None if p is None else Supervisor(p, n_ep) for p in param_sets]
+    low, high = env.single_action_space.low, env.single_action_space.high  # the env's robot
+    sups = [None if p is None else Supervisor(p, n_ep, v_max=float(high[0])) for p in param_sets]
     horizons = {p.command_horizon for p in param_sets if p is not None and p.action_aware}
     noise = np.stack(
         [episode_noise(noise_seed, s, max_steps + 1, action_noise) for s in episode_seeds], axis=1
@@ -400,7 +401,7 @@ def run_episodes(
     success = np.zeros(n, bool)
     for t in range(max_steps + 1):
         noisy = policy(obs, info).reshape(n_sets, n_ep, 2) + noise[t][None]
-        noisy = np.clip(noisy, ACTION_LOW, ACTION_HIGH).reshape(n, 2)
+        noisy = np.clip(noisy, low, high).reshape(n, 2)
         actions = noisy.copy()
         d = np.asarray(info["scan_clearance"], dtype=np.float64)  # what the supervisor sees
         d_true = np.asarray(info["min_obstacle_distance"], dtype=np.float64)
