@@ -15,6 +15,7 @@ Each subcommand parses its own flags (``nav-core <cmd> --help``).
 
 from __future__ import annotations
 
+import errno
 import sys
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -152,6 +153,18 @@ COMMANDS: dict[str, tuple[Callable[[Sequence[str]], int], str]] = {
 }
 
 
+# Errors of the disk, not of the program: one line and exit 2 (like a bad option), no traceback.
+_STORAGE_ERRNOS = {errno.ENOSPC, errno.EDQUOT, errno.EROFS, errno.EACCES, errno.EPERM, errno.EFBIG}
+
+
+def storage_error(err: OSError) -> str:
+    """One line for a file operation the system refused: what, where, what to do about it."""
+    what, why = err.filename or "a file", err.strerror or str(err)
+    if err.errno in (errno.ENOSPC, errno.EDQUOT, errno.EFBIG):
+        return f"cannot write {what}: {why}; free some space or pass an --out on another disk"
+    return f"cannot access {what}: {why}; check its permissions, or pass an --out you can write to"
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of ``nav-core``."""
     args = list(sys.argv[1:] if argv is None else argv)
@@ -167,12 +180,27 @@ def main(argv: Sequence[str] | None = None) -> int:
             file=sys.stderr,
         )
         return 2
+    import warnings
+
     from nav_core.errors import NavCoreError
 
+    def one_line(
+        message: Warning | str, category: type[Warning], *args: object, **kw: object
+    ) -> None:
+        # a warning is news for the user: one line naming the command, not a source location
+        print(f"nav-core {name}: warning: {message}", file=sys.stderr)
+
     try:
-        return COMMANDS[name][0](rest)
+        with warnings.catch_warnings():
+            warnings.showwarning = one_line
+            return COMMANDS[name][0](rest)
     except NavCoreError as err:
         print(f"nav-core {name}: {type(err).__name__}: {err}", file=sys.stderr)
+        return 2
+    except OSError as err:
+        if err.errno not in _STORAGE_ERRNOS:
+            raise
+        print(f"nav-core {name}: {storage_error(err)}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print(f"nav-core {name}: interrupted", file=sys.stderr)

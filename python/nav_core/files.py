@@ -57,7 +57,9 @@ def atomic_write(path: str | os.PathLike[str], data: bytes | str, *, parents: bo
             fh.flush()
             os.fsync(fh.fileno())
         os.replace(tmp, target)
-    except BaseException:
+    except BaseException as err:
         Path(tmp).unlink(missing_ok=True)
+        if isinstance(err, OSError) and err.filename is None:
+            err.filename = str(target)  # a failed write() names no file: name the one meant
         raise
     return target

@@ -13,7 +13,7 @@ the export uses ``torch.export`` instead; it needs nothing but torch to load.
 from __future__ import annotations
 
 import json
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -28,6 +28,8 @@ __all__ = [
     "POLICY_FILE",
     "TorchPolicy",
     "bundled_policy",
+    "check_costmap",
+    "default_costmap_shape",
     "load_policy",
     "policy_folder",
 ]
@@ -86,7 +88,7 @@ class TorchPolicy:
         costmap = np.asarray(obs["costmap"])
         single = costmap.ndim == 2
         if costmap.shape[-2:] != self.costmap_shape:
-            raise ValueError(
+            raise PolicyError(  # a ValueError too
                 f"costmap has shape {costmap.shape}, this policy expects (N,) + "
                 f"{self.costmap_shape} uint8 images"
             )
@@ -101,6 +103,30 @@ class TorchPolicy:
             out = self.module(arrays["costmap"], arrays["velocity"], arrays["waypoint"])
         action = out.numpy().astype(np.float32, copy=False)
         return action[0] if single else action
+
+
+def default_costmap_shape() -> tuple[int, int]:
+    """The costmap of an env built with the engine's defaults (rounded as the engine does),
+    known before any env is built."""
+    from nav_core import _core
+
+    c = _core.default_config()
+    ratio = np.float32(c["costmap.size_m"]) / np.float32(c["costmap.resolution"])
+    side = int(np.floor(float(ratio) + 0.5))
+    return (side, side)
+
+
+def check_costmap(policy: TorchPolicy, shape: Sequence[int], name: object) -> None:
+    """PolicyError unless ``policy`` (called ``name`` in the message) reads the costmaps of
+    ``shape`` that the env gives: before a run, not at its first step."""
+    got = tuple(int(x) for x in shape)
+    if got != policy.costmap_shape:
+        want = " x ".join(map(str, policy.costmap_shape))
+        raise PolicyError(
+            f"policy {name} reads {want} costmaps but the env gives {' x '.join(map(str, got))} "
+            f"(costmap.size_m / costmap.resolution): it was trained with other costmap "
+            f"settings; run it with those, or pass a policy trained with these"
+        )
 
 
 def load_policy(path: str | Path) -> TorchPolicy:

@@ -132,16 +132,25 @@ def make_controller(
     first_row: int = 0,
     root: Path | None = None,
     command_clearance: Callable[[Any, float], Any] | None = None,
+    costmap_shape: Sequence[int] | None = None,
 ) -> tuple[Controller, Any]:
     """``(controller, supervisor or None)`` for an algorithm key.
 
     ``controller(obs, info) -> (actions (N, 2), modes int8 (N,))`` for a batched observation;
     ``first_row`` is the global index of the batch's first world (a job's chunk); ``root``
     the folder a relative policy path in ``algo`` is read from (default: the cwd);
-    ``command_clearance`` the env's method of that name (an action-aware supervisor needs it).
+    ``command_clearance`` the env's method of that name (an action-aware supervisor needs it);
+    ``costmap_shape`` the env's costmap shape, which a learned policy must read (a PolicyError
+    otherwise; None: not checked).
     """
-    from nav_core.policy import load_policy, policy_folder
+    from nav_core.policy import check_costmap, load_policy, policy_folder
     from nav_core.supervisor import SupervisedPolicy, Supervisor, params_for_policy
+
+    def loaded(path: Any) -> Any:
+        pol = load_policy(path)
+        if costmap_shape is not None:
+            check_costmap(pol, costmap_shape, path)
+        return pol
 
     base = algo[: -len(SUPERVISED)] if algo.endswith(SUPERVISED) else algo
     policy: Callable[[Any], Any] | None
@@ -160,7 +169,7 @@ def make_controller(
                 f"algorithm {algo!r} needs --{flag.replace('_', '-')} <exported actor folder> "
                 f"(the 'export' folder of a `nav-core train` run)"
             )
-        policy = TiledPolicy(load_policy(path), first_row)
+        policy = TiledPolicy(loaded(path), first_row)
         folder = policy_folder(path)
     else:
         p = Path(base) if root is None else root / base
@@ -169,7 +178,7 @@ def make_controller(
                 f"unknown algorithm {algo!r}: expected dwa, rl, rl+dwa, or the folder of an "
                 f"exported policy, each optionally followed by '+supervisor'"
             )
-        policy = TiledPolicy(load_policy(p), first_row)
+        policy = TiledPolicy(loaded(p), first_row)
         folder = policy_folder(p)
 
     def expert(obs: dict[str, np.ndarray], info: dict[str, Any]) -> np.ndarray:
@@ -207,13 +216,23 @@ def make_controller(
 
 
 def _validate(cfg: EvalConfig) -> None:
+    import warnings
+
+    from nav_core.errors import NavCoreError
+    from nav_core.maps import resolve_map
+    from nav_core.supervisor import SupervisorParams
+
     problems = []
     if not cfg.algos:
         problems.append("algos is empty: name at least one of dwa, rl, rl+dwa, rl+dwa+supervisor")
     if len(set(cfg.algos)) != len(cfg.algos):
         problems.append(f"algos has duplicates: {list(cfg.algos)}")
-    if cfg.steps < 1 and cfg.episodes < 1:
+    if isinstance(cfg.episodes, bool) or not isinstance(cfg.episodes, int) or cfg.episodes < 0:
+        problems.append(f"episodes must be an integer >= 0 (0: use steps), got {cfg.episodes!r}")
+    elif cfg.steps < 1 and cfg.episodes < 1:
         problems.append("steps (or episodes) must be >= 1")
+    if isinstance(cfg.seed, bool) or not isinstance(cfg.seed, int) or not 0 <= cfg.seed < 2**63:
+        problems.append(f"seed must be an integer in [0, 2**63), got {cfg.seed!r}")
     if cfg.num_envs < 1:
         problems.append(f"num_envs must be >= 1, got {cfg.num_envs}")
     if cfg.split not in ("train", "test", "all"):
@@ -224,6 +243,23 @@ def _validate(cfg: EvalConfig) -> None:
         check_options(cfg.jobs, cfg.ray)
     except ConfigError as err:
         problems.append(str(err))
+    try:  # before anything is written: a bad --map leaves no output folder behind
+        resolve_map(cfg.map)
+    except NavCoreError as err:
+        problems.append(f"map: {err}")
+    if cfg.supervisor is not None:
+        # read even when unused, so a broken file is found now and not at the run that needs it
+        try:
+            SupervisorParams.load(cfg.supervisor)
+        except ConfigError as err:
+            problems.append(f"supervisor: {err}")
+        else:
+            if not any(a.endswith(SUPERVISED) for a in cfg.algos):
+                warnings.warn(
+                    f"--supervisor {cfg.supervisor} is not used: no algorithm of "
+                    f"{list(cfg.algos)} ends in {SUPERVISED!r}",
+                    stacklevel=2,
+                )
     if problems:
         raise ConfigError("invalid EvalConfig: " + "; ".join(problems))
 
@@ -256,8 +292,9 @@ def run_algo(
         n_pedestrians=cfg.n_pedestrians,
     )
     controller, supervisor = make_controller(
-        algo, cfg, n, first_row=mine.start, root=root, command_clearance=env.command_clearance
-    )
+        algo, cfg, n, first_row=mine.start, root=root, command_clearance=env.command_clearance,
+        costmap_shape=env.single_observation_space["costmap"].shape,
+    )  # fmt: skip
     folder = Path(cfg.out) / "episodes" / _slug(algo)
     folder.mkdir(parents=True, exist_ok=True)
     if worlds is None:
@@ -537,8 +574,12 @@ def _evaluate_into(cfg: EvalConfig, out: Path) -> EvalResult:
     def unused(actions: Any, horizon: float) -> Any:
         raise AssertionError("only resolves the controllers; never steps them")
 
+    from nav_core.policy import default_costmap_shape
+
     for algo in cfg.algos:
-        make_controller(algo, cfg, 1, command_clearance=unused)
+        make_controller(
+            algo, cfg, 1, command_clearance=unused, costmap_shape=default_costmap_shape()
+        )
     recordings: dict[str, list[Path]] = {}
     total = None if cfg.episodes > 0 else cfg.steps * len(cfg.algos)
     with (
@@ -607,7 +648,12 @@ def cli_evaluate(argv: Sequence[str] | None = None) -> int:
     import tyro
 
     cfg = tyro.cli(EvalConfig, args=None if argv is None else list(argv), prog="nav-core evaluate")
-    result = evaluate(cfg)
+    try:
+        result = evaluate(cfg)
+    except OSError as err:  # `nav-core` reports a full disk in one line: say where
+        if err.filename is None:
+            err.filename = f"a file in {cfg.out}"
+        raise
     print(result.table_md.read_text())
     print(f"wrote {result.table_md}, {result.table_csv}, {result.results_json}, {result.plot}")
     return 0

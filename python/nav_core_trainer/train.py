@@ -311,6 +311,25 @@ def _net_kwargs(cfg: TrainConfig) -> dict[str, Any]:
 
 
 # ---------------------------------------------------------------------------- run dir, CSV
+def _device_problem(device: str) -> str | None:
+    """Why ``device`` cannot run the networks here (None: it can): checked before the run
+    folder is made, not at the first tensor moved there."""
+    try:
+        dev = resolve_device(device)
+    except (RuntimeError, TypeError) as err:
+        return f"device must be auto, cpu, cuda or cuda:<index>, got {device!r} ({err})"
+    if dev.type != "cuda":
+        return None
+    if not torch.cuda.is_available():
+        return f"device {device!r} needs a CUDA GPU and torch sees none; use --device cpu or auto"
+    if dev.index is not None and dev.index >= torch.cuda.device_count():
+        return (
+            f"device {device!r}: torch sees {torch.cuda.device_count()} CUDA GPU(s), "
+            f"cuda:0 to cuda:{torch.cuda.device_count() - 1}"
+        )
+    return None
+
+
 def _validate(cfg: TrainConfig) -> None:
     problems = []
     if cfg.algo not in ("td3", "e2td3"):
@@ -344,10 +363,21 @@ def _validate(cfg: TrainConfig) -> None:
         "dagger_steps",
         "warm_start_critic_steps",
     ):
-        if getattr(cfg, name) < 0:
+        if not np.isfinite(getattr(cfg, name)):  # NaN passes every comparison below
+            problems.append(f"{name} must be a finite number, got {getattr(cfg, name)}")
+        elif getattr(cfg, name) < 0:
             problems.append(f"{name} must be >= 0, got {getattr(cfg, name)}")
-    if cfg.lam_final is not None and cfg.lam_final < 0:
+    if cfg.lam_final is not None and not np.isfinite(cfg.lam_final):
+        problems.append(f"lam_final must be a finite number, got {cfg.lam_final}")
+    elif cfg.lam_final is not None and cfg.lam_final < 0:
         problems.append(f"lam_final must be >= 0, got {cfg.lam_final}")
+    if not (np.isfinite(cfg.lr) and cfg.lr > 0):
+        problems.append(f"lr must be a finite number > 0, got {cfg.lr}")
+    if isinstance(cfg.seed, bool) or not isinstance(cfg.seed, int) or not 0 <= cfg.seed < 2**63:
+        problems.append(f"seed must be an integer in [0, 2**63), got {cfg.seed!r}")
+    device_problem = _device_problem(cfg.device)
+    if device_problem:
+        problems.append(device_problem)
     if cfg.lam_decay_steps is not None and cfg.lam_decay_steps <= 0:
         problems.append(f"lam_decay_steps must be > 0, got {cfg.lam_decay_steps}")
     if not 0.0 < cfg.tau <= 1.0:
@@ -517,24 +547,51 @@ def _save_checkpoint(
         shutil.rmtree(tmp)
     if old.exists() and final.is_dir():
         shutil.rmtree(old)  # a save interrupted after its swap: checkpoint is the newest
-    tmp.mkdir()
-    agent.save(tmp / "agent.pt")
-    buffer.save(str(tmp / "buffer.npz"))
-    torch.save(
-        {
-            "kind": kind,
-            "loop": asdict(state),
-            "rng": rng.bit_generator.state,
-            "torch_rng": torch.get_rng_state(),
-        },
-        tmp / "trainer.pt",
-    )
+    try:
+        tmp.mkdir()
+        agent.save(tmp / "agent.pt")
+        buffer.save(str(tmp / "buffer.npz"))
+        torch.save(
+            {
+                "kind": kind,
+                "loop": asdict(state),
+                "rng": rng.bit_generator.state,
+                "torch_rng": torch.get_rng_state(),
+            },
+            tmp / "trainer.pt",
+        )
+    except (OSError, RuntimeError) as err:  # torch wraps a failed write in a RuntimeError
+        # A full disk (or a folder gone read-only): drop the half-written copy, which would
+        # only take more space, and stop with the last whole checkpoint still in place.
+        shutil.rmtree(tmp, ignore_errors=True)
+        kept = (
+            f"the previous checkpoint (step {_checkpoint_step(final)}) is kept: free some "
+            f"space and continue with --resume"
+            if final.is_dir()
+            else "there is no earlier checkpoint"
+        )
+        if isinstance(err, OSError):
+            reason = f"{err.strerror or err} ({err.filename or tmp})"
+        else:  # torch reports a short write as e.g. "unexpected pos 704 vs 598"
+            reason = f"the write failed ({str(err).splitlines()[0]}; is the disk full?)"
+        raise NavCoreError(
+            f"cannot write the {kind} checkpoint at step {state.global_step} in {run}: "
+            f"{reason}; the partial checkpoint.tmp was removed and {kept}"
+        ) from err
     if final.exists():
         final.rename(old)
     tmp.rename(final)
     if old.exists():
         shutil.rmtree(old)
     return final
+
+
+def _checkpoint_step(ckpt: Path) -> int | str:
+    """The env step a whole checkpoint folder was saved at ("?" when it cannot be read)."""
+    try:
+        return int(torch.load(ckpt / "trainer.pt", weights_only=True)["loop"]["global_step"])
+    except Exception:
+        return "?"
 
 
 def _load_checkpoint(
@@ -919,14 +976,20 @@ def train(cfg: TrainConfig, env_factory: EnvFactory | None = None) -> TrainResul
 
 def cli_train(argv: Sequence[str] | None = None) -> int:
     """``nav-core train`` entry point: parse a :class:`TrainConfig` with tyro and train."""
+    import sys
+
     import tyro
 
     cfg = tyro.cli(TrainConfig, args=None if argv is None else list(argv), prog="nav-core train")
     try:
         result = train(cfg)
-    except NavCoreError as err:
-        print(f"error: {err}")
+    except NavCoreError as err:  # the one-line form of `nav-core`, on stderr
+        print(f"nav-core train: {type(err).__name__}: {err}", file=sys.stderr)
         return 2
+    except OSError as err:  # `nav-core` reports a full disk in one line: say where
+        if err.filename is None:
+            err.filename = f"a file in {cfg.out}"
+        raise
     print(f"run: {result.run_dir}")
     print(f"policy: {result.export}")
     if result.final_eval:

@@ -283,6 +283,10 @@ def validate(cfg: TuneConfig) -> None:
             f"TuneConfig.policy must be 'dwa' or an exported actor folder (actor.pt2 + "
             f"policy.json); {cfg.policy!r} does not exist"
         )
+    try:  # (cached: the tuning's envs read it again)
+        resolve_map(cfg.map)
+    except NavCoreError as err:
+        raise ConfigError(f"TuneConfig.map {cfg.map!r}: {err}") from None
 
 
 def _write_json(path: Path, obj: Any) -> None:
@@ -343,12 +347,14 @@ def make_policy(spec: str, first_row: int = 0) -> PolicyFn:
             return np.asarray(info["expert_action"], dtype=np.float64)
 
         return dwa
-    from nav_core.policy import load_policy
+    from nav_core.policy import check_costmap, default_costmap_shape, load_policy
 
     try:
-        actor = TiledPolicy(load_policy(spec), first_row)
+        loaded = load_policy(spec)
     except FileNotFoundError as e:
         raise ConfigError(str(e)) from None
+    check_costmap(loaded, default_costmap_shape(), spec)  # the tuning's envs use the defaults
+    actor = TiledPolicy(loaded, first_row)
 
     def learned(obs: Mapping[str, Any], info: Mapping[str, Any]) -> npt.NDArray[np.float64]:
         return np.asarray(actor(obs), dtype=np.float64)
@@ -710,8 +716,8 @@ def tune(cfg: TuneConfig) -> TuneResult:
         os.environ.setdefault("RAYON_NUM_THREADS", str(cfg.workers))
     from tqdm.auto import tqdm
 
+    policy = make_policy(cfg.policy)  # before --out exists: a bad policy leaves no folder
     cfg.out.mkdir(parents=True, exist_ok=True)
-    policy = make_policy(cfg.policy)
     # one tuner per out folder: two would resume the same checkpoint.pkl and overwrite it
     with hold_folder(cfg.out, "nav-core tune-supervisor"):
         with open_backend(cfg.jobs, cfg.ray) as backend:
@@ -969,7 +975,12 @@ def cli_tune(argv: Sequence[str] | None = None) -> int:
     cfg = tyro.cli(
         TuneConfig, args=None if argv is None else list(argv), prog="nav-core tune-supervisor"
     )
-    result = tune(cfg)
+    try:
+        result = tune(cfg)
+    except OSError as err:  # `nav-core` reports a full disk in one line: say where
+        if err.filename is None:
+            err.filename = f"a file in {cfg.out}"
+        raise
     s, c = result.chosen_objectives
     print(f"wrote {result.out}: {', '.join(p.name for p in result.files.values())}")
     print(f"pareto front: {len(result.pareto_params)} points; chosen (knee) {result.chosen}")
