@@ -16,6 +16,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
+from nav_core import default_config
 from nav_core.errors import ConfigError
 
 from .convert import ScanData, scan_geometry_fault
@@ -32,6 +33,10 @@ __all__ = [
 ]
 
 PolicyFn = Callable[[Mapping[str, np.ndarray]], Any]
+
+# The robot's limits are the engine's (nav_core.default_config()): a policy deployed here sees
+# the action box it was trained with unless the parameters say otherwise.
+_ENGINE = default_config()
 
 
 class ControllerError(RuntimeError):
@@ -50,9 +55,9 @@ class ControllerConfig:
     safe_lookahead: float = 0.3  # [m] pure-pursuit lookahead of the safe policy
     safe_speed: float = 0.5  # [m/s] speed of the safe policy
     goal_tolerance: float = 0.5  # [m] final goal reached within this distance
-    v_min: float = -0.5  # [m/s]
-    v_max: float = 1.5  # [m/s]
-    w_max: float = 1.5  # [rad/s]
+    v_min: float = _ENGINE["robot.v_min"]  # [m/s]
+    v_max: float = _ENGINE["robot.v_max"]  # [m/s]
+    w_max: float = _ENGINE["robot.w_max"]  # [rad/s]
 
     def __post_init__(self) -> None:
         positive = (
@@ -143,10 +148,11 @@ def load_policy(spec: str) -> PolicyFn | None:
     return fn
 
 
-def load_supervisor(path: str, policy: str = "dwa") -> Any:
+def load_supervisor(path: str, policy: str = "dwa", v_max: float | None = None) -> Any:
     """``nav_core.supervisor.Supervisor`` from a params file; ``""``: the one tuned for
     ``policy`` (a policy folder's ``supervisor.json``; the bundled ``e2td3`` carries one), else
-    the default params."""
+    the default params. ``v_max`` [m/s]: the robot's top speed, the top of the fuzzy velocity
+    universe (None: the engine's default robot's)."""
     from nav_core.supervisor import Supervisor, params_for_policy
 
     folder = None
@@ -154,7 +160,7 @@ def load_supervisor(path: str, policy: str = "dwa") -> Any:
         from nav_core.policy import policy_folder
 
         folder = policy_folder(policy.strip())
-    return Supervisor(params_for_policy(folder, path or None))
+    return Supervisor(params_for_policy(folder, path or None), v_max=v_max)
 
 
 def _pair(value: Any, what: str) -> tuple[float, float]:
@@ -267,7 +273,6 @@ class NavigationController:
                 "robot.w_max": config.w_max,
                 "costmap.size_m": config.costmap_size,
                 "costmap.resolution": config.costmap_resolution,
-                "costmap.inscribed_radius": config.robot_radius,
                 "costmap.inflation_radius": config.inflation_radius,
             },
             task={

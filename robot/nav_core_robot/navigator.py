@@ -51,6 +51,8 @@ from .controller import (
 
 __all__ = ["NavigatorNode", "main"]
 
+_LIMITS = ControllerConfig()  # the robot limits' defaults: the engine's (one source)
+
 #: name -> (default, description); every parameter the node reads, declared in ``__init__``.
 PARAMETERS: dict[str, tuple[Any, str]] = {
     "scan_topic": ("/scan", "sensor_msgs/LaserScan input"),
@@ -84,9 +86,9 @@ PARAMETERS: dict[str, tuple[Any, str]] = {
     "safe_lookahead": (0.3, "[m] pure-pursuit lookahead of the safe policy"),
     "safe_speed": (0.5, "[m/s] pure-pursuit speed of the safe policy"),
     "goal_tolerance": (0.5, "[m] goal reached within this distance"),
-    "v_min": (-0.5, "[m/s] lowest linear command"),
-    "v_max": (1.5, "[m/s] highest linear command"),
-    "w_max": (1.5, "[rad/s] largest |angular| command"),
+    "v_min": (_LIMITS.v_min, "[m/s] lowest linear command"),
+    "v_max": (_LIMITS.v_max, "[m/s] highest linear command"),
+    "w_max": (_LIMITS.w_max, "[rad/s] largest |angular| command"),
     "stop_duration": (1.0, "[s] keep publishing zero this long after goal reached/cancelled"),
     "log_throttle": (2.0, "[s] shortest interval between two log lines of the same kind"),
 }
@@ -119,7 +121,7 @@ class NavigatorNode(Node):
         self.controller = NavigationController(
             config,
             load_policy(str(p["policy"])),
-            load_supervisor(str(p["supervisor_params"]), str(p["policy"])),
+            load_supervisor(str(p["supervisor_params"]), str(p["policy"]), config.v_max),
         )
         self._period = 1.0 / float(p["control_rate"])
 
