@@ -32,7 +32,12 @@ import dataclasses
 import enum
 import io
 import json
+import math
+import numbers
 import os
+import struct
+import zipfile
+import zlib
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -76,6 +81,9 @@ class Mode(enum.IntEnum):
 _PER_STEP_VECTOR_KEYS: dict[str, int] = {"pose": 3, "velocity": 2, "action": 2, "expert_action": 2}
 _PER_STEP_SCALAR_KEYS = ("t", "min_obstacle_distance", "reward", "r_collision")
 _PER_STEP_BOOL_KEYS = ("contact_wall", "contact_person")
+# Keys whose values must be finite, and those that may also be NaN ("unknown") but never +-inf.
+_FINITE_KEYS = ("t", "pose", "velocity", "action", "goal")
+_FINITE_OR_NAN_KEYS = ("expert_action", "reward", "r_collision", "pedestrians")
 _ALL_KEYS = (
     "t",
     "pose",
@@ -121,6 +129,54 @@ class EpisodeMeta:
     format_version: int = FORMAT_VERSION
     """Layout version; :func:`load_episode` refuses other versions."""
 
+    def __post_init__(self) -> None:
+        """Checks every field's type and range (:class:`RecordingError` naming the field), so a
+        file with ``"success": "yes"`` or ``"dt": -1`` is refused, not loaded as it is."""
+        if _is_int(self.format_version) and int(self.format_version) == FORMAT_VERSION:
+            self.format_version = int(self.format_version)
+        else:
+            raise RecordingError(_version_message(self.format_version))
+        if self.source not in ("sim", "robot"):
+            raise RecordingError(
+                f"episode meta 'source' must be 'sim' or 'robot', got {self.source!r}"
+            )
+        for name in ("map_name", "policy_name"):
+            if not isinstance(getattr(self, name), str):
+                raise RecordingError(
+                    f"episode meta {name!r} must be a string, got {getattr(self, name)!r:.60}"
+                )
+        if self.seed is not None:
+            # World seeds are u64 in the engine.
+            if not (_is_int(self.seed) and 0 <= int(self.seed) < 2**64):
+                raise RecordingError(
+                    f"episode meta 'seed' must be null or an integer in [0, 2**64), got "
+                    f"{self.seed!r:.60}"
+                )
+            self.seed = int(self.seed)
+        for name in ("terminated", "truncated", "success"):
+            value = getattr(self, name)
+            if not isinstance(value, (bool, np.bool_)):
+                raise RecordingError(
+                    f"episode meta {name!r} must be true or false, got {value!r:.60}"
+                )
+            setattr(self, name, bool(value))
+        for name, unit in (("dt", "s"), ("robot_radius", "m")):
+            value = getattr(self, name)
+            if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
+                raise RecordingError(
+                    f"episode meta {name!r} must be a number [{unit}], got {value!r:.60}"
+                )
+            if not (math.isfinite(value) and value > 0):
+                raise RecordingError(
+                    f"episode meta {name!r} must be finite and > 0 [{unit}], got {value!r}"
+                )
+            setattr(self, name, float(value))
+        if not isinstance(self.extra, dict):
+            raise RecordingError(
+                f"episode meta 'extra' must be a JSON object (dict), got "
+                f"{type(self.extra).__name__}"
+            )
+
     def to_json(self) -> str:
         """Serialise to a JSON object string (:class:`RecordingError` if not serialisable)."""
         try:
@@ -133,31 +189,27 @@ class EpisodeMeta:
 
     @classmethod
     def from_json(cls, text: str) -> EpisodeMeta:
-        """Parse and check the ``meta`` string of an episode file."""
+        """Parse and check the ``meta`` string of an episode file: every field present, of its
+        type and in its range (:class:`RecordingError` naming the field)."""
         try:
             raw = json.loads(text)
-        except json.JSONDecodeError as exc:
+        except (ValueError, RecursionError) as exc:  # JSONDecodeError, over-long integers
             raise RecordingError(f"episode 'meta' is not valid JSON: {exc}") from exc
         if not isinstance(raw, dict):
             raise RecordingError(f"episode 'meta' must be a JSON object, got {type(raw).__name__}")
         version = raw.get("format_version")
-        if version != FORMAT_VERSION:
-            raise RecordingError(
-                f"episode format_version is {version!r}; this nav_core reads version "
-                f"{FORMAT_VERSION} only (re-record, or use the nav_core release that wrote it)"
-            )
+        if not (_is_int(version) and version == FORMAT_VERSION):
+            raise RecordingError(_version_message(version))
         known = {f.name for f in dataclasses.fields(cls)}
         unknown = sorted(set(raw) - known)
         if unknown:
             raise RecordingError(
                 f"episode 'meta' has unknown keys {unknown}; known: {sorted(known)}"
             )
-        if raw.get("source") not in ("sim", "robot"):
-            raise RecordingError(
-                f"episode meta 'source' must be 'sim' or 'robot', got {raw.get('source')!r}"
-            )
-        if not isinstance(raw.get("extra", {}), dict):
-            raise RecordingError("episode meta 'extra' must be a JSON object")
+        # A writer always stores every field: a missing one is damage, not its default.
+        missing = sorted(known - set(raw))
+        if missing:
+            raise RecordingError(f"episode 'meta' lacks keys {missing}")
         return cls(**raw)
 
 
@@ -197,13 +249,14 @@ class Episode:
             arr = _as_array(key, getattr(self, key), np.bool_)
             _check_shape(key, arr, (n,))
             setattr(self, key, arr)
-        mode = _as_array("mode", self.mode, np.int8)
+        # The values are checked before the cast to int8, which would wrap 256 round to 0.
+        mode = _as_array("mode", self.mode, np.int64)
         _check_shape("mode", mode, (n,))
         valid = {int(m) for m in Mode}
         bad = sorted({int(m) for m in np.unique(mode)} - valid)
         if bad:
             raise RecordingError(f"episode 'mode' holds {bad}; valid values are {sorted(valid)}")
-        self.mode = mode
+        self.mode = mode.astype(np.int8)
         peds = _as_array("pedestrians", self.pedestrians, np.float32)
         if peds.ndim != 3 or peds.shape[0] != n or peds.shape[2] != 4:
             raise RecordingError(
@@ -213,6 +266,10 @@ class Episode:
         goal = _as_array("goal", self.goal, np.float64)
         _check_shape("goal", goal, (2,))
         self.goal = goal
+        for key in _FINITE_KEYS:
+            _check_finite(key, getattr(self, key), allow_nan=False)
+        for key in _FINITE_OR_NAN_KEYS:
+            _check_finite(key, getattr(self, key), allow_nan=True)
         if n > 1 and not np.all(np.diff(self.t) >= 0.0):
             raise RecordingError("episode 't' must be non-decreasing")
         if not isinstance(self.meta, EpisodeMeta):
@@ -235,6 +292,18 @@ class Episode:
         return float(np.sum(np.hypot(*np.diff(self.pose[:, :2], axis=0).T)))
 
 
+def _is_int(value: object) -> bool:
+    """An integer, not a bool (``True == 1`` would pass for a version or a seed)."""
+    return isinstance(value, numbers.Integral) and not isinstance(value, (bool, np.bool_))
+
+
+def _version_message(version: object) -> str:
+    return (
+        f"episode format_version is {version!r:.60}; this nav_core reads version "
+        f"{FORMAT_VERSION} only (re-record, or use the nav_core release that wrote it)"
+    )
+
+
 def _as_array(key: str, value: Any, dtype: type[np.generic]) -> np.ndarray:
     try:
         arr = np.asarray(value)
@@ -243,7 +312,7 @@ def _as_array(key: str, value: Any, dtype: type[np.generic]) -> np.ndarray:
     if dtype is np.bool_ and arr.dtype != np.bool_:
         if arr.size and not np.isin(arr, (0, 1)).all():
             raise RecordingError(f"episode {key!r} must be boolean, got values other than 0/1")
-    elif dtype is np.int8 and arr.size and not np.issubdtype(arr.dtype, np.integer):
+    elif dtype is np.int64 and arr.size and not np.issubdtype(arr.dtype, np.integer):
         raise RecordingError(f"episode {key!r} must be integer, got dtype {arr.dtype}")
     elif (
         dtype in (np.float32, np.float64)
@@ -256,6 +325,18 @@ def _as_array(key: str, value: Any, dtype: type[np.generic]) -> np.ndarray:
     ):
         raise RecordingError(f"episode {key!r} must be numeric, got dtype {arr.dtype}")
     return np.ascontiguousarray(arr, dtype=dtype)
+
+
+def _check_finite(key: str, arr: np.ndarray, *, allow_nan: bool) -> None:
+    bad = ~np.isfinite(arr)
+    if allow_nan:
+        bad &= ~np.isnan(arr)
+    if bad.any():
+        at = tuple(int(i) for i in np.argwhere(bad)[0])
+        what = "finite or NaN (unknown)" if allow_nan else "finite"
+        raise RecordingError(
+            f"episode {key!r} must be {what}, got {arr[at]} at index {at if len(at) > 1 else at[0]}"
+        )
 
 
 def _check_shape(key: str, arr: np.ndarray, shape: tuple[int, ...]) -> None:
@@ -283,24 +364,14 @@ def save_episode(episode: Episode, path: str | os.PathLike[str]) -> Path:
 def load_episode(path: str | os.PathLike[str]) -> Episode:
     """Read and validate one episode file written by :func:`save_episode`.
 
-    Raises :class:`RecordingError` naming the missing key, the wrong shape or the unsupported
-    format version; ``FileNotFoundError`` if ``path`` does not exist.
+    Raises :class:`RecordingError` naming the file and the key for anything malformed: not an
+    intact ``.npz`` archive (truncated, a flipped bit: every array's CRC-32 is checked, a
+    ``.npy`` file), a missing key, a wrong shape, dtype or value (non-finite poses, an unknown
+    mode), a meta field of the wrong type or range, or another format version;
+    ``FileNotFoundError`` if ``path`` does not exist.
     """
     source = Path(path)
-    try:
-        with np.load(source, allow_pickle=False) as data:
-            missing = [key for key in _ALL_KEYS if key not in data.files]
-            if missing:
-                raise RecordingError(
-                    f"{source}: episode file lacks keys {missing} (expected {list(_ALL_KEYS)})"
-                )
-            arrays = {key: data[key] for key in _ALL_KEYS}
-    except FileNotFoundError:
-        raise
-    except RecordingError:
-        raise
-    except (OSError, ValueError, EOFError) as exc:
-        raise RecordingError(f"{source}: not a readable .npz episode file ({exc})") from exc
+    arrays = _read_archive(source)
     meta_arr = arrays.pop("meta")
     if meta_arr.shape != () or meta_arr.dtype.kind != "U":
         raise RecordingError(
@@ -311,6 +382,75 @@ def load_episode(path: str | os.PathLike[str]) -> Episode:
         return Episode(meta=EpisodeMeta.from_json(str(meta_arr)), **arrays)
     except RecordingError as exc:
         raise RecordingError(f"{source}: {exc}") from exc
+
+
+_NPY_MAGIC = b"\x93NUMPY"
+# What zipfile and zlib raise on a damaged archive (a flipped flag bit may even claim an
+# unsupported compression method or encryption).
+_ZIP_ERRORS = (
+    OSError,
+    EOFError,
+    ValueError,
+    zipfile.BadZipFile,
+    zlib.error,
+    struct.error,
+    NotImplementedError,
+    RuntimeError,
+)
+
+
+def _read_archive(source: Path) -> dict[str, np.ndarray]:
+    """The arrays of an episode file by key; :class:`RecordingError` naming the file (and the
+    key) for anything but an intact ``.npz`` archive of plain arrays."""
+    try:
+        with open(source, "rb") as fh:
+            head = fh.read(len(_NPY_MAGIC))
+    except FileNotFoundError:
+        raise
+    except OSError as exc:
+        raise RecordingError(f"{source}: not a readable .npz episode file ({exc})") from exc
+    if head == _NPY_MAGIC:
+        raise RecordingError(
+            f"{source}: not a readable .npz episode file (a single .npy array, not an archive)"
+        )
+    try:
+        archive = zipfile.ZipFile(source)
+    except _ZIP_ERRORS as exc:
+        raise RecordingError(f"{source}: not a readable .npz episode file ({exc})") from exc
+    with archive:
+        names = set(archive.namelist())
+        missing = [key for key in _ALL_KEYS if f"{key}.npy" not in names]
+        if missing:
+            raise RecordingError(
+                f"{source}: episode file lacks keys {missing} (expected {list(_ALL_KEYS)})"
+            )
+        return {key: _read_member(source, archive, key) for key in _ALL_KEYS}
+
+
+def _read_member(source: Path, archive: zipfile.ZipFile, key: str) -> np.ndarray:
+    try:
+        raw = archive.read(f"{key}.npy")  # checks the member's CRC-32: a flipped bit is caught
+    except _ZIP_ERRORS as exc:
+        raise RecordingError(f"{source}: episode {key!r} is damaged ({exc})") from exc
+    buf = io.BytesIO(raw)
+    try:
+        version = np.lib.format.read_magic(buf)
+        if version == (1, 0):
+            shape, _, dtype = np.lib.format.read_array_header_1_0(buf)
+        elif version == (2, 0):
+            shape, _, dtype = np.lib.format.read_array_header_2_0(buf)
+        else:
+            raise ValueError(f"npy format version {version}, expected 1.0 or 2.0")
+        if dtype.hasobject:
+            raise ValueError("it holds Python objects, which are never unpickled")
+        # The header's shape against the bytes there are: no allocation for a damaged shape.
+        data_bytes = len(raw) - buf.tell()
+        if math.prod(shape) * dtype.itemsize != data_bytes:
+            raise ValueError(f"{data_bytes} data bytes for shape {shape} of {dtype}")
+        buf.seek(0)
+        return np.lib.format.read_array(buf, allow_pickle=False)
+    except (ValueError, EOFError, SyntaxError, TypeError, OverflowError, MemoryError) as exc:
+        raise RecordingError(f"{source}: episode {key!r} is not a readable array ({exc})") from exc
 
 
 class EpisodeRecorder:
@@ -341,14 +481,15 @@ class EpisodeRecorder:
         goal_arr = np.asarray(goal, dtype=np.float64)
         if goal_arr.shape != (2,):
             raise RecordingError(f"goal must be (x, y), got shape {goal_arr.shape}")
+        _check_finite("goal", goal_arr, allow_nan=False)
         self.goal = goal_arr
-        self.meta = EpisodeMeta(
+        self.meta = EpisodeMeta(  # checks every field (dt > 0, ...)
             source=source,
             map_name=map_name,
             policy_name=policy_name,
             seed=seed,
-            dt=float(dt),
-            robot_radius=float(robot_radius),
+            dt=dt,
+            robot_radius=robot_radius,
             extra=dict(extra or {}),
         )
         self._rows: dict[str, list[Any]] = {key: [] for key in _ALL_KEYS if key not in ("goal",)}
@@ -399,6 +540,24 @@ class EpisodeRecorder:
         )
         if peds.ndim != 2 or peds.shape[1] != 4:
             raise RecordingError(f"pedestrians must have shape (P, 4), got {peds.shape}")
+        # What load_episode would refuse is refused here, before the episode is lost at save.
+        one = {
+            k: np.atleast_1d(np.float64(v))
+            for k, v in (("reward", reward), ("r_collision", r_collision), ("t", t))
+        }
+        for key, arr in {**vectors, "t": one["t"]}.items():
+            _check_finite(key, arr, allow_nan=False)
+        for key, arr in (
+            ("expert_action", expert),
+            ("pedestrians", peds),
+            ("reward", one["reward"]),
+            ("r_collision", one["r_collision"]),
+        ):
+            _check_finite(key, arr, allow_nan=True)
+        if self._rows["t"] and float(t) < self._rows["t"][-1]:
+            raise RecordingError(
+                f"t must be non-decreasing, got {float(t)} after {self._rows['t'][-1]}"
+            )
         for key, arr in vectors.items():
             self._rows[key].append(arr)
         self._rows["expert_action"].append(expert)
