@@ -125,6 +125,7 @@ def test_evaluate_and_tune_out_of_space_are_one_line(
         (["train", "--device", "cuda"], "device 'cuda' needs a CUDA GPU and torch sees none"),
         (["train", "--device", "gpu"], "device must be auto, cpu, cuda or cuda:<index>"),
         (["evaluate", "--seed", "-5"], "seed must be an integer in [0, 2**63), got -5"),
+        (["safety-check", "--seed", "-5"], "seed must be an integer in [0, 2**63), got -5"),
         (["evaluate", "--episodes", "-3"], "episodes must be an integer >= 0"),
         (["evaluate", "--map", "missing.yaml"], "map: "),
         (["tune-supervisor", "--map", "missing.yaml"], "TuneConfig.map 'missing.yaml'"),

@@ -102,6 +102,8 @@ def _check(cfg: SafetyCheckConfig) -> None:
             raise ConfigError(f"{name} must be an integer >= 1, got {value!r}")
     if isinstance(cfg.n_pedestrians, bool) or cfg.n_pedestrians < 0:
         raise ConfigError(f"n_pedestrians must be an integer >= 0, got {cfg.n_pedestrians!r}")
+    if isinstance(cfg.seed, bool) or not isinstance(cfg.seed, int) or not 0 <= cfg.seed < 2**63:
+        raise ConfigError(f"seed must be an integer in [0, 2**63), got {cfg.seed!r}")
 
 
 def random_policy_contacts(cfg: SafetyCheckConfig) -> dict[str, VariantCounts]:
