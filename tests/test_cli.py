@@ -126,6 +126,7 @@ def test_evaluate_and_tune_out_of_space_are_one_line(
         (["train", "--device", "gpu"], "device must be auto, cpu, cuda or cuda:<index>"),
         (["evaluate", "--seed", "-5"], "seed must be an integer in [0, 2**63), got -5"),
         (["safety-check", "--seed", "-5"], "seed must be an integer in [0, 2**63), got -5"),
+        (["sweep", "--seeds=-1,2"], "--seeds must be integers in [0, 2**63), got (-1, 2)"),
         (["evaluate", "--episodes", "-3"], "episodes must be an integer >= 0"),
         (["evaluate", "--map", "missing.yaml"], "map: "),
         (["tune-supervisor", "--map", "missing.yaml"], "TuneConfig.map 'missing.yaml'"),

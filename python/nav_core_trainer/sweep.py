@@ -150,6 +150,8 @@ def sweep(cfg: SweepConfig, *, log: Any = print) -> SweepResult:
     out = Path(cfg.out).resolve()  # a worker may start in another folder
     out.mkdir(parents=True, exist_ok=True)
     with hold_folder(out, "nav-core sweep"):  # one sweep per --out at a time
+    if any(not 0 <= s < 2**63 for s in cfg.seeds):  # each run's seed, checked as train does
+        raise ConfigError(f"--seeds must be integers in [0, 2**63), got {cfg.seeds!r}")
         return _sweep(cfg, out, log)
 
 
