@@ -15,6 +15,11 @@ from __future__ import annotations
 import importlib
 from typing import Any
 
+from nav_core_trainer.threads import apply_openmp_default
+
+# Before any submodule imports torch: OpenMP threads that sleep while waiting (threads.py).
+apply_openmp_default()
+
 __all__ = [
     "AgentConfig",
     "E2TD3Agent",
