@@ -12,11 +12,14 @@ from nav_core.recording import EpisodeRecorder, Mode, load_episode
 from nav_core_trainer.metrics import (
     METRICS,
     PERSONAL_SPACE,
+    Aggregate,
     aggregate,
+    bootstrap95,
     ci95,
     episode_metrics,
     jerk_rms,
     person_distances,
+    wilson95,
 )
 
 NAN = math.nan
@@ -145,6 +148,79 @@ def test_aggregate_turns_episode_rates_into_percent() -> None:
     assert agg["success"].mean == 50.0
     assert agg["total_reward"].mean == 15.0
     assert agg["time_to_goal"].n == 0  # absent everywhere -> undefined, not zero
+
+
+def test_wilson_interval_equals_the_textbook_values_and_stays_inside_0_100() -> None:
+    # 8 of 10: Wilson 95 % = [49.02, 94.33] % (Newcombe 1998, method 3)
+    eight = wilson95(8, 10)
+    assert eight.mean == 80.0
+    assert eight.interval == pytest.approx((49.02, 94.33), abs=0.01)
+    # 0 of 47 and 47 of 47: one bound exactly at the edge, the other z^2 / (n + z^2) away
+    zero, full = wilson95(0, 47), wilson95(47, 47)
+    edge = 100.0 * 1.959964**2 / (47 + 1.959964**2)
+    assert zero.interval == pytest.approx((0.0, edge))
+    assert full.interval == pytest.approx((100.0 - edge, 100.0))
+    assert full.interval[1] == 100.0
+    assert zero.interval[0] == 0.0
+
+
+def test_every_rate_of_an_aggregate_stays_inside_0_100_percent() -> None:
+    # all successes, no timeout, one critical-heavy episode: the t interval would leave 0-100
+    per = [
+        {"success": 1.0, "timeout": 0.0, "critical_pct": c, "total_reward": r}
+        for c, r in [(0.0, 1.0), (0.0, 2.0), (0.0, 3.0), (40.0, 4.0)]
+    ]
+    t = ci95([p["critical_pct"] for p in per])
+    assert t.mean - t.ci95 < 0.0  # what a Student t interval would report
+    agg = aggregate(per)
+    for key in ("success", "timeout", "critical_pct"):
+        lo, hi = agg[key].interval
+        assert 0.0 <= lo <= agg[key].mean <= hi <= 100.0, key
+        assert lo < hi, key  # an interval, not a point, at 0 and 100 % too
+    assert agg["success"].interval[1] == 100.0
+    assert agg["total_reward"].symmetric  # unbounded metrics keep Student t
+    assert agg["total_reward"].ci95 == pytest.approx(ci95([1.0, 2.0, 3.0, 4.0]).ci95)
+
+
+def test_bootstrap_interval_is_seeded_and_round_trips_through_json() -> None:
+    values = [0.0, 0.0, 5.0, 1.0, 2.0, 30.0]
+    a, b = bootstrap95(values), bootstrap95(values)
+    assert a == b
+    assert 0.0 <= a.interval[0] < a.mean < a.interval[1] <= 100.0
+    assert Aggregate.from_dict(a.to_dict()) == a
+    sym = ci95([1.0, 2.0, 4.0])
+    back = Aggregate.from_dict(sym.to_dict())
+    assert back.symmetric
+    assert back.mean == sym.mean
+    assert back.ci95 == sym.ci95
+
+
+def test_claims_compare_rate_intervals_not_mean_plus_minus_half_width() -> None:
+    from nav_core_trainer.reproduce import check_claims
+
+    def row(reward: float, success: Aggregate) -> dict[str, Aggregate]:
+        r = {k: Aggregate(1.0, 0.1, 40) for k in METRICS}
+        r["total_reward"] = Aggregate(reward, 1.0, 40)
+        r["success"] = success
+        return r
+
+    agg = {
+        "dwa": row(-200.0, wilson95(38, 40)),
+        "rl": row(-210.0, wilson95(0, 40)),
+        "rl+dwa": row(-100.0, wilson95(40, 40)),
+        "rl+dwa+supervisor": row(-150.0, wilson95(39, 40)),
+    }
+    claim = check_claims(agg)[0]
+    assert claim["holds"]
+    assert claim["significant"]
+    assert claim["numbers"]["success rl+dwa"] == pytest.approx(
+        (100.0, *agg["rl+dwa"]["success"].interval)
+    )
+    # overlapping reward intervals: holds, not significant
+    agg["dwa"]["total_reward"] = Aggregate(-101.5, 1.0, 40)
+    claim = check_claims(agg)[0]
+    assert claim["holds"]
+    assert not claim["significant"]
 
 
 def test_table_i_adds_success_and_path_length_in_their_units() -> None:

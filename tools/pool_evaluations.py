@@ -16,7 +16,8 @@ import json
 import sys
 from pathlib import Path
 
-from nav_core_trainer.metrics import METRICS, ci95
+from nav_core_trainer.metrics import METRICS, ci95, interval95
+from nav_core_trainer.report import fmt_agg
 
 DEFAULT_METRICS = ("critical_pct", "success", "timesteps", "total_reward", "switch_events")
 
@@ -24,7 +25,7 @@ DEFAULT_METRICS = ("critical_pct", "success", "timesteps", "total_reward", "swit
 def pool(
     folders: list[Path], algos: list[str] | None = None
 ) -> tuple[dict[str, dict[str, list[float]]], dict[str, int]]:
-    """``{algo: {metric: [per-episode values over every folder]}}`` (success etc. in %) and
+    """``{algo: {metric: [per-episode values over every folder]}}`` (success etc. as 0/1) and
     ``{algo: number of folders that evaluated it}``; only ``algos`` when given."""
     pooled: dict[str, dict[str, list[float]]] = {}
     runs: dict[str, int] = {}
@@ -40,10 +41,9 @@ def pool(
             per = pooled.setdefault(algo, {})
             runs[algo] = runs.get(algo, 0) + 1
             for row in rows:
-                for key, info in METRICS.items():
+                for key in METRICS:
                     if row.get(key) is not None:
-                        scale = 100.0 if info.percent else 1.0
-                        per.setdefault(key, []).append(scale * float(row[key]))
+                        per.setdefault(key, []).append(float(row[key]))
     return pooled, runs
 
 
@@ -60,8 +60,9 @@ def table(
     for algo, per in pooled.items():
         cells = [algo, str(runs[algo]), str(len(per.get(metrics[0], [])))]
         for m in metrics:
-            agg = ci95(per.get(m, []))
-            cells.append(f"{agg.mean:.1f} ± {agg.ci95:.1f}")
+            # a metric of METRICS gets its kind's interval (rates: Wilson, inside 0-100 %)
+            agg = interval95(m, per.get(m, [])) if m in METRICS else ci95(per.get(m, []))
+            cells.append(fmt_agg(agg))
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
 

@@ -3,9 +3,11 @@
 Every number in an evaluation table comes from :func:`episode_metrics` applied to an
 :class:`~nav_core.recording.Episode` (``docs/recording.md``), so any run -- simulated or a
 physical trial logged by the ROS node -- can be recomputed from its files, and
-:func:`aggregate` turns the per-episode values into mean +- 95 % confidence interval (Student t
-over episodes). ``docs/evaluation.md`` lists the definitions; the choices the paper leaves open
-are ours and are marked there.
+:func:`aggregate` turns the per-episode values into a mean and its 95 % confidence interval over
+episodes: Wilson's score interval for 0/1 outcomes (success, timeout, contact episodes), a
+percentile bootstrap for shares of steps in % and Student's t for unbounded metrics, so a
+rate's interval never leaves 0-100 %. ``docs/evaluation.md`` lists the definitions; the
+choices the paper leaves open are ours and are marked there.
 
 Per-episode metrics (the keys of :data:`METRICS`):
 
@@ -44,6 +46,7 @@ from __future__ import annotations
 import math
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
@@ -65,12 +68,15 @@ __all__ = [
     "MetricInfo",
     "aggregate",
     "aggregate_table",
+    "bootstrap95",
     "ci95",
     "episode_metrics",
+    "interval95",
     "jerk_rms",
     "mse_expert_pct",
     "person_distances",
     "time_to_goal",
+    "wilson95",
 ]
 
 ACTION_LOW = _env.ACTION_LOW.astype(np.float64)  # [m/s, rad/s] the env's action bounds
@@ -106,6 +112,11 @@ class MetricInfo:
     """Part of the paper's Table I."""
     percent: bool = False
     """A rate shown in % (episode-level 0/1 values are multiplied by 100 in tables)."""
+
+    @property
+    def bounded(self) -> bool:
+        """A value in 0-100 % (an episode rate or a share of steps): its interval stays there."""
+        return self.percent or self.unit == "%"
 
 
 METRICS: dict[str, MetricInfo] = {
@@ -264,16 +275,94 @@ def episode_metrics(episode: Episode) -> dict[str, float]:
 # ---------------------------------------------------------------------------- aggregation
 @dataclass(frozen=True)
 class Aggregate:
-    """Mean of a metric over episodes with the half-width of its 95 % confidence interval."""
+    """Mean of a metric over episodes with its 95 % confidence interval."""
 
     mean: float
     ci95: float
-    """Half-width: the interval is ``mean +- ci95`` (NaN for fewer than two episodes)."""
+    """Half the interval's width (NaN for fewer than two episodes). For a symmetric (Student
+    t) interval it is ``mean +- ci95``; a rate's interval is asymmetric: see ``low``/``high``."""
     n: int
     """Episodes with a defined (non-NaN) value."""
+    low: float = math.nan
+    """Lower bound of the interval (NaN: ``mean - ci95``)."""
+    high: float = math.nan
+    """Upper bound of the interval (NaN: ``mean + ci95``)."""
+
+    @property
+    def interval(self) -> tuple[float, float]:
+        """``(low, high)`` of the 95 % interval (NaN, NaN when undefined)."""
+        if math.isfinite(self.low) and math.isfinite(self.high):
+            return self.low, self.high
+        return self.mean - self.ci95, self.mean + self.ci95
+
+    @property
+    def symmetric(self) -> bool:
+        """The interval is ``mean +- ci95`` (not a rate's asymmetric one)."""
+        return not (math.isfinite(self.low) and math.isfinite(self.high))
 
     def to_dict(self) -> dict[str, float | int]:
-        return {"mean": self.mean, "ci95": self.ci95, "n": self.n}
+        lo, hi = self.interval
+        return {"mean": self.mean, "ci95": self.ci95, "n": self.n, "low": lo, "high": hi}
+
+    @classmethod
+    def from_dict(cls, d: Mapping[str, Any]) -> Aggregate:
+        """Inverse of :meth:`to_dict` (JSON null = NaN; files without bounds: symmetric)."""
+
+        def num(k: str) -> float:
+            v = d.get(k)
+            return math.nan if v is None else float(v)
+
+        mean, half = num("mean"), num("ci95")
+        lo, hi = num("low"), num("high")
+        if (
+            math.isfinite(lo)
+            and math.isfinite(hi)
+            and math.isclose(lo, mean - half)
+            and (math.isclose(hi, mean + half))
+        ):
+            lo = hi = math.nan  # a symmetric interval written out
+        return cls(mean, half, int(d["n"]), lo, hi)
+
+
+def wilson95(successes: int, n: int) -> Aggregate:
+    """Rate in % of ``successes`` in ``n`` 0/1 outcomes with Wilson's 95 % score interval.
+
+    Wilson (1927): centre ``(p + z^2/2n) / (1 + z^2/n)``, half-width
+    ``z sqrt(p(1-p)/n + z^2/4n^2) / (1 + z^2/n)``, z = 1.96; inside [0, 100] % always, and
+    not of zero width at 0 or 100 % as the normal approximation is.
+    """
+    if n == 0:
+        return Aggregate(math.nan, math.nan, 0)
+    z = 1.959963984540054
+    p = successes / n
+    denom = 1.0 + z * z / n
+    centre = (p + z * z / (2 * n)) / denom
+    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / denom
+    # exact bounds at 0 and 100 % (the formula reaches them up to rounding)
+    lo = 0.0 if successes == 0 else max(0.0, centre - half)
+    hi = 1.0 if successes == n else min(1.0, centre + half)
+    return Aggregate(100.0 * p, 50.0 * (hi - lo), n, 100.0 * lo, 100.0 * hi)
+
+
+def bootstrap95(
+    values: npt.ArrayLike, *, lo: float = 0.0, hi: float = 100.0, resamples: int = 4000
+) -> Aggregate:
+    """Mean with a percentile-bootstrap 95 % interval (seeded: the same values give the same
+    interval). For bounded values (shares of steps in [lo, hi] %), whose resampled means
+    never leave the bounds; NaN values are left out."""
+    x = np.asarray(values, np.float64).ravel()
+    x = x[np.isfinite(x)]
+    n = int(x.size)
+    if n == 0:
+        return Aggregate(math.nan, math.nan, 0)
+    mean = float(x.mean())
+    if n == 1:
+        return Aggregate(mean, math.nan, 1)
+    rng = np.random.default_rng(0)
+    means = x[rng.integers(0, n, size=(resamples, n))].mean(axis=1)
+    a, b = (float(v) for v in np.quantile(means, [0.025, 0.975]))
+    a, b = max(lo, min(a, mean)), min(hi, max(b, mean))
+    return Aggregate(mean, (b - a) / 2.0, n, a, b)
 
 
 def ci95(values: npt.ArrayLike) -> Aggregate:
@@ -300,15 +389,28 @@ def aggregate(per_episode: Sequence[Mapping[str, float]]) -> dict[str, Aggregate
     """``{metric: Aggregate}`` over the per-episode dicts of :func:`episode_metrics`.
 
     0/1 metrics (``success``, ``timeout``, ``contact_*_any``) are turned into % here, so their
-    mean is a rate in % with its CI.
+    mean is a rate in % with Wilson's interval; shares of steps in % get a bootstrap interval,
+    the rest Student's t (:func:`interval95`).
     """
     if not per_episode:
         raise ConfigError("cannot aggregate zero episodes: evaluate at least one episode")
-    out: dict[str, Aggregate] = {}
-    for key, info in METRICS.items():
-        scale = 100.0 if info.percent else 1.0
-        out[key] = ci95([scale * float(m.get(key, math.nan)) for m in per_episode])
-    return out
+    return {
+        key: interval95(key, [float(m.get(key, math.nan)) for m in per_episode]) for key in METRICS
+    }
+
+
+def interval95(key: str, values: Sequence[float]) -> Aggregate:
+    """The aggregate of metric ``key`` over per-episode values, with the interval its kind
+    needs: Wilson for 0/1 outcomes (given as 0/1, reported in %), bootstrap for shares of
+    steps in %, Student's t otherwise."""
+    info = METRICS[key]
+    if info.percent:
+        x = np.asarray(values, np.float64)
+        x = x[np.isfinite(x)]
+        return wilson95(int(np.count_nonzero(x > 0.5)), int(x.size))
+    if info.bounded:
+        return bootstrap95(values)
+    return ci95(values)
 
 
 def aggregate_table(

@@ -102,6 +102,15 @@ def fmt(mean: float, half: float, digits: int = 1) -> str:
     return f"{mean:.{digits}f} ± {half:.{digits}f}"
 
 
+def fmt_agg(agg: Aggregate, digits: int = 1) -> str:
+    """An aggregate as ``"mean ± half"`` (symmetric interval) or ``"mean [low, high]"`` (a
+    rate's interval, which stays inside 0-100 %)."""
+    if agg.symmetric or not math.isfinite(agg.mean):
+        return fmt(agg.mean, agg.ci95, digits)
+    lo, hi = agg.interval
+    return f"{agg.mean:.{digits}f} [{lo:.{digits}f}, {hi:.{digits}f}]"
+
+
 def _header(key: str) -> str:
     info = METRICS[key]
     unit = f" [{info.unit}]" if info.unit and info.unit not in ("%", "steps") else ""
@@ -133,7 +142,7 @@ def write_table_md(
             lines.append("| Algorithm | episodes | " + " | ".join(_header(k) for k in cols) + " |")
             lines.append("|---|---:|" + "---:|" * len(cols))
             for algo, res in results.items():
-                cells = [fmt(res[k].mean, res[k].ci95) for k in cols]
+                cells = [fmt_agg(res[k]) for k in cols]
                 lines.append(f"| {label(algo)} | {n_eps[algo]} | " + " | ".join(cells) + " |")
             lines.append("")
     lines += ["Cells: mean ± half-width of the 95 % confidence interval (Student t) over episodes."]
@@ -142,11 +151,13 @@ def write_table_md(
 
 
 def write_table_csv(results: Mapping[str, Mapping[str, Aggregate]], path: Path) -> Path:
-    """Long format: ``algo, metric, mean, ci95, n`` (one row per algorithm and metric)."""
-    rows = [["algo", "metric", "mean", "ci95", "n"]]
+    """Long format: ``algo, metric, mean, ci95, n, low, high`` (one row per algorithm and
+    metric; ``low``/``high`` bound the 95 % interval, ``ci95`` is half its width)."""
+    rows = [["algo", "metric", "mean", "ci95", "n", "low", "high"]]
     for algo, res in results.items():
         for key, agg in res.items():
-            rows.append([algo, key, repr(agg.mean), repr(agg.ci95), str(agg.n)])
+            lo, hi = agg.interval
+            rows.append([algo, key, repr(agg.mean), repr(agg.ci95), str(agg.n), repr(lo), repr(hi)])
     import io
 
     buf = io.StringIO()
@@ -195,10 +206,16 @@ def plot_metrics(
     colors = [f"C{i}" for i in range(len(algos))]
     for ax, key in zip(axes.flat, keys, strict=False):
         means = [results[a][key].mean for a in algos]
-        errs = [results[a][key].ci95 if math.isfinite(results[a][key].ci95) else 0.0 for a in algos]
+        means = [m if math.isfinite(m) else 0.0 for m in means]
+        # asymmetric error bars: a rate's interval stays inside 0-100 %
+        errs = [[0.0] * len(algos), [0.0] * len(algos)]
+        for j, a in enumerate(algos):
+            lo, hi = results[a][key].interval
+            if math.isfinite(lo) and math.isfinite(hi):
+                errs[0][j], errs[1][j] = max(means[j] - lo, 0.0), max(hi - means[j], 0.0)
         ax.bar(
             range(len(algos)),
-            [m if math.isfinite(m) else 0.0 for m in means],
+            means,
             yerr=errs,
             color=colors,
             capsize=3,
@@ -212,7 +229,9 @@ def plot_metrics(
         ax.grid(axis="y", alpha=0.3)
     for ax in list(axes.flat)[len(keys) :]:
         ax.axis("off")
-    fig.suptitle("mean ± 95 % CI over episodes", fontsize=10)
+    fig.suptitle(
+        "mean and 95 % CI over episodes (rates: Wilson; shares of steps: bootstrap)", fontsize=10
+    )
     fig.tight_layout()
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -235,7 +254,7 @@ def table_i_markdown(results: Mapping[str, Mapping[str, Aggregate]]) -> str:
         paper = PAPER_TABLE_I.get(algo, {})
         cells = []
         for k in TABLE_I_METRICS:
-            ours = fmt(res[k].mean, res[k].ci95)
+            ours = fmt_agg(res[k])
             theirs = fmt(*paper[k]) if k in paper else "—"
             if k in ("mse_expert_pct", "critical_pct") and k in paper:
                 theirs += " %" if theirs != "n/a" else ""
@@ -244,8 +263,8 @@ def table_i_markdown(results: Mapping[str, Mapping[str, Aggregate]]) -> str:
             if k not in res:
                 cells.append("—")
             elif METRICS[k].percent:  # aggregates hold shares in % already
-                cells.append(fmt(res[k].mean, res[k].ci95) + " %")
+                cells.append(fmt_agg(res[k]) + " %")
             else:
-                cells.append(fmt(res[k].mean, res[k].ci95))
+                cells.append(fmt_agg(res[k]))
         lines.append(f"| {label(algo)} | " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"

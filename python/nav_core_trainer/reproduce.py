@@ -393,8 +393,10 @@ def _run_train(tcfg: Any) -> dict[str, Any]:
 
         _find_run_dir(replace(tcfg, resume=True))
         tcfg = replace(tcfg, resume=True)
-    except ConfigError:
-        pass
+    except ConfigError:  # from scratch: first remove what a kill before a checkpoint left
+        from nav_core_trainer.sweep import discard_abandoned_runs
+
+        discard_abandoned_runs(tcfg)
     result = train(tcfg)
     if result.interrupted:
         raise KeyboardInterrupt
@@ -536,14 +538,25 @@ def check_claims(agg: Mapping[str, Mapping[str, Any]]) -> list[dict[str, Any]]:
     intervals do not overlap) and the numbers compared.
     """
 
-    def m(a: str, k: str) -> tuple[float, float]:
+    def m(a: str, k: str) -> tuple[float, ...]:
+        """``(mean, half)``, or ``(mean, low, high)`` for a rate's asymmetric interval."""
         x = agg[a].get(k)  # (results.json written before a metric existed: NaN)
-        return (math.nan, math.nan) if x is None else (float(x.mean), float(x.ci95))
+        if x is None:
+            return (math.nan, math.nan)
+        if x.symmetric:
+            return (float(x.mean), float(x.ci95))
+        return (float(x.mean), *(float(v) for v in x.interval))
 
-    def apart(x: tuple[float, float], y: tuple[float, float]) -> bool:
-        if not all(math.isfinite(v) for v in (*x, *y)):
+    def apart(k: str, a: str, b: str) -> bool:
+        """The 95 % intervals of metric ``k`` (a rate's asymmetric one included) do not
+        overlap between algorithms ``a`` and ``b``."""
+        x, y = agg[a].get(k), agg[b].get(k)
+        if x is None or y is None:
             return False
-        return abs(x[0] - y[0]) > x[1] + y[1]
+        (xl, xh), (yl, yh) = x.interval, y.interval
+        if not all(math.isfinite(v) for v in (xl, xh, yl, yh)):
+            return False
+        return xh < yl or yh < xl
 
     rows = []
     r, rd, d = m("rl", "total_reward"), m("rl+dwa", "total_reward"), m("dwa", "total_reward")
@@ -554,7 +567,9 @@ def check_claims(agg: Mapping[str, Mapping[str, Any]]) -> list[dict[str, Any]]:
         {
             "claim": "RL+DWA beats RL and DWA on total reward, and its success is not below DWA's",
             "holds": beats,
-            "significant": beats and apart(rd, r) and apart(rd, d),
+            "significant": beats
+            and apart("total_reward", "rl+dwa", "rl")
+            and apart("total_reward", "rl+dwa", "dwa"),
             "numbers": {"rl+dwa": rd, "rl": r, "dwa": d, "success rl+dwa": srd, "success dwa": sd},
         }
     )
@@ -563,7 +578,7 @@ def check_claims(agg: Mapping[str, Mapping[str, Any]]) -> list[dict[str, Any]]:
         {
             "claim": "RL+DWA stays closer to DWA than RL (MSE(dwa, pi))",
             "holds": mrd[0] < mr[0],
-            "significant": mrd[0] < mr[0] and apart(mrd, mr),
+            "significant": mrd[0] < mr[0] and apart("mse_expert_pct", "rl+dwa", "rl"),
             "numbers": {"rl+dwa": mrd, "rl": mr},
             # both slow makes the MSE small by construction: the stalled share beside it
             "context": {
@@ -582,7 +597,10 @@ def check_claims(agg: Mapping[str, Mapping[str, Any]]) -> list[dict[str, Any]]:
         {
             "claim": "the supervisor brings Critical % below RL+DWA and DWA",
             "holds": cs[0] < crd[0] and cs[0] < cd[0],
-            "significant": cs[0] < crd[0] and cs[0] < cd[0] and apart(cs, crd) and apart(cs, cd),
+            "significant": cs[0] < crd[0]
+            and cs[0] < cd[0]
+            and apart("critical_pct", "rl+dwa+supervisor", "rl+dwa")
+            and apart("critical_pct", "rl+dwa+supervisor", "dwa"),
             "numbers": {"rl+dwa+supervisor": cs, "rl+dwa": crd, "dwa": cd},
             "context": {
                 "success rl+dwa+supervisor": m("rl+dwa+supervisor", "success"),
@@ -592,6 +610,16 @@ def check_claims(agg: Mapping[str, Mapping[str, Any]]) -> list[dict[str, Any]]:
         }
     )
     return rows
+
+
+def _fmt_number(v: Sequence[float], digits: int) -> str:
+    """A claim's number: ``mean ± half``, ``mean [low, high]`` (a rate), or the mean alone
+    when there is no interval (one seed)."""
+    if len(v) == 3:
+        return f"{v[0]:.{digits}f} [{v[1]:.{digits}f}, {v[2]:.{digits}f}]"
+    if not math.isfinite(v[1]):
+        return f"{v[0]:.{digits}f} (no interval)"
+    return f"{v[0]:.{digits}f} ± {v[1]:.{digits}f}"
 
 
 def _t_interval(mean: float, std: float, n: int) -> tuple[float, float]:
@@ -655,12 +683,8 @@ def _load_aggregates(results_json: str | Path) -> dict[str, dict[str, Any]]:
 
     results = json.loads(Path(results_json).read_text())
 
-    def from_json(a: Mapping[str, Any]) -> Aggregate:
-        mean, half = (math.nan if a[k] is None else float(a[k]) for k in ("mean", "ci95"))
-        return Aggregate(mean, half, int(a["n"]))
-
     return {
-        algo: {k: from_json(a) for k, a in res.items()}
+        algo: {k: Aggregate.from_dict(a) for k, a in res.items()}
         for algo, res in results["aggregates"].items()
     }
 
@@ -796,12 +820,11 @@ def _report_stage(
             else (" (but the 95 % intervals overlap)" if c["holds"] else "")
         )
         nums = ", ".join(
-            f"{k} {v[0]:.{d}f} ± {v[1]:.{d}f}"
+            f"{k} {_fmt_number(v, 3 if abs(v[0]) < 10 else 1)}"  # shares and AUCs: more digits
             for k, v in c["numbers"].items()
-            for d in [3 if abs(v[0]) < 10 else 1]  # shares and AUCs need more digits
         )
         context = ", ".join(
-            f"{k} {v[0]:.1f} ± {v[1]:.1f}"
+            f"{k} {_fmt_number(v, 1)}"
             for k, v in c.get("context", {}).items()
             if math.isfinite(v[0])
         )
