@@ -291,9 +291,10 @@ def run_algo(
         map=resolve_map(cfg.map),
         n_pedestrians=cfg.n_pedestrians,
     )
+    spaces: Any = env.single_observation_space  # a gymnasium Dict (typed as any Space)
     controller, supervisor = make_controller(
         algo, cfg, n, first_row=mine.start, root=root, command_clearance=env.command_clearance,
-        costmap_shape=env.single_observation_space["costmap"].shape,
+        costmap_shape=spaces["costmap"].shape,
     )  # fmt: skip
     folder = Path(cfg.out) / "episodes" / _slug(algo)
     folder.mkdir(parents=True, exist_ok=True)
