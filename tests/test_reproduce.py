@@ -335,6 +335,31 @@ def test_the_report_gives_the_command_that_made_it() -> None:
         "nav-core reproduce --preset paper --out out/paper --no-progress --jobs 2"
     )
     assert rp.command_line(dataclasses.replace(cfg, until="evaluate")) == rp.command_line(cfg)
+    # the default preset and folder are named too: the line alone says what ran
+    assert rp.command_line(rp.ReproduceConfig()) == (
+        "nav-core reproduce --preset quick --out out/reproduce"
+    )
+
+
+def test_an_interrupted_stage_keeps_its_time_for_the_rerun(tmp_path: Path) -> None:
+    import time
+
+    partial = tmp_path / "stages" / "tune.partial.json"
+
+    def interrupted_stage() -> None:
+        with rp.StageClock(tmp_path, ["tune"], period=0.02):
+            time.sleep(0.2)
+            assert partial.is_file()  # on disk while it runs: a kill -9 loses a period at most
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        interrupted_stage()
+    first = json.loads(partial.read_text())["seconds"]
+    assert first >= 0.2
+    with rp.StageClock(tmp_path, ["tune"]) as clock:
+        total = clock.finish("tune", seconds=5.0)
+    assert total == pytest.approx(first + 5.0)
+    assert not partial.exists()
 
 
 @pytest.mark.slow

@@ -2,8 +2,8 @@
 
 Every control step the supervisor chooses which of three actions the robot executes:
 
-* ``distance < critical_distance`` (0.1 m)   -> the **back-off** action (reverse after checking
-  the rear; the env computes it),
+* ``distance < critical_distance`` (0.1 m)   -> the **back-off** action (move away from the
+  returns that are close, after checking the way; the env computes it),
 * ``distance + radius_offset < radius(|v|)`` -> the **safe** action (pure pursuit at 0.5 m/s;
   ``radius_offset`` 0 by default),
 * otherwise                                  -> the **policy** action (E2TD3, DWA, anything).
@@ -153,7 +153,7 @@ class Mode(enum.IntEnum):
     SAFE = 1
     """The safe policy's action (pure pursuit, 0.5 m/s, lookahead 0.3 m)."""
     BACKOFF = 2
-    """The back-off action (reverse after checking the rear)."""
+    """The back-off action (away from close returns, after checking the way)."""
 
 
 # --------------------------------------------------------------------------------------------

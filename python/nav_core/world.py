@@ -26,8 +26,8 @@ _STATIC_KEYS = ("crowd.radius", "crowd.planning_resolution")
 def default_config() -> dict[str, float]:
     """Every engine setting and its default, as ``{"group.field": value}``.
 
-    Units and meaning of each field: the Rust config structs in rust/engine/src (world.rs,
-    sensing.rs, social_force.rs, astar.rs), one documented field each.
+    Units and meaning of each field: the Rust config structs in rust/engine/src
+    (world/config.rs, sensing.rs, social_force.rs, astar.rs), one documented field each.
     """
     return dict(_core.default_config())
 

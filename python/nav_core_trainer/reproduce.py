@@ -264,6 +264,62 @@ def _marker(out: Path, stage: str) -> Path:
     return out / "stages" / f"{stage}.json"
 
 
+class StageClock:
+    """Wall time of stages over every attempt, interrupted ones included.
+
+    While stages run, ``stages/<stage>.partial.json`` holds the seconds of earlier attempts
+    plus the current one, refreshed every ``period`` seconds by a daemon thread (so even a
+    ``kill -9`` loses at most one period); :meth:`finish` returns the total and removes it.
+    """
+
+    def __init__(self, out: Path, stages: Sequence[str], period: float = 10.0) -> None:
+        import threading
+
+        self.out, self.stages, self.period = out, list(stages), period
+        self.t0 = time.perf_counter()
+        self.earlier = {s: self._read(s) for s in self.stages}
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._beat, daemon=True)
+
+    def _path(self, stage: str) -> Path:
+        return _marker(self.out, stage).with_suffix(".partial.json")
+
+    def _read(self, stage: str) -> float:
+        try:
+            return float(json.loads(self._path(stage).read_text())["seconds"])
+        except (OSError, ValueError, KeyError, TypeError):
+            return 0.0
+
+    def _write(self) -> None:
+        now = time.perf_counter() - self.t0
+        for s in self.stages:
+            atomic_write(
+                self._path(s), json.dumps({"seconds": self.earlier[s] + now}) + "\n", parents=True
+            )
+
+    def _beat(self) -> None:
+        while not self._stop.wait(self.period):
+            self._write()
+
+    def __enter__(self) -> StageClock:
+        self._write()
+        self._thread.start()
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self._stop.set()
+        self._thread.join()
+        if self.stages:
+            self._write()  # an interrupted attempt keeps its time for the next run
+
+    def finish(self, stage: str, seconds: float | None = None) -> float:
+        """Total seconds of ``stage`` (this attempt: ``seconds``, default the clock's)."""
+        this = time.perf_counter() - self.t0 if seconds is None else seconds
+        self.stages.remove(stage)
+        self._path(stage).unlink(missing_ok=True)
+        return self.earlier[stage] + this
+
+
 OUT_TOKEN = "@out/"
 """Markers store paths inside ``out`` as ``@out/<relative path>``, so that a run committed to
 git (its small products; see :data:`OUT_GITIGNORE`) continues from a fresh checkout anywhere."""
@@ -795,7 +851,7 @@ def _report_stage(
         f"Date {stamp}; machine: {platform.node() or 'unknown'} ({platform.machine()}, "
         f"{_cpu_count()} of {os.cpu_count()} CPU cores usable by this process, torch "
         f"{_torch_version()}), Python {platform.python_version()}; wall time of the "
-        f"stages so far {wall / 60:.1f} min (a resumed stage counts its last run). Seed "
+        f"stages so far {wall / 60:.1f} min (interrupted attempts included). Seed "
         f"{cfg.seed}, map {cfg.map}, "
         f"{cfg.n_pedestrians} pedestrians, sparse reward, held-out (test) routes.",
         f"Budgets: {json.dumps(asdict(p))}",
@@ -904,11 +960,12 @@ def _report_stage(
 
 
 def command_line(cfg: ReproduceConfig) -> str:
-    """The ``nav-core reproduce`` command that makes ``cfg`` (its non-default options)."""
+    """The ``nav-core reproduce`` command that makes ``cfg``: the preset and the folder always,
+    the other options where they differ from the defaults."""
     args = ["nav-core reproduce"]
     for field, default in asdict(ReproduceConfig()).items():
         value = getattr(cfg, field)
-        if field == "until" or value == default:
+        if field == "until" or (value == default and field not in ("preset", "out")):
             continue
         flag = "--" + field.replace("_", "-")
         if isinstance(value, bool):
@@ -969,13 +1026,16 @@ def _parallel_trainings(
     log(f"[reproduce] {', '.join(stages)}: running at once on {backend.where}")
     finished: dict[str, dict[str, Any]] = {}
 
-    def on_done(i: int, d: Any) -> None:
-        data = {**d.value, "seconds": d.wall_s, "host": d.host}
-        _write_marker(out, stages[i], data)
-        finished[stages[i]] = data
-        log(f"[reproduce] {stages[i]}: done in {d.wall_s / 60:.1f} min on {d.host}")
+    with StageClock(out, stages) as clock:
 
-    backend.run(jobs, on_done)
+        def on_done(i: int, d: Any) -> None:
+            seconds = clock.finish(stages[i], d.wall_s)
+            data = {**d.value, "seconds": seconds, "host": d.host}
+            _write_marker(out, stages[i], data)
+            finished[stages[i]] = data
+            log(f"[reproduce] {stages[i]}: done in {seconds / 60:.1f} min on {d.host}")
+
+        backend.run(jobs, on_done)
     return {s: finished[s] for s in stages}  # stage order, whichever finished first
 
 
@@ -1071,9 +1131,9 @@ def _stages(
             wall += time.perf_counter() - t0
             continue
         log(f"[reproduce] {stage}: running")
-        t0 = time.perf_counter()
-        data = _run_stage(cfg, stage, done, wall)
-        seconds = time.perf_counter() - t0
+        with StageClock(out, [stage]) as clock:
+            data = _run_stage(cfg, stage, done, wall)
+            seconds = clock.finish(stage)
         wall += seconds
         data["seconds"] = seconds
         _write_marker(out, stage, data)

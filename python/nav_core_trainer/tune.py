@@ -642,6 +642,7 @@ def plot_ga(history: Sequence[Mapping[str, Any]], path: Path) -> Path:
         ax.plot(gens, mean, "-o", color=color, ms=3, label="population mean")
         ax.fill_between(gens, mean - std, mean + std, color=color, alpha=0.25, label="± std")
         ax.set_xlabel("generation")
+        ax.xaxis.set_major_locator(plt.MaxNLocator(integer=True))  # generations are whole
         ax.set_ylabel(label)
         ax.grid(alpha=0.3)
         ax.legend(loc="best", fontsize=8)
