@@ -25,6 +25,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import shutil
 from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -33,7 +34,7 @@ from typing import Any
 from nav_core.errors import ConfigError, NavCoreError
 from nav_core.files import atomic_write
 from nav_core_trainer.distributed import MAX_RETRIES, Done, Job, RayBackend, open_backend
-from nav_core_trainer.folder_lock import hold_folder
+from nav_core_trainer.folder_lock import FolderInUseError, hold_folder
 from nav_core_trainer.train import TrainConfig
 
 __all__ = ["SweepConfig", "SweepResult", "cli_sweep", "job_dir", "sweep", "train_job"]
@@ -97,6 +98,27 @@ def finished_run(job_out: Path) -> Path | None:
     return max(done, key=lambda p: p.stat().st_mtime) if done else None
 
 
+def discard_abandoned_runs(cfg: TrainConfig) -> list[Path]:
+    """Delete the run directories of ``cfg``'s run under ``cfg.out`` that stopped before their
+    first checkpoint (a kill, a crash): nothing in them can be resumed or was exported, and a
+    restart from scratch then leaves the folder as one uninterrupted run would. A folder that
+    some process still writes (its lock is held) is left alone. Returns the deleted folders."""
+    from nav_core_trainer.train import _env_name
+
+    gone = []
+    for run in sorted(Path(cfg.out).glob(f"{_env_name(cfg)}__{cfg.algo}__{cfg.seed}__*")):
+        kept = ("checkpoint", "checkpoint.old", "export")
+        if not (run / "config.json").is_file() or any((run / k).exists() for k in kept):
+            continue
+        try:
+            with hold_folder(run, "nav-core sweep, removing a run killed before its checkpoint"):
+                shutil.rmtree(run)
+        except FolderInUseError:
+            continue
+        gone.append(run)
+    return gone
+
+
 def train_job(cfg: TrainConfig) -> dict[str, Any]:
     """One run of a sweep (also on a worker): skip it if finished, else train or resume it."""
     from nav_core_trainer.train import _find_run_dir, train
@@ -112,6 +134,7 @@ def train_job(cfg: TrainConfig) -> dict[str, Any]:
             resume = True
         except ConfigError:
             resume = False
+            discard_abandoned_runs(cfg)  # starts from scratch: as if the killed one never was
         result = train(replace(cfg, resume=resume, run_dir=None))
     status = "interrupted" if result.interrupted else ("resumed" if resume else "trained")
     return {"status": status, **result.summary()}
