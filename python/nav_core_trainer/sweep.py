@@ -150,6 +150,8 @@ def _validate(cfg: SweepConfig) -> None:
             raise ConfigError(f"--{name} has duplicates: {values!r}")
     if not cfg.seeds or len(set(cfg.seeds)) != len(cfg.seeds):
         raise ConfigError(f"--seeds must list distinct integers, got {cfg.seeds!r}")
+    if any(not 0 <= s < 2**63 for s in cfg.seeds):  # each run's seed, checked as train does
+        raise ConfigError(f"--seeds must be integers in [0, 2**63), got {cfg.seeds!r}")
     if cfg.retries < 0:
         raise ConfigError(f"--retries must be >= 0, got {cfg.retries}")
     validate_train(replace(cfg.train, algo=cfg.algos[0], reward=cfg.rewards[0]))
@@ -173,8 +175,6 @@ def sweep(cfg: SweepConfig, *, log: Any = print) -> SweepResult:
     out = Path(cfg.out).resolve()  # a worker may start in another folder
     out.mkdir(parents=True, exist_ok=True)
     with hold_folder(out, "nav-core sweep"):  # one sweep per --out at a time
-    if any(not 0 <= s < 2**63 for s in cfg.seeds):  # each run's seed, checked as train does
-        raise ConfigError(f"--seeds must be integers in [0, 2**63), got {cfg.seeds!r}")
         return _sweep(cfg, out, log)
 
 
