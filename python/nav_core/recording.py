@@ -324,7 +324,8 @@ def _as_array(key: str, value: Any, dtype: type[np.generic]) -> np.ndarray:
         )
     ):
         raise RecordingError(f"episode {key!r} must be numeric, got dtype {arr.dtype}")
-    return np.ascontiguousarray(arr, dtype=dtype)
+    with np.errstate(over="ignore"):  # beyond float32: inf, which the finiteness checks refuse
+        return np.ascontiguousarray(arr, dtype=dtype)
 
 
 def _check_finite(key: str, arr: np.ndarray, *, allow_nan: bool) -> None:
