@@ -179,6 +179,7 @@ META_VALUES = st.one_of(
     st.none(),
     st.booleans(),
     st.integers(-(2**70), 2**70),
+    st.sampled_from([10**400, -(10**400)]),  # beyond float range
     st.floats(allow_nan=True, allow_infinity=True),
     st.text(max_size=6),
     st.sampled_from(["sim", "robot", 1, 0.1, 0.25, -1.0, 0.0]),

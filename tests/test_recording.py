@@ -240,6 +240,7 @@ def test_npy_pickles_and_other_files_named_npz_are_recording_errors(tmp_path: Pa
         ("dt", 0),
         ("dt", "0.1"),
         ("dt", True),
+        ("dt", 10**400),
         ("robot_radius", float("inf")),
         ("robot_radius", 0.0),
         ("seed", -1),

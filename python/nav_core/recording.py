@@ -166,11 +166,15 @@ class EpisodeMeta:
                 raise RecordingError(
                     f"episode meta {name!r} must be a number [{unit}], got {value!r:.60}"
                 )
-            if not (math.isfinite(value) and value > 0):
+            try:
+                number = float(value)
+            except OverflowError:  # an integer beyond float range
+                number = math.inf
+            if not (math.isfinite(number) and number > 0):
                 raise RecordingError(
                     f"episode meta {name!r} must be finite and > 0 [{unit}], got {value!r}"
                 )
-            setattr(self, name, float(value))
+            setattr(self, name, number)
         if not isinstance(self.extra, dict):
             raise RecordingError(
                 f"episode meta 'extra' must be a JSON object (dict), got "
@@ -548,12 +552,13 @@ class EpisodeRecorder:
         }
         for key, arr in {**vectors, "t": one["t"]}.items():
             _check_finite(key, arr, allow_nan=False)
-        for key, arr in (
-            ("expert_action", expert),
-            ("pedestrians", peds),
-            ("reward", one["reward"]),
-            ("r_collision", one["r_collision"]),
-        ):
+        unknowable: dict[str, np.ndarray] = {
+            "expert_action": expert,
+            "pedestrians": peds,
+            "reward": one["reward"],
+            "r_collision": one["r_collision"],
+        }
+        for key, arr in unknowable.items():
             _check_finite(key, arr, allow_nan=True)
         if self._rows["t"] and float(t) < self._rows["t"][-1]:
             raise RecordingError(
