@@ -278,6 +278,7 @@ DEGENERATE_SCANS = [
     ({"angle_increment": math.inf}, "angle_increment is inf (not finite)"),
     ({"angle_increment": 0.1}, "720 beams 0.1 rad apart span 71.900 rad, more than a full turn"),
     ({"angle_increment": -2 * ANGLE_INC}, "more than a full turn"),
+    ({"angle_increment": 7.0}, "angle_increment 7 rad is more than a full turn (2 pi)"),
     ({"angle_min": math.nan}, "angle_min is nan (not finite)"),
     ({"angle_min": -math.inf}, "angle_min is -inf (not finite)"),
     ({"angle_min": 1e30}, "more than two turns (4 pi) from forward"),

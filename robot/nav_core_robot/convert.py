@@ -174,8 +174,9 @@ def scan_geometry_fault(
 
     Degenerate: ``angle_min`` not finite or more than :data:`MAX_ABS_ANGLE_MIN` from forward;
     ``angle_increment`` not finite or smaller in size than :data:`MIN_ABS_ANGLE_INCREMENT`
-    (a 0 increment puts every beam straight along ``angle_min``); the beams spanning more
-    than a full turn (``(n - 1) |angle_increment| > 2 pi``, up to :data:`SPAN_TOLERANCE`);
+    (a 0 increment puts every beam straight along ``angle_min``) or larger than a full turn;
+    the beams spanning more than a full turn (``(n - 1) |angle_increment| > 2 pi``, up to
+    :data:`SPAN_TOLERANCE`);
     ``range_max`` NaN or not above ``range_min`` (negative or non-finite ``range_min`` counts
     as 0, as in :func:`scan_to_numpy`). The angles are judged as the float32 values the
     control step gets; ``nav_core.ControlStep.step`` and ``nav_core.command_clearance`` refuse
@@ -193,6 +194,8 @@ def scan_geometry_fault(
             f"angle_increment {inc:g} rad is (nearly) 0: every beam would point along "
             f"angle_min (need |angle_increment| >= {MIN_ABS_ANGLE_INCREMENT:g} rad)"
         )
+    if abs(inc) > _f32(2.0 * math.pi):  # (any beam count: the planners refuse it too)
+        return f"angle_increment {inc:g} rad is more than a full turn (2 pi)"
     span = max(n_beams - 1, 0) * abs(inc)
     if span > 2.0 * math.pi + SPAN_TOLERANCE:
         return (

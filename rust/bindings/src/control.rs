@@ -29,7 +29,7 @@ const SPAN_TOLERANCE: f64 = 1e-3;
 
 /// Refuses a degenerate scan geometry (a `ConfigError` naming the field), as the robot's
 /// `scan_geometry_fault` does: `angle_min` not finite or beyond two turns, `angle_increment`
-/// not finite or (nearly) 0, or `n_beams` spanning more than a full turn. A 0 increment once
+/// not finite, (nearly) 0 or over a full turn, or `n_beams` spanning more than a full turn. A 0 increment once
 /// passed: every beam then lay along `angle_min`, and a wall ahead looked like open space.
 pub(crate) fn check_scan_geometry(
     n_beams: usize,
@@ -50,6 +50,13 @@ pub(crate) fn check_scan_geometry(
                 "must be finite with |angle_increment| >= 1e-6 rad (with 0 every beam points \
                  along angle_min), got {angle_increment}"
             ),
+        ));
+    }
+    // (the planners' bound: float32 2 pi, so a driver's 2 pi passes)
+    if inc > f64::from(2.0 * std::f32::consts::PI) {
+        return Err(config_error(
+            "angle_increment",
+            format!("must be at most a full turn (2 pi rad), got {angle_increment}"),
         ));
     }
     let span = n_beams.saturating_sub(1) as f64 * inc;
