@@ -262,9 +262,6 @@ class _Core:
         ):
             raise ConfigError(f"n_pedestrians must be an integer >= 0, got {n_pedestrians!r}")
         self.grid_map = resolve_map(map)
-        self.routes = route_split(
-            self.grid_map, split, robot_radius=float((config or {}).get("robot.radius", 0.25))
-        )
         cfg = dict(config or {})
         cfg["crowd.n_pedestrians"] = int(n_pedestrians)
         self.config = cfg
@@ -279,6 +276,12 @@ class _Core:
         self.settings: dict[str, float] = self.batch.world_config()
         self.task_settings: dict[str, Any] = self.batch.task_config()
         self.robot_radius = float(self.settings["robot.radius"])
+        self.routes = route_split(
+            self.grid_map,
+            split,
+            robot_radius=self.robot_radius,
+            goal_tolerance=float(self.task_settings["task.waypoint_tolerance"]),
+        )
         self.max_steps = int(self.task_settings["task.max_steps"])
         self.control_period = float(self.settings["timing.control_period"])
         self.action_low, self.action_high = _action_box(self.settings)
