@@ -114,8 +114,9 @@ def test_the_bundled_policy_carries_its_tuned_supervisor(tmp_path: Path) -> None
 
     _, sup = make_controller("rl+dwa+supervisor", EvalConfig(), 2, command_clearance=clearance)
     assert sup.params == tuned
-    _, sup = make_controller("dwa+supervisor", EvalConfig(), 2)
-    assert sup.params == SupervisorParams()  # DWA has no folder: the defaults
+    # DWA has no folder: the default supervisor, the same knee under the action-aware rule
+    _, sup = make_controller("dwa+supervisor", EvalConfig(), 2, command_clearance=clearance)
+    assert sup.params == tuned
     mine = SupervisorParams(hysteresis=0.2)
     mine.save(tmp_path / "mine.yaml")
     _, sup = make_controller(
@@ -126,5 +127,5 @@ def test_the_bundled_policy_carries_its_tuned_supervisor(tmp_path: Path) -> None
     )
     assert sup.params == mine
     assert load_supervisor("", "e2td3").params == tuned
-    assert load_supervisor("", "dwa").params == SupervisorParams()
+    assert load_supervisor("", "dwa").params == tuned
     assert load_supervisor(str(tmp_path / "mine.yaml"), "e2td3").params == mine

@@ -691,12 +691,15 @@ def test_params_are_frozen_and_hashable() -> None:
 def test_params_for_policy_prefers_the_explicit_file_then_the_policy_folder(
     tmp_path: Path,
 ) -> None:
-    from nav_core.supervisor import POLICY_SUPERVISOR_FILE, params_for_policy
+    from nav_core.supervisor import POLICY_SUPERVISOR_FILE, default_params, params_for_policy
 
     folder = tmp_path / "export"
     folder.mkdir()
-    assert params_for_policy(folder) == SupervisorParams()  # no tuned file: the defaults
-    assert params_for_policy(None) == SupervisorParams()
+    # no tuned file: the default supervisor, the action-aware rule with the bundled knee
+    assert params_for_policy(folder) == default_params()
+    assert params_for_policy(None) == default_params()
+    assert default_params().action_aware
+    assert default_params() != SupervisorParams()  # not the paper's rule and sigmas
     tuned = SupervisorParams(sigma_v_low=1.2, sigma_r_big=0.3)
     tuned.save(folder / POLICY_SUPERVISOR_FILE)
     assert params_for_policy(folder) == tuned

@@ -78,6 +78,7 @@ from nav_core.files import atomic_write
 
 __all__ = [
     "CRITICAL_SITUATION_DISTANCE",
+    "DEFAULT_SUPERVISOR_FILE",
     "POLICY_SUPERVISOR_FILE",
     "RADIUS_BIG_CENTRE",
     "RADIUS_SMALL_CENTRE",
@@ -94,6 +95,7 @@ __all__ = [
     "Supervisor",
     "SupervisorParams",
     "SupervisorStats",
+    "default_params",
     "mamdani_radius",
     "params_for_policy",
     "radius_skfuzzy",
@@ -334,6 +336,18 @@ POLICY_SUPERVISOR_FILE = "supervisor.json"
 """A policy export folder may hold the supervisor tuned for that policy (``nav-core
 tune-supervisor``'s ``supervisor.json``, copied there): :func:`params_for_policy` uses it."""
 
+DEFAULT_SUPERVISOR_FILE = (
+    Path(__file__).parent / "data" / "policies" / "e2td3_hospital" / POLICY_SUPERVISOR_FILE
+)
+"""What ``+supervisor`` means when no parameter file is given: the action-aware rule with the
+NSGA-II knee shipped with the bundled E2TD3 policy (docs/supervisor.md). The paper's rule
+with the paper's sigmas is ``SupervisorParams()``."""
+
+
+def default_params() -> SupervisorParams:
+    """The default supervisor: :data:`DEFAULT_SUPERVISOR_FILE` (action-aware, bundled knee)."""
+    return SupervisorParams.load(DEFAULT_SUPERVISOR_FILE)
+
 
 def params_for_policy(
     policy_folder: str | os.PathLike[str] | None,
@@ -342,8 +356,10 @@ def params_for_policy(
     """The supervisor parameters to run a policy with.
 
     ``explicit`` (a parameter file) wins; else the policy folder's ``supervisor.json`` when it
-    has one (the bundled E2TD3 policy carries the NSGA-II knee tuned for it); else the
-    defaults (the paper's sigmas). ``policy_folder`` None: a policy without a folder (DWA).
+    has one (the bundled E2TD3 policy carries the NSGA-II knee tuned for it); else
+    :func:`default_params` (the action-aware rule with that knee; the paper's rule and sigmas
+    are ``SupervisorParams()``, which ``--supervisor`` files and ``--preset paper`` give).
+    ``policy_folder`` None: a policy without a folder (DWA).
     """
     if explicit:
         return SupervisorParams.load(explicit)
@@ -351,7 +367,7 @@ def params_for_policy(
         tuned = Path(policy_folder) / POLICY_SUPERVISOR_FILE
         if tuned.is_file():
             return SupervisorParams.load(tuned)
-    return SupervisorParams()
+    return default_params()
 
 
 # --------------------------------------------------------------------------------------------

@@ -180,12 +180,14 @@ def _watch_driver(driver_pid: int) -> None:
     import threading
 
     def gone() -> None:
-        print(
-            f"nav-core worker {os.getpid()}: its command (pid {driver_pid}) is gone; stopping",
-            file=sys.stderr,
-            flush=True,
-        )
-        os._exit(DRIVER_GONE_EXIT)
+        try:  # (a closed terminal may fail the print: exit all the same)
+            print(
+                f"nav-core worker {os.getpid()}: its command (pid {driver_pid}) is gone; stopping",
+                file=sys.stderr,
+                flush=True,
+            )
+        finally:
+            os._exit(DRIVER_GONE_EXIT)
 
     pidfd: int | None = None
     try:

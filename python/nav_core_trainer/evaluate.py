@@ -5,7 +5,9 @@ world ``i``'s ``k``-th episode has the same route, start heading and crowd for e
 (a world's generator is only drawn from at its resets). Every episode is recorded with
 :class:`~nav_core.recording.EpisodeRecorder` to ``{out}/episodes/{algo}/w{i}_e{k}.npz``, the
 metrics are computed *from those files* (:mod:`nav_core_trainer.metrics`), and the report is
-written to ``{out}``: ``table.md``, ``table.csv``, ``results.json``, ``metrics.png``.
+written to ``{out}``: ``table.md``, ``table.csv``, ``results.json``, ``metrics.png``. All of it
+is built in ``.{out}.partial`` beside ``out`` and swapped in at the end, so a killed evaluation
+leaves ``out`` as it was (the previous complete one), never a mix of old and new files.
 
 With ``--jobs N`` (local processes) or ``--ray`` each algorithm's worlds are cut into contiguous
 chunks, one job per (algorithm, chunk) (:func:`run_algo` with ``worlds``). World ``i`` keeps its

@@ -62,7 +62,8 @@ class SafetyCheckConfig:
     seed: int = 0
     """World ``i`` of each variant is seeded ``seed + i``; the proposals come from ``seed``."""
     supervisor: Path | None = None
-    """Supervisor parameter file (``SupervisorParams.save``); None = the defaults."""
+    """Supervisor parameter file (``SupervisorParams.save``); None = the default supervisor
+    (the action-aware rule with the bundled knee, ``nav_core.supervisor.default_params``)."""
     out: Path | None = None
     """Write the counts as JSON here (optional)."""
     progress: bool = True
@@ -109,10 +110,16 @@ def _check(cfg: SafetyCheckConfig) -> None:
 def random_policy_contacts(cfg: SafetyCheckConfig) -> dict[str, VariantCounts]:
     """Run both variants to ``cfg.episodes`` episodes each; ``{"supervised", "unsupervised"}``."""
     import nav_core
-    from nav_core.supervisor import CRITICAL_SITUATION_DISTANCE, Mode, Supervisor, SupervisorParams
+    from nav_core.supervisor import (
+        CRITICAL_SITUATION_DISTANCE,
+        Mode,
+        Supervisor,
+        SupervisorParams,
+        default_params,
+    )
 
     _check(cfg)
-    params = SupervisorParams.load(cfg.supervisor) if cfg.supervisor else SupervisorParams()
+    params = SupervisorParams.load(cfg.supervisor) if cfg.supervisor else default_params()
     w = cfg.worlds
     env = nav_core.make_vector_env(
         2 * w,

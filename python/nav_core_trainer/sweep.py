@@ -12,8 +12,14 @@ in local processes (``--jobs N``) or as Ray tasks (``--ray auto|ADDRESS``), each
 Restarting a sweep (same ``--out``) continues it: a run whose ``export/actor.pt2`` exists (with
 its ``policy.json``, written after it) is skipped, a run with a checkpoint continues from it
 (``train --resume``, bit-identical to an uninterrupted run when it stopped after a periodic
-checkpoint), the others start. A job's seed is the ``--seeds`` entry it was made for, so where
-and in what order the jobs run changes nothing.
+checkpoint), the others start (a folder such a run left before its first checkpoint is removed
+first). A job's seed is the ``--seeds`` entry it was made for, so where and in what order the
+jobs run changes nothing.
+
+A ``kill -9`` of the sweep takes its ``--jobs N`` workers with it (they watch the driver's pid),
+and every folder has one writer at a time (:mod:`nav_core_trainer.folder_lock`: the sweep's
+``--out``, each job folder and each run directory), so a rerun never shares a run with a
+leftover process: it is refused with one error line (exit status 2) instead.
 
 At the end: ``{out}/sweep.json`` (per run: status, run directory, host, wall and CPU seconds,
 final evaluation) and ``{out}/report/learning_curves.{png,json,md}`` (``nav-core

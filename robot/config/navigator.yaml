@@ -18,7 +18,7 @@ navigator:
     use_twist_stamped: false          # Nav2 in Jazzy can be set to TwistStamped
     # controller
     policy: e2td3                     # "e2td3" (bundled), "dwa", or an exported actor folder
-    supervisor_params: ""             # tuned SupervisorParams file; "" = the policy's own, else defaults
+    supervisor_params: ""             # tuned SupervisorParams file; "" = the policy's own, else the bundled knee
     control_rate: 10.0                # [Hz]
     trigger: timer                    # timer | scan
     scan_timeout: 0.5                 # [s]

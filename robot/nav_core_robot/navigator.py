@@ -70,7 +70,8 @@ PARAMETERS: dict[str, tuple[Any, str]] = {
     "policy": ("e2td3", "'e2td3' (the bundled learned policy), 'dwa', or an exported actor"),
     "supervisor_params": (
         "",
-        "SupervisorParams file (yaml/json); '' = the policy's own supervisor.json, else defaults",
+        "SupervisorParams file (yaml/json); '' = the policy's own supervisor.json, else the "
+        "bundled knee (action-aware rule)",
     ),
     "control_rate": (10.0, "[Hz] control (and watchdog) timer rate"),
     "trigger": ("timer", "'timer': act at control_rate; 'scan': act on every new scan"),
