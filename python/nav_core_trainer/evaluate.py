@@ -69,7 +69,9 @@ class EvalConfig:
     supervisor: Path | None = None
     """Supervisor parameter file (JSON/YAML, ``SupervisorParams.save``) for every supervised
     algorithm; None = a learned policy's own ``supervisor.json`` when its folder has one (the
-    bundled E2TD3 policy carries the NSGA-II knee tuned for it), else the defaults."""
+    bundled E2TD3 policy carries the NSGA-II knee tuned for it), else that knee with the
+    action-aware rule (``nav_core.supervisor.default_params``; the paper's rule and sigmas:
+    a file saved from ``SupervisorParams()``)."""
     steps: int = 10_000
     """Step budget per algorithm (paper: 1e4, about 40 episodes). Each world runs whole episodes
     until it has used ``steps / num_envs``; the episode crossing that line is run to its end."""
