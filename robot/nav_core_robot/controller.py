@@ -91,7 +91,8 @@ class ControlResult:
     action: tuple[float, float]
     """Executed (v [m/s], w [rad/s]), clipped to the limits."""
     mode: int
-    """Supervisor mode: 0 policy, 1 safe, 2 back-off (``nav_core.supervisor.Mode``)."""
+    """Supervisor mode: 0 policy, 1 safe, 2 back-off (``nav_core.supervisor.Mode``); -1 with
+    a ``fault``."""
     mode_name: str
     min_distance: float
     """Footprint distance to the nearest scan return [m] (``inf`` if none)."""
@@ -345,9 +346,11 @@ class NavigationController:
         """Decide the command for one control period.
 
         ``scan`` ranges [m] in the robot frame (``inf`` = no return), ``pose`` (x, y, yaw) in
-        the path's frame, ``velocity`` (v, w). Raises :class:`ControllerError` (naming the
-        nav_core function or the policy that failed) or ValueError for a non-finite action;
-        the caller turns either into a zero command.
+        the path's frame, ``velocity`` (v, w). A scan with a degenerate geometry
+        (:meth:`scan_fault`) gives a zero command with ``fault`` set, deciding nothing.
+        Raises :class:`ControllerError` (naming the nav_core function or the policy that
+        failed) or ValueError for a non-finite action; the caller turns either into a zero
+        command.
         """
         if self.path is None:
             raise RuntimeError("no path to follow; send a goal or a path first")
