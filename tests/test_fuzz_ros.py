@@ -305,7 +305,7 @@ def _navigator(context: Any, recorder: Recorder) -> Any:
     ]
     node = NavigatorNode(context=context, parameter_overrides=overrides)
     node.publish_command = recorder.command  # type: ignore[method-assign]
-    node._status_pub = recorder  # the guards and the tick publish through these
+    node._status_pub = recorder  # type: ignore[assignment]  # (statuses go to the recorder)
     return node
 
 
