@@ -125,7 +125,8 @@ def write_table_md(
     title: str = "",
     notes: Sequence[str] = (),
 ) -> Path:
-    """One row per algorithm, one column per metric, cells ``mean ± 95 % CI``.
+    """One row per algorithm, one column per metric, cells ``mean ± 95 % CI`` (rates:
+    ``mean [low, high]``).
 
     Wide tables are split into groups of columns (Table I's first, then the others).
     """
@@ -145,7 +146,11 @@ def write_table_md(
                 cells = [fmt_agg(res[k]) for k in cols]
                 lines.append(f"| {label(algo)} | {n_eps[algo]} | " + " | ".join(cells) + " |")
             lines.append("")
-    lines += ["Cells: mean ± half-width of the 95 % confidence interval (Student t) over episodes."]
+    lines += [
+        "Cells: mean and 95 % confidence interval over episodes: `mean ± half-width` (Student t)"
+        " or, for rates in %, `mean [low, high]` (Wilson for episode rates, bootstrap for"
+        " shares of steps), which stays inside 0-100 %."
+    ]
     lines += list(notes)
     return atomic_write(path, "\n".join(lines) + "\n", parents=True)
 

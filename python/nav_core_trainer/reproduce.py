@@ -856,7 +856,8 @@ def _report_stage(
         f"{cfg.n_pedestrians} pedestrians, sparse reward, held-out (test) routes.",
         f"Budgets: {json.dumps(asdict(p))}",
         "",
-        "## Table I (ours: mean ± 95 % CI over episodes; paper: as printed)",
+        "## Table I (ours: mean ± 95 % CI over episodes, rates as mean [95 % interval];"
+        " paper: as printed)",
         "",
         report.table_i_markdown(agg),
         "MSE(dwa, pi): actions normalised to [0, 1] by the action bounds before squaring "
