@@ -179,18 +179,22 @@ def test_trial_logger_node_matches_hand_computed(tmp_path: Path) -> None:
                 msg.header.stamp = convert.seconds_to_stamp(t)
                 joy_pub.publish(msg)
 
-        def trial(span: tuple[float, float], step: float) -> None:
+        def trial(span: tuple[float, float], step: float, unknown_pose: bool = False) -> None:
             t0, t1 = span
             n = round((t1 - t0) / step)
             for i in range(n + 1):
                 t = t0 + i * step
                 status_pub.publish(String(data=_status(t, "goal_reached" if i == n else "driving")))
+                if unknown_pose and i == n // 2:  # the navigator lost its pose for a moment
+                    lost = json.loads(_status(t + step / 2, "driving"))
+                    lost["pose"] = [None, 0.0, 0.0]
+                    status_pub.publish(String(data=json.dumps(lost)))
 
         joy(TRIAL_1)
         trial(TRIAL_1_SPAN, 0.5)
         assert peer.spin_until(lambda: len(summaries) >= 1, timeout=15.0), logger.log()
         joy(TRIAL_2)
-        trial(TRIAL_2_SPAN, 1.0)
+        trial(TRIAL_2_SPAN, 1.0, unknown_pose=True)  # that step is left out, not fatal
         assert peer.spin_until(lambda: len(summaries) >= 2, timeout=15.0), logger.log()
         assert logger.alive()
 

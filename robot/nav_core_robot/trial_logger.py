@@ -201,6 +201,10 @@ class TrialLoggerNode(Node):
             pose, velocity = self._odom
         if pose is None or velocity is None:
             return
+        pose = [math.nan if a is None else float(a) for a in pose]
+        velocity = [math.nan if a is None else float(a) for a in velocity]
+        if not all(map(math.isfinite, (*pose, *velocity))):
+            return  # a step without a known pose is no step of the trial (the recorder refuses it)
         action = status.get("action") or [0.0, 0.0]
         d = status.get("min_distance")
         d = math.nan if d is None else float(d)
@@ -211,8 +215,8 @@ class TrialLoggerNode(Node):
         expert = status.get("expert_action")
         trial.recorder.append(
             t=t - trial.t_start,
-            pose=[float(a) if a is not None else math.nan for a in pose],
-            velocity=[float(a) for a in velocity],
+            pose=pose,
+            velocity=velocity,
             action=[float(a) for a in action],
             expert_action=None if expert is None else [float(a) for a in expert],
             mode=int(status.get("mode_id") or 0),
