@@ -1,4 +1,4 @@
-"""Training throughput under each torch thread / OpenMP wait setting, alone and beside a busy process.
+"""Training throughput under each torch thread and OpenMP wait setting, alone and when busy.
 
 A training step here is what ``nav-core train`` does per vector step after its pre-fill: step
 8 hospital worlds (DWA expert and the safe layer computed in Rust), act with the fast actor
@@ -24,12 +24,7 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-_BUSY = (
-    "import torch\n"
-    "x = torch.randn(384, 384)\n"
-    "while True:\n"
-    "    x = torch.tanh(x @ x)\n"
-)
+_BUSY = "import torch\nx = torch.randn(384, 384)\nwhile True:\n    x = torch.tanh(x @ x)\n"
 
 
 @dataclass
@@ -61,7 +56,6 @@ class BenchConfig:
 
 def _measure(threads: int, seconds: float, utd: float, num_envs: int) -> dict[str, float]:
     """Env steps/s and updates/s of the training inner loop in this process."""
-    import numpy as np
     import torch
 
     import nav_core

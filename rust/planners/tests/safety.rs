@@ -239,7 +239,10 @@ fn command_clearance_accepts_exactly_the_declared_horizons() {
     let (lo, hi) = COMMAND_HORIZON_RANGE;
     assert_eq!((lo, hi), (0.0, 2.0));
     for h in [lo, hi] {
-        assert!(command_clearance(scan(&ranges), R, [1.0, 0.0], h).is_ok(), "{h}");
+        assert!(
+            command_clearance(scan(&ranges), R, [1.0, 0.0], h).is_ok(),
+            "{h}"
+        );
     }
     let err = command_clearance(scan(&ranges), R, [1.0, 0.0], hi + 0.01).unwrap_err();
     assert!(err.to_string().contains("[0, 2] s"), "{err}");
