@@ -11,6 +11,7 @@ from __future__ import annotations
 import csv
 import errno
 import hashlib
+import importlib.util
 import json
 import os
 import signal
@@ -190,6 +191,76 @@ def test_killed_sweep_leaves_no_process_and_reruns_to_the_uninterrupted_result(
         assert ta.keys() == tb.keys()
         for k in ta:
             assert torch.equal(ta[k], tb[k]), f"actor tensor {k} differs"  # type: ignore[arg-type]
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(importlib.util.find_spec("ray") is None, reason="needs ray")
+def test_ray_auto_driver_killed_leaves_no_process(tmp_path: Path) -> None:
+    # --ray auto: the command's own Ray instance (fate-shared with it) goes with it; Ray's
+    # agent processes take about a minute to notice
+    driver = textwrap.dedent(
+        """
+        import time
+        from nav_core_trainer.distributed import Job, RayBackend
+        backend = RayBackend("auto")
+        print("up", flush=True)
+        backend.run([Job(f"sleep{i}", time.sleep, (600,)) for i in range(2)])
+        """
+    )
+    proc = subprocess.Popen([PY, "-c", driver], cwd=tmp_path, stdout=subprocess.PIPE, text=True)
+    assert proc.stdout is not None
+    try:
+        assert proc.stdout.readline().strip() == "up"
+        _wait_for(
+            lambda: sum("ray::sleep" in _cmdline(p) for p in _descendants(proc.pid)) == 2,
+            120,
+            "both Ray tasks",
+        )
+        tree = _descendants(proc.pid)
+        os.kill(proc.pid, signal.SIGKILL)
+        proc.wait(timeout=30)
+        try:
+            _wait_for(lambda: not any(_alive(p) for p in tree), 180, f"{tree} to exit")
+        finally:
+            for p in tree:
+                if _alive(p):
+                    os.kill(p, signal.SIGKILL)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+        proc.stdout.close()
+
+
+def _cmdline(pid: int) -> str:
+    try:
+        return Path(f"/proc/{pid}/cmdline").read_bytes().replace(b"\0", b" ").decode()
+    except OSError:
+        return ""
+
+
+def test_discard_abandoned_runs_removes_only_unresumable_unheld_folders(tmp_path: Path) -> None:
+    from nav_core_trainer.sweep import discard_abandoned_runs
+    from nav_core_trainer.train import TrainConfig
+
+    cfg = TrainConfig(algo="e2td3", seed=3, map="empty_room", out=tmp_path)
+    prefix = "empty_room-sparse__e2td3__3__"
+    runs = {k: tmp_path / f"{prefix}{k}" for k in ("killed", "ckpt", "old", "held", "other")}
+    for run in runs.values():
+        run.mkdir()
+        (run / "config.json").write_text("{}")
+    (runs["ckpt"] / "checkpoint").mkdir()
+    (runs["old"] / "checkpoint.old").mkdir()  # killed between a checkpoint's two renames
+    (tmp_path / "empty_room-sparse__e2td3__4__x").mkdir()  # another seed's run
+    (tmp_path / "empty_room-sparse__e2td3__4__x" / "config.json").write_text("{}")
+    holder = _hold(runs["held"])  # still being written (before its first checkpoint)
+    try:
+        gone = discard_abandoned_runs(cfg)
+    finally:
+        _release(holder)
+    assert gone == [runs["killed"], runs["other"]]
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted(
+        [f"{prefix}ckpt", f"{prefix}held", f"{prefix}old", "empty_room-sparse__e2td3__4__x"]
+    )
 
 
 # ---------------------------------------------------------------------------- one writer
