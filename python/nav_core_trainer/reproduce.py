@@ -856,6 +856,10 @@ def _report_stage(
         f"{cfg.n_pedestrians} pedestrians, sparse reward, held-out (test) routes.",
         f"Budgets: {json.dumps(asdict(p))}",
         "",
+        "Supervisor: the paper's rule (SAFE whenever something is inside the fuzzy radius), "
+        "its four sigmas tuned by NSGA-II from the paper's (`SupervisorParams()`); not the "
+        "action-aware rule that `+supervisor` means elsewhere (docs/supervisor.md).",
+        "",
         "## Table I (ours: mean ± 95 % CI over episodes, rates as mean [95 % interval];"
         " paper: as printed)",
         "",
