@@ -29,6 +29,7 @@ velocity, footprint obstacle distance, pedestrians, the expert's action for that
 from __future__ import annotations
 
 import math
+import os
 import shutil
 import tempfile
 from collections.abc import Callable, Sequence
@@ -554,6 +555,13 @@ def evaluate(cfg: EvalConfig) -> EvalResult:
             f"whole at the end, so give a folder of its own, e.g. --out {out / 'eval'}"
         )
     lock, staging, _ = _siblings(out)
+    parent = out.resolve().parent
+    parent.mkdir(parents=True, exist_ok=True)
+    if not os.access(parent, os.W_OK):
+        raise ConfigError(
+            f"cannot write in {parent}: evaluate builds --out {out} beside it (in "
+            f"{staging.name}) and swaps it in at the end; give an --out whose folder you can write"
+        )
     with hold_folder(out, "nav-core evaluate", lock=lock):
         _recover(out)
         staging.mkdir(parents=True)
