@@ -417,7 +417,41 @@ def _reset_info(refs: Mapping[str, np.ndarray], n: int) -> dict[str, np.ndarray]
     return info
 
 
-class HospitalNavEnv(gym.Env):
+class _Settings:
+    """What both envs read from their engine instance (``self._core``): one definition."""
+
+    _core: _Core
+
+    @property
+    def engine_config(self) -> dict[str, float]:
+        """The engine overrides this env was built with (``nav_core.default_config()`` keys)."""
+        return dict(self._core.config)
+
+    @property
+    def robot_radius(self) -> float:
+        """[m] the robot's footprint radius."""
+        return self._core.robot_radius
+
+    @property
+    def settings(self) -> dict[str, float]:
+        """Every engine setting this env runs with, resolved: the defaults, the values derived
+        from the overrides (``costmap.inscribed_radius`` follows ``robot.radius``, ...) and the
+        overrides (``nav_core.default_config()`` keys)."""
+        return dict(self._core.settings)
+
+    @property
+    def task_settings(self) -> dict[str, Any]:
+        """Every task setting this env runs with, resolved (DWA's limits follow the robot
+        unless given; ``nav_core.default_task_config()`` keys)."""
+        return dict(self._core.task_settings)
+
+    @property
+    def control_period(self) -> float:
+        """[s] time between two steps (the engine's ``timing.control_period``)."""
+        return self._core.control_period
+
+
+class HospitalNavEnv(_Settings, gym.Env):
     """One robot navigating the hospital. See the module docstring for spaces and info.
 
     Args:
@@ -457,11 +491,6 @@ class HospitalNavEnv(gym.Env):
     @property
     def grid_map(self) -> GridMap:
         return self._core.grid_map
-
-    @property
-    def control_period(self) -> float:
-        """[s] time between two steps (the engine's ``timing.control_period``)."""
-        return self._core.control_period
 
     @property
     def route(self) -> Route:
@@ -505,29 +534,6 @@ class HospitalNavEnv(gym.Env):
         (x, y, theta), ``pedestrians`` (P, 4) rows (x, y, vx, vy), ``path`` (N, 2), ``goal``,
         ``waypoint`` (world frame), ``scan`` and ``scan_angles``."""
         return self._core.scene(0)
-
-    @property
-    def engine_config(self) -> dict[str, float]:
-        """The engine overrides this env was built with (``nav_core.default_config()`` keys)."""
-        return dict(self._core.config)
-
-    @property
-    def robot_radius(self) -> float:
-        """[m] the robot's footprint radius."""
-        return self._core.robot_radius
-
-    @property
-    def settings(self) -> dict[str, float]:
-        """Every engine setting this env runs with, resolved: the defaults, the values derived
-        from the overrides (``costmap.inscribed_radius`` follows ``robot.radius``, ...) and the
-        overrides (``nav_core.default_config()`` keys)."""
-        return dict(self._core.settings)
-
-    @property
-    def task_settings(self) -> dict[str, Any]:
-        """Every task setting this env runs with, resolved (DWA's limits follow the robot
-        unless given; ``nav_core.default_task_config()`` keys)."""
-        return dict(self._core.task_settings)
 
     @property
     def global_path(self) -> np.ndarray:
@@ -587,7 +593,7 @@ class HospitalNavEnv(gym.Env):
         )
 
 
-class HospitalNavVectorEnv(VectorEnv):
+class HospitalNavVectorEnv(_Settings, VectorEnv):
     """N hospital worlds stepped together inside Rust (all cores, GIL released).
 
     Autoreset mode SAME_STEP: when an episode ends the returned observation is already the
@@ -645,34 +651,6 @@ class HospitalNavVectorEnv(VectorEnv):
     def goal(self, i: int) -> tuple[float, float]:
         """World ``i``'s goal (x, y) [m]."""
         return self._core.batch.goal(i)
-
-    @property
-    def engine_config(self) -> dict[str, float]:
-        """The engine overrides this env was built with (``nav_core.default_config()`` keys)."""
-        return dict(self._core.config)
-
-    @property
-    def robot_radius(self) -> float:
-        """[m] the robot's footprint radius."""
-        return self._core.robot_radius
-
-    @property
-    def settings(self) -> dict[str, float]:
-        """Every engine setting this env runs with, resolved: the defaults, the values derived
-        from the overrides (``costmap.inscribed_radius`` follows ``robot.radius``, ...) and the
-        overrides (``nav_core.default_config()`` keys)."""
-        return dict(self._core.settings)
-
-    @property
-    def task_settings(self) -> dict[str, Any]:
-        """Every task setting this env runs with, resolved (DWA's limits follow the robot
-        unless given; ``nav_core.default_task_config()`` keys)."""
-        return dict(self._core.task_settings)
-
-    @property
-    def control_period(self) -> float:
-        """[s] time between two steps (the engine's ``timing.control_period``)."""
-        return self._core.control_period
 
     @property
     def grid_map(self) -> GridMap:

@@ -10,9 +10,11 @@ from __future__ import annotations
 
 import os
 import tempfile
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 
-__all__ = ["atomic_write"]
+__all__ = ["atomic_write", "writing_into"]
 
 
 def _read_umask() -> int:
@@ -63,3 +65,15 @@ def atomic_write(path: str | os.PathLike[str], data: bytes | str, *, parents: bo
             err.filename = str(target)  # a failed write() names no file: name the one meant
         raise
     return target
+
+
+@contextmanager
+def writing_into(out: str | os.PathLike[str]) -> Iterator[None]:
+    """An ``OSError`` that names no file (a full disk, say) names ``a file in {out}`` when
+    it leaves, so ``nav-core`` can report it in one line that says where."""
+    try:
+        yield
+    except OSError as err:
+        if err.filename is None:
+            err.filename = f"a file in {out}"
+        raise

@@ -40,6 +40,7 @@ from typing import Any
 import numpy as np
 
 from nav_core.errors import ConfigError
+from nav_core.files import writing_into
 from nav_core_trainer.distributed import (
     Job,
     TiledPolicy,
@@ -661,12 +662,8 @@ def cli_evaluate(argv: Sequence[str] | None = None) -> int:
     import tyro
 
     cfg = tyro.cli(EvalConfig, args=None if argv is None else list(argv), prog="nav-core evaluate")
-    try:
+    with writing_into(cfg.out):  # `nav-core` reports a full disk in one line: say where
         result = evaluate(cfg)
-    except OSError as err:  # `nav-core` reports a full disk in one line: say where
-        if err.filename is None:
-            err.filename = f"a file in {cfg.out}"
-        raise
     print(result.table_md.read_text())
     print(f"wrote {result.table_md}, {result.table_csv}, {result.results_json}, {result.plot}")
     return 0

@@ -344,20 +344,28 @@ def wilson95(successes: int, n: int) -> Aggregate:
     return Aggregate(100.0 * p, 50.0 * (hi - lo), n, 100.0 * lo, 100.0 * hi)
 
 
+def _defined(values: npt.ArrayLike) -> tuple[np.ndarray, Aggregate | None]:
+    """The finite values, and the aggregate when there are too few for an interval (none:
+    NaN mean; one: NaN interval)."""
+    x = np.asarray(values, np.float64).ravel()
+    x = x[np.isfinite(x)]
+    if x.size == 0:
+        return x, Aggregate(math.nan, math.nan, 0)
+    if x.size == 1:
+        return x, Aggregate(float(x[0]), math.nan, 1)
+    return x, None
+
+
 def bootstrap95(
     values: npt.ArrayLike, *, lo: float = 0.0, hi: float = 100.0, resamples: int = 4000
 ) -> Aggregate:
     """Mean with a percentile-bootstrap 95 % interval (seeded: the same values give the same
     interval). For bounded values (shares of steps in [lo, hi] %), whose resampled means
     never leave the bounds; NaN values are left out."""
-    x = np.asarray(values, np.float64).ravel()
-    x = x[np.isfinite(x)]
-    n = int(x.size)
-    if n == 0:
-        return Aggregate(math.nan, math.nan, 0)
-    mean = float(x.mean())
-    if n == 1:
-        return Aggregate(mean, math.nan, 1)
+    x, trivial = _defined(values)
+    if trivial is not None:
+        return trivial
+    n, mean = int(x.size), float(x.mean())
     rng = np.random.default_rng(0)
     means = x[rng.integers(0, n, size=(resamples, n))].mean(axis=1)
     a, b = (float(v) for v in np.quantile(means, [0.025, 0.975]))
@@ -373,14 +381,10 @@ def ci95(values: npt.ArrayLike) -> Aggregate:
     """
     from scipy import stats
 
-    x = np.asarray(values, np.float64).ravel()
-    x = x[np.isfinite(x)]
-    n = int(x.size)
-    if n == 0:
-        return Aggregate(math.nan, math.nan, 0)
-    mean = float(x.mean())
-    if n == 1:
-        return Aggregate(mean, math.nan, 1)
+    x, trivial = _defined(values)
+    if trivial is not None:
+        return trivial
+    n, mean = int(x.size), float(x.mean())
     half = float(stats.t.ppf(0.975, n - 1) * x.std(ddof=1) / math.sqrt(n))
     return Aggregate(mean, half, n)
 

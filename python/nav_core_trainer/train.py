@@ -40,7 +40,7 @@ import numpy as np
 import torch
 
 from nav_core.errors import ConfigError, NavCoreError
-from nav_core.files import atomic_write
+from nav_core.files import atomic_write, writing_into
 from nav_core_trainer.agent import AgentConfig, E2TD3Agent, resolve_device
 from nav_core_trainer.export import export_actor
 from nav_core_trainer.folder_lock import hold_folder
@@ -982,14 +982,11 @@ def cli_train(argv: Sequence[str] | None = None) -> int:
 
     cfg = tyro.cli(TrainConfig, args=None if argv is None else list(argv), prog="nav-core train")
     try:
-        result = train(cfg)
+        with writing_into(cfg.out):  # `nav-core` reports a full disk in one line: say where
+            result = train(cfg)
     except NavCoreError as err:  # the one-line form of `nav-core`, on stderr
         print(f"nav-core train: {type(err).__name__}: {err}", file=sys.stderr)
         return 2
-    except OSError as err:  # `nav-core` reports a full disk in one line: say where
-        if err.filename is None:
-            err.filename = f"a file in {cfg.out}"
-        raise
     print(f"run: {result.run_dir}")
     print(f"policy: {result.export}")
     if result.final_eval:

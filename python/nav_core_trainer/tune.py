@@ -69,7 +69,7 @@ from pymoo.operators.mutation.pm import PM
 
 from nav_core import env as _env
 from nav_core.errors import ConfigError, NavCoreError
-from nav_core.files import atomic_write
+from nav_core.files import atomic_write, writing_into
 from nav_core.maps import resolve_map
 from nav_core.supervisor import (
     CRITICAL_SITUATION_DISTANCE,
@@ -976,12 +976,8 @@ def cli_tune(argv: Sequence[str] | None = None) -> int:
     cfg = tyro.cli(
         TuneConfig, args=None if argv is None else list(argv), prog="nav-core tune-supervisor"
     )
-    try:
+    with writing_into(cfg.out):  # `nav-core` reports a full disk in one line: say where
         result = tune(cfg)
-    except OSError as err:  # `nav-core` reports a full disk in one line: say where
-        if err.filename is None:
-            err.filename = f"a file in {cfg.out}"
-        raise
     s, c = result.chosen_objectives
     print(f"wrote {result.out}: {', '.join(p.name for p in result.files.values())}")
     print(f"pareto front: {len(result.pareto_params)} points; chosen (knee) {result.chosen}")
