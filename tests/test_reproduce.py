@@ -36,8 +36,15 @@ TINY = rp.Preset(
 
 
 def _cfg(out: Path) -> rp.ReproduceConfig:
+    # jobs=1: every stage in this process, where the stage counters below can see it
     return rp.ReproduceConfig(
-        preset="quick", out=out, map="empty_room", n_pedestrians=2, torch_threads=1, progress=False
+        preset="quick",
+        out=out,
+        map="empty_room",
+        n_pedestrians=2,
+        torch_threads=1,
+        progress=False,
+        jobs=1,
     )
 
 
@@ -339,6 +346,20 @@ def test_the_report_gives_the_command_that_made_it() -> None:
     assert rp.command_line(rp.ReproduceConfig()) == (
         "nav-core reproduce --preset quick --out out/reproduce"
     )
+
+
+def test_jobs_0_means_both_trainings_at_once_on_two_or_more_cores(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    monkeypatch.setattr(rp, "_cpu_count", lambda: 2)
+    assert rp.auto_jobs(0, None) == 2
+    monkeypatch.setattr(rp, "_cpu_count", lambda: 16)
+    assert rp.auto_jobs(0, None) == 2  # two trainings: more processes would idle
+    monkeypatch.setattr(rp, "_cpu_count", lambda: 1)
+    assert rp.auto_jobs(0, None) == 1
+    assert rp.auto_jobs(1, None) == 1
+    assert rp.auto_jobs(3, None) == 3
+    assert rp.auto_jobs(0, "auto") == 0  # Ray: cluster-sized, as before
 
 
 def test_an_interrupted_stage_keeps_its_time_for_the_rerun(tmp_path: Path) -> None:

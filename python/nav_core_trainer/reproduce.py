@@ -28,8 +28,8 @@ With ``--jobs N`` (local processes) or ``--ray auto|ADDRESS`` the two trainings 
 time as two jobs, and the tune and evaluate stages spread their work the same way
 (docs/distributed.md); the results are the serial ones.
 
-Presets (:data:`PRESETS`): ``quick`` fits in about half an hour on two CPU cores (small budgets:
-the numbers show the pipeline, not the paper's result); ``paper`` uses the paper's budgets
+Presets (:data:`PRESETS`): ``quick`` takes about 4 minutes on two idle CPU cores, 8-9 beside
+a busy process (small budgets: the numbers show the pipeline, not the paper's result); ``paper`` uses the paper's budgets
 (the paper's 60,000 training episodes, ~1.35e7 env steps, do not fit a CPU: the training budget is
 the bundled policy's recipe, 480k env steps with lam 5 -> 0.5; NSGA-II 16 x 16, 1e4 evaluation
 steps per algorithm).
@@ -233,7 +233,7 @@ class ReproduceConfig:
     """Train RL and RL+DWA, tune the supervisor, evaluate the four, write the report."""
 
     preset: Literal["quick", "paper"] = "quick"
-    """Budgets: ``quick`` (~30 min on 2 CPU cores) or ``paper`` (the bundled policy's training
+    """Budgets: ``quick`` (about 4 min on 2 idle CPU cores) or ``paper`` (the bundled policy's training
     recipe, NSGA-II 16 x 16, 1e4 evaluation steps; about 2 h per training on one CPU thread)."""
     out: Path = Path("out/reproduce")
     """Output folder; rerunning with the same folder continues a stopped run."""
@@ -250,8 +250,9 @@ class ReproduceConfig:
     progress: bool = True
     """Show progress bars."""
     jobs: int = 0
-    """Parallel jobs: 0 or 1 = every stage in this process; N = local processes (the two
-    trainings at once, tuning and evaluation spread over N); with ``ray``, 0 = cluster-sized."""
+    """Parallel jobs: 0 = automatic (without ``ray``: one local process per CPU core, at most
+    two, so the two trainings run at once; with ``ray``: cluster-sized); 1 = every stage in
+    this process; N = local processes (tuning and evaluation spread over N)."""
     ray: str | None = None
     """``auto`` (start Ray on this machine) or a Ray cluster address (``host:6379``)."""
     until: str | None = None
@@ -490,7 +491,7 @@ def _tune_stage(
             out=Path(cfg.out) / folder,
             workers=cfg.torch_threads,
             progress=cfg.progress,
-            jobs=cfg.jobs,
+            jobs=auto_jobs(cfg.jobs, cfg.ray),
             ray=cfg.ray,
         )
     )
@@ -534,7 +535,7 @@ def _evaluate_stage(
             seed=cfg.seed,
             out=Path(cfg.out) / folder,
             progress=cfg.progress,
-            jobs=cfg.jobs,
+            jobs=auto_jobs(cfg.jobs, cfg.ray),
             ray=cfg.ray,
         )
     )
@@ -993,6 +994,15 @@ def _cpu_count() -> int:
 
 
 # ---------------------------------------------------------------------------- pipeline
+def auto_jobs(jobs: int, ray: str | None) -> int:
+    """``--jobs 0`` without Ray: one local process per usable core, at most 2 (the two
+    trainings at once, one torch thread each; benchmarks/README.md, "Threads on a busy
+    machine"); 1 on a one-core machine. Any other value, or Ray, as given."""
+    if jobs != 0 or ray is not None:
+        return jobs
+    return max(1, min(2, _cpu_count()))
+
+
 def reproduce(
     cfg: ReproduceConfig, *, log: Callable[[str], None] = print
 ) -> dict[str, dict[str, Any]]:
@@ -1012,7 +1022,7 @@ def reproduce(
         ignore = out / ".gitignore"
         if not ignore.is_file() or ignore.read_text() != OUT_GITIGNORE:  # (a newer version's)
             atomic_write(ignore, OUT_GITIGNORE)
-        with open_backend(cfg.jobs, cfg.ray) as backend:
+        with open_backend(auto_jobs(cfg.jobs, cfg.ray), cfg.ray) as backend:
             return _stages(cfg, backend, log)
 
 
