@@ -29,10 +29,10 @@ time as two jobs, and the tune and evaluate stages spread their work the same wa
 (docs/distributed.md); the results are the serial ones.
 
 Presets (:data:`PRESETS`): ``quick`` takes about 4 minutes on two idle CPU cores, 8-9 beside
-a busy process (small budgets: the numbers show the pipeline, not the paper's result); ``paper`` uses the paper's budgets
-(the paper's 60,000 training episodes, ~1.35e7 env steps, do not fit a CPU: the training budget is
-the bundled policy's recipe, 480k env steps with lam 5 -> 0.5; NSGA-II 16 x 16, 1e4 evaluation
-steps per algorithm).
+a busy process (small budgets: the numbers show the pipeline, not the paper's result);
+``paper`` uses the paper's budgets (the paper's 60,000 training episodes, ~1.35e7 env steps,
+do not fit a CPU: the training budget is the bundled policy's recipe, 480k env steps with
+lam 5 -> 0.5; NSGA-II 16 x 16, 1e4 evaluation steps per algorithm).
 """
 
 from __future__ import annotations
@@ -233,8 +233,9 @@ class ReproduceConfig:
     """Train RL and RL+DWA, tune the supervisor, evaluate the four, write the report."""
 
     preset: Literal["quick", "paper"] = "quick"
-    """Budgets: ``quick`` (about 4 min on 2 idle CPU cores) or ``paper`` (the bundled policy's training
-    recipe, NSGA-II 16 x 16, 1e4 evaluation steps; about 2 h per training on one CPU thread)."""
+    """Budgets: ``quick`` (about 4 min on 2 idle CPU cores) or ``paper`` (the bundled
+    policy's training recipe, NSGA-II 16 x 16, 1e4 evaluation steps; about 2 h per training
+    on one CPU thread)."""
     out: Path = Path("out/reproduce")
     """Output folder; rerunning with the same folder continues a stopped run."""
     seed: int = 0
