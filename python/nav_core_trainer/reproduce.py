@@ -457,6 +457,7 @@ def _run_train(tcfg: Any) -> dict[str, Any]:
         discard_abandoned_runs(tcfg)
     result = train(tcfg)
     if result.interrupted:
+        print("to continue: the same `nav-core reproduce` command (it resumes every stage)")
         raise KeyboardInterrupt
     return {"algo": algo, **result.summary(), "resumed": tcfg.resume}
 

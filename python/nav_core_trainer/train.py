@@ -937,7 +937,7 @@ def train(cfg: TrainConfig, env_factory: EnvFactory | None = None) -> TrainResul
             ckpt_path = checkpoint("interrupt")
             print(
                 f"\ninterrupted at step {state.global_step}: checkpoint in {ckpt_path} "
-                f"(resume with --resume; episodes restart fresh)"
+                f"(a resumed run restarts its episodes fresh)"
             )
         finally:
             bar.close()
@@ -991,4 +991,6 @@ def cli_train(argv: Sequence[str] | None = None) -> int:
     print(f"policy: {result.export}")
     if result.final_eval:
         print("final eval: " + ", ".join(f"{k}={v:.3g}" for k, v in result.final_eval.items()))
+    if result.interrupted:  # how to continue is the command's to say (sweep and reproduce differ)
+        print("to continue: the same `nav-core train` command with --resume")
     return 130 if result.interrupted else 0
