@@ -13,6 +13,8 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 
+from nav_core.controllers import SUPERVISED
+
 
 def main(src: str, out: str) -> None:
     with open(src, encoding="utf-8") as f:
@@ -26,7 +28,7 @@ def main(src: str, out: str) -> None:
             alg = r["algorithm"]
             if r["split"] != split:
                 continue
-            sup = alg.endswith("+supervisor")
+            sup = alg.endswith(SUPERVISED)
             key = (alg, r["clearance"], r["radius_offset"]) if sup else (alg,)
             if key in seen:
                 continue

@@ -18,7 +18,8 @@ to be written here, so the files, the table and ``results.json`` are those of ``
 Algorithms: ``dwa`` (the expert itself), ``rl`` and ``rl+dwa`` (exported actors given by
 ``rl_policy`` / ``rl_dwa_policy``), a path to any exported policy folder, and any of these
 followed by ``+supervisor`` (the fuzzy supervisor with ``supervisor`` parameters), e.g.
-``rl+dwa+supervisor``.
+``rl+dwa+supervisor``; the names are those of the controller registry
+(:mod:`nav_core.controllers`), which builds every controller.
 
 What a record row holds (step ``k`` of an episode): the state the action was chosen in (pose,
 velocity, footprint obstacle distance, pedestrians, the expert's action for that state, at
@@ -39,6 +40,7 @@ from typing import Any
 
 import numpy as np
 
+from nav_core import controllers
 from nav_core.errors import ConfigError
 from nav_core.files import writing_into
 from nav_core_trainer.distributed import (
@@ -54,7 +56,7 @@ from nav_core_trainer.metrics import Aggregate, aggregate, episode_metrics
 __all__ = ["EvalConfig", "EvalResult", "cli_evaluate", "evaluate", "make_controller"]
 
 DEFAULT_ALGOS = ("dwa", "rl", "rl+dwa", "rl+dwa+supervisor")
-SUPERVISED = "+supervisor"
+SUPERVISED = controllers.SUPERVISED
 
 
 @dataclass
@@ -122,13 +124,13 @@ class EvalResult:
 
 def _slug(algo: str) -> str:
     """A folder name for an algorithm key (paths become their last component)."""
-    base, sup = (algo[: -len(SUPERVISED)], SUPERVISED) if algo.endswith(SUPERVISED) else (algo, "")
-    if base not in ("dwa", "rl", "rl+dwa"):
-        base = Path(base).name or "policy"
-    return (base + sup).replace("+", "_")
+    return controllers.slug(algo)
 
 
 Controller = Callable[[dict[str, np.ndarray], dict[str, Any]], tuple[np.ndarray, np.ndarray]]
+
+EVAL_KINDS = ("expert", "learned")
+"""Planner kinds evaluate runs (``random`` draws depend on the batch, so not on --jobs)."""
 
 
 def make_controller(
@@ -140,7 +142,8 @@ def make_controller(
     command_clearance: Callable[[Any, float], Any] | None = None,
     costmap_shape: Sequence[int] | None = None,
 ) -> tuple[Controller, Any]:
-    """``(controller, supervisor or None)`` for an algorithm key.
+    """``(controller, supervisor or None)`` for an algorithm key, built by the registry
+    (:func:`nav_core.controllers.build`).
 
     ``controller(obs, info) -> (actions (N, 2), modes int8 (N,))`` for a batched observation;
     ``first_row`` is the global index of the batch's first world (a job's chunk); ``root``
@@ -149,76 +152,18 @@ def make_controller(
     ``costmap_shape`` the env's costmap shape, which a learned policy must read (a PolicyError
     otherwise; None: not checked).
     """
-    from nav_core.policy import check_costmap, load_policy, policy_folder
-    from nav_core.supervisor import SupervisedPolicy, Supervisor, params_for_policy
-
-    def loaded(path: Any) -> Any:
-        pol = load_policy(path)
-        if costmap_shape is not None:
-            check_costmap(pol, costmap_shape, path)
-        return pol
-
-    base = algo[: -len(SUPERVISED)] if algo.endswith(SUPERVISED) else algo
-    policy: Callable[[Any], Any] | None
-    folder: Path | None = None  # the policy's export folder (may carry its tuned supervisor)
-    if base == "dwa":
-        policy = None
-    elif base in ("rl", "rl+dwa"):
-        path = cfg.rl_policy if base == "rl" else cfg.rl_dwa_policy
-        flag = "rl_policy" if base == "rl" else "rl_dwa_policy"
-        if path is None and base == "rl+dwa":
-            from nav_core.policy import bundled_policy
-
-            path = bundled_policy("e2td3")
-        if path is None:
-            raise ConfigError(
-                f"algorithm {algo!r} needs --{flag.replace('_', '-')} <exported actor folder> "
-                f"(the 'export' folder of a `nav-core train` run)"
-            )
-        policy = TiledPolicy(loaded(path), first_row)
-        folder = policy_folder(path)
-    else:
-        p = Path(base) if root is None else root / base
-        if not p.exists():
-            raise ConfigError(
-                f"unknown algorithm {algo!r}: expected dwa, rl, rl+dwa, or the folder of an "
-                f"exported policy, each optionally followed by '+supervisor'"
-            )
-        policy = TiledPolicy(loaded(p), first_row)
-        folder = policy_folder(p)
-
-    def expert(obs: dict[str, np.ndarray], info: dict[str, Any]) -> np.ndarray:
-        return np.asarray(info["expert_action"], np.float32)
-
-    zeros = np.zeros(num_envs, np.int8)
-    if not algo.endswith(SUPERVISED):
-        if policy is None:
-            return (lambda obs, info: (expert(obs, info), zeros)), None
-        pol = policy
-        return (lambda obs, info: (np.asarray(pol(obs), np.float32), zeros)), None
-    sup = Supervisor(params_for_policy(folder, cfg.supervisor), num_envs)
-    if policy is None:
-        # DWA under the supervisor: the "policy" is the expert action from info.
-        holder: dict[str, Any] = {}
-
-        def dwa_policy(obs: Any) -> np.ndarray:
-            return np.asarray(holder["info"]["expert_action"], np.float32)
-
-        wrapped = SupervisedPolicy(dwa_policy, sup, command_clearance)
-
-        def run(obs: dict[str, np.ndarray], info: dict[str, Any]) -> tuple[np.ndarray, np.ndarray]:
-            holder["info"] = info
-            a, m = wrapped.act(obs, info)
-            return np.asarray(a, np.float32), np.asarray(m, np.int8)
-
-        return run, sup
-    wrapped = SupervisedPolicy(policy, sup, command_clearance)
-
-    def run_sup(obs: dict[str, np.ndarray], info: dict[str, Any]) -> tuple[np.ndarray, np.ndarray]:
-        a, m = wrapped.act(obs, info)
-        return np.asarray(a, np.float32), np.asarray(m, np.int8)
-
-    return run_sup, sup
+    built = controllers.build(
+        algo,
+        num_envs,
+        options={"rl_policy": cfg.rl_policy, "rl_dwa_policy": cfg.rl_dwa_policy},
+        supervisor=cfg.supervisor,
+        root=root,
+        command_clearance=command_clearance,
+        costmap_shape=costmap_shape,
+        wrap=lambda policy: TiledPolicy(policy, first_row),
+        kinds=EVAL_KINDS,
+    )
+    return built, built.supervisor
 
 
 def _validate(cfg: EvalConfig) -> None:

@@ -47,6 +47,7 @@ from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 from typing import Any, Literal, NamedTuple
 
+from nav_core import controllers
 from nav_core.errors import ConfigError, NavCoreError
 from nav_core.files import atomic_write
 from nav_core_trainer.distributed import Job, check_options, open_backend
@@ -795,12 +796,8 @@ def _report_stage(
         shutil.copyfile(done["evaluate"]["table_md"], out / "table_all_metrics.md")
     )
     p = PRESETS[cfg.preset]
-    for algo, name in (
-        ("dwa", "dwa"),
-        ("rl", "rl"),
-        ("rl+dwa", "rl_dwa"),
-        ("rl+dwa+supervisor", "rl_dwa_supervisor"),
-    ):
+    for algo in ("dwa", "rl", "rl+dwa", "rl+dwa+supervisor"):
+        name = controllers.slug(algo)  # the name evaluate gives its recordings' folder
         recs = done["evaluate"]["recordings"].get(algo) or []
         if recs:
             files[f"gif_{name}"] = str(

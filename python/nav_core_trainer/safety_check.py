@@ -28,6 +28,8 @@ __all__ = [
     "robot_caused",
 ]
 
+SPEC = "random+supervisor"
+"""The controller the check runs (nav_core.controllers), beside its unsupervised twin."""
 ROBOT_CAUSED_SPEED = 0.05
 """[m/s] closing speed toward the touched person above which a contact counts as the robot's."""
 
@@ -110,16 +112,10 @@ def _check(cfg: SafetyCheckConfig) -> None:
 def random_policy_contacts(cfg: SafetyCheckConfig) -> dict[str, VariantCounts]:
     """Run both variants to ``cfg.episodes`` episodes each; ``{"supervised", "unsupervised"}``."""
     import nav_core
-    from nav_core.supervisor import (
-        CRITICAL_SITUATION_DISTANCE,
-        Mode,
-        Supervisor,
-        SupervisorParams,
-        default_params,
-    )
+    from nav_core import controllers
+    from nav_core.supervisor import CRITICAL_SITUATION_DISTANCE, Mode
 
     _check(cfg)
-    params = SupervisorParams.load(cfg.supervisor) if cfg.supervisor else default_params()
     w = cfg.worlds
     env = nav_core.make_vector_env(
         2 * w,
@@ -129,8 +125,19 @@ def random_policy_contacts(cfg: SafetyCheckConfig) -> dict[str, VariantCounts]:
     )
     obs, info = env.reset(seed=[cfg.seed + i for i in range(w)] * 2)
     low, high = env.single_action_space.low, env.single_action_space.high  # the env's robot
-    sup = Supervisor(params, w, v_max=float(high[0]))
-    rng = np.random.default_rng(cfg.seed)
+    # The registry's random planner (one generator seeded ``seed``: w proposals a step) and
+    # its supervisor; the loop below supervises by hand, as the unsupervised twin shares them.
+
+    def clearance_of(proposal: np.ndarray, horizon: float) -> np.ndarray:
+        both = np.concatenate([proposal, proposal])  # one command per world of the env
+        return np.asarray(env.command_clearance(both, horizon))[:w]
+
+    controller = controllers.build(
+        SPEC, w, supervisor=cfg.supervisor, action_box=(low, high), seed=cfg.seed,
+        v_max=float(high[0]), command_clearance=clearance_of,
+    )  # fmt: skip
+    sup = controller.supervisor
+    params = sup.params
     counts = {"supervised": VariantCounts(), "unsupervised": VariantCounts()}
     variants = (("supervised", slice(0, w)), ("unsupervised", slice(w, 2 * w)))
     touched_wall = np.zeros(2 * w, bool)
@@ -141,12 +148,11 @@ def random_policy_contacts(cfg: SafetyCheckConfig) -> dict[str, VariantCounts]:
 
         bar = tqdm(total=2 * cfg.episodes, desc="safety check", unit="episode")
     while min(c.episodes for c in counts.values()) < cfg.episodes:
-        proposal = rng.uniform(low, high, size=(w, 2)).astype(np.float32)
+        proposal = controller.proposal(obs, info)
         s = slice(0, w)
         clearance = None
         if params.action_aware:
-            both = np.concatenate([proposal, proposal])  # one command per world of the env
-            clearance = env.command_clearance(both, params.command_horizon)[s]
+            clearance = clearance_of(proposal, params.command_horizon)
         supervised, modes = sup.decide_batch(
             proposal,
             info["safe_action"][s],

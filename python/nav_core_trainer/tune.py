@@ -67,6 +67,7 @@ from pymoo.core.repair import Repair
 from pymoo.operators.crossover.sbx import SBX
 from pymoo.operators.mutation.pm import PM
 
+from nav_core import controllers
 from nav_core import env as _env
 from nav_core.errors import ConfigError, NavCoreError
 from nav_core.files import atomic_write, writing_into
@@ -124,8 +125,10 @@ class TuneConfig:
     """NSGA-II tuning of the supervisor sigmas (paper: 16 individuals x 16 generations)."""
 
     policy: str = "dwa"
-    """Behaviour policy: ``dwa`` (the env's expert action) or the folder of an exported actor
-    (``actor.pt2`` + ``policy.json``, written by ``nav-core train``)."""
+    """Behaviour policy, a spec of the controller registry (``nav_core.controllers``) without
+    ``+supervisor``: ``dwa`` (the env's expert action), ``e2td3`` / ``rl+dwa`` (the bundled
+    E2TD3 actor) or the folder of an exported actor (``actor.pt2`` + ``policy.json``, written by
+    ``nav-core train``)."""
     action_noise: float = 0.3
     """Std of the Gaussian noise added to the policy's action, in units of the action
     half-range (1 m/s, 1.5 rad/s): the paper's "policy plus randomised actions"."""
@@ -278,11 +281,7 @@ def validate(cfg: TuneConfig) -> None:
         raise ConfigError(f"TuneConfig.command_horizon: {err}") from None
     if cfg.split not in ("train", "test", "all"):
         raise ConfigError(f"TuneConfig.split must be 'train', 'test' or 'all', got {cfg.split!r}")
-    if cfg.policy != "dwa" and not Path(cfg.policy).exists():
-        raise ConfigError(
-            f"TuneConfig.policy must be 'dwa' or an exported actor folder (actor.pt2 + "
-            f"policy.json); {cfg.policy!r} does not exist"
-        )
+    parse_policy(cfg.policy)
     try:  # (cached: the tuning's envs read it again)
         resolve_map(cfg.map)
     except NavCoreError as err:
@@ -336,30 +335,43 @@ def knee_point(f: npt.ArrayLike) -> int:
 PolicyFn = Callable[[Mapping[str, Any], Mapping[str, Any]], npt.NDArray[np.float64]]
 
 
+TUNE_KINDS = ("expert", "learned")
+"""Planner kinds the tuning's behaviour policy may be (nav_core.controllers)."""
+
+
+def parse_policy(spec: str) -> controllers.ControllerSpec:
+    """The behaviour policy's spec, read by the registry; ConfigError for an unknown one or
+    one with ``+supervisor`` (the supervisor is what is tuned around it)."""
+    parsed = controllers.parse(spec, kinds=TUNE_KINDS)
+    if parsed.supervised:
+        raise ConfigError(
+            f"TuneConfig.policy {spec!r}: the tuned supervisor wraps the behaviour policy; "
+            f"give the policy without {controllers.SUPERVISED!r}"
+        )
+    return parsed
+
+
 def make_policy(spec: str, first_row: int = 0) -> PolicyFn:
-    """``policy(obs, info) -> (N, 2)`` actions for a batch: DWA's or an exported actor's.
+    """``policy(obs, info) -> (N, 2)`` actions for a batch: DWA's or an exported actor's,
+    built by the registry (:func:`nav_core.controllers.build`).
 
     ``first_row``: global index of the batch's first world (a chunk's offset, see
     :class:`~nav_core_trainer.distributed.TiledPolicy`)."""
-    if spec == "dwa":
+    parsed = parse_policy(spec)
+    shape = None
+    if parsed.learned:  # the tuning's envs use the default costmap
+        from nav_core.policy import default_costmap_shape
 
-        def dwa(obs: Mapping[str, Any], info: Mapping[str, Any]) -> npt.NDArray[np.float64]:
-            return np.asarray(info["expert_action"], dtype=np.float64)
+        shape = default_costmap_shape()
+    built = controllers.build(
+        parsed, 1, costmap_shape=shape, wrap=lambda policy: TiledPolicy(policy, first_row)
+    )
+    proposal = built.proposal
 
-        return dwa
-    from nav_core.policy import check_costmap, default_costmap_shape, load_policy
+    def policy(obs: Mapping[str, Any], info: Mapping[str, Any]) -> npt.NDArray[np.float64]:
+        return np.asarray(proposal(obs, info), dtype=np.float64)
 
-    try:
-        loaded = load_policy(spec)
-    except FileNotFoundError as e:
-        raise ConfigError(str(e)) from None
-    check_costmap(loaded, default_costmap_shape(), spec)  # the tuning's envs use the defaults
-    actor = TiledPolicy(loaded, first_row)
-
-    def learned(obs: Mapping[str, Any], info: Mapping[str, Any]) -> npt.NDArray[np.float64]:
-        return np.asarray(actor(obs), dtype=np.float64)
-
-    return learned
+    return policy
 
 
 def episode_noise(seed: int, episode_seed: int, steps: int, std: float) -> npt.NDArray[np.float64]:
@@ -536,7 +548,9 @@ def evaluate_chunk(cfg: TuneConfig, x: np.ndarray, first: int) -> np.ndarray:
 
 def _for_workers(cfg: TuneConfig) -> TuneConfig:
     """``cfg`` with its file paths absolute: a worker may run in another folder."""
-    policy = cfg.policy if cfg.policy == "dwa" else str(Path(cfg.policy).resolve())
+    # a registered name means the same everywhere; a folder is made absolute
+    named = parse_policy(cfg.policy).planner is not None
+    policy = cfg.policy if named else str(Path(cfg.policy).resolve())
     is_file = cfg.map.endswith((".yaml", ".yml"))
     return dataclasses.replace(cfg, policy=policy, map=str(Path(cfg.map).resolve()) if is_file
                                else cfg.map)  # fmt: skip

@@ -125,27 +125,30 @@ def world_to_robot(
     return out.astype(np.float32)
 
 
-def load_policy(spec: str) -> PolicyFn | None:
-    """``"dwa"`` -> None (the controller runs nav_core.dwa_plan); ``"e2td3"`` -> the E2TD3
-    actor shipped with nav_core; else the folder (or ``actor.pt2``) of an exported actor.
+ROBOT_KINDS = ("expert", "learned")
+"""Planner kinds the navigator runs (nav_core.controllers): DWA or a learned policy."""
 
-    The actor is loaded with ``nav_core.policy.load_policy`` (needs torch).
+
+def load_policy(spec: str) -> PolicyFn | None:
+    """The policy a ``policy`` parameter names, read by nav_core's controller registry
+    (``nav_core.controllers``): ``"dwa"`` -> None (the controller runs the control step's
+    DWA); ``"e2td3"`` -> the E2TD3 actor shipped with nav_core; else the folder (or
+    ``actor.pt2``) of an exported actor. A ``+supervisor`` suffix changes nothing (the
+    navigator always supervises). Loading an actor needs torch.
     """
-    if spec.strip().lower() == "dwa":
+    from nav_core import controllers
+
+    parsed = controllers.parse(spec, kinds=ROBOT_KINDS)
+    if not parsed.learned:
         return None
-    if not spec:
-        raise ConfigError(
-            "policy must be 'dwa', 'e2td3' (the bundled policy) or the path of an exported actor"
-        )
     try:
-        from nav_core.policy import load_policy as _load
+        fn: PolicyFn = controllers.load_learned(parsed)
     except ImportError as exc:
         raise ConfigError(
             f"policy {spec!r} is a learned actor, which needs nav_core.policy and torch "
             f"(pip install 'nav-core[train]'), but importing it failed: {exc}; "
             "or set policy: dwa"
         ) from exc
-    fn: PolicyFn = _load(spec)
     return fn
 
 
@@ -153,15 +156,11 @@ def load_supervisor(path: str, policy: str = "dwa", v_max: float | None = None) 
     """``nav_core.supervisor.Supervisor`` from a params file; ``""``: the one tuned for
     ``policy`` (a policy folder's ``supervisor.json``; the bundled ``e2td3`` carries one), else
     the default params. ``v_max`` [m/s]: the robot's top speed, the top of the fuzzy velocity
-    universe (None: the engine's default robot's)."""
-    from nav_core.supervisor import Supervisor, params_for_policy
+    universe (None: the engine's default robot's). Built by ``nav_core.controllers``."""
+    from nav_core import controllers
 
-    folder = None
-    if policy.strip() and policy.strip().lower() != "dwa":
-        from nav_core.policy import policy_folder
-
-        folder = policy_folder(policy.strip())
-    return Supervisor(params_for_policy(folder, path or None), v_max=v_max)
+    parsed = controllers.parse(policy.strip() or "dwa", kinds=ROBOT_KINDS)
+    return controllers.build_supervisor(parsed, params_file=path or None, v_max=v_max)
 
 
 def _pair(value: Any, what: str) -> tuple[float, float]:
