@@ -13,7 +13,7 @@ import pytest
 
 import nav_core
 from nav_core.env import HospitalNavEnv
-from nav_core.supervisor import Supervisor
+from nav_core.supervisor import Supervisor, supervise
 from nav_core.world import static_map
 
 
@@ -52,13 +52,7 @@ def test_robot_side_control_step_matches_the_env(seed: int, supervised: bool) ->
         compared += 1
         action = np.asarray(info["expert_action"])
         if supervised:
-            action, _ = sup.decide(
-                action,
-                np.asarray(info["safe_action"]),
-                np.asarray(info["backoff_action"]),
-                float(info["scan_clearance"]),
-                float(obs["velocity"][0]),
-            )
+            action, _ = supervise(sup, action, obs["velocity"], info)
         obs, _, terminated, truncated, info = env.step(action)
         if terminated or truncated:
             break

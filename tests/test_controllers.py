@@ -159,3 +159,44 @@ def test_register_refuses_a_taken_or_suffixed_name() -> None:
     for name in ("dwa", "x+supervisor"):
         with pytest.raises(ConfigError, match="cannot register"):
             controllers.register(Planner(name, "expert", ""))
+
+
+def test_supervise_reads_the_env_info_single_batched_and_by_rows() -> None:
+    """The one "supervise from info" glue: the same choice as decide / decide_batch."""
+    from nav_core.supervisor import Supervisor, supervise
+
+    rng = np.random.default_rng(0)
+    n = 6
+    info = {
+        "safe_action": rng.uniform(-1, 1, (n, 2)).astype(np.float32),
+        "backoff_action": rng.uniform(-1, 1, (n, 2)).astype(np.float32),
+        "scan_clearance": rng.uniform(0.0, 1.5, n).astype(np.float32),
+        "safe_escalated": np.zeros(n, bool),
+    }
+    velocity = rng.uniform(-0.5, 1.0, (n, 2)).astype(np.float32)
+    proposal = rng.uniform(-1, 1, (n, 2)).astype(np.float32)
+    rows = slice(2, 5)
+    got, modes = supervise(Supervisor(None, 3), proposal[rows], velocity, info, rows=rows)
+    want, want_modes = Supervisor(None, 3).decide_batch(
+        proposal[rows],
+        info["safe_action"][rows],
+        info["backoff_action"][rows],
+        info["scan_clearance"][rows],
+        velocity[rows, 0],
+    )
+    np.testing.assert_array_equal(got, want)
+    np.testing.assert_array_equal(modes, want_modes)
+    for i in range(n):
+        one = {k: v[i] for k, v in info.items()}
+        action, mode = supervise(Supervisor(), proposal[i], velocity[i], one)
+        ref = Supervisor().decide_batch(
+            proposal[i : i + 1],
+            info["safe_action"][i : i + 1],
+            info["backoff_action"][i : i + 1],
+            info["scan_clearance"][i : i + 1],
+            velocity[i : i + 1, 0],
+        )
+        np.testing.assert_array_equal(action, ref[0][0])
+        assert mode == ref[1][0]
+    with pytest.raises(ConfigError, match="info has no 'scan_clearance'"):
+        supervise(Supervisor(), proposal[0], velocity[0], {"safe_action": 0, "backoff_action": 0})

@@ -20,28 +20,20 @@ import time
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 MAX_STEPS = 400
 
 
 def env_episode(route: tuple[str, str], yaw: float) -> dict[str, Any]:
     """DWA + supervisor in the env: (reached, steps)."""
     import nav_core
-    from nav_core.supervisor import Supervisor
+    from nav_core.supervisor import Supervisor, supervise
 
     env = nav_core.HospitalNavEnv(split="all", n_pedestrians=0)
     start = env.grid_map.places[route[0]]
     obs, info = env.reset(seed=0, options={"route": route, "start_pose": (*start, yaw)})
     sup = Supervisor()
     for step in range(1, MAX_STEPS + 1):
-        action, _ = sup.decide(
-            np.asarray(info["expert_action"]),
-            np.asarray(info["safe_action"]),
-            np.asarray(info["backoff_action"]),
-            float(info["scan_clearance"]),
-            float(obs["velocity"][0]),
-        )
+        action, _ = supervise(sup, info["expert_action"], obs["velocity"], info)
         obs, _, terminated, truncated, info = env.step(action)
         if terminated or truncated:
             return {"reached": bool(terminated), "steps": step}

@@ -99,6 +99,7 @@ __all__ = [
     "mamdani_radius",
     "params_for_policy",
     "radius_skfuzzy",
+    "supervise",
 ]
 
 # --- the fuzzy model's shape (paper Sec. V "Learning Supervisor Parameters") -------------------
@@ -813,6 +814,67 @@ class Supervisor:
 INFO_SAFE_ACTION = "safe_action"
 INFO_BACKOFF_ACTION = "backoff_action"
 INFO_MIN_DISTANCE = "scan_clearance"
+INFO_ESCALATED = "safe_escalated"
+
+
+def _from_info(info: Mapping[str, Any], key: str) -> Any:
+    try:
+        return info[key]
+    except (KeyError, TypeError):
+        raise ConfigError(
+            f"info has no {key!r}; the supervisor needs the env to put "
+            f"{INFO_SAFE_ACTION!r}, {INFO_BACKOFF_ACTION!r} and {INFO_MIN_DISTANCE!r} "
+            f"in info (the nav_core envs and ControlStep.step do)"
+        ) from None
+
+
+def supervise(
+    supervisor: Supervisor,
+    proposal: Any,
+    velocity: Any,
+    info: Mapping[str, Any],
+    *,
+    command_clearance: Any = None,
+    rows: slice | None = None,
+) -> tuple[Any, Any]:
+    """The supervisor's choice for ``proposal`` from an env's ``info`` (or the dict of
+    ``ControlStep.step``): the one place that says which entries it reads.
+
+    ``velocity``: the observation's ``(v, w)`` (single) or ``(N, 2)`` (batched); ``info``
+    gives the safe and back-off actions, the scan clearance [m] and ``safe_escalated``;
+    ``command_clearance``: the clearance of ``proposal`` followed for the supervisor's
+    ``command_horizon`` (an action-aware supervisor needs it; None: the paper's rule);
+    ``rows``: batched, the worlds of ``info`` and ``velocity`` this supervisor decides for
+    (None: all). Returns ``(action, Mode)`` single, ``(actions (N, 2), modes int8 (N,))``
+    batched.
+    """
+    v = np.asarray(velocity)
+    safe = _from_info(info, INFO_SAFE_ACTION)
+    backoff = _from_info(info, INFO_BACKOFF_ACTION)
+    distance = _from_info(info, INFO_MIN_DISTANCE)
+    escalated = info.get(INFO_ESCALATED) if isinstance(info, Mapping) else None
+    if v.ndim == 1:
+        return supervisor.decide(
+            np.asarray(proposal),
+            np.asarray(safe),
+            np.asarray(backoff),
+            float(distance),
+            float(v[0]),
+            command_clearance=None if command_clearance is None else float(command_clearance),
+            escalated=bool(escalated) if escalated is not None else False,
+        )
+    if v.ndim == 2:
+        w = slice(None) if rows is None else rows
+        return supervisor.decide_batch(
+            proposal,
+            np.asarray(safe)[w],
+            np.asarray(backoff)[w],
+            np.asarray(distance)[w],
+            v[w, 0],
+            command_clearance=command_clearance,
+            escalated=None if escalated is None else np.asarray(escalated)[w],
+        )
+    raise ConfigError(f"obs['velocity'] must have shape (2,) or (N, 2), got {v.shape}")
 
 
 class SupervisedPolicy:
@@ -851,17 +913,6 @@ class SupervisedPolicy:
         self.command_clearance = command_clearance
         self.last_mode: Mode | npt.NDArray[np.int8] | None = None
 
-    @staticmethod
-    def _get(info: Mapping[str, Any], key: str) -> Any:
-        try:
-            return info[key]
-        except (KeyError, TypeError):
-            raise ConfigError(
-                f"info has no {key!r}; SupervisedPolicy needs the env to put "
-                f"{INFO_SAFE_ACTION!r}, {INFO_BACKOFF_ACTION!r} and {INFO_MIN_DISTANCE!r} "
-                f"in info (the nav_core envs do)"
-            ) from None
-
     def act(self, obs: Mapping[str, Any], info: Mapping[str, Any]) -> tuple[Any, Any]:
         """Return ``(action, mode)``: single ``((2,), Mode)``, batched ``((N, 2), int8 (N,))``."""
         try:
@@ -870,41 +921,19 @@ class SupervisedPolicy:
             raise ConfigError(
                 "obs must be a dict with a 'velocity' entry (v, w) [m/s, rad/s]"
             ) from None
-        safe = self._get(info, INFO_SAFE_ACTION)
-        backoff = self._get(info, INFO_BACKOFF_ACTION)
-        distance = self._get(info, INFO_MIN_DISTANCE)
+        for key in (INFO_SAFE_ACTION, INFO_BACKOFF_ACTION, INFO_MIN_DISTANCE):
+            _from_info(info, key)  # before the policy runs, as ever
         policy_action = self.policy(obs)
-        clearance = escalated = None
+        clearance = None
         if self.supervisor.params.action_aware:  # (the constructor checked command_clearance)
             assert self.command_clearance is not None
             commands = np.asarray(policy_action, dtype=np.float32)
             clearance = self.command_clearance(commands, self.supervisor.params.command_horizon)
-            escalated = info.get("safe_escalated") if isinstance(info, Mapping) else None
-        if velocity.ndim == 1:
-            action, mode = self.supervisor.decide(
-                np.asarray(policy_action),
-                np.asarray(safe),
-                np.asarray(backoff),
-                float(distance),
-                float(velocity[0]),
-                command_clearance=None if clearance is None else float(clearance),
-                escalated=bool(escalated) if escalated is not None else False,
-            )
-            self.last_mode = mode
-            return action, mode
-        if velocity.ndim == 2:
-            actions, modes = self.supervisor.decide_batch(
-                policy_action,
-                safe,
-                backoff,
-                distance,
-                velocity[:, 0],
-                command_clearance=clearance,
-                escalated=escalated,
-            )
-            self.last_mode = modes
-            return actions, modes
-        raise ConfigError(f"obs['velocity'] must have shape (2,) or (N, 2), got {velocity.shape}")
+        action, mode = supervise(
+            self.supervisor, policy_action, velocity, info, command_clearance=clearance
+        )
+        self.last_mode = mode
+        return action, mode
 
     def __call__(self, obs: Mapping[str, Any], info: Mapping[str, Any]) -> Any:
         """The supervised action only (see :meth:`act`)."""

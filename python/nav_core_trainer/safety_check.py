@@ -113,7 +113,7 @@ def random_policy_contacts(cfg: SafetyCheckConfig) -> dict[str, VariantCounts]:
     """Run both variants to ``cfg.episodes`` episodes each; ``{"supervised", "unsupervised"}``."""
     import nav_core
     from nav_core import controllers
-    from nav_core.supervisor import CRITICAL_SITUATION_DISTANCE, Mode
+    from nav_core.supervisor import CRITICAL_SITUATION_DISTANCE, Mode, supervise
 
     _check(cfg)
     w = cfg.worlds
@@ -149,18 +149,12 @@ def random_policy_contacts(cfg: SafetyCheckConfig) -> dict[str, VariantCounts]:
         bar = tqdm(total=2 * cfg.episodes, desc="safety check", unit="episode")
     while min(c.episodes for c in counts.values()) < cfg.episodes:
         proposal = controller.proposal(obs, info)
-        s = slice(0, w)
         clearance = None
         if params.action_aware:
             clearance = clearance_of(proposal, params.command_horizon)
-        supervised, modes = sup.decide_batch(
-            proposal,
-            info["safe_action"][s],
-            info["backoff_action"][s],
-            info["scan_clearance"][s],
-            obs["velocity"][s, 0],
-            command_clearance=clearance,
-            escalated=info["safe_escalated"][s],
+        # worlds 0..w-1 are the supervised variant
+        supervised, modes = supervise(
+            sup, proposal, obs["velocity"], info, command_clearance=clearance, rows=slice(0, w)
         )
         distance = np.asarray(info["min_obstacle_distance"])
         executed = np.concatenate([supervised, proposal])

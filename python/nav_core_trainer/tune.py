@@ -77,6 +77,7 @@ from nav_core.supervisor import (
     SIGMA_TUNING_BOUNDS,
     Supervisor,
     SupervisorParams,
+    supervise,
 )
 from nav_core_trainer.distributed import (
     Job,
@@ -421,25 +422,21 @@ def run_episodes(
         noisy = policy(obs, info).reshape(n_sets, n_ep, 2) + noise[t][None]
         noisy = np.clip(noisy, low, high).reshape(n, 2)
         actions = noisy.copy()
-        d = np.asarray(info["scan_clearance"], dtype=np.float64)  # what the supervisor sees
         d_true = np.asarray(info["min_obstacle_distance"], dtype=np.float64)
-        speed = np.asarray(obs["velocity"], dtype=np.float64)[:, 0]
         # The command clearance once per horizon in use (all worlds: one scan pass each).
         clearance = {h: env.command_clearance(noisy, h) for h in horizons}
-        escalated = np.asarray(info["safe_escalated"], dtype=bool)
         for i, sup in enumerate(sups):
             if sup is None:
                 continue
             w = slice(i * n_ep, (i + 1) * n_ep)
             mine = clearance.get(sup.params.command_horizon)  # None: the paper's rule
-            actions[w], _ = sup.decide_batch(
+            actions[w], _ = supervise(
+                sup,
                 noisy[w],
-                info["safe_action"][w],
-                info["backoff_action"][w],
-                d[w],
-                speed[w],
+                obs["velocity"],
+                info,
                 command_clearance=None if mine is None else mine[w],
-                escalated=escalated[w],
+                rows=w,
             )
         critical = ~(d_true >= CRITICAL_SITUATION_DISTANCE)
         obs, _r, term, trunc, info = env.step(actions)

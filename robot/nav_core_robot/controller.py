@@ -18,6 +18,7 @@ import numpy.typing as npt
 
 from nav_core import default_config
 from nav_core.errors import ConfigError
+from nav_core.supervisor import supervise
 
 from .convert import ScanData, scan_geometry_fault
 
@@ -403,9 +404,9 @@ class NavigationController:
         backoff_action = _pair(out["backoff_action"], "backoff action")
         # The action-aware supervisor also judges the policy's command on the scan (as the env);
         # other supervisors get the plain call.
-        aware: dict[str, Any] = {}
+        clearance = None
         if getattr(getattr(self.supervisor, "params", None), "action_aware", False):
-            aware["command_clearance"] = self._call(
+            clearance = self._call(
                 "command_clearance",
                 scan.ranges,
                 scan.angle_min,
@@ -414,9 +415,9 @@ class NavigationController:
                 cfg.robot_radius,
                 self.supervisor.params.command_horizon,
             )
-            aware["escalated"] = bool(out["safe_escalated"])
-        chosen, mode = self.supervisor.decide(
-            policy_action, safe_action, backoff_action, min_distance, speed, **aware
+        # the control step's dict carries the entries the env's info does
+        chosen, mode = supervise(
+            self.supervisor, policy_action, velocity, out, command_clearance=clearance
         )
         v, w = _pair(chosen, "supervisor action")
         action = (
