@@ -148,11 +148,15 @@ def test_a_new_planner_is_one_registry_entry(
     assert load_policy("expert2") is None
 
 
-def test_tune_refuses_a_supervised_policy() -> None:
+def test_tune_and_the_robot_refuse_what_they_cannot_run() -> None:
+    from nav_core_robot.controller import load_policy
     from nav_core_trainer.tune import make_policy
 
     with pytest.raises(ConfigError, match="without '\\+supervisor'"):
         make_policy("dwa+supervisor")
+    for load in (make_policy, load_policy):  # rl's actor comes from evaluate's --rl-policy
+        with pytest.raises(ConfigError, match="exported actor folder"):
+            load("rl")
 
 
 def test_register_refuses_a_taken_or_suffixed_name() -> None:

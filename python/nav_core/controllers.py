@@ -102,6 +102,14 @@ class ControllerSpec:
     path: Path | None = None
 
     @property
+    def needs_option(self) -> str | None:
+        """The option a learned name cannot run without (``rl``: ``rl_policy``), else None."""
+        p = self.planner
+        if p is None or p.kind != "learned" or p.bundled is not None:
+            return None
+        return p.option
+
+    @property
     def learned(self) -> bool:
         """Whether building it loads an exported policy (needs torch)."""
         return self.planner is None or self.planner.kind == "learned"

@@ -349,6 +349,11 @@ def parse_policy(spec: str) -> controllers.ControllerSpec:
             f"TuneConfig.policy {spec!r}: the tuned supervisor wraps the behaviour policy; "
             f"give the policy without {controllers.SUPERVISED!r}"
         )
+    if parsed.needs_option:  # (evaluate's --rl-policy and the like: tune has no such flag)
+        raise ConfigError(
+            f"TuneConfig.policy {spec!r} names its actor by evaluate's "
+            f"--{parsed.needs_option.replace('_', '-')}; give the exported actor folder instead"
+        )
     return parsed
 
 

@@ -142,6 +142,11 @@ def load_policy(spec: str) -> PolicyFn | None:
     parsed = controllers.parse(spec, kinds=ROBOT_KINDS)
     if not parsed.learned:
         return None
+    if parsed.needs_option:  # (evaluate's --rl-policy and the like: the node has no such one)
+        raise ConfigError(
+            f"policy {spec!r} names its actor by an evaluate option; set policy to the "
+            "exported actor folder, 'e2td3' or 'dwa'"
+        )
     try:
         fn: PolicyFn = controllers.load_learned(parsed)
     except ImportError as exc:
