@@ -6,7 +6,8 @@ mod support;
 
 use nav_core_engine::sensing::{scan_into, Disc};
 use nav_core_engine::{
-    AStar, BatchWorld, CostmapBuilder, CostmapConfig, LidarConfig, StaticMap, World, WorldConfig,
+    AStar, BatchWorld, CostmapBuilder, CostmapConfig, LidarConfig, NavTask, StaticMap, TaskConfig,
+    World, WorldConfig,
 };
 use rand::SeedableRng;
 use support::maps::hospital;
@@ -92,6 +93,20 @@ fn benches(c: &mut Criterion) {
     let mut w = World::new(map.clone(), cfg, 2).unwrap();
     c.bench_function("full_world_step_12_pedestrians", |b| {
         b.iter(|| w.step(0.8, 0.1).unwrap())
+    });
+
+    // The env's step: the world, then the control step (the expert's planner, the safe layer),
+    // driving the expert; a new episode whenever one ends.
+    let rooms = places();
+    let (start, goal) = ([rooms[0][0], rooms[0][1], 0.0], rooms[1]);
+    let world = World::new(map.clone(), cfg, 3).unwrap();
+    let mut task = NavTask::new(world, TaskConfig::for_world(&cfg)).unwrap();
+    task.reset(start, goal, Some(3)).unwrap();
+    c.bench_function("task_step_12_pedestrians", |b| {
+        b.iter(|| match task.step(task.expert_action()) {
+            Ok(info) if !(info.terminated || info.truncated) => {}
+            _ => task.reset(start, goal, Some(3)).unwrap(),
+        })
     });
 
     let mut batch = BatchWorld::new(
