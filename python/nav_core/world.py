@@ -35,10 +35,11 @@ def default_config() -> dict[str, float]:
 def default_task_config() -> dict[str, float | str]:
     """Every task setting and its default, as the env's ``task`` overrides spell them.
 
-    ``reward``, ``distance_reference`` and ``backoff.mode`` are strings; the rest numbers
-    (``task.*`` episode and reward, ``dwa.*`` the expert, ``pure_pursuit.*``, ``safety.*``,
-    ``backoff.*`` and ``escalation.*`` the safe layer). The DWA and pure-pursuit limits follow the
-    default robot, as in an env. Units and meaning: rust/engine/src/task.rs and
+    ``reward``, ``distance_reference``, ``backoff.mode`` and ``local_planner`` (the expert's
+    planner by name, ``"dwa"``) are strings; the rest numbers (``task.*`` episode and reward,
+    ``dwa.*`` the expert's DWA, ``pure_pursuit.*``, ``safety.*``, ``backoff.*`` and
+    ``escalation.*`` the safe layer). The DWA and pure-pursuit limits follow the default robot, as
+    in an env. Units and meaning: rust/engine/src/task.rs and
     rust/planners/src (one documented field each).
     """
     return dict(_core.default_task_config())

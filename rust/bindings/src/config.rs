@@ -67,6 +67,7 @@ pub(crate) fn task_dict<'py>(py: Python<'py>, t: &TaskConfig) -> PyResult<Bound<
     d.set_item("reward", reward)?;
     d.set_item("distance_reference", reference)?;
     d.set_item("backoff.mode", mode)?;
+    d.set_item("local_planner", t.planner.kind.name())?;
     for (k, v) in t.fields() {
         d.set_item(k, v)?;
     }
@@ -95,8 +96,9 @@ pub(crate) fn choice<T: Copy>(
 }
 
 /// Reads task overrides: `reward` ("dense" | "sparse"), `distance_reference` ("footprint" |
-/// "centre") and numeric `task.*`, `dwa.*`, `pure_pursuit.*`, `backoff.*`, `escalation.*` fields,
-/// over the defaults for `world` (DWA and pure pursuit follow its robot unless given).
+/// "centre"), `local_planner` (a [`planners::PlannerKind::ALL`] name: the expert's planner)
+/// and numeric `task.*`, `dwa.*`, `pure_pursuit.*`, `backoff.*`, `escalation.*` fields, over
+/// the defaults for `world` (DWA and pure pursuit follow its robot unless given).
 pub(crate) fn parse_task(
     overrides: Option<&Bound<'_, PyDict>>,
     world: &WorldConfig,
@@ -127,6 +129,10 @@ pub(crate) fn parse_task(
                     )?;
                     continue;
                 }
+                "local_planner" => {
+                    t.planner.kind = choice(&key, &v, planners::PlannerKind::ALL)?;
+                    continue;
+                }
                 "distance_reference" => {
                     t.distance_reference = choice(
                         &key,
@@ -147,7 +153,7 @@ pub(crate) fn parse_task(
             if t.fields().iter().any(|(name, _)| *name == key) {
                 t.set(&key, x).py()?;
             } else {
-                return Err(config_error(&key, "unknown task field; expected reward, distance_reference, backoff.mode or one of nav_core.default_task_config()'s keys (task.*, dwa.*, pure_pursuit.*, safety.*, backoff.*, escalation.*)".into()));
+                return Err(config_error(&key, "unknown task field; expected reward, distance_reference, backoff.mode, local_planner or one of nav_core.default_task_config()'s keys (task.*, dwa.*, pure_pursuit.*, safety.*, backoff.*, escalation.*)".into()));
             }
         }
     }

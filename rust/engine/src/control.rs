@@ -1,6 +1,7 @@
 //! One control step, shared by the simulator's task and the robot node: from the robot's pose,
 //! velocity, lidar scan, costmap and global path to the waypoint and the three reference
-//! actions (DWA, the expert; pure pursuit, the safe action; back-off).
+//! actions (the expert, a [`LocalPlanner`]: DWA by default; pure pursuit, the safe action;
+//! back-off).
 //!
 //! State kept across steps: progress along the path (the nearest path index never goes back),
 //! the current waypoint (fixed until reached, then the first path point `waypoint_lookahead`
@@ -8,7 +9,7 @@
 //! while) and the safe layer's memory ([`SafetyController`]).
 
 use nav_core_planners::{
-    CostmapView, DwaConfig, DwaPlanner, MotionWindow, SafetyActions, SafetyConfig,
+    CostmapView, LocalPlanner, LocalPlannerConfig, MotionWindow, SafetyActions, SafetyConfig,
     SafetyController, Scan,
 };
 
@@ -35,8 +36,8 @@ pub struct ControlConfig {
     /// Farther than this from the path (pushed off by a back-off or a detour round people),
     /// the robot plans back onto it, [`REJOIN_AHEAD`] ahead of the nearest point [m].
     pub replan_distance: f32,
-    /// DWA, the expert.
-    pub dwa: DwaConfig,
+    /// The expert's local planner (DWA by default) and each planner's settings.
+    pub planner: LocalPlannerConfig,
     /// The safe policy, the back-off and their escalation.
     pub safety: SafetyConfig,
 }
@@ -51,7 +52,7 @@ impl Default for ControlConfig {
             recovery_steps: 10,
             critical_distance: 0.3,
             replan_distance: 1.0,
-            dwa: DwaConfig::default(),
+            planner: LocalPlannerConfig::default(),
             safety: SafetyConfig::default(),
         }
     }
@@ -75,7 +76,7 @@ impl ControlConfig {
         check_range("task.critical_distance", self.critical_distance, 0.0, 10.0)?;
         check_range("task.stuck_distance", self.stuck_distance, 0.0, 10.0)?;
         check_range("task.replan_distance", self.replan_distance, 0.1, 100.0)?;
-        self.dwa.validate()?;
+        self.planner.validate()?;
         self.safety.validate()?;
         Ok(())
     }
@@ -101,7 +102,8 @@ pub struct Sensing<'a> {
 /// The control step's state; see the module docs.
 pub struct ControlStep {
     cfg: ControlConfig,
-    dwa: DwaPlanner,
+    /// The expert's planner, behind the trait: this file names no algorithm.
+    planner: Box<dyn LocalPlanner>,
     safety: SafetyController,
     path: Vec<[f32; 2]>,
     path_index: usize,
@@ -111,7 +113,7 @@ pub struct ControlStep {
     recent: MotionWindow,
     recovery_left: u32,
     expert: [f32; 2],
-    dwa_legal: bool,
+    expert_legal: bool,
     actions: SafetyActions,
     /// No step since the last `set_path`: the next one only looks (as the env's reset does).
     fresh: bool,
@@ -129,11 +131,26 @@ pub const REJOIN_AHEAD: f32 = 3.0;
 pub type Replanner<'a> = dyn FnMut([f32; 2], [f32; 2]) -> Option<Vec<[f32; 2]>> + 'a;
 
 impl ControlStep {
-    /// A control step with the path "here" until [`ControlStep::set_path`].
+    /// A control step with the path "here" until [`ControlStep::set_path`]; the expert runs
+    /// the planner `cfg.planner` names.
     pub fn new(cfg: ControlConfig) -> Result<Self> {
+        // Settings first, so that the first wrong one is reported whichever part it is in.
         cfg.validate()?;
+        let planner = cfg.planner.build()?;
+        Self::assemble(cfg, planner)
+    }
+
+    /// [`ControlStep::new`] with the expert running `planner` instead of the one `cfg.planner`
+    /// names (whose settings are still validated).
+    pub fn with_planner(cfg: ControlConfig, planner: Box<dyn LocalPlanner>) -> Result<Self> {
+        cfg.validate()?;
+        Self::assemble(cfg, planner)
+    }
+
+    /// The control step of validated settings.
+    fn assemble(cfg: ControlConfig, planner: Box<dyn LocalPlanner>) -> Result<Self> {
         Ok(Self {
-            dwa: DwaPlanner::new(cfg.dwa.clone())?,
+            planner,
             safety: SafetyController::new(cfg.safety.clone())?,
             recent: MotionWindow::new(cfg.stuck_steps as usize),
             cfg,
@@ -143,7 +160,7 @@ impl ControlStep {
             local_path: Vec::with_capacity(LOCAL_PATH_POINTS),
             recovery_left: 0,
             expert: [0.0, 0.0],
-            dwa_legal: true,
+            expert_legal: true,
             actions: SafetyActions::default(),
             fresh: true,
         })
@@ -243,7 +260,7 @@ impl ControlStep {
         Ok(reached)
     }
 
-    /// Recomputes the DWA, safe and back-off actions for what the robot senses now.
+    /// Recomputes the expert, safe and back-off actions for what the robot senses now.
     pub fn update(&mut self, s: &Sensing<'_>) -> Result<()> {
         let position = [s.pose[0], s.pose[1]];
         let (sin, cos) = s.pose[2].sin_cos();
@@ -273,7 +290,7 @@ impl ControlStep {
             self.local_path.push(goal);
         }
         let r = self
-            .dwa
+            .planner
             .plan(&s.costmap, &self.local_path, goal, s.velocity)?;
         self.actions = self.safety.update(
             position,
@@ -282,10 +299,10 @@ impl ControlStep {
             s.scan,
             s.robot_radius,
         )?;
-        // With no legal trajectory the robot is inside an inscribed cell: DWA's own escape
-        // (rotate or stop) would stop it for good, so the expert backs off instead, as
+        // With no legal motion the robot is inside an inscribed cell: the planner's own escape
+        // (DWA: rotate or stop) would stop it for good, so the expert backs off instead, as
         // move_base's recovery behaviours do.
-        self.dwa_legal = r.legal;
+        self.expert_legal = r.legal;
         self.expert = if r.legal && self.recovery_left == 0 {
             [r.v, r.w]
         } else {
@@ -348,14 +365,20 @@ impl ControlStep {
         [c * dx + s * dy, -s * dx + c * dy]
     }
 
-    /// DWA's action (the recovery back-off when DWA finds no legal trajectory or is recovering).
+    /// The expert's action: its planner's, or the recovery back-off when the planner finds no
+    /// legal motion or the robot is recovering.
     pub fn expert_action(&self) -> [f32; 2] {
         self.expert
     }
 
-    /// Whether DWA found a legal trajectory.
+    /// Whether the expert's planner found a legal motion.
     pub fn expert_legal(&self) -> bool {
-        self.dwa_legal
+        self.expert_legal
+    }
+
+    /// The expert's planner's name ([`nav_core_planners::PlannerKind::name`]).
+    pub fn planner_name(&self) -> &'static str {
+        self.planner.name()
     }
 
     /// The safe action.
@@ -393,6 +416,67 @@ pub(crate) fn dist(a: [f32; 2], b: [f32; 2]) -> f32 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use nav_core_planners::{LocalCommand, PlannerError};
+
+    /// A planner that always answers the same.
+    struct Fixed(LocalCommand);
+
+    impl LocalPlanner for Fixed {
+        fn name(&self) -> &'static str {
+            "fixed"
+        }
+
+        fn plan(
+            &mut self,
+            _: &CostmapView,
+            _: &[[f32; 2]],
+            _: [f32; 2],
+            _: [f32; 2],
+        ) -> std::result::Result<LocalCommand, PlannerError> {
+            Ok(self.0)
+        }
+    }
+
+    /// The expert is whatever planner the step holds; with no legal motion it backs off.
+    #[test]
+    fn the_expert_runs_the_planner_it_is_given() {
+        let costmap = vec![0u8; 60 * 60];
+        let ranges = vec![f32::INFINITY; 360];
+        let sensing = Sensing {
+            pose: [0.0, 0.0, 0.0],
+            velocity: [0.0, 0.0],
+            scan: Scan {
+                ranges: &ranges,
+                angle_min: 0.0,
+                angle_increment: std::f32::consts::TAU / 360.0,
+            },
+            costmap: CostmapView::new(&costmap, 60, 0.1).unwrap(),
+            min_obstacle_distance: f32::INFINITY,
+            robot_radius: 0.25,
+        };
+        for legal in [true, false] {
+            let fixed = Fixed(LocalCommand {
+                v: 0.3,
+                w: -0.2,
+                legal,
+            });
+            let mut step =
+                ControlStep::with_planner(ControlConfig::default(), Box::new(fixed)).unwrap();
+            assert_eq!(step.planner_name(), "fixed");
+            step.set_path(vec![[0.0, 0.0], [5.0, 0.0]], [0.0, 0.0])
+                .unwrap();
+            step.update(&sensing).unwrap();
+            assert_eq!(step.expert_legal(), legal);
+            let want = if legal {
+                [0.3, -0.2]
+            } else {
+                step.actions.recovery
+            };
+            assert_eq!(step.expert_action(), want);
+        }
+        let dwa = ControlStep::new(ControlConfig::default()).unwrap();
+        assert_eq!(dwa.planner_name(), "dwa");
+    }
 
     /// A robot standing 0.2 m from a wall ahead (closer than `critical_distance`) is stuck: the
     /// expert reverses for exactly `recovery_steps` steps, then DWA drives again.

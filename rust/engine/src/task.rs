@@ -1,8 +1,9 @@
 //! The navigation task on top of a world: a route (start -> goal), the A* path, waypoints 2 m
 //! ahead, the paper's rewards, termination/truncation, and the three reference actions at every
-//! state: DWA (the expert), pure pursuit (the safe policy) and back-off.
+//! state: the expert (a local planner, DWA by default), pure pursuit (the safe policy) and
+//! back-off.
 
-use nav_core_planners::{CostmapView, DwaConfig, SafetyConfig, Scan};
+use nav_core_planners::{CostmapView, LocalPlannerConfig, MotionLimits, SafetyConfig, Scan};
 use rayon::prelude::*;
 
 use crate::control::{dist, scan_clearance, ControlConfig, ControlStep, Sensing};
@@ -54,14 +55,14 @@ pub struct TaskConfig {
     /// Recovery (move_base style): the robot counts as stuck when it moved less than
     /// `stuck_distance` [m] over the last `stuck_steps` steps while closer than
     /// `critical_distance` to an obstacle; the expert then backs off for
-    /// `recovery_steps` steps before DWA resumes.
+    /// `recovery_steps` steps before its planner resumes.
     pub stuck_steps: u32,
     /// See `stuck_steps` [m].
     pub stuck_distance: f32,
     /// See `stuck_steps`.
     pub recovery_steps: u32,
-    /// DWA, the expert.
-    pub dwa: DwaConfig,
+    /// The expert's local planner (DWA by default) and each planner's settings.
+    pub planner: LocalPlannerConfig,
     /// The safe policy (pure pursuit), the back-off and their escalation.
     pub safety: SafetyConfig,
 }
@@ -74,8 +75,9 @@ impl Default for TaskConfig {
 }
 
 impl TaskConfig {
-    /// The default settings for `world`: DWA samples the robot's own limits (`dwa.v_max`,
-    /// `dwa.w_max`, `dwa.acc_v`, `dwa.acc_w` follow `robot.*`) in a dynamic window sized by the
+    /// The default settings for `world`: the local planners follow the robot's limits
+    /// ([`LocalPlannerConfig::for_robot`]; DWA samples them: `dwa.v_max`, `dwa.w_max`,
+    /// `dwa.acc_v`, `dwa.acc_w` follow `robot.*`) in a dynamic window sized by the
     /// world's control period, and the safe policy turns at most at `robot.w_max`
     /// (`pure_pursuit.w_max`). Overrides of those keys, applied afterwards, win. `dwa.v_min`
     /// stays 0 whatever `robot.v_min` (DWA does not plan reversing, as ROS's `min_vel_x`).
@@ -97,21 +99,21 @@ impl TaskConfig {
             stuck_steps: 30,
             stuck_distance: 0.15,
             recovery_steps: 10,
-            dwa: DwaConfig {
+            planner: LocalPlannerConfig::for_robot(&MotionLimits {
                 v_max: r.v_max,
                 w_max: r.w_max,
                 acc_v: r.acc_v,
                 acc_w: r.acc_w,
                 control_period: world.timing.control_period,
-                ..DwaConfig::default()
-            },
+            }),
             safety,
         }
     }
 }
 
 /// Lists every numeric field of [`TaskConfig`] once, for `get`/`set` by dotted name (the env's
-/// `task` overrides; `reward`, `distance_reference` and `backoff.mode` are strings, apart).
+/// `task` overrides; `reward`, `distance_reference`, `backoff.mode` and `local_planner` are
+/// strings, apart). Each local planner's fields are `<its name>.*`.
 macro_rules! task_fields {
     ($m:ident) => {
         $m! {
@@ -126,17 +128,17 @@ macro_rules! task_fields {
             "task.stuck_steps" => stuck_steps: u32,
             "task.stuck_distance" => stuck_distance: f32,
             "task.recovery_steps" => recovery_steps: u32,
-            "dwa.v_min" => dwa.v_min: f32,
-            "dwa.v_max" => dwa.v_max: f32,
-            "dwa.w_max" => dwa.w_max: f32,
-            "dwa.acc_v" => dwa.acc_v: f32,
-            "dwa.acc_w" => dwa.acc_w: f32,
-            "dwa.sim_time" => dwa.sim_time: f32,
-            "dwa.v_samples" => dwa.v_samples: usize,
-            "dwa.w_samples" => dwa.w_samples: usize,
-            "dwa.path_distance_bias" => dwa.path_distance_bias: f32,
-            "dwa.goal_distance_bias" => dwa.goal_distance_bias: f32,
-            "dwa.occdist_scale" => dwa.occdist_scale: f32,
+            "dwa.v_min" => planner.dwa.v_min: f32,
+            "dwa.v_max" => planner.dwa.v_max: f32,
+            "dwa.w_max" => planner.dwa.w_max: f32,
+            "dwa.acc_v" => planner.dwa.acc_v: f32,
+            "dwa.acc_w" => planner.dwa.acc_w: f32,
+            "dwa.sim_time" => planner.dwa.sim_time: f32,
+            "dwa.v_samples" => planner.dwa.v_samples: usize,
+            "dwa.w_samples" => planner.dwa.w_samples: usize,
+            "dwa.path_distance_bias" => planner.dwa.path_distance_bias: f32,
+            "dwa.goal_distance_bias" => planner.dwa.goal_distance_bias: f32,
+            "dwa.occdist_scale" => planner.dwa.occdist_scale: f32,
             "pure_pursuit.lookahead" => safety.pursuit.lookahead: f32,
             "pure_pursuit.speed" => safety.pursuit.speed: f32,
             "pure_pursuit.w_max" => safety.pursuit.w_max: f32,
@@ -228,7 +230,7 @@ impl TaskConfig {
             recovery_steps: self.recovery_steps,
             critical_distance: self.critical_distance,
             replan_distance: self.replan_distance,
-            dwa: self.dwa.clone(),
+            planner: self.planner.clone(),
             safety: self.safety.clone(),
         }
     }
@@ -346,7 +348,7 @@ impl NavTask {
         Ok(info)
     }
 
-    /// Recomputes the DWA, safe and back-off actions for the current state.
+    /// Recomputes the expert, safe and back-off actions for the current state.
     /// `clearance`: the footprint distance to the nearest lidar return ([`scan_clearance`]).
     fn update_references(&mut self, clearance: f32) -> Result<()> {
         self.clearance = clearance;
@@ -374,12 +376,13 @@ impl NavTask {
         self.control.waypoint_robot(self.world.robot_pose())
     }
 
-    /// DWA's action for the current state (back-off when DWA finds no legal trajectory).
+    /// The expert's action for the current state (back-off when its planner finds no legal
+    /// motion).
     pub fn expert_action(&self) -> [f32; 2] {
         self.control.expert_action()
     }
 
-    /// Whether DWA found a legal trajectory for the current state.
+    /// Whether the expert's planner found a legal motion for the current state.
     pub fn expert_legal(&self) -> bool {
         self.control.expert_legal()
     }

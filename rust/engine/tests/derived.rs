@@ -37,19 +37,24 @@ fn task_defaults_follow_the_robot_and_the_control_period() {
     ]);
     let t = TaskConfig::for_world(&w);
     assert_eq!(
-        (t.dwa.v_max, t.dwa.w_max, t.dwa.acc_v, t.dwa.acc_w),
+        (
+            t.planner.dwa.v_max,
+            t.planner.dwa.w_max,
+            t.planner.dwa.acc_v,
+            t.planner.dwa.acc_w
+        ),
         (1.0, 0.8, 2.0, 3.0)
     );
-    assert_eq!(t.dwa.control_period, 0.2);
+    assert_eq!(t.planner.dwa.control_period, 0.2);
     assert_eq!(t.safety.pursuit.w_max, 0.8);
     assert_eq!(
-        t.dwa.v_min, 0.0,
+        t.planner.dwa.v_min, 0.0,
         "DWA does not plan reversing, whatever robot.v_min"
     );
     // An explicit task setting wins over the derived one.
     let mut t = TaskConfig::for_world(&w);
     t.set("dwa.v_max", 0.7).unwrap();
-    assert_eq!(t.dwa.v_max, 0.7);
+    assert_eq!(t.planner.dwa.v_max, 0.7);
 }
 
 #[test]
@@ -57,7 +62,7 @@ fn the_defaults_are_what_they_were() {
     // Deriving must not move a default: results with default settings reproduce exactly.
     let t = TaskConfig::default();
     let d = nav_core_planners::DwaConfig::default();
-    assert_eq!(t.dwa, d);
+    assert_eq!(t.planner.dwa, d);
     assert_eq!(t.safety, nav_core_planners::SafetyConfig::default());
     assert_eq!(TaskConfig::for_world(&WorldConfig::default()), t);
     let w = world(&[]);

@@ -49,6 +49,7 @@ use std::cell::RefCell;
 
 use crate::costmap::{CostmapView, INSCRIBED};
 use crate::error::{check_positive, check_range, PlannerError};
+use crate::local::{LocalCommand, LocalPlanner, PlannerKind};
 
 /// Largest legal cell value (252): everything above it is inscribed or lethal.
 const MAX_LEGAL_COST: f32 = (INSCRIBED - 1) as f32;
@@ -400,6 +401,28 @@ impl DwaPlanner {
     }
 }
 
+/// DWA as the control step's expert.
+impl LocalPlanner for DwaPlanner {
+    fn name(&self) -> &'static str {
+        PlannerKind::Dwa.name()
+    }
+
+    fn plan(
+        &mut self,
+        costmap: &CostmapView,
+        path: &[[f32; 2]],
+        goal: [f32; 2],
+        velocity: [f32; 2],
+    ) -> Result<LocalCommand, PlannerError> {
+        let r = DwaPlanner::plan(self, costmap, path, goal, velocity)?;
+        Ok(LocalCommand {
+            v: r.v,
+            w: r.w,
+            legal: r.legal,
+        })
+    }
+}
+
 thread_local! {
     static SCRATCH: RefCell<Scratch> = RefCell::new(Scratch::default());
 }
@@ -477,8 +500,6 @@ struct Scratch {
     arc_y: Vec<f32>,
     /// Local path, decimated.
     path: Vec<[f32; 2]>,
-    /// Polyline segments, structure of arrays: start x, start y, dx, dy, 1/len² (0 if a point).
-    seg: [Vec<f32>; 5],
     /// Per sample (index iv * nw + iw): end x, end y, then end-point cost.
     end_x: Vec<f32>,
     end_y: Vec<f32>,
@@ -617,6 +638,7 @@ fn simulate(
     legal.then_some(f32::from(max_cost))
 }
 
+/// One decision: the steps of the module docs, one function each.
 fn plan_impl(
     cfg: &DwaConfig,
     s: &mut Scratch,
@@ -626,6 +648,52 @@ fn plan_impl(
     velocity: [f32; 2],
     mode: Mode,
 ) -> Result<DwaResult, PlannerError> {
+    check_inputs(map, path, goal, velocity)?;
+    let local_goal = s.local_path(map, path, goal);
+    let (v_win, w_win) = s.sample(cfg, velocity);
+    s.end_points(cfg);
+    s.end_point_costs(cfg, map, local_goal);
+    s.layout_arcs(cfg, v_win);
+    // Split borrows: the arcs fill their buffers while the samples and costs are read.
+    let Scratch {
+        path: local_path,
+        vs,
+        ws,
+        end_cost,
+        arc_off,
+        arc_len,
+        arc_ready,
+        arc_x,
+        arc_y,
+        ..
+    } = s;
+    let mut arcs = Arcs {
+        off: arc_off,
+        len: arc_len,
+        ready: arc_ready,
+        x: arc_x,
+        y: arc_y,
+    };
+    let best = choose(cfg, map, vs, ws, end_cost, &mut arcs, mode);
+    if let Some((cost, i)) = best {
+        let nw = ws.len();
+        return Ok(DwaResult {
+            v: vs[i / nw],
+            w: ws[i % nw],
+            legal: true,
+            best_cost: cost,
+        });
+    }
+    Ok(escape(cfg, map, local_path, local_goal, w_win))
+}
+
+/// The costmap, and every input value finite.
+fn check_inputs(
+    map: &CostmapView,
+    path: &[[f32; 2]],
+    goal: [f32; 2],
+    velocity: [f32; 2],
+) -> Result<(), PlannerError> {
     map.validate()?;
     crate::error::check_point("goal", goal)?;
     crate::error::check_point("velocity", velocity)?;
@@ -634,210 +702,230 @@ fn plan_impl(
             crate::error::check_point(&format!("path[{i}]"), *p)?;
         }
     }
+    Ok(())
+}
 
-    // Local path (decimated to points >= one cell apart) and local goal.
-    s.path.clear();
-    let inside = path.iter().take_while(|p| map.contains(**p)).count();
-    let local: &[[f32; 2]] = match (path.len(), inside) {
-        (0, _) => std::slice::from_ref(&goal),
-        (_, 0) => path,
-        (_, k) => &path[..k],
-    };
-    let min_gap2 = map.resolution * map.resolution;
-    for (i, &p) in local.iter().enumerate() {
-        let keep = match s.path.last() {
-            None => true,
-            Some(q) => i + 1 == local.len() || dist2(p, *q) >= min_gap2,
+impl Scratch {
+    /// Fills `self.path` with the local path (decimated to points >= one cell apart) and
+    /// returns the local goal, its last point.
+    fn local_path(&mut self, map: &CostmapView, path: &[[f32; 2]], goal: [f32; 2]) -> [f32; 2] {
+        self.path.clear();
+        let inside = path.iter().take_while(|p| map.contains(**p)).count();
+        let local: &[[f32; 2]] = match (path.len(), inside) {
+            (0, _) => std::slice::from_ref(&goal),
+            (_, 0) => path,
+            (_, k) => &path[..k],
         };
-        if keep {
-            s.path.push(p);
+        let min_gap2 = map.resolution * map.resolution;
+        for (i, &p) in local.iter().enumerate() {
+            let keep = match self.path.last() {
+                None => true,
+                Some(q) => i + 1 == local.len() || dist2(p, *q) >= min_gap2,
+            };
+            if keep {
+                self.path.push(p);
+            }
         }
-    }
-    let local_goal = *s.path.last().expect("local path is never empty");
-    for v in s.seg.iter_mut() {
-        v.clear();
-    }
-    let single = [s.path[0]; 2];
-    let pts: &[[f32; 2]] = if s.path.len() == 1 { &single } else { &s.path };
-    for ab in pts.windows(2) {
-        let (dx, dy) = (ab[1][0] - ab[0][0], ab[1][1] - ab[0][1]);
-        let l2 = dx * dx + dy * dy;
-        s.seg[0].push(ab[0][0]);
-        s.seg[1].push(ab[0][1]);
-        s.seg[2].push(dx);
-        s.seg[3].push(dy);
-        s.seg[4].push(if l2 > 0.0 { 1.0 / l2 } else { 0.0 });
+        *self.path.last().expect("local path is never empty")
     }
 
-    // Samples, in tie-breaking order.
-    let (v_win, w_win) = cfg.dynamic_window(velocity);
-    samples(&mut s.vs, v_win, cfg.v_samples, velocity[0]);
-    s.vs.sort_unstable_by(|a, b| b.total_cmp(a));
-    dedup_close(&mut s.vs);
-    samples(&mut s.ws, w_win, cfg.w_samples, velocity[1]);
-    s.ws.sort_unstable_by(|a, b| a.abs().total_cmp(&b.abs()).then(a.total_cmp(b)));
-    dedup_close(&mut s.ws);
-    let (nv, nw) = (s.vs.len(), s.ws.len());
+    /// Steps 1 and 2: the dynamic window and its samples, `vs` and `ws` in tie-breaking order;
+    /// returns the window.
+    fn sample(&mut self, cfg: &DwaConfig, velocity: [f32; 2]) -> ([f32; 2], [f32; 2]) {
+        let (v_win, w_win) = cfg.dynamic_window(velocity);
+        samples(&mut self.vs, v_win, cfg.v_samples, velocity[0]);
+        self.vs.sort_unstable_by(|a, b| b.total_cmp(a));
+        dedup_close(&mut self.vs);
+        samples(&mut self.ws, w_win, cfg.w_samples, velocity[1]);
+        self.ws
+            .sort_unstable_by(|a, b| a.abs().total_cmp(&b.abs()).then(a.total_cmp(b)));
+        dedup_close(&mut self.ws);
+        (v_win, w_win)
+    }
 
-    // End points: v * T * sinc(wT/2) * (cos(wT/2), sin(wT/2)).
-    let t = cfg.sim_time;
-    s.w_half.clear();
-    s.w_half.extend(s.ws.iter().map(|&w| {
-        let a = 0.5 * w * t;
-        let (sa, ca) = a.sin_cos();
-        [ca, sa, sinc(a, sa)]
-    }));
-    s.end_x.clear();
-    s.end_y.clear();
-    for &v in &s.vs {
-        for h in &s.w_half {
-            let r = v * t * h[2];
-            s.end_x.push(r * h[0]);
-            s.end_y.push(r * h[1]);
+    /// The end point of every sample (index `iv * nw + iw`), then, with a forward point
+    /// distance, every sample's forward point: `end_x`/`end_y` and `w_half`.
+    fn end_points(&mut self, cfg: &DwaConfig) {
+        // End points: v * T * sinc(wT/2) * (cos(wT/2), sin(wT/2)).
+        let t = cfg.sim_time;
+        self.w_half.clear();
+        self.w_half.extend(self.ws.iter().map(|&w| {
+            let a = 0.5 * w * t;
+            let (sa, ca) = a.sin_cos();
+            [ca, sa, sinc(a, sa)]
+        }));
+        self.end_x.clear();
+        self.end_y.clear();
+        for &v in &self.vs {
+            for h in &self.w_half {
+                let r = v * t * h[2];
+                self.end_x.push(r * h[0]);
+                self.end_y.push(r * h[1]);
+            }
+        }
+        // Forward points (ROS alignment / goal-front critics): `forward_point_distance` ahead
+        // of each end pose, whose heading is w * T = twice the half angle.
+        let fwd = cfg.forward_point_distance;
+        let nw = self.ws.len();
+        if fwd > 0.0 {
+            for i in 0..self.vs.len() * nw {
+                let h = self.w_half[i % nw];
+                let (c2, s2) = (h[0] * h[0] - h[1] * h[1], 2.0 * h[0] * h[1]);
+                self.end_x.push(self.end_x[i] + fwd * c2);
+                self.end_y.push(self.end_y[i] + fwd * s2);
+            }
         }
     }
-    // Forward points (ROS alignment / goal-front critics): `forward_point_distance` ahead of
-    // each end pose, whose heading is w * T = twice the half angle.
-    let fwd = cfg.forward_point_distance;
-    let n = nv * nw;
-    if fwd > 0.0 {
-        for i in 0..n {
-            let h = s.w_half[i % nw];
-            let (c2, s2) = (h[0] * h[0] - h[1] * h[1], 2.0 * h[0] * h[1]);
-            s.end_x.push(s.end_x[i] + fwd * c2);
-            s.end_y.push(s.end_y[i] + fwd * s2);
-        }
-    }
-    let m = s.end_x.len();
 
-    // End-point costs from grid distances that go around obstacles (ROS MapGrid: a
-    // breadth-first wave from the path cells and one from the local goal cell, not entering
-    // lethal or inscribed cells). Straight-line distances would pull trajectories toward
-    // goals behind wall corners, where DWA then stalls.
-    let w = &mut s.wave;
-    w.resize(map.size);
-    Wave::padded_cells(map, &s.end_x, &s.end_y, &mut s.end_cell);
-    w.prepare(map, &s.end_cell);
-    w.seeds.clear();
-    w.seeds
-        .extend(s.path.iter().filter_map(|p| Wave::padded_cell(map, *p)));
-    w.run(&mut s.path_dist);
-    w.seeds.clear();
-    w.seeds.extend(Wave::padded_cell(map, local_goal));
-    w.run(&mut s.goal_dist);
-    s.end_cost.clear();
-    s.end_cost.resize(m, f32::INFINITY);
-    {
+    /// Step 4's end-point terms, per sample (`end_cost`): its end and forward points' path and
+    /// goal distances, weighted.
+    fn end_point_costs(&mut self, cfg: &DwaConfig, map: &CostmapView, local_goal: [f32; 2]) {
+        let n = self.vs.len() * self.ws.len();
+        let m = self.end_x.len();
+        // Grid distances that go around obstacles (ROS MapGrid: a breadth-first wave from the
+        // path cells and one from the local goal cell, not entering lethal or inscribed cells).
+        // Straight-line distances would pull trajectories toward goals behind wall corners,
+        // where DWA then stalls.
+        let w = &mut self.wave;
+        w.resize(map.size);
+        Wave::padded_cells(map, &self.end_x, &self.end_y, &mut self.end_cell);
+        w.prepare(map, &self.end_cell);
+        w.seeds.clear();
+        w.seeds
+            .extend(self.path.iter().filter_map(|p| Wave::padded_cell(map, *p)));
+        w.run(&mut self.path_dist);
+        w.seeds.clear();
+        w.seeds.extend(Wave::padded_cell(map, local_goal));
+        w.run(&mut self.goal_dist);
+        self.end_cost.clear();
+        self.end_cost.resize(m, f32::INFINITY);
         let kp = 0.5 * cfg.path_distance_bias * map.resolution;
         let kg = 0.5 * cfg.goal_distance_bias * map.resolution;
         for i in 0..m {
-            s.end_cost[i] = match Wave::cell(s.end_cell[i]) {
-                Some(c) => match (Wave::cells(s.path_dist[c]), Wave::cells(s.goal_dist[c])) {
+            self.end_cost[i] = match Wave::cell(self.end_cell[i]) {
+                Some(c) => match (
+                    Wave::cells(self.path_dist[c]),
+                    Wave::cells(self.goal_dist[c]),
+                ) {
                     (Some(dp), Some(dg)) => kp * dp + kg * dg,
                     // Unreachable from the path or goal (walled off): never chosen.
                     _ => f32::INFINITY,
                 },
                 // Off the map: fall back to straight-line distance to the goal.
                 None => {
-                    let (gx, gy) = (s.end_x[i] - local_goal[0], s.end_y[i] - local_goal[1]);
+                    let (gx, gy) = (self.end_x[i] - local_goal[0], self.end_y[i] - local_goal[1]);
                     kg / map.resolution * (gx * gx + gy * gy).sqrt()
                 }
             };
         }
+        // A forward point's terms add to its sample's.
         for i in n..m {
-            s.end_cost[i - n] += s.end_cost[i];
+            self.end_cost[i - n] += self.end_cost[i];
         }
+        self.end_cost.truncate(n);
     }
-    s.end_cost.truncate(n);
 
-    // Unit arcs per w, filled on first use.
-    let v_abs_max = v_win[0].abs().max(v_win[1].abs());
-    s.arc_off.clear();
-    s.arc_len.clear();
-    let mut total = 0;
-    for &w in &s.ws {
-        let len = steps_for(cfg, v_abs_max, w);
-        s.arc_off.push(total);
-        s.arc_len.push(len);
-        total += len;
+    /// Room for each `w`'s unit arc, filled on first use ([`Arcs::get`]).
+    fn layout_arcs(&mut self, cfg: &DwaConfig, v_win: [f32; 2]) {
+        let v_abs_max = v_win[0].abs().max(v_win[1].abs());
+        self.arc_off.clear();
+        self.arc_len.clear();
+        let mut total = 0;
+        for &w in &self.ws {
+            let len = steps_for(cfg, v_abs_max, w);
+            self.arc_off.push(total);
+            self.arc_len.push(len);
+            total += len;
+        }
+        self.arc_x.resize(total, 0.0);
+        self.arc_y.resize(total, 0.0);
+        self.arc_ready.clear();
+        self.arc_ready.resize(self.ws.len(), false);
     }
-    s.arc_x.resize(total, 0.0);
-    s.arc_y.resize(total, 0.0);
-    s.arc_ready.clear();
-    s.arc_ready.resize(nw, false);
-    let mut arcs = Arcs {
-        off: &s.arc_off,
-        len: &s.arc_len,
-        ready: &mut s.arc_ready,
-        x: &mut s.arc_x,
-        y: &mut s.arc_y,
-    };
+}
 
+/// Steps 3 to 6: simulates the samples `mode` asks for and returns the best legal one,
+/// `(cost, index)`.
+fn choose(
+    cfg: &DwaConfig,
+    map: &CostmapView,
+    vs: &[f32],
+    ws: &[f32],
+    end_cost: &[f32],
+    arcs: &mut Arcs,
+    mode: Mode,
+) -> Option<(f32, usize)> {
+    let (n, nw) = (vs.len() * ws.len(), ws.len());
     let occ_k = map.resolution * cfg.occdist_scale;
     let mut best: Option<(f32, usize)> = None;
-    if let Mode::Pictures(all) = mode {
-        // Exhaustive scoring, every point kept.
-        all.clear();
-        for i in 0..n {
-            let (v, w) = (s.vs[i / nw], s.ws[i % nw]);
-            let mut points = vec![[0.0f32, 0.0]];
-            let (ax, ay) = arcs.get(cfg, &s.ws, i % nw);
-            let occ = simulate(cfg, map, v, ax, ay, |p| points.push(p), false);
-            let cost = occ.map_or(f32::INFINITY, |m| s.end_cost[i] + occ_k * m);
-            if occ.is_some() {
-                consider(&mut best, cost, i);
-            }
-            all.push(ScoredTrajectory {
-                v,
-                w,
-                points,
-                cost,
-                legal: occ.is_some(),
-            });
-        }
-    } else if let Mode::Exhaustive = mode {
-        for i in 0..n {
-            let (ax, ay) = arcs.get(cfg, &s.ws, i % nw);
-            if let Some(m) = simulate(cfg, map, s.vs[i / nw], ax, ay, |_| {}, true) {
-                consider(&mut best, s.end_cost[i] + occ_k * m, i);
-            }
-        }
-    } else {
-        // Pass 1: the samples whose end-point cost is within the largest obstacle term of the
-        // least one. If one of them is legal, its total bounds every other sample's from below.
-        // Pass 2 (only then needed): the rest, skipping those that can no longer win.
-        let g_min = s.end_cost.iter().fold(f32::INFINITY, |a, &g| a.min(g));
-        let hi = g_min + occ_k * MAX_LEGAL_COST;
-        for pass in 0..2 {
+    match mode {
+        Mode::Pictures(all) => {
+            // Exhaustive scoring, every point kept.
+            all.clear();
             for i in 0..n {
-                let g = s.end_cost[i];
-                let in_pass = if pass == 0 { g <= hi } else { g > hi };
-                if in_pass && best.is_none_or(|(c, _)| g <= c) {
-                    let (ax, ay) = arcs.get(cfg, &s.ws, i % nw);
-                    if let Some(m) = simulate(cfg, map, s.vs[i / nw], ax, ay, |_| {}, true) {
-                        consider(&mut best, g + occ_k * m, i);
-                    }
+                let (v, w) = (vs[i / nw], ws[i % nw]);
+                let mut points = vec![[0.0f32, 0.0]];
+                let (ax, ay) = arcs.get(cfg, ws, i % nw);
+                let occ = simulate(cfg, map, v, ax, ay, |p| points.push(p), false);
+                let cost = occ.map_or(f32::INFINITY, |m| end_cost[i] + occ_k * m);
+                if occ.is_some() {
+                    consider(&mut best, cost, i);
+                }
+                all.push(ScoredTrajectory {
+                    v,
+                    w,
+                    points,
+                    cost,
+                    legal: occ.is_some(),
+                });
+            }
+        }
+        Mode::Exhaustive => {
+            for i in 0..n {
+                let (ax, ay) = arcs.get(cfg, ws, i % nw);
+                if let Some(m) = simulate(cfg, map, vs[i / nw], ax, ay, |_| {}, true) {
+                    consider(&mut best, end_cost[i] + occ_k * m, i);
                 }
             }
-            if best.is_some_and(|(c, _)| c <= hi) {
-                break;
+        }
+        Mode::Pruned => {
+            // Pass 1: the samples whose end-point cost is within the largest obstacle term of
+            // the least one. If one of them is legal, its total bounds every other sample's
+            // from below. Pass 2 (only then needed): the rest, skipping those that can no
+            // longer win.
+            let g_min = end_cost.iter().fold(f32::INFINITY, |a, &g| a.min(g));
+            let hi = g_min + occ_k * MAX_LEGAL_COST;
+            for pass in 0..2 {
+                for i in 0..n {
+                    let g = end_cost[i];
+                    let in_pass = if pass == 0 { g <= hi } else { g > hi };
+                    if in_pass && best.is_none_or(|(c, _)| g <= c) {
+                        let (ax, ay) = arcs.get(cfg, ws, i % nw);
+                        if let Some(m) = simulate(cfg, map, vs[i / nw], ax, ay, |_| {}, true) {
+                            consider(&mut best, g + occ_k * m, i);
+                        }
+                    }
+                }
+                if best.is_some_and(|(c, _)| c <= hi) {
+                    break;
+                }
             }
         }
     }
+    best
+}
 
-    if let Some((cost, i)) = best {
-        return Ok(DwaResult {
-            v: s.vs[i / nw],
-            w: s.ws[i % nw],
-            legal: true,
-            best_cost: cost,
-        });
-    }
-
-    // Escape: rotate in place toward the path if the robot's own cell is legal, else stop.
+/// No legal trajectory: rotate in place toward the local path if the robot's own cell is
+/// legal, else stop.
+fn escape(
+    cfg: &DwaConfig,
+    map: &CostmapView,
+    local_path: &[[f32; 2]],
+    local_goal: [f32; 2],
+    w_win: [f32; 2],
+) -> DwaResult {
     let own_legal = map.cost_at([0.0, 0.0]).is_none_or(|c| c < INSCRIBED);
-    let target = s
-        .path
+    let target = local_path
         .iter()
         .find(|p| dist2(**p, [0.0, 0.0]) >= 0.25)
         .copied()
@@ -848,12 +936,12 @@ fn plan_impl(
     } else {
         0.0
     };
-    Ok(DwaResult {
+    DwaResult {
         v: 0.0,
         w,
         legal: false,
         best_cost: f32::INFINITY,
-    })
+    }
 }
 
 /// Grid distances from seed cells over cells below INSCRIBED (seeds always count),

@@ -1,5 +1,7 @@
 //! Local planners of nav_core, in plain Rust over slices (no Python in here):
 //!
+//! * [`LocalPlanner`]: the interface of the expert's local planner, [`LocalPlannerConfig`] its
+//!   settings (which planner, chosen by name, and each planner's own).
 //! * [`dwa_plan`]: the Dynamic Window Approach as ROS `dwa_local_planner`, the expert.
 //! * [`pure_pursuit`]: the supervisor's safe policy.
 //! * [`backoff`]: moving away from what is close, after checking the way.
@@ -14,6 +16,7 @@ mod backoff;
 mod costmap;
 mod dwa;
 mod error;
+mod local;
 mod pure_pursuit;
 mod safety;
 
@@ -23,6 +26,7 @@ pub use dwa::{
     dwa_plan, dwa_plan_with_trajectories, DwaConfig, DwaPlanner, DwaResult, ScoredTrajectory,
 };
 pub use error::PlannerError;
+pub use local::{LocalCommand, LocalPlanner, LocalPlannerConfig, MotionLimits, PlannerKind};
 pub use pure_pursuit::{pure_pursuit, PurePursuitConfig};
 pub use safety::{
     command_clearance, EscalationConfig, MotionWindow, SafetyActions, SafetyConfig,
