@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -59,7 +60,10 @@ def test_parsing_and_building_dwa_does_not_import_torch() -> None:
         "r.load_policy('dwa'); r.load_supervisor('', 'dwa'); "
         "assert 'torch' not in sys.modules, 'torch imported'"
     )
-    subprocess.run([sys.executable, "-c", code], check=True)
+    # the robot package is on pytest's path (pyproject), not on a fresh interpreter's
+    robot = str(Path(__file__).resolve().parents[1] / "robot")
+    path = os.pathsep.join(p for p in (robot, os.environ.get("PYTHONPATH", "")) if p)
+    subprocess.run([sys.executable, "-c", code], check=True, env={**os.environ, "PYTHONPATH": path})
 
 
 def test_an_unknown_spec_gets_the_same_one_line_refusal_everywhere(

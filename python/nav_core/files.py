@@ -61,7 +61,7 @@ def atomic_write(path: str | os.PathLike[str], data: bytes | str, *, parents: bo
         os.replace(tmp, target)
     except BaseException as err:
         Path(tmp).unlink(missing_ok=True)
-        if isinstance(err, OSError) and err.filename is None:
+        if isinstance(err, OSError) and err.errno is not None and err.filename is None:
             err.filename = str(target)  # a failed write() names no file: name the one meant
         raise
     return target
