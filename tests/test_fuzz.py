@@ -33,9 +33,8 @@ import json
 import math
 import tempfile
 import warnings
-from collections.abc import Callable
 from pathlib import Path
-from typing import Any, TypeVar
+from typing import Any
 
 import numpy as np
 import pytest
@@ -46,22 +45,12 @@ from hypothesis.extra import numpy as hnp
 from PIL import Image
 
 import nav_core
+from fuzzing import attempt
 from nav_core.env import ACTION_HIGH, ACTION_LOW
 from nav_core.errors import ConfigError, MapError, NavCoreError, PlanningError
 from nav_core.maps import FREE, OCCUPIED, UNKNOWN, GridMap, load_map
 from nav_core.supervisor import MissingParametersWarning, Supervisor, SupervisorParams
 from nav_core_robot import trials  # pure numpy/scipy, no ROS
-
-T = TypeVar("T")
-
-
-def attempt(fn: Callable[[], T], *errors: type[Exception]) -> tuple[T | None, Exception | None]:
-    """``(fn(), None)``, or ``(None, error)`` when ``fn`` raised one of ``errors``; any other
-    exception propagates (and fails the test)."""
-    try:
-        return fn(), None
-    except errors as exc:
-        return None, exc
 
 
 def scaled(fraction: float, *, minimum: int = 5) -> settings:

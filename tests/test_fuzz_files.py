@@ -24,15 +24,15 @@ import functools
 import json
 import math
 import tempfile
-from collections.abc import Callable
 from pathlib import Path
-from typing import Any, TypeVar
+from typing import Any
 
 import numpy as np
 from hypothesis import assume, given
 from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
 
+from fuzzing import attempt
 from nav_core import _core, cache
 from nav_core.maps import FREE, OCCUPIED, GridMap
 from nav_core.recording import (
@@ -43,17 +43,6 @@ from nav_core.recording import (
     RecordingError,
     load_episode,
 )
-
-T = TypeVar("T")
-
-
-def attempt(fn: Callable[[], T], *errors: type[Exception]) -> tuple[T | None, Exception | None]:
-    """``(fn(), None)``, or ``(None, error)`` when ``fn`` raised one of ``errors``; any other
-    exception propagates (and fails the test)."""
-    try:
-        return fn(), None
-    except errors as exc:
-        return None, exc
 
 
 @functools.lru_cache(maxsize=1)
