@@ -18,6 +18,8 @@ __all__ = [
     "TrainConfig",
     "config_differences",
     "config_json",
+    "env_settings",
+    "export_extra",
     "upgrade_config_json",
     "validate",
 ]
@@ -91,6 +93,18 @@ class TrainConfig:
     """Env map: None (built-in hospital), ``empty_room``, a map file path, or a layout seed."""
     n_pedestrians: int = 12
     """Pedestrians in each env."""
+    expert: str = "dwa"
+    """The planner E2TD3 pre-fills with and pulls the actor toward: an ``expert`` name of the
+    controller registry (``dwa``, ``dwa_social`` with the people cost, ``mppi``, ...;
+    ``nav-core evaluate --help`` lists them). Its task settings apply to the training and
+    held-out envs; for ``td3`` it only fills ``mse_expert_pct``."""
+    world: tuple[str, ...] = ()
+    """Engine setting overrides of the training and held-out worlds, as KEY=VALUE (names of
+    ``nav_core.default_config()``): e.g. ``--world crowd.reaction.scared=0.2``."""
+    task: tuple[str, ...] = ()
+    """Task setting overrides of the training and held-out envs, as KEY=VALUE, over the
+    expert's: e.g. ``--task social.intrusion_weight=10`` (the social reward term,
+    docs/social.md). The evaluation tables report the default reward whatever this says."""
     randomize: Path | None = None
     """Domain randomisation: a YAML file of per-episode perturbation ranges for the training
     envs (``nav_core.perturbations``, docs/robustness.md; the held-out evaluation stays
@@ -165,6 +179,7 @@ def validate(cfg: TrainConfig) -> None:
         problems.append(device_problem)
     if cfg.lam_decay_steps is not None and cfg.lam_decay_steps <= 0:
         problems.append(f"lam_decay_steps must be > 0, got {cfg.lam_decay_steps}")
+    problems += _env_problems(cfg)
     if cfg.randomize is not None:
         from nav_core.perturbations import load_randomization
 
@@ -175,6 +190,49 @@ def validate(cfg: TrainConfig) -> None:
     problems += [f"agent.{problem}" for problem in cfg.agent.problems()]
     if problems:
         raise ConfigError("invalid TrainConfig: " + "; ".join(problems))
+
+
+def env_settings(cfg: TrainConfig) -> dict[str, Any]:
+    """The ``config`` (engine overrides) and ``task`` (the expert's settings, then
+    ``cfg.task``) keyword arguments of the run's envs."""
+    from nav_core import controllers
+    from nav_core.world import parse_overrides
+
+    experts = [n for n, p in controllers.PLANNERS.items() if p.kind == "expert"]
+    if cfg.expert.strip().lower() not in experts:
+        raise ConfigError(f"expert must be one of {', '.join(experts)}, got {cfg.expert!r}")
+    spec = controllers.parse(cfg.expert, kinds=("expert",))
+    task = {**controllers.env_task(spec), **parse_overrides(cfg.task)}
+    return {"config": parse_overrides(cfg.world), "task": task}
+
+
+def _env_problems(cfg: TrainConfig) -> list[str]:
+    """Why the expert, world or task settings cannot build an env (the engine checks every
+    name and range on a one-world env, before any file is written)."""
+    try:
+        settings = env_settings(cfg)
+    except ConfigError as err:
+        return [f"expert/world/task: {err}"]
+    if not (cfg.world or cfg.task or cfg.expert != "dwa"):
+        return []
+    from nav_core.env import make_vector_env
+    from nav_core.errors import NavCoreError
+    from nav_core.map_spec import resolve_map
+
+    try:
+        make_vector_env(1, map=resolve_map(cfg.map), n_pedestrians=cfg.n_pedestrians,
+                        **settings).close()  # fmt: skip
+    except (NavCoreError, ValueError) as err:
+        return [f"expert/world/task: {err}"]
+    return []
+
+
+def export_extra(cfg: TrainConfig) -> dict[str, Any]:
+    """What an exported policy's ``policy.json`` records of the run that trained it."""
+    extra: dict[str, Any] = {"algo": cfg.algo, "reward": cfg.reward, "seed": cfg.seed}
+    if cfg.world or cfg.task or cfg.expert != "dwa":  # older exports: DWA, default settings
+        extra.update(expert=cfg.expert, world=list(cfg.world), task=list(cfg.task))
+    return extra
 
 
 def config_json(cfg: TrainConfig) -> dict[str, Any]:
@@ -190,6 +248,10 @@ def _plain_json(value: Any) -> Any:
         return [_plain_json(v) for v in value]
     return str(value) if isinstance(value, Path) else value
 
+
+ADDED_FIELDS: dict[str, Any] = {"expert": "dwa", "world": [], "task": []}
+"""Fields added after runs were made, with the value those runs had (a run folder from before
+them resumes)."""
 
 RESUME_FREE = {"total_steps", "resume", "run_dir", "out", "progress", "device", "torch_threads"}
 """Fields that may differ between a run and its resumption."""
@@ -212,6 +274,7 @@ def config_differences(saved: dict[str, Any], cfg: TrainConfig) -> list[str]:
 def upgrade_config_json(saved: dict[str, Any]) -> dict[str, Any]:
     """A ``config.json`` written before the agent's settings moved under ``"agent"`` in
     today's shape (its one ``lr`` became ``actor_lr`` and ``critic_lr``); today's unchanged."""
+    saved = {**ADDED_FIELDS, **saved}
     if "agent" in saved:
         return saved
     agent_fields = {f.name for f in fields(AgentHyperparams)}

@@ -23,7 +23,7 @@ import numpy as np
 from nav_core.rollout import final_observations, step_info
 from nav_core_trainer.learning.agent import AgentConfig, E2TD3Agent, resolve_device
 from nav_core_trainer.learning.checkpoint import LoopState, load_checkpoint, save_checkpoint
-from nav_core_trainer.learning.config import TrainConfig
+from nav_core_trainer.learning.config import TrainConfig, env_settings, export_extra
 from nav_core_trainer.learning.csv_log import EPISODE_FIELDS, EVAL_FIELDS, CsvLog
 from nav_core_trainer.learning.export import export_actor
 from nav_core_trainer.learning.held_out import evaluate
@@ -74,7 +74,11 @@ class TrainingRun:
         seeds = seed_everything(cfg.seed)
         self.rng = np.random.default_rng(seeds["trainer"])
         # the env reads the map spec (nav_core.map_spec.resolve_map: "7001" is a layout seed)
-        env_kw = dict(reward=cfg.reward, map=cfg.map, n_pedestrians=cfg.n_pedestrians)
+        env_kw: dict[str, Any] = dict(
+            reward=cfg.reward, map=cfg.map, n_pedestrians=cfg.n_pedestrians
+        )
+        if cfg.world or cfg.task or cfg.expert != "dwa":  # the expert's and the given settings
+            env_kw.update(env_settings(cfg))
         train_kw: dict[str, Any] = dict(env_kw)
         if cfg.randomize is not None:  # per-episode perturbations (docs/robustness.md)
             from nav_core.perturbations import load_randomization
@@ -181,8 +185,8 @@ class TrainingRun:
         ):
             state.best_eval = score
             export_actor(self.agent.actor, self.run_dir / "export_best", extra={
-                "algo": cfg.algo, "reward": cfg.reward, "global_step": state.global_step,
-                "seed": cfg.seed, "selected_by": "trainer eval (success, then return)",
+                **export_extra(cfg), "global_step": state.global_step,
+                "selected_by": "trainer eval (success, then return)",
                 "eval": metrics,
             })  # fmt: skip
 

@@ -39,7 +39,7 @@ import torch
 from nav_core.errors import NavCoreError
 from nav_core.files import atomic_write, writing_into
 from nav_core_trainer.folder_lock import hold_folder
-from nav_core_trainer.learning.config import TrainConfig, config_json, validate
+from nav_core_trainer.learning.config import TrainConfig, config_json, export_extra, validate
 from nav_core_trainer.learning.export import export_actor
 from nav_core_trainer.learning.loop import TrainingRun
 from nav_core_trainer.learning.run_dir import open_run_dir
@@ -104,12 +104,7 @@ def train(cfg: TrainConfig, env_factory: EnvFactory | None = None) -> TrainResul
         export_path = export_actor(
             training.agent.actor,
             run / "export",
-            extra={
-                "algo": cfg.algo,
-                "reward": cfg.reward,
-                "global_step": state.global_step,
-                "seed": cfg.seed,
-            },
+            extra={**export_extra(cfg), "global_step": state.global_step},
         )
         return TrainResult(
             run_dir=run,
