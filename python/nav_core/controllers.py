@@ -13,6 +13,7 @@ only there, and only for a learned policy). Registering a planner is one :func:`
 from __future__ import annotations
 
 import dataclasses
+import json
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -32,6 +33,7 @@ __all__ = [
     "Planner",
     "build",
     "build_supervisor",
+    "env_people",
     "env_task",
     "load_learned",
     "parse",
@@ -245,6 +247,30 @@ def policy_source(spec: ControllerSpec, options: Mapping[str, Any] | None = None
         f"algorithm {spec.text!r} needs --{flag} <exported actor folder> "
         f"(the 'export' folder of a `nav-core train` run)"
     )
+
+
+def env_people(spec: ControllerSpec, options: Mapping[str, Any] | None = None) -> dict[str, Any]:
+    """The env keyword arguments a learned spec's observation needs: ``people_source`` and
+    ``people_k`` when its policy reads people rows (its ``policy.json`` says so), else ``{}``.
+    Reads the metadata only (no torch for a spec that is not learned)."""
+    if not spec.learned:
+        return {}
+    source = policy_source(spec, options)
+    if source is None:
+        return {}
+    from nav_core.policy import METADATA_FILE, policy_folder
+
+    meta_file = policy_folder(source) / METADATA_FILE
+    if not meta_file.is_file():
+        return {}  # load_learned says what is missing
+    meta = json.loads(meta_file.read_text())
+    people = meta.get("observation", {}).get("people")
+    if not people:
+        return {}
+    return {
+        "people_source": str(meta.get("people_source", "tracker")),
+        "people_k": int(people["shape"][0]),
+    }
 
 
 def load_learned(

@@ -77,14 +77,18 @@ class TorchPolicy:
         self.metadata = dict(metadata)
         obs = self.metadata["observation"]
         self.costmap_shape = tuple(int(x) for x in obs["costmap"]["shape"])
+        people = obs.get("people")
+        self.people_k = int(people["shape"][0]) if people else 0
+        """Rows of the ``people`` observation the policy reads (0: it reads none)."""
+        self.keys = _KEYS + (("people",) if self.people_k else ())
         self.action_low = np.asarray(self.metadata["action"]["low"], dtype=np.float32)
         self.action_high = np.asarray(self.metadata["action"]["high"], dtype=np.float32)
 
     def __call__(self, obs: Mapping[str, Any]) -> np.ndarray:
         """Action(s) for ``obs`` in env units (float32)."""
-        missing = [k for k in _KEYS if k not in obs]
+        missing = [k for k in self.keys if k not in obs]
         if missing:
-            raise ValueError(f"observation lacks {missing}; expected keys {list(_KEYS)}")
+            raise ValueError(f"observation lacks {missing}; expected keys {list(self.keys)}")
         costmap = np.asarray(obs["costmap"])
         single = costmap.ndim == 2
         if costmap.shape[-2:] != self.costmap_shape:
@@ -93,14 +97,14 @@ class TorchPolicy:
                 f"{self.costmap_shape} uint8 images"
             )
         arrays = {}
-        for key in _KEYS:
+        for key in self.keys:
             x = np.asarray(obs[key])
             if single:
                 x = x[None]
             dtype = np.uint8 if key == "costmap" else np.float32
             arrays[key] = torch.from_numpy(np.ascontiguousarray(x, dtype=dtype))
         with torch.no_grad():
-            out = self.module(arrays["costmap"], arrays["velocity"], arrays["waypoint"])
+            out = self.module(*(arrays[k] for k in self.keys))
         action = out.numpy().astype(np.float32, copy=False)
         return action[0] if single else action
 

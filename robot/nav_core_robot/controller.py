@@ -175,6 +175,12 @@ def load_policy(spec: str) -> PolicyFn | None:
             f"(pip install 'nav-core[train]'), but importing it failed: {exc}; "
             "or set policy: dwa"
         ) from exc
+    if getattr(fn, "people_k", 0):
+        # its observation has the tracked people's rows, which the node does not feed it yet
+        raise ConfigError(
+            f"policy {spec!r} reads the people rows of a people-aware observation, which the "
+            "robot node does not build yet; use a policy trained without --people-source"
+        )
     return fn
 
 

@@ -139,7 +139,9 @@ def run_scenario(
     # the algorithm's own expert settings (an engine planner, dwa_social's people cost)
     spec = controllers.parse(algo, None if root is None else Path(root))
     settings["task"] = {**settings["task"], **controllers.env_task(spec)}
-    env = make_vector_env(n, **settings)
+    ecfg = _eval_config(cfg)
+    options = {"rl_policy": ecfg.rl_policy, "rl_dwa_policy": ecfg.rl_dwa_policy}
+    env = make_vector_env(n, **settings, **controllers.env_people(spec, options))
     spaces: Any = env.single_observation_space
     controller: Any
     controller, _ = make_controller(

@@ -170,6 +170,11 @@ EVAL_KINDS = ("expert", "learned")
 """Planner kinds evaluate runs (``random`` draws depend on the batch, so not on --jobs)."""
 
 
+def _options(cfg: EvalConfig) -> dict[str, Any]:
+    """The learned planners' options (policy folders) ``cfg`` gives."""
+    return {"rl_policy": cfg.rl_policy, "rl_dwa_policy": cfg.rl_dwa_policy}
+
+
 def make_controller(
     algo: str,
     cfg: EvalConfig,
@@ -192,7 +197,7 @@ def make_controller(
     built = controllers.build(
         algo,
         num_envs,
-        options={"rl_policy": cfg.rl_policy, "rl_dwa_policy": cfg.rl_dwa_policy},
+        options=_options(cfg),
         supervisor=cfg.supervisor,
         root=root,
         command_clearance=command_clearance,
@@ -291,6 +296,7 @@ def run_algo(
     from nav_core.recording import save_episode
     from nav_core.rollout import EpisodeResult, Recording, Schedule, run_episodes
 
+    spec = controllers.parse(algo, root, EVAL_KINDS)
     mine = range(cfg.num_envs) if worlds is None else worlds
     n = len(mine)  # worlds of this env; world k here is world mine[k] of the full run
     env = make_vector_env(
@@ -300,7 +306,8 @@ def run_algo(
         map=resolve_map(cfg.map),
         n_pedestrians=cfg.n_pedestrians,
         config=world_overrides(cfg),
-        task=controllers.env_task(controllers.parse(algo, root, EVAL_KINDS)),
+        task=controllers.env_task(spec),
+        **controllers.env_people(spec, _options(cfg)),
     )
     spaces: Any = env.single_observation_space  # a gymnasium Dict (typed as any Space)
     controller, _supervisor = make_controller(

@@ -49,7 +49,7 @@ from torch import nn
 
 from nav_core.env import ACTION_HIGH, ACTION_LOW
 from nav_core_trainer.learning.networks import NETWORKS, make_networks, unscale_action
-from nav_core_trainer.learning.replay import Batch
+from nav_core_trainer.learning.replay import OBS_KEYS, Batch
 
 __all__ = ["AgentConfig", "AgentHyperparams", "E2TD3Agent", "resolve_device"]
 
@@ -153,8 +153,27 @@ class AgentConfig(AgentHyperparams):
     """Torch device: ``"auto"`` (cuda if available, else cpu), ``"cpu"``, ``"cuda"``, ..."""
     seed: int = 0
     """Seeds the exploration-noise and smoothing-noise generators (weights: see trainer)."""
+    people_k: int = 0
+    """Rows of the ``people`` observation the networks read (0: none; the ``fast`` network
+    only)."""
     net_kwargs: dict[str, Any] = field(default_factory=dict)
     """Other keyword arguments of the networks (``feature_dim``, ...; see ``make_networks``)."""
+
+
+def inputs(o: Mapping[str, torch.Tensor]) -> tuple[torch.Tensor, ...]:
+    """The networks' observation arguments in order: costmap, velocity, waypoint, and the
+    people rows when the observation has them."""
+    people = (o["people"],) if "people" in o else ()
+    return (o["costmap"], o["velocity"], o["waypoint"], *people)
+
+
+def critic_inputs(
+    o: Mapping[str, torch.Tensor], action_norm: torch.Tensor
+) -> tuple[torch.Tensor, ...]:
+    """The critics' arguments: costmap, velocity, waypoint, the action, and the people rows
+    when the observation has them."""
+    people = (o["people"],) if "people" in o else ()
+    return (o["costmap"], o["velocity"], o["waypoint"], action_norm, *people)
 
 
 def _soft_update(target: nn.Module, source: nn.Module, tau: float) -> None:
@@ -187,6 +206,8 @@ class E2TD3Agent:
             **config.network_sizes(),
             **config.net_kwargs,
         )
+        if config.people_k:
+            kw["people_k"] = int(config.people_k)
         actor, critic = make_networks(config.network, **kw)
         self.actor = actor.to(self.device)
         self.critic = critic.to(self.device)
@@ -211,7 +232,7 @@ class E2TD3Agent:
         costmap = np.asarray(obs["costmap"])
         single = costmap.ndim == 2
         out = {}
-        for key in ("costmap", "velocity", "waypoint"):
+        for key in OBS_KEYS + (("people",) if self.config.people_k else ()):
             x = np.asarray(obs[key])
             if single:
                 x = x[None]
@@ -229,7 +250,7 @@ class E2TD3Agent:
         """
         o, single = self._obs_to_torch(obs)
         self.actor.eval()
-        a = self.actor.normalized(o["costmap"], o["velocity"], o["waypoint"]).cpu().numpy()
+        a = self.actor.normalized(*inputs(o)).cpu().numpy()
         if noise_std > 0.0:
             a = a + self.np_rng.normal(0.0, noise_std, size=a.shape)
         a = np.clip(a, -1.0, 1.0)
@@ -248,7 +269,7 @@ class E2TD3Agent:
         """TD3 target policy smoothing: ``clip(pi'(s') + clip(N(0, sigma~), -c, c), -1, 1)``."""
         cfg = self.config
         self.actor_target.eval()
-        a_next = self.actor_target.normalized(nxt["costmap"], nxt["velocity"], nxt["waypoint"])
+        a_next = self.actor_target.normalized(*inputs(nxt))
         if cfg.policy_noise > 0.0:
             noise = (
                 torch.randn(a_next.shape, generator=self.torch_gen, device=self.device)
@@ -268,7 +289,7 @@ class E2TD3Agent:
         self.critic_target.eval()
         nxt = batch.next_obs
         a_next = self.smoothed_target_action(nxt)
-        q1, q2 = self.critic_target(nxt["costmap"], nxt["velocity"], nxt["waypoint"], a_next)
+        q1, q2 = self.critic_target(*critic_inputs(nxt, a_next))
         reward = batch.reward * cfg.reward_scale
         return reward + cfg.gamma * (1.0 - batch.terminated) * torch.min(q1, q2)
 
@@ -289,11 +310,11 @@ class E2TD3Agent:
         """
         cfg = self.config
         o = batch.obs
-        pi = self.actor.normalized(o["costmap"], o["velocity"], o["waypoint"])
+        pi = self.actor.normalized(*inputs(o))
         if critic_features is not None:
             q = self.critic.q1_from_features(critic_features, pi)
         else:
-            q = self.critic.q1(o["costmap"], o["velocity"], o["waypoint"], pi)
+            q = self.critic.q1(*critic_inputs(o, pi))
         q_term = -q.mean()
         if cfg.normalize_lambda and cfg.lam > 0.0:
             q_term = q_term / q.abs().mean().detach().clamp_min(1e-6)
@@ -315,10 +336,10 @@ class E2TD3Agent:
         a = self.normalize(batch.action)
         features = None
         if self.critic.shares_features:
-            features = self.critic.features(o["costmap"], o["velocity"], o["waypoint"])
+            features = self.critic.features(*inputs(o))
             q1, q2 = self.critic.heads(features, a)
         else:
-            q1, q2 = self.critic(o["costmap"], o["velocity"], o["waypoint"], a)
+            q1, q2 = self.critic(*critic_inputs(o, a))
         critic_loss = F.mse_loss(q1, y) + F.mse_loss(q2, y)
         self.critic_opt.zero_grad(set_to_none=True)
         critic_loss.backward()
@@ -355,7 +376,7 @@ class E2TD3Agent:
         """One behaviour-cloning step of the actor: ``MSE(pi(s), clip(a_e))``, normalised."""
         self.actor.train()
         o = batch.obs
-        pi = self.actor.normalized(o["costmap"], o["velocity"], o["waypoint"])
+        pi = self.actor.normalized(*inputs(o))
         loss = F.mse_loss(pi, self.bc_target(batch.expert_action))
         self.actor_opt.zero_grad(set_to_none=True)
         loss.backward()

@@ -105,6 +105,13 @@ class TrainConfig:
     """Task setting overrides of the training and held-out envs, as KEY=VALUE, over the
     expert's: e.g. ``--task social.intrusion_weight=10`` (the social reward term,
     docs/social.md). The evaluation tables report the default reward whatever this says."""
+    people_source: Literal["none", "tracker", "ground_truth"] = "none"
+    """People in what the policy sees: ``tracker`` (the lidar people tracker's tracks, as a
+    robot gets them), ``ground_truth`` (the simulator's, an ablation) or ``none`` (the
+    costmap only). The networks then read the ``people`` rows (``fast`` network only;
+    docs/tracking.md)."""
+    people_k: int = 6
+    """Rows of the ``people`` observation (the nearest people) with ``people_source``."""
     randomize: Path | None = None
     """Domain randomisation: a YAML file of per-episode perturbation ranges for the training
     envs (``nav_core.perturbations``, docs/robustness.md; the held-out evaluation stays
@@ -180,6 +187,15 @@ def validate(cfg: TrainConfig) -> None:
     if cfg.lam_decay_steps is not None and cfg.lam_decay_steps <= 0:
         problems.append(f"lam_decay_steps must be > 0, got {cfg.lam_decay_steps}")
     problems += _env_problems(cfg)
+    if cfg.people_source not in ("none", "tracker", "ground_truth"):
+        problems.append(
+            f"people_source must be none, tracker or ground_truth, got {cfg.people_source!r}"
+        )
+    elif cfg.people_source != "none":
+        if not 1 <= cfg.people_k <= 64:
+            problems.append(f"people_k must be in [1, 64], got {cfg.people_k}")
+        if cfg.agent.network != "fast":
+            problems.append("people_source needs agent.network fast (the people input)")
     if cfg.randomize is not None:
         from nav_core.perturbations import load_randomization
 
@@ -232,6 +248,8 @@ def export_extra(cfg: TrainConfig) -> dict[str, Any]:
     extra: dict[str, Any] = {"algo": cfg.algo, "reward": cfg.reward, "seed": cfg.seed}
     if cfg.world or cfg.task or cfg.expert != "dwa":  # older exports: DWA, default settings
         extra.update(expert=cfg.expert, world=list(cfg.world), task=list(cfg.task))
+    if cfg.people_source != "none":
+        extra["people_source"] = cfg.people_source
     return extra
 
 
@@ -249,7 +267,13 @@ def _plain_json(value: Any) -> Any:
     return str(value) if isinstance(value, Path) else value
 
 
-ADDED_FIELDS: dict[str, Any] = {"expert": "dwa", "world": [], "task": []}
+ADDED_FIELDS: dict[str, Any] = {
+    "expert": "dwa",
+    "world": [],
+    "task": [],
+    "people_source": "none",
+    "people_k": 6,
+}
 """Fields added after runs were made, with the value those runs had (a run folder from before
 them resumes)."""
 

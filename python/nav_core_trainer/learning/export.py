@@ -38,15 +38,16 @@ def export_actor(
     # plain (NCHW) weights: torch.export's serialiser warns on channels_last storages
     model = copy.deepcopy(actor).cpu().eval().to(memory_format=torch.contiguous_format)
     size = int(model.image_size)
-    example = (
+    people_k = int(getattr(model, "people_k", 0))
+    example: tuple[torch.Tensor, ...] = (
         torch.zeros(2, size, size, dtype=torch.uint8),
         torch.zeros(2, 2, dtype=torch.float32),
         torch.zeros(2, 2, dtype=torch.float32),
     )
+    if people_k:
+        example += (torch.zeros(2, people_k, 5, dtype=torch.float32),)
     batch = torch.export.Dim("batch", min=1, max=MAX_BATCH)
-    program = torch.export.export(
-        model, example, dynamic_shapes=({0: batch}, {0: batch}, {0: batch})
-    )
+    program = torch.export.export(model, example, dynamic_shapes=tuple({0: batch} for _ in example))
     torch.export.save(program, str(out / POLICY_FILE))
     metadata = {
         "format": "nav_core.policy/1",
@@ -60,6 +61,19 @@ def export_actor(
                 "units": ["m", "m"],
                 "frame": "robot (x forward, y left)",
             },
+            **(
+                {
+                    "people": {
+                        "shape": [people_k, 5],
+                        "dtype": "float32",
+                        "rows": ["present", "x", "y", "vx", "vy"],
+                        "units": ["", "m", "m", "m/s", "m/s"],
+                        "frame": "robot (x forward, y left)",
+                    }
+                }
+                if people_k
+                else {}
+            ),
         },
         "action": {
             "names": ["v", "w"],

@@ -39,10 +39,16 @@ WARM_DONE = 2
 
 
 def make_agent(
-    cfg: TrainConfig, low: np.ndarray, high: np.ndarray, image_size: int, seed: int
+    cfg: TrainConfig,
+    low: np.ndarray,
+    high: np.ndarray,
+    image_size: int,
+    seed: int,
+    people_k: int = 0,
 ) -> E2TD3Agent:
-    """The run's agent (``cfg.agent``) for an env with action bounds ``low``/``high`` and
-    ``image_size`` costmaps (its weights come from torch's global RNG, seeded before)."""
+    """The run's agent (``cfg.agent``) for an env with action bounds ``low``/``high``,
+    ``image_size`` costmaps and ``people_k`` people rows (0: none; its weights come from
+    torch's global RNG, seeded before)."""
     hyperparams = replace(cfg.agent, lam=agent_lam(cfg))
     return E2TD3Agent(
         AgentConfig(
@@ -52,6 +58,7 @@ def make_agent(
             image_size=image_size,
             device=str(resolve_device(cfg.device)),
             seed=seed,
+            people_k=people_k,
         )
     )
 
@@ -79,6 +86,8 @@ class TrainingRun:
         )
         if cfg.world or cfg.task or cfg.expert != "dwa":  # the expert's and the given settings
             env_kw.update(env_settings(cfg))
+        if cfg.people_source != "none":  # the people rows in the observation
+            env_kw.update(people_source=cfg.people_source, people_k=cfg.people_k)
         train_kw: dict[str, Any] = dict(env_kw)
         if cfg.randomize is not None:  # per-episode perturbations (docs/robustness.md)
             from nav_core.perturbations import load_randomization
@@ -91,8 +100,11 @@ class TrainingRun:
         )
         stack.callback(self.eval_envs.close)
         self.low, self.high, image_size = check_spaces(self.envs, cfg.num_envs)
-        self.agent = make_agent(cfg, self.low, self.high, image_size, seeds["agent"])
-        self.buffer = ReplayBuffer(cfg.buffer_size, cfg.num_envs, image_size, seed=seeds["buffer"])
+        people_k = cfg.people_k if cfg.people_source != "none" else 0
+        self.agent = make_agent(cfg, self.low, self.high, image_size, seeds["agent"], people_k)
+        self.buffer = ReplayBuffer(
+            cfg.buffer_size, cfg.num_envs, image_size, seed=seeds["buffer"], people_k=people_k
+        )
         self.phases = run_phases(cfg)
 
         # ---- counters: fresh, or the checkpoint's (which also restores agent, buffer, RNGs)

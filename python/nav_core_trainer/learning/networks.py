@@ -349,6 +349,38 @@ def _mlp(in_dim: int, hidden: Sequence[int], out_dim: int) -> nn.Sequential:
     return nn.Sequential(*layers)
 
 
+class PeopleEncoder(nn.Module):
+    """``float32 (B, k, 5)`` people rows ``(present, x, y, vx, vy)`` (robot frame, m and m/s)
+    -> ``float32 (B, out_dim)``.
+
+    One small MLP per row (shared), its ReLU output zeroed for absent rows, then the maximum
+    over the rows: the feature does not depend on the rows' order or on how many are present
+    (a deep set). Positions are divided by ``position_scale``, velocities by
+    ``velocity_scale``.
+    """
+
+    def __init__(
+        self, out_dim: int = 32, position_scale: float = 3.0, velocity_scale: float = 1.5
+    ) -> None:
+        super().__init__()
+        self.row = nn.Sequential(
+            nn.Linear(4, out_dim), nn.ReLU(), nn.Linear(out_dim, out_dim), nn.ReLU()
+        )
+        scale = [position_scale, position_scale, velocity_scale, velocity_scale]
+        self.register_buffer("scale", torch.tensor(scale, dtype=torch.float32))
+        self.out_dim = int(out_dim)
+
+    def forward(self, people: torch.Tensor) -> torch.Tensor:
+        """``(B, k, 5)`` -> ``(B, out_dim)``."""
+        people = people.to(torch.float32)
+        present = (people[..., :1] > 0.5).to(torch.float32)
+        # absent rows may hold anything (inf beyond the nearest): zero them before the MLP
+        rows = torch.where(
+            present > 0, people[..., 1:] / self.scale, torch.zeros_like(people[..., 1:])
+        )
+        return (self.row(rows) * present).amax(dim=1)
+
+
 class FastActor(nn.Module):
     """The CPU default policy: :class:`LeanCostmapEncoder` + MLP over (image, v, w, waypoint).
 
@@ -368,6 +400,7 @@ class FastActor(nn.Module):
         channels: Sequence[int] = (8, 16),
         feature_dim: int = 64,
         hidden: Sequence[int] = (128, 128),
+        people_k: int = 0,
     ) -> None:
         super().__init__()
         low, high = _bounds(action_low, action_high)
@@ -375,21 +408,32 @@ class FastActor(nn.Module):
         self.register_buffer("action_high", high)
         self.costmap = LeanCostmapEncoder(image_size, channels, feature_dim)
         self.scales = _Scales(torch.maximum(low.abs(), high.abs()), waypoint_scale)
-        self.head = _mlp(self.costmap.out_dim + 4, hidden, 2)
+        self.people = PeopleEncoder() if people_k > 0 else None
+        people_dim = 0 if self.people is None else self.people.out_dim
+        self.head = _mlp(self.costmap.out_dim + 4 + people_dim, hidden, 2)
         self.image_size = int(image_size)
+        self.people_k = int(people_k)
 
     def normalized(
-        self, costmap: torch.Tensor, velocity: torch.Tensor, waypoint: torch.Tensor
+        self,
+        costmap: torch.Tensor,
+        velocity: torch.Tensor,
+        waypoint: torch.Tensor,
+        people: torch.Tensor | None = None,
     ) -> torch.Tensor:
         """The action in normalised units, ``tanh`` output in ``[-1, 1]``, shape ``(B, 2)``."""
-        z = torch.cat([self.costmap(costmap), self.scales(velocity, waypoint)], dim=1)
+        z = _features(self, costmap, velocity, waypoint, people)
         return torch.tanh(self.head(z))
 
     def forward(
-        self, costmap: torch.Tensor, velocity: torch.Tensor, waypoint: torch.Tensor
+        self,
+        costmap: torch.Tensor,
+        velocity: torch.Tensor,
+        waypoint: torch.Tensor,
+        people: torch.Tensor | None = None,
     ) -> torch.Tensor:
         """The action in env units ``[low, high]``, shape ``(B, 2)``."""
-        a = self.normalized(costmap, velocity, waypoint)
+        a = self.normalized(costmap, velocity, waypoint, people)
         return scale_action(a, self.action_low, self.action_high)
 
 
@@ -413,20 +457,27 @@ class FastCritic(nn.Module):
         channels: Sequence[int] = (8, 16),
         feature_dim: int = 64,
         hidden: Sequence[int] = (128, 128),
+        people_k: int = 0,
     ) -> None:
         super().__init__()
         low, high = _bounds(action_low, action_high)
         self.costmap = LeanCostmapEncoder(image_size, channels, feature_dim)
         self.scales = _Scales(torch.maximum(low.abs(), high.abs()), waypoint_scale)
-        in_dim = self.costmap.out_dim + 4 + 2
+        self.people = PeopleEncoder() if people_k > 0 else None
+        people_dim = 0 if self.people is None else self.people.out_dim
+        in_dim = self.costmap.out_dim + 4 + people_dim + 2
         self.head1 = _mlp(in_dim, hidden, 1)
         self.head2 = _mlp(in_dim, hidden, 1)
 
     def features(
-        self, costmap: torch.Tensor, velocity: torch.Tensor, waypoint: torch.Tensor
+        self,
+        costmap: torch.Tensor,
+        velocity: torch.Tensor,
+        waypoint: torch.Tensor,
+        people: torch.Tensor | None = None,
     ) -> torch.Tensor:
-        """The shared observation features, ``(B, feature_dim + 4)``."""
-        return torch.cat([self.costmap(costmap), self.scales(velocity, waypoint)], dim=1)
+        """The shared observation features, ``(B, feature_dim + 4 [+ people features])``."""
+        return _features(self, costmap, velocity, waypoint, people)
 
     def heads(
         self, features: torch.Tensor, action_norm: torch.Tensor
@@ -445,9 +496,11 @@ class FastCritic(nn.Module):
         velocity: torch.Tensor,
         waypoint: torch.Tensor,
         action_norm: torch.Tensor,
+        people: torch.Tensor | None = None,
     ) -> torch.Tensor:
         """First Q head only, shape ``(B, 1)``."""
-        return self.q1_from_features(self.features(costmap, velocity, waypoint), action_norm)
+        features = self.features(costmap, velocity, waypoint, people)
+        return self.q1_from_features(features, action_norm)
 
     def q2(
         self,
@@ -455,9 +508,10 @@ class FastCritic(nn.Module):
         velocity: torch.Tensor,
         waypoint: torch.Tensor,
         action_norm: torch.Tensor,
+        people: torch.Tensor | None = None,
     ) -> torch.Tensor:
         """Second Q head, shape ``(B, 1)``."""
-        return self.heads(self.features(costmap, velocity, waypoint), action_norm)[1]
+        return self.heads(self.features(costmap, velocity, waypoint, people), action_norm)[1]
 
     def forward(
         self,
@@ -465,9 +519,27 @@ class FastCritic(nn.Module):
         velocity: torch.Tensor,
         waypoint: torch.Tensor,
         action_norm: torch.Tensor,
+        people: torch.Tensor | None = None,
     ) -> tuple[torch.Tensor, torch.Tensor]:
         """Both heads: ``(Q1, Q2)``, each ``(B, 1)``."""
-        return self.heads(self.features(costmap, velocity, waypoint), action_norm)
+        return self.heads(self.features(costmap, velocity, waypoint, people), action_norm)
+
+
+def _features(
+    net: FastActor | FastCritic,
+    costmap: torch.Tensor,
+    velocity: torch.Tensor,
+    waypoint: torch.Tensor,
+    people: torch.Tensor | None,
+) -> torch.Tensor:
+    """The fast networks' observation features: image, scaled (v, w, waypoint), and the
+    people's feature when the network reads people (which it then requires)."""
+    parts = [net.costmap(costmap), net.scales(velocity, waypoint)]
+    if net.people is not None:
+        if people is None:
+            raise ValueError("this network reads people: pass the (B, k, 5) people rows")
+        parts.append(net.people(people))
+    return torch.cat(parts, dim=1)
 
 
 def make_networks(network: str, **kwargs: Any) -> tuple[nn.Module, nn.Module]:
@@ -480,5 +552,7 @@ def make_networks(network: str, **kwargs: Any) -> tuple[nn.Module, nn.Module]:
     if network == "fast":
         return FastActor(**kwargs), FastCritic(**kwargs)
     if network == "paper":
+        if kwargs.pop("people_k", 0):
+            raise ValueError("the people input exists in the fast network only")
         return Actor(**kwargs), Critic(**kwargs)
     raise ValueError(f"unknown network {network!r}; expected one of {list(NETWORKS)}")

@@ -58,9 +58,13 @@ class ReplayBuffer:
         num_envs: number of vector-env streams; every :meth:`add` takes one row per env.
         image_size: costmap side ``S`` [pixels].
         seed: seed of the buffer's own sampling generator (saved in :meth:`state_dict`).
+        people_k: rows of the ``people`` observation, stored beside the others (0: none);
+            ``float32 (k, 5)``, 20 k bytes per row.
     """
 
-    def __init__(self, capacity: int, num_envs: int, image_size: int = 60, seed: int = 0) -> None:
+    def __init__(
+        self, capacity: int, num_envs: int, image_size: int = 60, seed: int = 0, people_k: int = 0
+    ) -> None:
         if num_envs < 1:
             raise ValueError(f"num_envs must be >= 1, got {num_envs}")
         if capacity < 4 * num_envs:
@@ -76,6 +80,10 @@ class ReplayBuffer:
         self.costmap = np.zeros((n, c, s, s), dtype=np.uint8)
         self.velocity = np.zeros((n, c, 2), dtype=np.float32)
         self.waypoint = np.zeros((n, c, 2), dtype=np.float32)
+        self.people_k = int(people_k)
+        if self.people_k:
+            self.people = np.zeros((n, c, self.people_k, 5), dtype=np.float32)
+        self.obs_keys = OBS_KEYS + (("people",) if self.people_k else ())
         self.action = np.zeros((n, c, 2), dtype=np.float32)
         self.expert_action = np.zeros((n, c, 2), dtype=np.float32)
         self.reward = np.zeros((n, c), dtype=np.float32)
@@ -89,10 +97,7 @@ class ReplayBuffer:
     # ------------------------------------------------------------------ sizes
     def bytes_per_row(self) -> int:
         """Bytes one row occupies (image + vectors + flags)."""
-        arrays = (
-            self.costmap, self.velocity, self.waypoint, self.action, self.expert_action,
-            self.reward, self.terminated, self.truncated, self.valid,
-        )  # fmt: skip
+        arrays = [getattr(self, k) for k in self._arrays() if k not in ("pos", "count")]
         return int(sum(a.nbytes for a in arrays) // self.capacity)
 
     def nbytes(self) -> int:
@@ -117,9 +122,8 @@ class ReplayBuffer:
     def _write(self, envs: np.ndarray, obs: dict[str, np.ndarray]) -> np.ndarray:
         """Write observation rows for streams ``envs`` and advance them; returns the rows."""
         rows = self.pos[envs].copy()
-        self.costmap[envs, rows] = obs["costmap"]
-        self.velocity[envs, rows] = obs["velocity"]
-        self.waypoint[envs, rows] = obs["waypoint"]
+        for key in self.obs_keys:
+            getattr(self, key)[envs, rows] = obs[key]
         self.pos[envs] = (rows + 1) % self.stream_capacity
         self.count[envs] = np.minimum(self.count[envs] + 1, self.stream_capacity)
         return rows
@@ -147,7 +151,7 @@ class ReplayBuffer:
         """
         n = self.num_envs
         envs = np.arange(n)
-        rows = self._write(envs, {k: np.asarray(obs[k]) for k in OBS_KEYS})
+        rows = self._write(envs, {k: np.asarray(obs[k]) for k in self.obs_keys})
         self.action[envs, rows] = np.asarray(action, dtype=np.float32).reshape(n, 2)
         self.expert_action[envs, rows] = np.asarray(expert_action, dtype=np.float32).reshape(n, 2)
         self.reward[envs, rows] = np.asarray(reward, dtype=np.float32).reshape(n)
@@ -163,7 +167,7 @@ class ReplayBuffer:
                     "final_obs is required when an episode ends (terminated or truncated): "
                     "pass the true last observations (info['final_obs'] under SAME_STEP)"
                 )
-            self._write_final(done, {k: np.asarray(final_obs[k])[done] for k in OBS_KEYS})
+            self._write_final(done, {k: np.asarray(final_obs[k])[done] for k in self.obs_keys})
 
     def _write_final(self, envs: np.ndarray, obs: dict[str, np.ndarray]) -> None:
         rows = self._write(envs, obs)
@@ -187,7 +191,9 @@ class ReplayBuffer:
         open_envs = envs[(self.count > 0) & self.valid[envs, newest]]
         if open_envs.size:
             self.truncated[open_envs, newest[open_envs]] = True
-            self._write_final(open_envs, {k: np.asarray(next_obs[k])[open_envs] for k in OBS_KEYS})
+            self._write_final(
+                open_envs, {k: np.asarray(next_obs[k])[open_envs] for k in self.obs_keys}
+            )
         return open_envs
 
     # ------------------------------------------------------------------ sampling
@@ -225,19 +231,11 @@ class ReplayBuffer:
             return t(x.astype(np.float32).reshape(-1, 1))
 
         return Batch(
-            obs={
-                "costmap": t(self.costmap[e, r]),
-                "velocity": t(self.velocity[e, r]),
-                "waypoint": t(self.waypoint[e, r]),
-            },
+            obs={k: t(getattr(self, k)[e, r]) for k in self.obs_keys},
             action=t(self.action[e, r]),
             expert_action=t(self.expert_action[e, r]),
             reward=col(self.reward[e, r]),
-            next_obs={
-                "costmap": t(self.costmap[e, rn]),
-                "velocity": t(self.velocity[e, rn]),
-                "waypoint": t(self.waypoint[e, rn]),
-            },
+            next_obs={k: t(getattr(self, k)[e, rn]) for k in self.obs_keys},
             terminated=col(self.terminated[e, r]),
             truncated=col(self.truncated[e, r]),
         )
@@ -248,9 +246,13 @@ class ReplayBuffer:
         "terminated", "truncated", "valid", "pos", "count",
     )  # fmt: skip
 
+    def _arrays(self) -> tuple[str, ...]:
+        """The arrays a checkpoint holds (``people`` only when stored)."""
+        return self._ARRAYS + (("people",) if self.people_k else ())
+
     def state_dict(self) -> dict[str, Any]:
         """Everything needed to restore the buffer exactly (arrays are not copied)."""
-        state: dict[str, Any] = {k: getattr(self, k) for k in self._ARRAYS}
+        state: dict[str, Any] = {k: getattr(self, k) for k in self._arrays()}
         state["rng_state"] = self.rng.bit_generator.state
         state["shape"] = (self.num_envs, self.stream_capacity, self.image_size)
         return state
@@ -264,7 +266,7 @@ class ReplayBuffer:
                 f"replay buffer shape mismatch: checkpoint has (envs, rows/env, image) = {shape}, "
                 f"this buffer is {mine}; use the same num_envs, buffer_size and image size"
             )
-        for k in self._ARRAYS:
+        for k in self._arrays():
             getattr(self, k)[...] = state[k]
         self.rng.bit_generator.state = state["rng_state"]
 
@@ -298,7 +300,7 @@ class ReplayBuffer:
                 )
             rows = int(f["rows"])
             state: dict[str, Any] = {}
-            for k in self._ARRAYS:
+            for k in self._arrays():
                 if k in ("pos", "count"):
                     state[k] = f[k]
                 else:
