@@ -25,19 +25,28 @@ def _obs(n: int) -> dict[str, np.ndarray]:
     }
 
 
-def test_the_bundled_e2td3_policy_loads_by_name_and_acts_within_bounds() -> None:
-    folder = bundled_policy("e2td3")
+@pytest.mark.parametrize("name", ["e2td3", "e2td3_social"])
+def test_each_bundled_policy_loads_by_name_and_acts_within_bounds(name: str) -> None:
+    folder = bundled_policy(name)
     meta = json.loads((folder / "policy.json").read_text())
     assert meta["algo"] == "e2td3"
     assert (folder / "actor.pt2").stat().st_size < 5_000_000  # a small file
-    policy = load_policy("e2td3")
+    assert (folder / "supervisor.json").is_file()  # +supervisor has its parameters
+    policy = load_policy(name)
     a = policy(_obs(5))
     assert a.shape == (5, 2)
     assert np.all(a >= policy.action_low)
     assert np.all(a <= policy.action_high)
     with pytest.raises(PolicyError, match="no bundled policy 'sac'"):
         bundled_policy("sac")
-    assert set(BUNDLED_POLICIES) == {"e2td3"}
+    assert set(BUNDLED_POLICIES) == {"e2td3", "e2td3_social"}
+
+
+def test_the_people_aware_policy_says_how_it_was_trained() -> None:
+    meta = json.loads((bundled_policy("e2td3_social") / "policy.json").read_text())
+    assert meta["expert"] == "dwa_social"
+    assert "social.intrusion_weight=10" in meta["task"]
+    assert any(w.startswith("crowd.reaction.") for w in meta["world"])
 
 
 def _copy_bundled(tmp_path: Path) -> Path:

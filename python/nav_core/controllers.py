@@ -133,6 +133,14 @@ register(
         supervisor=PEOPLE_AWARE_SUPERVISOR,
     )
 )
+register(
+    Planner(
+        "e2td3_social",
+        "learned",
+        "the bundled people-aware E2TD3 actor (social reward, dwa_social expert; docs/social.md)",
+        bundled="e2td3_social",
+    )
+)
 register(Planner("random", "random", "uniform random commands over the action box"))
 
 

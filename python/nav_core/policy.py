@@ -38,9 +38,11 @@ POLICY_FILE = "actor.pt2"
 METADATA_FILE = "policy.json"
 _KEYS = ("costmap", "velocity", "waypoint")
 
-BUNDLED_POLICIES = {"e2td3": "e2td3_hospital"}
+BUNDLED_POLICIES = {"e2td3": "e2td3_hospital", "e2td3_social": "e2td3_hospital_social"}
 """Policies shipped with the package (``nav_core/data/policies/<folder>``), by name: ``e2td3``
-is the E2TD3 actor trained on the built-in hospital (see ``docs/learning.md``)."""
+is the E2TD3 actor trained on the built-in hospital (see ``docs/learning.md``);
+``e2td3_social`` the people-aware one, trained with the social reward term toward DWA with the
+people cost, among people who react to the robot (``docs/social.md``)."""
 
 
 def bundled_policy(name: str = "e2td3") -> Path:
