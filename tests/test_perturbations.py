@@ -31,11 +31,20 @@ def test_every_perturbation_is_a_declared_engine_setting_off_by_default() -> Non
 
 
 def test_the_engine_takes_exactly_these_keys_per_episode() -> None:
+    # The list is the engine's (settings_schema marks them): the engine takes every one and
+    # refuses every other world setting.
+    assert "actuation.delay_steps" in PERTURBATION_KEYS
+    assert "timing.jitter" in PERTURBATION_KEYS
     env = HospitalNavVectorEnv(1, n_pedestrians=0)
     batch = env._core.batch
     batch.set_perturbations(0, {k: 0.0 for k in PERTURBATION_KEYS})
-    with pytest.raises(ConfigError, match="not a perturbation"):
-        batch.set_perturbations(0, {"robot.v_max": 1.0})
+    defaults = nav_core.default_config()
+    others = [k for k, s in nav_core.settings_schema().items() if s["scope"] == "world"]
+    others = [k for k in others if k not in PERTURBATION_KEYS]
+    assert "robot.v_max" in others
+    for key in others:
+        with pytest.raises(ConfigError, match="not a perturbation"):
+            batch.set_perturbations(0, {key: float(defaults[key])})
     with pytest.raises(ConfigError, match=r"lidar\.dropout"):
         batch.set_perturbations(0, {"lidar.dropout": 1.5})
 

@@ -22,6 +22,7 @@ from typing import Any
 import numpy as np
 
 from nav_core.errors import ConfigError
+from nav_core.world import settings_schema
 
 __all__ = [
     "PERTURBATION_KEYS",
@@ -31,20 +32,12 @@ __all__ = [
     "parse_randomization",
 ]
 
-PERTURBATION_KEYS: tuple[str, ...] = (
-    "actuation.delay_steps",
-    "actuation.lag",
-    "actuation.velocity_noise",
-    "actuation.slip",
-    "odometry.drift",
-    "odometry.heading_drift",
-    "odometry.jump_rate",
-    "odometry.jump_std",
-    "lidar.dropout",
-    "lidar.dropout_inf",
-    "timing.jitter",
+PERTURBATION_KEYS: tuple[str, ...] = tuple(
+    key for key, setting in settings_schema().items() if setting["perturbation"]
 )
-"""The engine settings an env may change per episode (the engine's ``PerturbConfig::KEYS``)."""
+"""The engine settings an env may change per episode, in the engine's declaration order: those
+``nav_core.settings_schema()`` marks ``perturbation`` (the engine's ``PerturbConfig::KEYS``,
+declared there once)."""
 
 Randomization = dict[str, tuple[float, float]]
 """``{dotted.name: (low, high)}``; ``low == high`` = fixed."""
@@ -55,8 +48,6 @@ _STREAM = 31
 
 def parse_randomization(spec: Mapping[str, Any], source: str = "randomization") -> Randomization:
     """Checked ranges from a mapping as a randomisation file holds it."""
-    from nav_core.world import settings_schema
-
     if not isinstance(spec, Mapping):
         raise ConfigError(f"{source}: expected a mapping of setting -> [low, high]")
     schema = settings_schema()
@@ -106,8 +97,6 @@ def load_randomization(path: str | Path) -> Randomization:
 def draw_perturbations(ranges: Randomization, episode_seed: int) -> dict[str, float]:
     """One episode's values: uniform in each range (integers: each whole value alike),
     from ``episode_seed`` alone."""
-    from nav_core.world import settings_schema
-
     schema = settings_schema()
     rng = np.random.default_rng([int(episode_seed), _STREAM])
     out: dict[str, float] = {}

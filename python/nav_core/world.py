@@ -62,7 +62,8 @@ def settings_schema() -> dict[str, _Setting]:
     naming any rule that ties it to another setting), ``min``/``max`` (None: unbounded) with
     ``min_inclusive``/``max_inclusive`` (the range ``validate`` accepts), ``integer`` and
     ``scope`` (``"world"``: a :func:`default_config` key, ``"task"``: a
-    :func:`default_task_config` key). Declared once per field, beside its get/set entry
+    :func:`default_task_config` key) and ``perturbation`` (a real-robot perturbation an env may
+    change per episode, docs/robustness.md). Declared once per field, beside its get/set entry
     (rust/engine/src/world/config.rs, task.rs); the robot node's parameters read it.
     """
     return dict(_core.settings_schema())
@@ -294,6 +295,11 @@ class World:
     def robot_velocity(self) -> tuple[float, float]:
         """(v, w) the drive tracks [m/s, rad/s]."""
         return self._w.robot_velocity()
+
+    def estimated_pose(self) -> tuple[float, float, float]:
+        """(x, y, theta) the robot believes it has: :meth:`robot_pose` plus the odometry drift
+        and localisation jumps (``odometry.*``, docs/robustness.md); the true pose without."""
+        return self._w.estimated_pose()
 
     def pedestrians(self) -> np.ndarray:
         """Rows (x, y, vx, vy) [m, m/s], float32 (P, 4)."""

@@ -69,9 +69,9 @@ pub(crate) fn default_task_config(py: Python<'_>) -> PyResult<Bound<'_, PyDict>>
 }
 
 /// Every numeric setting, world and task, as `{dotted.name: {default, unit, description, min,
-/// max, min_inclusive, max_inclusive, integer, scope}}`: the engine's declaration of each (min
-/// or max None = unbounded; `scope` "world" for `default_config()` keys, "task" for
-/// `default_task_config()` ones).
+/// max, min_inclusive, max_inclusive, integer, scope, perturbation}}`: the engine's declaration
+/// of each (min or max None = unbounded; `scope` "world" for `default_config()` keys, "task"
+/// for `default_task_config()` ones; `perturbation` for `PerturbConfig::KEYS`).
 #[pyfunction]
 pub(crate) fn settings_schema(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
     let world = WorldConfig::default().with_overrides(&[]).py()?;
@@ -97,6 +97,11 @@ pub(crate) fn settings_schema(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
         d.set_item("max_inclusive", s.bounds.max_inclusive)?;
         d.set_item("integer", s.integer)?;
         d.set_item("scope", scope)?;
+        // The real-robot perturbations, which an env may change per episode (randomisation).
+        d.set_item(
+            "perturbation",
+            engine::PerturbConfig::KEYS.contains(&s.name),
+        )?;
         out.set_item(s.name, d)?;
     }
     Ok(out)

@@ -76,6 +76,13 @@ impl World {
         (p[0], p[1], p[2])
     }
 
+    /// The pose the robot believes it has: the true pose plus the odometry drift and
+    /// localisation jumps (`odometry.*`); the true pose when those are off.
+    fn estimated_pose(&self) -> (f32, f32, f32) {
+        let p = self.inner.estimated_pose();
+        (p[0], p[1], p[2])
+    }
+
     fn robot_velocity(&self) -> (f32, f32) {
         let v = self.inner.robot_velocity();
         (v[0], v[1])
