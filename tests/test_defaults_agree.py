@@ -54,6 +54,7 @@ def _node_tables() -> dict[str, Mapping[str, Any]]:
 
 
 def test_every_mirrored_parameter_is_the_engines_setting() -> None:
+    from nav_core.perturbations import PERTURBATION_KEYS
     from nav_core_robot.controller import ENGINE_SETTINGS
 
     schema = nav_core.settings_schema()
@@ -62,8 +63,8 @@ def test_every_mirrored_parameter_is_the_engines_setting() -> None:
         assert tables["navigator"][name].engine == key, name
     mirrored = [(n, name, p) for n, t in tables.items() for name, p in t.items() if p.engine]
     # + sim_bridge's crowd size, its 8 reaction and kind shares and its groups, conversations
-    # and queues (3), the logger's radius
-    assert len(mirrored) == len(ENGINE_SETTINGS) + 2 + 8 + 3
+    # and queues (3), its real-robot perturbations, the logger's radius
+    assert len(mirrored) == len(ENGINE_SETTINGS) + 2 + 8 + 3 + len(PERTURBATION_KEYS)
     for node, name, p in mirrored:
         s = schema[p.engine]
         b = p.bounds

@@ -352,6 +352,101 @@ def test_sim_bridge_and_navigator_reach_a_goal(tmp_path: Path) -> None:
     assert states[-1]["contact_wall_steps"] == 0  # counted by the bridge since the start
 
 
+def _bridge_response(
+    tmp_path: Path, delay_steps: int, commands: list[tuple[float, float]]
+) -> tuple[list[tuple[float, float]], dict[int, tuple[float, float, float, float]]]:
+    """Drive a lockstep sim_bridge with ``commands`` (one per step from the first observation
+    the test sees) and actuation_delay_steps: the command each step applied (from /sim_state)
+    and, by step, the /odom (x, y, v, w) observed."""
+    from nav_core_robot.sim_bridge import STEP_NS
+
+    domain = next_domain_id()
+    params = {
+        "map": "hospital",
+        "n_pedestrians": 0,
+        "seed": 0,
+        "start_pose": [6.025, 13.025, 0.0],  # the lobby, facing along its free length
+        "lockstep": True,
+        "step_rate": 0.0,
+        "lockstep_timeout": 5.0,  # every answer is waited for, however loaded the machine
+        "actuation_delay_steps": delay_steps,
+    }
+    states: dict[int, dict[str, Any]] = {}
+    odom: dict[int, tuple[float, float, float, float]] = {}
+    first: list[int] = []
+    with Peer(domain) as peer:
+        cmd_pub = peer.node.create_publisher(Twist, "/cmd_vel", 10)
+
+        def on_odom(m: Odometry) -> None:
+            step = round((m.header.stamp.sec * 10**9 + m.header.stamp.nanosec) / STEP_NS)
+            p, t = m.pose.pose.position, m.twist.twist
+            odom[step] = (p.x, p.y, t.linear.x, t.angular.z)
+
+        def on_state(m: String) -> None:  # answer each observation with its step's command
+            st = json.loads(m.data)
+            states[st["step"]] = st
+            first[:] = first or [st["step"]]
+            j = st["step"] - first[0]
+            v, w = commands[j] if j < len(commands) else (0.0, 0.0)
+            msg = Twist()
+            msg.linear.x, msg.angular.z = v, w
+            cmd_pub.publish(msg)
+
+        peer.node.create_subscription(Odometry, "/odom", on_odom, 1000)
+        peer.node.create_subscription(String, "/sim_state", on_state, 1000)
+        with NodeProcess("sim_bridge", params, domain_id=domain, workdir=tmp_path) as bridge:
+            end = peer.spin_until(lambda: bool(first) or not bridge.alive(), 60.0)
+            assert end, bridge.log()
+            last = first[0] + len(commands) + 1  # the last step whose observation is needed
+            peer.spin_until(lambda: not bridge.alive() or (last in states and last in odom), 120.0)
+            assert bridge.alive(), bridge.log()
+            assert last in states, bridge.log()
+            assert last in odom, bridge.log()
+    # /sim_state of step n + 1 carries the command step n applied (zero before the test's)
+    applied = [
+        tuple(states[n + 1]["command"]) if n + 1 in states else (0.0, 0.0) for n in range(last)
+    ]
+    return applied, odom
+
+
+def test_sim_bridge_delays_the_velocity_response_by_k_periods(tmp_path: Path) -> None:
+    """actuation_delay_steps=k reaches the engine: the bridge's /odom velocity and position
+    answer a command k periods later than the same world without delay, exactly."""
+    import nav_core
+
+    k = 2
+    commands = [(0.0, 0.0)] * 3 + [(0.6, 0.0)] * 6 + [(0.4, 0.5)] * 6 + [(0.0, 0.0)] * 5
+    applied, odom = _bridge_response(tmp_path, k, commands)
+    assert sum(c != (0.0, 0.0) for c in applied) == 12, applied  # every answer was in time
+
+    # the same commands in-process, without the delay: (x, y, v, w) after each step
+    world = nav_core.World(nav_core.hospital_map(), n_pedestrians=0, seed=0)
+    world.reset((6.025, 13.025, 0.0), (18.025, 12.525))
+    undelayed = {0: (6.025, 13.025, 0.0, 0.0)}
+    for n, (v, w) in enumerate(applied):
+        world.step(v, w)
+        undelayed[n + 1] = (*world.robot_pose()[:2], *world.robot_velocity())
+    moving = [n for n in sorted(undelayed) if undelayed[n][2] != 0.0]
+    assert moving, "the commands never moved the robot"
+    for n in range(moving[0], len(applied) + 1 - k):  # from the first response on
+        np.testing.assert_allclose(odom[n + k], undelayed[n], rtol=0, atol=1e-6, err_msg=str(n))
+    for n in range(moving[0], moving[0] + k):  # still at rest while the command is in flight
+        assert odom[n][2] == 0.0, (n, odom[n])
+
+
+def test_sim_bridge_refuses_a_delay_the_engine_refuses(tmp_path: Path) -> None:
+    bridge = NodeProcess(
+        "sim_bridge", {"actuation_delay_steps": 101}, domain_id=next_domain_id(), workdir=tmp_path
+    )
+    try:
+        bridge.proc.wait(timeout=60.0)
+    finally:
+        rc = bridge.stop()
+    assert rc == 2, bridge.log()
+    assert "actuation_delay_steps" in bridge.log()
+    assert "actuation.delay_steps" in bridge.log()
+
+
 # --- bad robot inputs: the navigator stops, says why, and lives on
 
 ROOM_POSE = (1.0, 1.7, 0.0)  # in the middle of the room's 3 m width, as corridor_scan() sees it

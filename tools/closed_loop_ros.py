@@ -2,12 +2,16 @@
 env runs the same routes with the same controller in-process. Both rates are printed.
 
     python tools/closed_loop_ros.py --routes 8 --out runs/closed_loop.json
+    python tools/closed_loop_ros.py --routes 40 --world actuation.delay_steps=1 --jobs 3 --out FILE
 
 Both sides run DWA under the default supervisor (the navigator always supervises; the env side
 builds the same controller through ``nav_core.controllers``), no pedestrians, the same start
 pose (the route's start place, facing the goal) and a 400-step cap. The ROS side runs real
 rclpy nodes as processes over loopback DDS (Fast DDS), the bridge in lockstep with the
-navigator's commands.
+navigator's commands (``--jobs``: that many routes at once, each in its own ROS domain; the
+episodes do not depend on it). ``--world KEY=VALUE`` sets a real-robot perturbation
+(docs/robustness.md) on both sides: in the env's engine settings and as the bridge's parameter
+of that name.
 """
 
 from __future__ import annotations
@@ -15,16 +19,34 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import multiprocessing
 import sys
 import tempfile
 import time
+from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import Any
 
 MAX_STEPS = 400
 
 
-def env_episode(route: tuple[str, str], yaw: float) -> dict[str, Any]:
+def bridge_parameters(world: dict[str, float]) -> dict[str, float | int]:
+    """The sim_bridge parameters that set the perturbations ``world`` (engine settings)."""
+    from nav_core.world import settings_schema
+    from nav_core_robot.sim_bridge import PERTURBATIONS
+
+    schema = settings_schema()
+    by_key = {key: name for name, key in PERTURBATIONS.items()}
+    unknown = sorted(set(world) - set(by_key))
+    if unknown:
+        raise SystemExit(f"--world: {unknown} are not perturbations; expected {sorted(by_key)}")
+    return {
+        by_key[key]: int(value) if schema[key]["integer"] else float(value)
+        for key, value in world.items()
+    }
+
+
+def env_episode(route: tuple[str, str], yaw: float, world: dict[str, float]) -> dict[str, Any]:
     """DWA + supervisor in the env: (reached, steps).
 
     The controller is the navigator's (``nav_core.controllers``: ``dwa`` under the default
@@ -35,7 +57,7 @@ def env_episode(route: tuple[str, str], yaw: float) -> dict[str, Any]:
     from nav_core.rollout import run_episodes
 
     env = nav_core.make_vector_env(
-        1, split="all", n_pedestrians=0, task={"task.max_steps": MAX_STEPS}
+        1, split="all", n_pedestrians=0, config=world, task={"task.max_steps": MAX_STEPS}
     )
     start = env.grid_map.places[route[0]]
     high = env.single_action_space.high
@@ -47,13 +69,14 @@ def env_episode(route: tuple[str, str], yaw: float) -> dict[str, Any]:
     return {"reached": episode.terminated, "steps": episode.steps}
 
 
-def ros_episode(route: tuple[str, str], yaw: float, workdir: Path) -> dict[str, Any]:
+def ros_episode(
+    route: tuple[str, str], yaw: float, workdir: Path, world: dict[str, float], domain: int
+) -> dict[str, Any]:
     """The navigator node driving the sim_bridge node: (reached, steps)."""
     from std_msgs.msg import String
 
-    from nav_core_robot.testing import NodeProcess, Peer, next_domain_id
+    from nav_core_robot.testing import NodeProcess, Peer
 
-    domain = next_domain_id()
     bridge_params = {
         "map": "hospital",
         "n_pedestrians": 0,
@@ -68,6 +91,7 @@ def ros_episode(route: tuple[str, str], yaw: float, workdir: Path) -> dict[str, 
         # Unlimited: the world already runs while the navigator waits for its map and goal,
         # so the 400-step cap is counted from the navigator's first driving command.
         "max_steps": 0,
+        **bridge_parameters(world),
     }
     nav_params = {
         "use_sim_time": True,
@@ -92,7 +116,8 @@ def ros_episode(route: tuple[str, str], yaw: float, workdir: Path) -> dict[str, 
             last_wall[0] = time.monotonic()
 
         sub = peer.node.create_subscription(String, "/nav_status", on_status, 50)
-        if not peer.spin_until(lambda: sub.get_publisher_count() > 0, 30.0):
+        # (a loaded machine takes its time to import and start the node)
+        if not peer.spin_until(lambda: sub.get_publisher_count() > 0, 180.0):
             raise RuntimeError(f"navigator did not come up:\n{nav.log()}")
         with NodeProcess("sim_bridge", bridge_params, domain_id=domain, workdir=workdir) as bridge:
 
@@ -122,39 +147,77 @@ def ros_episode(route: tuple[str, str], yaw: float, workdir: Path) -> dict[str, 
     return {"reached": steps <= MAX_STEPS, "steps": min(steps, MAX_STEPS)}
 
 
+def run_route(
+    k: int, route: tuple[str, str], world: dict[str, float], domain: int
+) -> dict[str, Any]:
+    """Both sides of one route (route ``k``): its row of the results."""
+    import nav_core
+
+    grid_map = nav_core.hospital_map()
+    (sx, sy), (gx, gy) = grid_map.places[route[0]], grid_map.places[route[1]]
+    yaw = math.atan2(gy - sy, gx - sx)
+    t0 = time.perf_counter()
+    env = env_episode(route, yaw, world)
+    with tempfile.TemporaryDirectory() as tmp:
+        ros = ros_episode(route, yaw, Path(tmp), world, domain)
+    print(
+        f"[{k + 1}] {route[0]} -> {route[1]}: env "
+        f"{'reached' if env['reached'] else 'timeout'} ({env['steps']} steps), ROS "
+        f"{'reached' if ros['reached'] else 'timeout'} ({ros['steps']} steps) "
+        f"[{time.perf_counter() - t0:.0f} s]",
+        flush=True,
+    )
+    return {"route": list(route), "env": env, "ros": ros}
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--routes", type=int, default=8, help="held-out routes to run")
     parser.add_argument("--out", type=Path, default=None, help="write the results as JSON")
+    parser.add_argument(
+        "--world",
+        nargs="*",
+        default=[],
+        metavar="KEY=VALUE",
+        help="real-robot perturbations on both sides, e.g. actuation.delay_steps=1",
+    )
+    parser.add_argument("--jobs", type=int, default=1, help="routes run at once")
     args = parser.parse_args(argv)
     import nav_core
     from nav_core.env import route_split
+    from nav_core.world import parse_overrides
 
-    grid_map = nav_core.hospital_map()
-    routes = route_split(grid_map, "test")[: args.routes]
-    rows = []
-    with tempfile.TemporaryDirectory() as tmp:
-        for k, route in enumerate(routes):
-            (sx, sy), (gx, gy) = grid_map.places[route[0]], grid_map.places[route[1]]
-            yaw = math.atan2(gy - sy, gx - sx)
-            t0 = time.perf_counter()
-            env = env_episode(route, yaw)
-            ros = ros_episode(route, yaw, Path(tmp))
-            rows.append({"route": list(route), "env": env, "ros": ros})
-            print(
-                f"[{k + 1}/{len(routes)}] {route[0]} -> {route[1]}: env "
-                f"{'reached' if env['reached'] else 'timeout'} ({env['steps']} steps), ROS "
-                f"{'reached' if ros['reached'] else 'timeout'} ({ros['steps']} steps) "
-                f"[{time.perf_counter() - t0:.0f} s]",
-                flush=True,
-            )
+    world = {k: float(v) for k, v in parse_overrides(args.world).items()}
+    bridge_parameters(world)  # refuse a setting the bridge cannot pass before any run
+
+    from nav_core_robot.testing import next_domain_id
+
+    routes = route_split(nav_core.hospital_map(), "test")[: args.routes]
+    domains = [next_domain_id() for _ in routes]  # one ROS domain per route, all distinct
+    jobs = [(k, tuple(route), world, domains[k]) for k, route in enumerate(routes)]
+    if args.jobs > 1:
+        spawn = multiprocessing.get_context("spawn")  # (this process has imported rclpy)
+        with ProcessPoolExecutor(args.jobs, mp_context=spawn) as pool:
+            rows = list(pool.map(run_route, *zip(*jobs, strict=True)))
+    else:
+        rows = [run_route(*job) for job in jobs]
     n = len(rows)
+    same = sum(r["env"] == r["ros"] for r in rows)
     env_rate = sum(r["env"]["reached"] for r in rows) / n
     ros_rate = sum(r["ros"]["reached"] for r in rows) / n
-    print(f"\n{n} held-out routes: env {100 * env_rate:.0f} % reached, ROS {100 * ros_rate:.0f} %")
+    print(
+        f"\n{n} held-out routes: env {100 * env_rate:.0f} % reached, ROS "
+        f"{100 * ros_rate:.0f} %; the same outcome in the same steps on {same} / {n}"
+    )
     if args.out is not None:
         args.out.parent.mkdir(parents=True, exist_ok=True)
-        payload = {"routes": rows, "env_success": env_rate, "ros_success": ros_rate}
+        payload = {
+            "world": world,
+            "routes": rows,
+            "env_success": env_rate,
+            "ros_success": ros_rate,
+            "same_steps": same,
+        }
         args.out.write_text(json.dumps(payload, indent=2) + "\n", encoding="utf-8")
         print(f"wrote {args.out}")
     return 0

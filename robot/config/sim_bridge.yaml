@@ -17,6 +17,17 @@ sim_bridge:
     crowd_groups_fraction: 0.0        # share of the crowd's people who walk in groups (0 = none); the engine's crowd.groups.fraction; [0, 1]
     crowd_conversations: 0            # standing conversations (F-formations) drawn from the crowd at each reset; the engine's crowd.conversations.count; [0, 100]
     crowd_queues: 0                   # queues drawn at the map's places at each reset (from the crowd); the engine's crowd.queues.count; [0, 100]
+    actuation_delay_steps: 0          # actuation delay: a command applies this many control periods after it is given (0 = at once); in lockstep, a command then acts this many steps after the one it answers; the engine's actuation.delay_steps; [0, 100]
+    actuation_lag: 0.0                # [s] time constant of a first-order lag from the command to the tracked velocity (0 = none); the engine's actuation.lag; [0, 10]
+    actuation_velocity_noise: 0.0     # velocity-tracking noise: relative std of the achieved v and w, per control period (0 = exact); the engine's actuation.velocity_noise; [0, 1]
+    actuation_slip: 0.0               # wheel slip: per control period a fraction uniform in [0, slip] of the motion is lost, unseen by the odometry; the engine's actuation.slip; [0, 0.9]
+    odometry_drift: 0.0               # odometry drift: the pose the task and the policy see moves from the true one by this fraction of the distance travelled; /odom then carries the drifted pose, /sim_state the true one too; the engine's odometry.drift; [0, 1]
+    odometry_heading_drift: 0.0       # [rad/m] odometry drift of the seen heading per metre travelled; the engine's odometry.heading_drift; [0, 1]
+    odometry_jump_rate: 0.0           # [1/s] localisation jumps per second (Poisson; size odometry.jump_std); the engine's odometry.jump_rate; [0, 10]
+    odometry_jump_std: 0.0            # [m] standard deviation of a localisation jump in x and in y; the engine's odometry.jump_std; [0, 10]
+    lidar_dropout: 0.0                # fraction of lidar beams dropped per scan (NaN, REP 117's invalid reading); the engine's lidar.dropout; [0, 1]
+    lidar_dropout_inf: 0.0            # share of the dropped beams that read +inf (REP 117's no return) instead of NaN; the engine's lidar.dropout_inf; [0, 1]
+    timing_jitter: 0.0                # control-period jitter: each period lasts control_period * (1 + u), u uniform in [-jitter, jitter]; the engine's timing.jitter; [0, 0.9]
     seed: 0                           # world seed; >= 0
     start_pose: [6.025, 13.025, 0.0]  # [m, m, rad] robot start (x, y, yaw), unless start_place (default: the hospital lobby)
     start_place: ''                   # name of a map place to start at ('' = use start_pose)

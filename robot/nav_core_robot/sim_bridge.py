@@ -6,6 +6,12 @@ tf), ``/clock`` (sim time), ``/map`` (OccupancyGrid, transient local), ``/pedest
 obstacle distance); subscribes ``/cmd_vel``. Steps the world by 0.1 s per step, either at
 ``step_rate`` steps per wall second or, with ``lockstep``, as soon as the navigator answered
 the last observation. Optionally publishes a goal (``publish_goal``) for tests and demos.
+
+The engine's real-robot perturbations (docs/robustness.md: actuation delay and lag, velocity
+noise and slip, odometry drift and jumps, lidar dropout, period jitter) are parameters of the
+same names with ``_`` for ``.`` (``actuation_delay_steps``), passed to the world as they are
+and checked as the engine declares them; all off by default. With drift, ``/odom`` carries the
+pose the robot believes it has, ``/sim_state`` the true one as well.
 """
 
 from __future__ import annotations
@@ -32,6 +38,7 @@ from visualization_msgs.msg import MarkerArray
 
 import nav_core
 from nav_core.errors import ConfigError
+from nav_core.perturbations import PERTURBATION_KEYS
 
 from . import convert
 from ._runtime import declare_parameters, run_node
@@ -45,6 +52,13 @@ STEP_DT = float(nav_core.default_config()["timing.control_period"])  # [s] one W
 STEP_NS = round(STEP_DT * 1e9)
 
 P = Parameter
+#: parameter -> the engine perturbation it passes through (every one the engine declares).
+PERTURBATIONS = {key.replace(".", "_"): key for key in PERTURBATION_KEYS}
+_PERTURBATION_NOTES = {
+    "actuation.delay_steps": "in lockstep, a command then acts this many steps after the one "
+    "it answers",
+    "odometry.drift": "/odom then carries the drifted pose, /sim_state the true one too",
+}
 MIX_REACTIONS = ("impassive", "surprised", "curious", "scared", "threatening")
 MIX_KINDS = ("patient", "staff", "trolley")
 #: name -> Parameter; every parameter the node reads, declared in ``__init__``.
@@ -67,6 +81,11 @@ PARAMETERS: dict[str, Parameter] = {
     "crowd_groups_fraction": engine_parameter("crowd.groups.fraction"),
     "crowd_conversations": engine_parameter("crowd.conversations.count"),
     "crowd_queues": engine_parameter("crowd.queues.count"),
+    # What a real robot adds (docs/robustness.md): passed to the engine as declared there.
+    **{
+        name: engine_parameter(key, _PERTURBATION_NOTES.get(key, ""))
+        for name, key in PERTURBATIONS.items()
+    },
     "seed": P(0, "world seed", at_least(0)),
     "start_pose": P(
         [6.025, 13.025, 0.0],
@@ -126,11 +145,21 @@ _TOGETHER = {
 }
 
 
-def _together_config(p: Any) -> dict[str, float]:
-    """The world overrides for groups, conversations and queues (those not at their engine
-    default, so the default world is today's)."""
+def _changed_settings(p: Any, table: dict[str, str]) -> dict[str, float]:
+    """The world overrides for ``table``'s parameters (parameter -> engine setting): those not
+    at their engine default, so the default world is today's."""
     default = nav_core.default_config()
-    return {key: float(p[name]) for name, key in _TOGETHER.items() if p[name] != default[key]}
+    return {key: float(p[name]) for name, key in table.items() if p[name] != default[key]}
+
+
+def _together_config(p: Any) -> dict[str, float]:
+    """The world overrides for groups, conversations and queues."""
+    return _changed_settings(p, _TOGETHER)
+
+
+def _perturbation_config(p: Any) -> dict[str, float]:
+    """The world overrides for the real-robot perturbations (the engine checks their ranges)."""
+    return _changed_settings(p, PERTURBATIONS)
 
 
 class SimBridgeNode(Node):
@@ -158,6 +187,7 @@ class SimBridgeNode(Node):
                 **_crowd_config(str(p["crowd_model"])),
                 **_mix_config(p),
                 **_together_config(p),
+                **_perturbation_config(p),
             },
         )
         self.world.reset(robot_pose=tuple(start), goal=self.goal)
@@ -241,9 +271,10 @@ class SimBridgeNode(Node):
             )
         )
         pose = tuple(float(a) for a in world.robot_pose())
+        believed = tuple(float(a) for a in world.estimated_pose())  # pose under odometry.*
         self._odom_pub.publish(
             convert.odometry_from_state(
-                pose,
+                believed,
                 tuple(float(a) for a in world.robot_velocity()),
                 frame_id=p["map_frame"],
                 child_frame_id=p["base_frame"],
@@ -258,6 +289,7 @@ class SimBridgeNode(Node):
             "time": self.sim_time,
             "step": self.steps,
             "pose": list(pose),
+            "estimated_pose": list(believed),
             "goal": list(self.goal),
             "min_obstacle_distance": float(world.min_obstacle_distance()),
             "contact_wall": bool(world.contact_wall),
