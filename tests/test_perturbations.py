@@ -207,3 +207,16 @@ def test_train_randomises_the_training_envs_only(tmp_path) -> None:
     train(cfg, env_factory=factory)
     assert seen[0] == ("train", load_randomization(ranges))
     assert seen[1] == ("test", None)
+
+
+def test_the_sim_bridge_passes_every_perturbation_through() -> None:
+    # One bridge parameter per engine perturbation; only those set reach the world (the
+    # default bridge world is today's), as the engine settings of the same names.
+    sim_bridge = pytest.importorskip("nav_core_robot.sim_bridge")
+    assert sorted(sim_bridge.PERTURBATIONS.values()) == sorted(PERTURBATION_KEYS)
+    params = {name: spec.default for name, spec in sim_bridge.PARAMETERS.items()}
+    assert sim_bridge._perturbation_config(params) == {}
+    params.update(actuation_delay_steps=1, actuation_lag=0.05)
+    config = sim_bridge._perturbation_config(params)
+    assert config == {"actuation.delay_steps": 1.0, "actuation.lag": 0.05}
+    nav_core.World(nav_core.hospital_map(), n_pedestrians=0, config=config)  # the engine takes it
