@@ -194,7 +194,7 @@ def main(argv: list[str] | None = None) -> int:
 
     routes = route_split(nav_core.hospital_map(), "test")[: args.routes]
     domains = [next_domain_id() for _ in routes]  # one ROS domain per route, all distinct
-    jobs = [(k, tuple(route), world, domains[k]) for k, route in enumerate(routes)]
+    jobs = [(k, (route[0], route[1]), world, domains[k]) for k, route in enumerate(routes)]
     if args.jobs > 1:
         spawn = multiprocessing.get_context("spawn")  # (this process has imported rclpy)
         with ProcessPoolExecutor(args.jobs, mp_context=spawn) as pool:
