@@ -33,8 +33,12 @@ ROOT = Path(__file__).resolve().parents[1]
 GROUPS = {
     "baselines": ("dwa", "dwa_social", "rl+dwa+supervisor"),
     "social": ("e2td3_social", "e2td3_social+supervisor"),
+    "yielding": ("e2td3_social+supervisor",),
 }
-ALGOS = GROUPS["baselines"] + GROUPS["social"]
+YIELDING = "e2td3_social+supervisor, people_ttc 1 s"
+"""The ablation of the supervisor's moving-people test: the same policy and supervisor with
+``people_ttc`` 1 s set over its parameters (docs/social.md, section 3)."""
+ALGOS = GROUPS["baselines"] + GROUPS["social"] + (YIELDING,)
 NEW = "e2td3_social+supervisor"
 BASELINES = ("dwa", "rl+dwa+supervisor")
 
@@ -106,13 +110,30 @@ def run_group(
         old = json.loads(done.read_text())
         if all(old["config"].get(k) == v for k, v in same.items()):
             print(f"{name}/{group}: reusing {done}")
-            return dict(old["episodes"])
+            # results.json writes an undefined metric (NaN) as null
+            return {
+                algo: [{k: math.nan if v is None else v for k, v in row.items()} for row in rows]
+                for algo, rows in old["episodes"].items()
+            }
     print(f"{name}/{group}: evaluating {', '.join(algos)} over {steps} steps each")
     cfg = EvalConfig(
         algos=algos, steps=steps, world=setting.world, out=out, split="test", map=setting.map,
-        n_pedestrians=setting.n_pedestrians, jobs=jobs,
+        n_pedestrians=setting.n_pedestrians, jobs=jobs, supervisor=supervisor_file(group, work),
     )  # fmt: skip
     return evaluate(cfg).per_episode
+
+
+def supervisor_file(group: str, work: Path) -> Path | None:
+    """The yielding group's supervisor: the policy's own, with the moving-people test on."""
+    if group != "yielding":
+        return None
+    from nav_core.policy import bundled_policy
+
+    params = json.loads((bundled_policy("e2td3_social") / "supervisor.json").read_text())
+    path = work / "yielding_supervisor.json"
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps({**params, "people_ttc": 1.0}, indent=2))
+    return path
 
 
 def run_setting(
@@ -124,7 +145,10 @@ def run_setting(
     DWA's episodes, as in one evaluation."""
     per_episode: dict[str, list[dict[str, Any]]] = {}
     for group in groups:
-        per_episode.update(run_group(name, group, GROUPS[group], setting, steps, jobs, work))
+        rows = run_group(name, group, GROUPS[group], setting, steps, jobs, work)
+        if group == "yielding":
+            rows = {YIELDING: rows[GROUPS[group][0]]}
+        per_episode.update(rows)
     if "dwa" in per_episode:
         add_snqi(per_episode, baseline="dwa")
     aggs = {
@@ -145,7 +169,10 @@ def cell(agg: dict[str, Any], key: str) -> str:
 
 def contrasts(per_episode: dict[str, list[dict[str, Any]]]) -> list[stats.Contrast]:
     """The new policy with its supervisor against each baseline, on the same episodes."""
-    return stats.compare(per_episode, pairs=[(NEW, b) for b in BASELINES], metrics=CONTRASTS)
+    pairs = [(NEW, b) for b in BASELINES]
+    if YIELDING in per_episode:
+        pairs.append((YIELDING, NEW))
+    return stats.compare(per_episode, pairs=pairs, metrics=CONTRASTS)
 
 
 def write_tables(results: dict[str, Any], steps: int, path: Path) -> None:
@@ -167,7 +194,8 @@ def write_tables(results: dict[str, Any], steps: int, path: Path) -> None:
             lines.append(f"| {name} | {algo} | {n} | {cells} |")
     lines += [
         "",
-        f"Paired contrasts of `{NEW}` (a) against each baseline (b): mean of a − b on the "
+        f"Paired contrasts of `{NEW}` (a) against each baseline (b), and of the yielding "
+        f"supervisor (a) against `{NEW}` (b): mean of a − b on the "
         "episodes both ran, paired-bootstrap 95 % interval, Holm-corrected per setting over "
         "the contrasts shown; the verdict says whether a is better, worse or not "
         "distinguishable.",
