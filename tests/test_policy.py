@@ -138,3 +138,20 @@ def test_the_bundled_policy_carries_its_tuned_supervisor(tmp_path: Path) -> None
     assert load_supervisor("", "e2td3").params == tuned
     assert load_supervisor("", "dwa").params == tuned
     assert load_supervisor(str(tmp_path / "mine.yaml"), "e2td3").params == mine
+
+
+def test_the_people_aware_policy_runs_supervised_and_on_the_robot_node() -> None:
+    import nav_core
+    from nav_core import controllers
+    from nav_core_robot.controller import load_policy as robot_policy
+    from nav_core_robot.controller import load_supervisor
+
+    env = nav_core.make_vector_env(2, n_pedestrians=2, seed=0)
+    built = controllers.build("e2td3_social+supervisor", 2, command_clearance=env.command_clearance)
+    assert built.supervisor is not None  # the policy folder's own supervisor.json
+    obs, info = env.reset(seed=0)
+    actions, _modes = built(obs, info)
+    assert np.asarray(actions).shape == (2, 2)
+    env.close()
+    assert callable(robot_policy("e2td3_social"))
+    assert load_supervisor("", "e2td3_social") is not None
