@@ -104,3 +104,60 @@ def test_unknown_scenarios_and_algorithms_are_refused_up_front(tmp_path: Path) -
     with pytest.raises(ConfigError, match="unknown algorithm 'teleport'"):
         benchmark(BenchmarkConfig(algos=("teleport",), out=tmp_path / "o", progress=False))
     assert not (tmp_path / "o").exists()
+
+
+def test_a_scenarios_world_settings_hold_for_every_algorithm(tmp_path: Path) -> None:
+    import numpy as np
+
+    from nav_core import controllers
+    from nav_core.scenarios import Scenario
+    from nav_core_trainer.evaluation.benchmark import run_scenario
+
+    def scenario(world: dict | None) -> Scenario:
+        data = {
+            "name": "room",
+            "map": {"draw": "room", "length": 10, "width": 8},
+            "robot": {"start": [1.0, 1.0], "goal": [9.0, 7.0]},
+            "crowd": 6,
+            "time_limit": 3,
+        }
+        return Scenario.from_dict({**data, **({"world": world} if world else {})})
+
+    world = {"crowd.groups.fraction": 1.0, "crowd.reaction.scared": 0.5}
+    cfg = BenchmarkConfig(episodes=1, progress=False, out=tmp_path / "o")
+    tracks = {}
+    for algo in ("dwa", "dwa+supervisor"):
+        for key, s in (("with", scenario(world)), ("without", scenario(None))):
+            files, _ = run_scenario(algo, s, cfg)
+            (_, data), *_ = files
+            path = tmp_path / f"{controllers.slug(algo)}_{key}.npz"
+            path.write_bytes(data)
+            ep = load_episode(path)
+            tracks[(algo, key)] = ep.pedestrians
+            assert ep.meta.extra.get("world_settings") == (world if key == "with" else None)
+        # the section's groups and reactions move the crowd otherwise, for each algorithm
+        with_, without = tracks[(algo, "with")], tracks[(algo, "without")]
+        assert with_.shape == without.shape
+        assert not np.allclose(with_[-1], without[-1])
+
+
+def test_a_bad_world_setting_is_one_line_naming_the_file_and_key(tmp_path: Path, capsys) -> None:
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(
+        yaml.safe_dump(
+            {
+                "name": "mine",
+                "map": {"draw": "corridor"},
+                "robot": {"start": [1, 1], "goal": [10, 1]},
+                "world": {"crowd.reaction.scared": 2},
+            }
+        )
+    )
+    out = tmp_path / "out"
+    assert cli.main(["benchmark", "--suite", str(bad), "--out", str(out), "--no-progress"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == [
+        f"nav-core benchmark: ScenarioError: {bad} (scenario 'mine'): world.crowd.reaction.scared: "
+        "got 2, expected a finite number in [0, 1]"
+    ]
+    assert not out.exists()

@@ -58,7 +58,7 @@ def test_the_shipped_suites_hold_every_scenario_asked_for() -> None:
     ]  # fmt: skip
     assert names["hospital"] == [
         "patient_with_walker", "bed_in_corridor", "nurse_station_queue",
-        "doorway_people_exit", "visiting_hours_lobby",
+        "doorway_people_exit", "visiting_hours_lobby", "corridor_visitors",
     ]  # fmt: skip
     for s in ALL:
         assert all((s.title, s.description, s.source)), s.name
@@ -116,6 +116,80 @@ def test_missing_fields_and_broken_yaml_are_named(tmp_path) -> None:
         load_scenario(f)
     with pytest.raises(ScenarioError, match="unknown suite 'nope'"):
         load_suite("nope")
+
+
+WORLD = {
+    "crowd.groups.fraction": 1.0,
+    "crowd.groups.size_max": 2,
+    "crowd.reaction.scared": 0.5,
+    "crowd.model": "ttc",
+}
+
+
+def _room_with_crowd(world: dict | None) -> Scenario:
+    data = {
+        "name": "crowded",
+        "map": {"draw": "room", "length": 10, "width": 8},
+        "robot": {"start": [1.0, 1.0], "goal": [9.0, 7.0]},
+        "crowd": 8,
+    }
+    if world is not None:
+        data["world"] = world
+    return Scenario.from_dict(data)
+
+
+def test_a_world_section_sets_the_engine_for_the_scenarios_worlds() -> None:
+    import nav_core
+
+    with_world, plain = _room_with_crowd(WORLD), _room_with_crowd(None)
+    assert with_world.world == WORLD
+    assert plain.world == {}
+    assert with_world.to_dict()["world"] == WORLD
+    assert Scenario.from_dict(with_world.to_dict()) == with_world
+
+    def tracks(s: Scenario) -> tuple[dict, np.ndarray]:
+        env = make_vector_env(1, **s.env_settings())
+        _, info = env.reset(seed=5)
+        for _ in range(30):
+            _, _, _, _, info = env.step(info["expert_action"])
+        return env.settings, env.pedestrians(0)
+
+    settings, people = tracks(with_world)
+    assert settings["crowd.groups.fraction"] == 1.0
+    assert settings["crowd.reaction.scared"] == 0.5
+    plain_settings, plain_people = tracks(plain)
+    assert plain_settings["crowd.groups.fraction"] == 0.0
+    assert not np.allclose(people, plain_people)
+    # the engine draws the mix from those settings: half of the crowd scared
+    world = nav_core.World(with_world.grid_map(), n_pedestrians=8, seed=2, config=WORLD)
+    world.reset(robot_pose=(1.0, 1.0, 0.0), goal=(9.0, 7.0))
+    reactions = world.pedestrian_reactions()
+    assert set(reactions) == {"regular", "scared"}
+    assert 2 <= reactions.count("scared") <= 6
+
+
+@pytest.mark.parametrize(
+    ("world", "message"),
+    [
+        ({"crowd.groups.fractoin": 0.5}, "world.crowd.groups.fractoin: unknown engine setting; expected crowd.model or a world key of nav_core.settings_schema() (crowd.groups.fraction, crowd.reaction.scared, ...)"),
+        ({"dwa.sim_time": 2.0}, "world.dwa.sim_time: a task setting (the algorithm's); world: takes world settings"),
+        ({"crowd.n_pedestrians": 3}, "world.crowd.n_pedestrians: the crowd's size is the scenario's crowd:"),
+        ({"crowd.model": "boids"}, "world.crowd.model: expected one of social_force, ttc, orca, got 'boids'"),
+        ({"crowd.groups.fraction": "half"}, "world.crowd.groups.fraction: expected a finite number, got 'half'"),
+        ({"crowd.reaction.scared": 1.5}, "world.crowd.reaction.scared: "),
+        ({"crowd.groups.size_max": 2.5}, "world.crowd.groups.size_max: expected an integer >= 0"),
+        ({"crowd.reaction.scared": 0.7, "crowd.reaction.curious": 0.6}, "world.crowd.reaction"),
+        ([1, 2], "world: expected a mapping of engine settings {KEY: VALUE}, got [1, 2]"),
+    ],
+)  # fmt: skip
+def test_a_bad_world_setting_names_the_file_and_the_key(
+    world: object, message: str, tmp_path
+) -> None:
+    f = tmp_path / "bad.yaml"
+    f.write_text(yaml.safe_dump({**_with("name", "x"), "world": world}))
+    with pytest.raises(ScenarioError) as err:
+        load_scenario(f)
+    assert str(err.value).startswith(f"{f} (scenario 'x'): {message}"), str(err.value)
 
 
 def test_episodes_are_deterministic_by_seed_and_groups_share_their_jitter() -> None:

@@ -78,6 +78,9 @@ def section(s: Scenario, suite: str) -> str:
         lines.append("- People: " + "; ".join(_person(k, p) for k, p in enumerate(s.people)) + ".")
     if s.crowd:
         lines.append(f"- Crowd: {s.crowd} people walking between random places.")
+    if s.world:
+        settings = ", ".join(f"`{k}` {v}" for k, v in s.world.items())
+        lines.append(f"- Engine settings (`world:`): {settings}.")
     succ = ["goal reached within the time limit"]
     if s.success.no_person_contact:
         succ.append("no person touched")

@@ -29,6 +29,7 @@ __all__ = [
     "dwa_plan",
     "local_planners",
     "pure_pursuit",
+    "resolve_config",
     "settings_schema",
     "waypoint_ahead",
 ]
@@ -92,6 +93,9 @@ class _ControlOutput(TypedDict):
 
 def default_config() -> dict[str, float]: ...
 def default_task_config() -> dict[str, float | str]: ...
+def resolve_config(overrides: Mapping[str, float | str] | None = None) -> dict[str, float]:
+    """The world settings the overrides resolve to (defaults, derived, overrides), checked as a
+    world checks them; ``crowd.model`` is checked, not listed."""
 
 class _Setting(TypedDict):
     """One numeric engine setting as the engine declares it (``settings_schema()``)."""

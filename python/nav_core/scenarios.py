@@ -33,6 +33,12 @@ Fields (docs/benchmark.md has the full reference):
   the body's radius and mass; the speed stays ``speed``) and ``jitter`` (``start`` (dx, dy)
   [m], ``speed`` [m/s], ``delay`` [s]).
 - ``crowd``: unscripted people walking between random free points (and the map's places).
+- ``world``: engine settings of this scenario's worlds, ``{KEY: VALUE}`` over any world key
+  of ``nav_core.settings_schema()`` and ``crowd.model`` (walking groups ``crowd.groups.*``,
+  conversations ``crowd.conversations.*``, queues ``crowd.queues.*``, reactions
+  ``crowd.reaction.*``, kinds ``crowd.kind.*``, the headway rule ``crowd.headway.*``, the
+  perturbations ``actuation.*``, ``odometry.*``, ``lidar.*``, ``timing.*``...), checked by the
+  engine when the file is read; every algorithm of a benchmark runs under them.
 - ``time_limit`` [s]; ``success``: the goal reached within it, plus optionally
   ``no_person_contact``, ``no_wall_contact``, and ``stay_near: {person, distance, share}``
   (the robot within ``distance`` [m] of that person for at least ``share`` of the steps).
@@ -58,6 +64,7 @@ from typing import Any
 import numpy as np
 import yaml
 
+from nav_core import _core
 from nav_core.env import EpisodeSource, EpisodeSpec
 from nav_core.errors import ConfigError
 from nav_core.layouts import WALL, Canvas, Rect
@@ -388,6 +395,9 @@ class Scenario:
     source: str = ""
     episodes: int = 20
     """Episodes per algorithm unless the command says otherwise."""
+    world: Mapping[str, float | str] = field(default_factory=dict, hash=False)
+    """Engine settings of the scenario's worlds (``{dotted.key: value}``; the ``world:``
+    section, checked by the engine): the env's ``config``."""
     base_dir: Path | None = field(default=None, compare=False)
     """Folder a relative map path is read from (the scenario file's)."""
 
@@ -406,8 +416,10 @@ class Scenario:
 
     @property
     def max_steps(self) -> int:
-        """Steps of the time limit at the default 0.1 s control period."""
-        return max(1, math.ceil(self.time_limit / 0.1 - 1e-9))
+        """Steps of the time limit at the control period (0.1 s unless ``world:`` sets
+        ``timing.control_period``)."""
+        period = float(self.world.get("timing.control_period", 0.1))
+        return max(1, math.ceil(self.time_limit / period - 1e-9))
 
     # ------------------------------------------------------------------ episodes
     def sample(self, rng: np.random.Generator) -> EpisodeSpec:
@@ -494,11 +506,12 @@ class Scenario:
         }
 
     def env_settings(self) -> dict[str, Any]:
-        """``make_vector_env`` keyword arguments for this scenario: the map, the crowd, the time
-        limit and the episode source."""
+        """``make_vector_env`` keyword arguments for this scenario: the map, the crowd, the
+        engine settings (``world``), the time limit and the episode source."""
         return {
             "map": self.grid_map(),
             "n_pedestrians": self.crowd,
+            "config": dict(self.world),
             "task": {"task.max_steps": self.max_steps},
             "episodes": self.episode_source(),
         }
@@ -526,6 +539,8 @@ class Scenario:
         if self.people:
             out["people"] = [_person_dict(p) for p in self.people]
         out["crowd"] = self.crowd
+        if self.world:
+            out["world"] = dict(self.world)
         out["time_limit"] = self.time_limit
         out["episodes"] = self.episodes
         s = self.success
@@ -558,7 +573,7 @@ class Scenario:
         where = f"scenario {name!r}"
         keys = [
             "name", "title", "description", "source", "approximation", "map", "robot",
-            "people", "crowd", "time_limit", "success", "episodes",
+            "people", "crowd", "world", "time_limit", "success", "episodes",
         ]  # fmt: skip
         _mapping(where, "scenario", data, keys)
         for key in ("title", "description", "source", "approximation"):
@@ -596,6 +611,7 @@ class Scenario:
             approximation=str(data.get("approximation", "")),
             source=str(data.get("source", "")),
             episodes=_int(where, "episodes", data.get("episodes", 20), 1),
+            world=_world(f"{source} (scenario {name!r})", data.get("world", {}) or {}),
             base_dir=base_dir,
         )
         return scenario
@@ -772,6 +788,39 @@ def _person(where: str, path: str, v: Any) -> Person:
         speed_jitter=_number(where, f"{path}.jitter.speed", jit.get("speed", 0.0), 0.0, 5.0),
         delay_jitter=_number(where, f"{path}.jitter.delay", jit.get("delay", 0.0), 0.0),
     )
+
+
+def _world(where: str, v: Any) -> dict[str, float | str]:
+    """The ``world:`` section: world settings the engine declares, checked by the engine
+    (its range and cross-field rules) before anything runs; errors name ``world.KEY``."""
+    if not isinstance(v, Mapping):
+        raise _fail(where, "world", "a mapping of engine settings {KEY: VALUE}", v)
+    schema = _core.settings_schema()
+    out: dict[str, float | str] = {}
+    for key, value in v.items():
+        path = f"world.{key}"
+        if key == "crowd.model":
+            out[key] = _choice(where, path, value, _core.crowd_models())
+            continue
+        spec = schema.get(key) if isinstance(key, str) else None
+        if spec is None:
+            raise ScenarioError(
+                f"{where}: {path}: unknown engine setting; expected crowd.model or a world key "
+                "of nav_core.settings_schema() (crowd.groups.fraction, crowd.reaction.scared, ...)"
+            )
+        if spec["scope"] != "world":
+            raise ScenarioError(
+                f"{where}: {path}: a task setting (the algorithm's); world: takes world settings"
+            )
+        if key == "crowd.n_pedestrians":
+            raise ScenarioError(f"{where}: {path}: the crowd's size is the scenario's crowd:")
+        x = _number(where, path, value)
+        out[key] = int(x) if spec["integer"] and x.is_integer() else x
+    try:
+        _core.resolve_config(out)
+    except ConfigError as err:
+        raise ScenarioError(f"{where}: world.{err}") from None
+    return out
 
 
 def _success(where: str, v: Any, n_people: int) -> Success:

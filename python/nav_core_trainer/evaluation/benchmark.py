@@ -18,7 +18,9 @@ per scenario and algorithm) and ``gifs/`` (one per scenario).
 
 With ``--jobs N`` or ``--ray`` every (algorithm, scenario) is one job; the jobs send their
 recordings back, so the files and ``results.json`` are those of ``--jobs 1``. The same command
-twice writes the same ``results.json``.
+twice writes the same ``results.json``. A scenario's ``world:`` engine settings (groups,
+reactions, the crowd model, perturbations...) are its worlds' config for every algorithm, and
+recorded in each episode's ``meta.extra["world_settings"]``.
 """
 
 from __future__ import annotations
@@ -170,6 +172,8 @@ def run_scenario(
             "people": people,
             "crowd": scenario.crowd,
             "time_limit": scenario.time_limit,
+            # the scenario's engine settings, for every algorithm alike (only when it has any)
+            **({"world_settings": dict(scenario.world)} if scenario.world else {}),
             **reference_path_extra(scene["path"], float(scene["robot_pose"][2])),
             **pedestrian_radii_extra(env.pedestrian_radii(i), radius),
         }

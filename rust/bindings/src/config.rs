@@ -45,6 +45,18 @@ pub(crate) fn crowd_models() -> Vec<&'static str> {
         .collect()
 }
 
+/// The world settings `overrides` resolve to, as `{dotted.name: value}` (`default_config()`'s
+/// keys): the defaults, the derived values and the overrides, checked as a world checks them
+/// (a ConfigError naming the key); `crowd.model` is checked, not listed.
+#[pyfunction]
+#[pyo3(signature = (overrides=None))]
+pub(crate) fn resolve_config<'py>(
+    py: Python<'py>,
+    overrides: Option<&Bound<'py, PyDict>>,
+) -> PyResult<Bound<'py, PyDict>> {
+    world_dict(py, &parse_config(overrides)?)
+}
+
 /// Every config field and its default, as `{dotted.name: value}`.
 #[pyfunction]
 pub(crate) fn default_config(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {

@@ -14,7 +14,10 @@ mod world;
 
 use pyo3::prelude::*;
 
-use config::{crowd_models, default_config, default_task_config, local_planners, settings_schema};
+use config::{
+    crowd_models, default_config, default_task_config, local_planners, resolve_config,
+    settings_schema,
+};
 use control::{PyControlStep, SafetyController};
 use planners::{
     backoff, command_clearance, costmap_from_scan, dwa_plan, pure_pursuit, waypoint_ahead,
@@ -38,6 +41,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(backoff, m)?)?;
     m.add_function(wrap_pyfunction!(command_clearance, m)?)?;
     m.add_function(wrap_pyfunction!(default_config, m)?)?;
+    m.add_function(wrap_pyfunction!(resolve_config, m)?)?;
     m.add_function(wrap_pyfunction!(default_task_config, m)?)?;
     m.add_function(wrap_pyfunction!(settings_schema, m)?)?;
     m.add_function(wrap_pyfunction!(local_planners, m)?)?;
