@@ -11,7 +11,10 @@
     v(rho) = 1.34 (1 - exp(-1.913 (1/rho - 1/5.4))).
 
 Writes docs/crowd/speed_density.png and prints the tables (docs/crowd.md holds a run).
-Usage: python benchmarks/bench_crowd_models.py [--passes 100] [--quick]
+``--compare KEY=VALUE ...`` runs both parts again with those settings on top (the headway
+rule: ``--compare crowd.headway.time=0.9 crowd.headway.min_gap=0.1``), drawn beside the
+first curves, with each curve's largest distance from Weidmann's.
+Usage: python benchmarks/bench_crowd_models.py [--passes 100] [--quick] [--compare K=V ...]
 """
 
 from __future__ import annotations
@@ -29,11 +32,21 @@ from nav_core._core import crowd_models
 ROBOT_R = 0.25
 PED_R = 0.25
 EXTRA: dict[str, float] = {}  # --set overrides for every world
+COMPARE: dict[str, float] = {}  # --compare overrides, on for the second set of runs
 
 
 def world_config(model: str) -> dict[str, Any]:
-    """The engine overrides of every world here: ``crowd.model`` (a string) and ``--set``."""
-    return {"crowd.model": model, **EXTRA}
+    """The engine overrides of every world here: ``crowd.model`` (a string), ``--set`` and,
+    in a second run, ``--compare``."""
+    return {"crowd.model": model, **EXTRA, **COMPARE}
+
+
+def parse_settings(items: list[str]) -> dict[str, float]:
+    out = {}
+    for kv in items:
+        k, v = kv.split("=", 1)
+        out[k] = float(v)
+    return out
 
 
 def weidmann(rho: np.ndarray) -> np.ndarray:
@@ -177,6 +190,15 @@ def main() -> None:
     ap.add_argument("--quick", action="store_true", help="fewer densities, shorter runs")
     ap.add_argument("--out", type=Path, default=Path("docs/crowd/speed_density.png"))
     ap.add_argument("--models", nargs="*", default=crowd_models())
+    ap.add_argument("--rhos", nargs="*", type=float, help="densities of (b) [1/m^2]")
+    ap.add_argument("--no-passing", action="store_true", help="only (b)")
+    ap.add_argument(
+        "--compare",
+        nargs="*",
+        default=[],
+        metavar="KEY=VALUE",
+        help="settings of a second run of both parts, drawn beside the first",
+    )
     ap.add_argument(
         "--set",
         nargs="*",
@@ -185,10 +207,25 @@ def main() -> None:
         help="engine overrides for every world (e.g. crowd.ttc.margin=0.2)",
     )
     args = ap.parse_args()
-    for kv in args.set:
-        k, v = kv.split("=", 1)
-        EXTRA[k] = float(v)
+    EXTRA.update(parse_settings(args.set))
+    compare = parse_settings(args.compare)
+    runs = [("", {})] + ([(" " + " ".join(args.compare), compare)] if compare else [])
+    if not args.no_passing:
+        for label, settings in runs:
+            COMPARE.clear()
+            COMPARE.update(settings)
+            contacts_table(args, label)
+    if args.no_density:
+        return
+    curves = {}
+    for label, settings in runs:
+        COMPARE.clear()
+        COMPARE.update(settings)
+        curves.update(density_curves(args, label))
+    plot(args, curves)
 
+
+def contacts_table(args: argparse.Namespace, label: str) -> None:
     seeds = range(args.seed, args.seed + args.seeds)
     print(
         "(a) contacts per 100 people passing a stopped robot (corridor 24 m x 2.4 m, "
@@ -203,47 +240,64 @@ def main() -> None:
         each = ", ".join(f"{r['per_100']:.0f}" for r in runs)
         timeouts = sum(r["timeouts"] for r in runs)
         print(
-            f"| {m} | {done} | {hit} | {100.0 * hit / done:.2f} | {each} | {timeouts} |", flush=True
+            f"| {m}{label} | {done} | {hit} | {100.0 * hit / done:.2f} | {each} | {timeouts} |",
+            flush=True,
         )
-    if args.no_density:
-        return
 
-    rhos = [0.5, 1.5, 2.5, 3.5] if args.quick else [0.25, 0.5, 1.0, 1.5, 2.0, 2.5, 3.0, 3.5, 4.0]
+
+def density_curves(args: argparse.Namespace, label: str) -> dict[str, list[tuple[float, float]]]:
+    rhos = args.rhos or (
+        [0.5, 1.5, 2.5, 3.5] if args.quick else [0.25, 0.5, 1.0, 1.5, 2.0, 2.5, 3.0, 3.5, 4.0]
+    )
     warmup, measure = (10.0, 10.0) if args.quick else (20.0, 30.0)
-    print("\n(b) speed-density, periodic corridor 17 m x 3 m (measured in the middle 10 m)")
-    print("| model | " + " | ".join(f"rho {r}" for r in rhos) + " |")
-    print("|---|" + "---|" * len(rhos))
+    print(f"\n(b) speed-density{label}, periodic corridor 17 m x 3 m (measured in the middle 10 m)")
+    print("| model | " + " | ".join(f"rho {r}" for r in rhos) + " | largest off Weidmann |")
+    print("|---|" + "---|" * (len(rhos) + 1))
     curves = {}
     for m in args.models:
         pts = [speed_density(m, r, args.seed, warmup, measure) for r in rhos]
-        curves[m] = pts
-        print(f"| {m} | " + " | ".join(f"{d:.2f}: {v:.2f}" for d, v in pts) + " |", flush=True)
-    grid = np.linspace(0.2, 5.4, 200)
+        curves[m + label] = pts
+        off = max(abs(v - weidmann(np.array([d]))[0]) for d, v in pts)
+        print(
+            f"| {m}{label} | "
+            + " | ".join(f"{d:.2f}: {v:.2f}" for d, v in pts)
+            + f" | {off:.2f} m/s |",
+            flush=True,
+        )
     print(
         "| Weidmann | "
-        + " | ".join(
-            f"{d:.2f}: {weidmann(np.array([d]))[0]:.2f}" for d, _ in curves[args.models[0]]
-        )
+        + " | ".join(f"{d:.2f}: {weidmann(np.array([d]))[0]:.2f}" for d, _ in pts)
         + " |"
     )
+    return curves
+
+
+def plot(args: argparse.Namespace, curves: dict[str, list[tuple[float, float]]]) -> None:
+    grid = np.linspace(0.2, 5.4, 200)
 
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, ax = plt.subplots(figsize=(6, 4))
-    ax.plot(grid, weidmann(grid), "k-", label="Weidmann (1993)")
-    for m, marker in zip(args.models, "osd^v", strict=False):
-        d, v = zip(*curves[m], strict=True)
-        ax.plot(d, v, marker=marker, ls="--", label=m)
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    ax.plot(grid, weidmann(grid), "k-", lw=2, label="Weidmann (1993)")
+    colours = ["C0", "C1", "C2", "C3", "C4"]
+    for m, marker, colour in zip(args.models, "osd^v", colours, strict=False):
+        for name, v in curves.items():
+            if name.split(" ")[0] != m:
+                continue
+            d, speed = zip(*v, strict=True)
+            again = name != m  # the --compare run: solid, beside the dashed first run
+            ax.plot(d, speed, marker=marker, ls="-" if again else "--", color=colour,
+                    mfc=colour if again else "none", label=name.replace("crowd.", ""))  # fmt: skip
     ax.set_xlabel("density [1/m$^2$]")
     ax.set_ylabel("mean speed [m/s]")
     ax.set_xlim(0, 5.5)
     ax.set_ylim(0, 1.6)
     ax.set_title("Corridor speed-density per crowd.model")
     ax.grid(alpha=0.3)
-    ax.legend()
+    ax.legend(fontsize=7)
     fig.tight_layout()
     args.out.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(args.out, dpi=120)

@@ -50,7 +50,12 @@ def test_env_config_reaches_the_engine() -> None:
 
 def test_sim_bridge_parameters() -> None:
     sim_bridge = pytest.importorskip("nav_core_robot.sim_bridge")
-    params = {"crowd_groups_fraction": 0.0, "crowd_conversations": 0, "crowd_queues": 0}
+    params = {
+        "crowd_groups_fraction": 0.0,
+        "crowd_conversations": 0,
+        "crowd_queues": 0,
+        "crowd_headway_time": 0.0,
+    }
     assert sim_bridge._together_config(params) == {}
     params["crowd_queues"] = 2
     assert sim_bridge._together_config(params) == {"crowd.queues.count": 2.0}

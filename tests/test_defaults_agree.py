@@ -62,8 +62,8 @@ def test_every_mirrored_parameter_is_the_engines_setting() -> None:
         assert tables["navigator"][name].engine == key, name
     mirrored = [(n, name, p) for n, t in tables.items() for name, p in t.items() if p.engine]
     # + sim_bridge's crowd size, its 8 reaction and kind shares and its groups, conversations
-    # and queues (3), the logger's radius
-    assert len(mirrored) == len(ENGINE_SETTINGS) + 2 + 8 + 3
+    # and queues (3), its headway time (1), the logger's radius
+    assert len(mirrored) == len(ENGINE_SETTINGS) + 2 + 8 + 3 + 1
     for node, name, p in mirrored:
         s = schema[p.engine]
         b = p.bounds

@@ -17,6 +17,7 @@ sim_bridge:
     crowd_groups_fraction: 0.0        # share of the crowd's people who walk in groups (0 = none); the engine's crowd.groups.fraction; [0, 1]
     crowd_conversations: 0            # standing conversations (F-formations) drawn from the crowd at each reset; the engine's crowd.conversations.count; [0, 100]
     crowd_queues: 0                   # queues drawn at the map's places at each reset (from the crowd); the engine's crowd.queues.count; [0, 100]
+    crowd_headway_time: 0.0           # [s] headway rule: a walker's desired speed is capped at (free gap to the person ahead walking its way - crowd.headway.min_gap) / this (0 = off; docs/crowd.md); the engine's crowd.headway.time; [0, 10]
     seed: 0                           # world seed; >= 0
     start_pose: [6.025, 13.025, 0.0]  # [m, m, rad] robot start (x, y, yaw), unless start_place (default: the hospital lobby)
     start_place: ''                   # name of a map place to start at ('' = use start_pose)

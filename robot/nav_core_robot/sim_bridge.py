@@ -67,6 +67,7 @@ PARAMETERS: dict[str, Parameter] = {
     "crowd_groups_fraction": engine_parameter("crowd.groups.fraction"),
     "crowd_conversations": engine_parameter("crowd.conversations.count"),
     "crowd_queues": engine_parameter("crowd.queues.count"),
+    "crowd_headway_time": engine_parameter("crowd.headway.time"),
     "seed": P(0, "world seed", at_least(0)),
     "start_pose": P(
         [6.025, 13.025, 0.0],
@@ -118,11 +119,13 @@ def _mix_config(p: Any) -> dict[str, Any]:
     return {key: float(p[name]) for name, key in keys if float(p[name]) > 0.0}
 
 
-#: parameter -> the engine setting it mirrors: walking groups, conversations, queues.
+#: parameter -> the engine setting it mirrors: walking groups, conversations, queues, the
+#: headway rule (docs/crowd.md).
 _TOGETHER = {
     "crowd_groups_fraction": "crowd.groups.fraction",
     "crowd_conversations": "crowd.conversations.count",
     "crowd_queues": "crowd.queues.count",
+    "crowd_headway_time": "crowd.headway.time",
 }
 
 

@@ -119,6 +119,14 @@ fn benches(c: &mut Criterion) {
         c.bench_function(&format!("crowd_step_{n}_pedestrians_groups"), |b| {
             b.iter(|| w.crowd_only_step())
         });
+        // The headway rule (world/headway.rs) at its calibrated values, in the social force.
+        let (map_n, mut cfg_n) = static_map(n);
+        cfg_n.crowd.headway.time = 0.2;
+        cfg_n.crowd.headway.min_gap = 0.0;
+        let mut w = World::new(map_n, cfg_n, 1).unwrap();
+        c.bench_function(&format!("crowd_step_{n}_pedestrians_headway"), |b| {
+            b.iter(|| w.crowd_only_step())
+        });
     }
 
     let mut w = World::new(map.clone(), cfg, 2).unwrap();

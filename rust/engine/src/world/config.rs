@@ -1,6 +1,7 @@
 //! World settings: the robot, the crowd, timing, and the dotted-name access the bindings use.
 
 use super::groups::GroupConfig;
+use super::headway::HeadwayConfig;
 use crate::astar::PlannerConfig;
 use crate::crowd_models::{CrowdModel, OrcaConfig, TtcConfig};
 use crate::error::{check_range, config_error, Result};
@@ -87,6 +88,9 @@ pub struct CrowdConfig {
     pub kind: KindConfig,
     /// Walking groups, conversations and queues (`world/groups.rs`; all off by default).
     pub groups: GroupConfig,
+    /// The headway rule: desired speed capped by the gap to the person ahead
+    /// (`crowd.headway.*`; off by default).
+    pub headway: HeadwayConfig,
 }
 
 impl Default for CrowdConfig {
@@ -110,6 +114,7 @@ impl Default for CrowdConfig {
             reaction: ReactionConfig::default(),
             kind: KindConfig::default(),
             groups: GroupConfig::default(),
+            headway: HeadwayConfig::default(),
         }
     }
 }
@@ -203,6 +208,7 @@ impl WorldConfig {
         c.reaction.validate()?;
         c.kind.validate()?;
         c.groups.validate()?;
+        c.headway.validate()?;
         self.lidar.validate()?;
         self.costmap.validate()?;
         self.perturb.validate()?;
@@ -317,6 +323,8 @@ macro_rules! config_fields {
             "crowd.queues.service_time" => crowd.groups.service_time: f32, closed(0.0, 1e5), "s", "mean service time at a queue's head (each in [0.5, 1.5] of it)",
             "crowd.queues.spacing" => crowd.groups.queue_spacing: f32, closed(0.3, 3.0), "m", "distance between people in a queue",
             "crowd.queues.join_rate" => crowd.groups.queue_join_rate: f32, closed(0.0, 10.0), "1/s", "rate at which a lone walker is sent to a queue shorter than crowd.queues.length",
+            "crowd.headway.time" => crowd.headway.time: f32, closed(0.0, 10.0), "s", "headway rule: a walker's desired speed is capped at (free gap to the person ahead walking its way - crowd.headway.min_gap) / this (0 = off; docs/crowd.md)",
+            "crowd.headway.min_gap" => crowd.headway.min_gap: f32, closed(0.0, 5.0), "m", "headway rule: free gap (footprint to footprint) to the person ahead at which a walker stands",
             "planner.lethal_radius" => planner.lethal_radius: f32, closed(0.0, 5.0), "m", "global planner: cells closer than this to an obstacle are impassable",
             "planner.cost_radius" => planner.cost_radius: f32, closed(0.0, 10.0), "m", "global planner: cells closer than this to an obstacle cost extra",
             "planner.cost_weight" => planner.cost_weight: f32, closed(0.0, 1e4), "", "global planner: extra cost per metre at the lethal radius",

@@ -32,7 +32,7 @@ pub(super) struct Pedestrian {
 
 impl Pedestrian {
     /// The group it walks with (0: none).
-    fn group(&self) -> u32 {
+    pub(super) fn group(&self) -> u32 {
         self.script.as_ref().map_or(0, |s| s.script.group)
     }
 }
@@ -224,8 +224,14 @@ impl World {
             ..f
         };
         let time = self.time;
-        let positions: Vec<[f32; 2]> = if self.social.active() {
+        let headway = self.cfg.crowd.headway.time > 0.0;
+        let positions: Vec<[f32; 2]> = if self.social.active() || headway {
             agents.iter().map(|a| a.pos).collect()
+        } else {
+            Vec::new()
+        };
+        let velocities: Vec<[f32; 2]> = if headway {
+            agents.iter().map(|a| a.vel).collect()
         } else {
             Vec::new()
         };
@@ -252,6 +258,11 @@ impl World {
                 self.steer_around(i, a.pos, e, desired)
             } else {
                 (e, desired)
+            };
+            let (desired, headway_cap) = if headway && held.is_none() {
+                self.headway_limit(i, &positions, &velocities, desired)
+            } else {
+                (desired, None)
             };
             let mut force = wall_repulsion(&f, &self.map.grid, a.pos);
             let near = |b: &Agent| {
@@ -305,6 +316,7 @@ impl World {
             }
             let vmax = f.vmax_factor * v0 * react.speed_cap;
             let v = integrate_velocity(&f, a.vel, desired, force, dt, vmax);
+            let v = super::headway::forward_capped(v, headway_cap);
             let body = self.peds[i].body;
             self.physics.bodies[body].set_linvel(Vector::new(v[0], v[1]), true);
         }

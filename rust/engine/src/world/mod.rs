@@ -4,6 +4,7 @@
 mod config;
 mod crowd;
 mod groups;
+mod headway;
 mod kinds;
 mod models;
 mod perturb;
@@ -15,6 +16,7 @@ mod static_map;
 
 pub use config::{CrowdConfig, RobotConfig, Timing, WorldConfig};
 pub use groups::{ConversationSpec, GroupConfig};
+pub use headway::HeadwayConfig;
 pub use kinds::{KindConfig, PersonKind};
 pub use perturb::PerturbConfig;
 pub use physics::Contacts;

@@ -35,8 +35,14 @@ impl World {
         let f = self.cfg.crowd.forces;
         let mut near: Vec<(f32, usize)> = Vec::new();
         let social = self.social.active();
-        let positions: Vec<[f32; 2]> = if social {
+        let headway = self.cfg.crowd.headway.time > 0.0;
+        let positions: Vec<[f32; 2]> = if social || headway {
             people.iter().map(|p| p.pos).collect()
+        } else {
+            Vec::new()
+        };
+        let velocities: Vec<[f32; 2]> = if headway {
+            people.iter().map(|p| p.vel).collect()
         } else {
             Vec::new()
         };
@@ -44,7 +50,9 @@ impl World {
             let a = people[i];
             let v0 = self.peds[i].desired_speed;
             // Standing in a conversation or a queue, or walking (groups.rs).
-            let (e, desired) = match self.held_desired(i, a.pos, v0) {
+            let held = self.held_desired(i, a.pos, v0);
+            let walking = held.is_none();
+            let (e, desired) = match held {
                 Some(held) => held,
                 None => {
                     let e = self.desired_direction(i, a.pos);
@@ -59,6 +67,12 @@ impl World {
                 self.steer_around(i, a.pos, e, desired)
             } else {
                 (e, desired)
+            };
+            // The headway rule (world/headway.rs; off by default).
+            let (desired, headway_cap) = if headway && walking {
+                self.headway_limit(i, &positions, &velocities, desired)
+            } else {
+                (desired, None)
             };
             let vmax = f.vmax_factor * v0 * react.speed_cap;
             let mut wall = wall_repulsion(&f, &self.map.grid, a.pos);
@@ -138,6 +152,7 @@ impl World {
                     orca_velocity(&c, &me, &agents, preferred, vmax, dt)
                 }
             };
+            let v = super::headway::forward_capped(v, headway_cap);
             let body = self.peds[i].body;
             self.physics.bodies[body].set_linvel(Vector::new(v[0], v[1]), true);
         }
