@@ -81,6 +81,7 @@ PARAMETERS: dict[str, Parameter] = {
     "crowd_groups_fraction": engine_parameter("crowd.groups.fraction"),
     "crowd_conversations": engine_parameter("crowd.conversations.count"),
     "crowd_queues": engine_parameter("crowd.queues.count"),
+    "crowd_headway_time": engine_parameter("crowd.headway.time"),
     # What a real robot adds (docs/robustness.md): passed to the engine as declared there.
     **{
         name: engine_parameter(key, _PERTURBATION_NOTES.get(key, ""))
@@ -137,11 +138,13 @@ def _mix_config(p: Any) -> dict[str, Any]:
     return {key: float(p[name]) for name, key in keys if float(p[name]) > 0.0}
 
 
-#: parameter -> the engine setting it mirrors: walking groups, conversations, queues.
+#: parameter -> the engine setting it mirrors: walking groups, conversations, queues, the
+#: headway rule (docs/crowd.md).
 _TOGETHER = {
     "crowd_groups_fraction": "crowd.groups.fraction",
     "crowd_conversations": "crowd.conversations.count",
     "crowd_queues": "crowd.queues.count",
+    "crowd_headway_time": "crowd.headway.time",
 }
 
 
