@@ -345,6 +345,18 @@ impl ControlStep {
         self.detour_clearance = clearance;
     }
 
+    /// Whether the expert's planner reads people ([`ControlStep::set_people`]).
+    pub fn planner_uses_people(&self) -> bool {
+        self.planner.uses_people()
+    }
+
+    /// The people (robot frame) the expert's planner plans round from the next
+    /// [`ControlStep::update`] on, for a planner that reads them (ORCA, the social-force
+    /// robot); the others ignore them.
+    pub fn set_people(&mut self, people: &[PersonState]) {
+        self.planner.set_people(people);
+    }
+
     /// Starts a recovery when the robot has been stuck close to something for `stuck_steps`
     /// (call once per control period, after the robot moved).
     pub fn track_progress(&mut self, position: [f32; 2], min_obstacle_distance: f32) {

@@ -11,14 +11,9 @@ use nav_core_planners::{CostmapView, INSCRIBED};
 use crate::error::{check_range, Result};
 use crate::world::World;
 
-/// One person as the robot's layers see it, in the robot frame (x forward, y left).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct PersonState {
-    /// Centre [m].
-    pub position: [f32; 2],
-    /// Velocity [m/s] (the person's own, not relative to the robot).
-    pub velocity: [f32; 2],
-}
+/// One person as the robot's layers see it, in the robot frame (x forward, y left): centre,
+/// velocity and body radius (the planners' type, so the expert's planner reads the same list).
+pub use nav_core_planners::PersonState;
 
 /// The social costmap layer: an asymmetric Gaussian around each person, stretched ahead of
 /// them along their velocity (Kirby 2010; the shape of ROS's social_navigation_layers and
@@ -128,7 +123,8 @@ pub fn people_ground_truth(world: &World) -> Vec<PersonState> {
     let scan = world.scan();
     let n = scan.len();
     let mut out = Vec::new();
-    for row in world.pedestrians() {
+    let radii = world.pedestrian_radii();
+    for (row, radius) in world.pedestrians().into_iter().zip(radii) {
         if !row.iter().all(|x| x.is_finite()) {
             continue;
         }
@@ -147,7 +143,11 @@ pub fn people_ground_truth(world: &World) -> Vec<PersonState> {
                 continue;
             }
         }
-        out.push(PersonState { position, velocity });
+        out.push(PersonState {
+            position,
+            velocity,
+            radius,
+        });
     }
     out
 }
@@ -376,6 +376,7 @@ mod tests {
         let walker = PersonState {
             position: [2.0, 0.0],
             velocity: [-1.2, 0.0],
+            radius: 0.25,
         };
         let cfg = on();
         for d in [0.5f32, 1.0, 1.5] {
@@ -408,6 +409,7 @@ mod tests {
         let person = PersonState {
             position: [1.0, 0.0],
             velocity: [0.0, 0.0],
+            radius: 0.25,
         };
         add_people_cost(&on(), &[person], &mut map, size, 0.1);
         assert_eq!(map[0], 254);
@@ -430,6 +432,7 @@ mod tests {
             let person = PersonState {
                 position: [1.5, person_y],
                 velocity: [0.0, 0.0],
+                radius: 0.25,
             };
             bend_round_people(&mut path, &mut goal, &[person], 1.0, &map);
             let nearest = path
@@ -466,6 +469,7 @@ mod tests {
         let person = PersonState {
             position: [1.5, 0.1],
             velocity: [0.0, 0.0],
+            radius: 0.25,
         };
         bend_round_people(&mut path, &mut goal, &[person], 1.0, &map);
         for p in &path {

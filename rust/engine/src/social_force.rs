@@ -1,5 +1,7 @@
 //! Helbing & Molnar (1995) social force model: relaxation to a desired velocity, elliptical
 //! repulsion from other agents (the robot counts as one), exponential repulsion from walls.
+//! The forces themselves are `nav_core_planners::forces` (the social-force robot uses them
+//! too); this module holds the crowd's settings and their wall lookup.
 
 use crate::error::{check_range, Result};
 use crate::grid::Grid;
@@ -68,60 +70,35 @@ impl SocialForceConfig {
 }
 
 /// One agent as the force model sees it.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Agent {
-    /// Position [m].
-    pub pos: [f32; 2],
-    /// Velocity [m/s].
-    pub vel: [f32; 2],
-}
+pub use nav_core_planners::forces::Agent;
+
+use nav_core_planners::forces;
 
 /// Repulsive force on agent `a` [m/s^2] from agent `b` through the elliptical potential
-/// V(b) = V0 exp(-b / sigma), 2b = sqrt((|r| + |r - y|)^2 - |y|^2), y = v_b * step_time.
+/// V(b) = V0 exp(-b / sigma), 2b = sqrt((|r| + |r - y|)^2 - |y|^2), y = v_b * step_time
+/// ([`forces::agent_repulsion`], shared with the social-force robot).
 #[inline]
 pub fn agent_repulsion(cfg: &SocialForceConfig, a: &Agent, b: &Agent) -> [f32; 2] {
-    let r = [a.pos[0] - b.pos[0], a.pos[1] - b.pos[1]];
-    let y = [b.vel[0] * cfg.step_time, b.vel[1] * cfg.step_time];
-    let ry = [r[0] - y[0], r[1] - y[1]];
-    let na = (r[0] * r[0] + r[1] * r[1]).sqrt().max(1e-6);
-    let nb = (ry[0] * ry[0] + ry[1] * ry[1]).sqrt().max(1e-6);
-    let ny2 = y[0] * y[0] + y[1] * y[1];
-    let bb = (((na + nb) * (na + nb) - ny2).max(1e-12)).sqrt() * 0.5;
-    // grad_r b = (A + B) (r/A + (r - y)/B) / (4 b)
-    let k = (na + nb) / (4.0 * bb.max(1e-6));
-    let grad = [k * (r[0] / na + ry[0] / nb), k * (r[1] / na + ry[1] / nb)];
-    let mag = cfg.v0 / cfg.sigma * (-bb / cfg.sigma).exp();
-    [mag * grad[0], mag * grad[1]]
+    forces::agent_repulsion(cfg.v0, cfg.sigma, cfg.step_time, a, b)
 }
 
 /// Field-of-view weight: 1 if `other` lies within the half-angle of `e` (desired direction)
 /// as seen from `pos`, else `out_of_view_weight`.
 #[inline]
 pub fn view_weight(cfg: &SocialForceConfig, e: [f32; 2], pos: [f32; 2], other: [f32; 2]) -> f32 {
-    let d = [other[0] - pos[0], other[1] - pos[1]];
-    let n = (d[0] * d[0] + d[1] * d[1]).sqrt();
-    if n < 1e-6 {
-        return 1.0;
-    }
-    let cos = (e[0] * d[0] + e[1] * d[1]) / n;
-    if cos >= cfg.fov_deg.to_radians().cos() {
-        1.0
-    } else {
-        cfg.out_of_view_weight
-    }
+    forces::view_weight(cfg.fov_deg, cfg.out_of_view_weight, e, pos, other)
 }
 
 /// Wall repulsion [m/s^2]: U0/R exp(-d/R) along the direction away from the nearest wall point.
 #[inline]
 pub fn wall_repulsion(cfg: &SocialForceConfig, grid: &Grid, pos: [f32; 2]) -> [f32; 2] {
-    let Some((d, q)) = grid.nearest_obstacle_fast(pos) else {
-        return [0.0, 0.0];
-    };
-    if d > cfg.cutoff || d < 1e-6 {
-        return [0.0, 0.0];
-    }
-    let mag = cfg.u0 / cfg.r * (-d / cfg.r).exp();
-    [mag * (pos[0] - q[0]) / d, mag * (pos[1] - q[1]) / d]
+    forces::obstacle_repulsion(
+        cfg.u0,
+        cfg.r,
+        cfg.cutoff,
+        pos,
+        grid.nearest_obstacle_fast(pos),
+    )
 }
 
 /// New velocity after `dt`: exact exponential relaxation toward `desired` (time constant tau)
@@ -135,16 +112,7 @@ pub fn integrate_velocity(
     dt: f32,
     vmax: f32,
 ) -> [f32; 2] {
-    let decay = (-dt / cfg.tau).exp();
-    let mut v = [
-        desired[0] + (vel[0] - desired[0]) * decay + other_force[0] * dt,
-        desired[1] + (vel[1] - desired[1]) * decay + other_force[1] * dt,
-    ];
-    let s = (v[0] * v[0] + v[1] * v[1]).sqrt();
-    if s > vmax {
-        v = [v[0] * vmax / s, v[1] * vmax / s];
-    }
-    v
+    forces::integrate_velocity(cfg.tau, vel, desired, other_force, dt, vmax)
 }
 
 #[cfg(test)]

@@ -477,12 +477,18 @@ impl NavTask {
         let resolution = w.config().costmap.resolution;
         let pc = self.cfg.people_cost;
         let social = pc.amplitude > 0.0 || pc.path_clearance > 0.0;
-        let people = if social {
+        // A planner that plans round people (ORCA, the social-force robot) gets the same
+        // ground-truth list as the social layer: privileged information (docs/planners.md).
+        let planner_people = self.control.planner_uses_people();
+        let people = if social || planner_people {
             people_ground_truth(w)
         } else {
             Vec::new()
         };
         self.control.bend_round_people(&people, pc.path_clearance);
+        if planner_people {
+            self.control.set_people(&people);
+        }
         let costmap = if pc.amplitude > 0.0 {
             // The expert plans on the lidar costmap plus the social layer; the observation
             // keeps the lidar costmap alone.

@@ -18,6 +18,8 @@ mod backoff;
 mod costmap;
 mod dwa;
 mod error;
+pub mod forces;
+mod holonomic;
 mod local;
 mod mppi;
 mod pure_pursuit;
@@ -29,7 +31,10 @@ pub use dwa::{
     dwa_plan, dwa_plan_with_trajectories, DwaConfig, DwaPlanner, DwaResult, ScoredTrajectory,
 };
 pub use error::PlannerError;
-pub use local::{LocalCommand, LocalPlanner, LocalPlannerConfig, MotionLimits, PlannerKind};
+pub use holonomic::{path_carrot, Unicycle};
+pub use local::{
+    LocalCommand, LocalPlanner, LocalPlannerConfig, MotionLimits, PersonState, PlannerKind,
+};
 pub use mppi::{MppiConfig, MppiPlanner, MppiResult};
 pub use pure_pursuit::{pure_pursuit, PurePursuitConfig};
 pub use safety::{

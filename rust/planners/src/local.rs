@@ -30,6 +30,30 @@ pub struct LocalCommand {
     pub legal: bool,
 }
 
+/// One person as a planner is told about them, in the robot frame (x forward, y left).
+///
+/// In the simulator the engine's `people_ground_truth` fills these from the simulated people
+/// the lidar sees (privileged information: exact positions and velocities); a people tracker
+/// over the scan can fill them on a robot.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PersonState {
+    /// Centre \[m\].
+    pub position: [f32; 2],
+    /// Velocity \[m/s\] (the person's own, not relative to the robot).
+    pub velocity: [f32; 2],
+    /// Body radius \[m\].
+    pub radius: f32,
+}
+
+impl PersonState {
+    /// Whether robot-frame point `p` lies on this person's body grown by `margin` \[m\]:
+    /// the costmap's lidar hits that are this person and not a static obstacle.
+    pub fn covers(&self, p: [f32; 2], margin: f32) -> bool {
+        let (dx, dy) = (p[0] - self.position[0], p[1] - self.position[1]);
+        dx * dx + dy * dy <= (self.radius + margin).powi(2)
+    }
+}
+
 /// A local planner: from the costmap, the path, the goal and the velocity to a command.
 ///
 /// Frames as the crate docs say: `costmap` robot-centred and heading-up, `path` robot-frame
@@ -55,6 +79,16 @@ pub trait LocalPlanner: Send + Sync {
     /// an episode's commands do not depend on the episodes run before it. Stateless planners
     /// keep the default, which does nothing.
     fn reset(&mut self) {}
+
+    /// Whether the planner reads people ([`LocalPlanner::set_people`]): the control step
+    /// gathers them only for a planner that does, so the others cost nothing more.
+    fn uses_people(&self) -> bool {
+        false
+    }
+
+    /// The people around the robot for the next decisions (robot frame, the frame `plan`
+    /// gets). Planners that do not read people keep the default, which ignores them.
+    fn set_people(&mut self, _people: &[PersonState]) {}
 }
 
 /// Which local planner the expert runs.
