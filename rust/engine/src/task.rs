@@ -131,9 +131,11 @@ impl TaskConfig {
 }
 
 /// MPPI sized for the world's costmap ([`nav_core_planners::MppiConfig::sized_for`]; the
-/// robot's limits are already in).
+/// robot's limits are already in) and ORCA's footprint the world's robot's.
 fn mppi_for_world(mut planner: LocalPlannerConfig, world: &WorldConfig) -> LocalPlannerConfig {
     planner.mppi = planner.mppi.sized_for(0.5 * world.costmap.size_m);
+    // ORCA's footprint is the robot's.
+    planner.orca.radius = world.robot.radius;
     planner
 }
 
@@ -193,6 +195,35 @@ macro_rules! task_fields {
             "mppi.path_angle_weight" => planner.mppi.path_angle_weight: f32, closed(0.0, 1e9), "", "MPPI path angle critic weight",
             "mppi.prefer_forward_weight" => planner.mppi.prefer_forward_weight: f32, closed(0.0, 1e9), "", "MPPI prefer forward critic weight",
             "mppi.twirling_weight" => planner.mppi.twirling_weight: f32, closed(0.0, 1e9), "", "MPPI twirling critic weight (0: off, as Nav2's example configuration)",
+            "orca.v_max" => planner.orca.v_max: f32, closed(0.001, 20.0), "m/s", "ORCA: largest linear velocity and ORCA's speed limit (follows robot.v_max)",
+            "orca.w_max" => planner.orca.w_max: f32, closed(0.001, 20.0), "rad/s", "ORCA: largest |angular velocity| (follows robot.w_max)",
+            "orca.acc_v" => planner.orca.acc_v: f32, above(0.0), "m/s^2", "ORCA: linear acceleration limit (follows robot.acc_v)",
+            "orca.acc_w" => planner.orca.acc_w: f32, above(0.0), "rad/s^2", "ORCA: angular acceleration limit (follows robot.acc_w)",
+            "orca.radius" => planner.orca.radius: f32, closed(0.01, 5.0), "m", "ORCA: the robot's footprint radius (follows robot.radius)",
+            "orca.margin" => planner.orca.margin: f32, closed(0.0, 2.0), "m", "ORCA: added to the footprint for people and obstacles (room for the differential drive's lag)",
+            "orca.time_horizon" => planner.orca.time_horizon: f32, closed(0.01, 100.0), "s", "ORCA: people closer in time than this constrain the velocity (RVO2 timeHorizon)",
+            "orca.obstacle_time_horizon" => planner.orca.obstacle_time_horizon: f32, closed(0.01, 100.0), "s", "ORCA: costmap obstacles closer in time than this constrain the velocity (RVO2 timeHorizonObst)",
+            "orca.range" => planner.orca.range: f32, closed(0.0, 100.0), "m", "ORCA: people (simulator ground truth the lidar sees: privileged) farther than this, footprint gap, are ignored (RVO2 neighborDist)",
+            "orca.max_neighbours" => planner.orca.max_neighbours: usize, closed(1.0, 1000.0), "", "ORCA: at most this many nearest people (RVO2 maxNeighbors)",
+            "orca.responsibility" => planner.orca.responsibility: f32, closed(0.001, 1.0), "", "ORCA: the robot's share of avoiding a person (0.5 reciprocal, 1 all of it)",
+            "orca.lookahead" => planner.orca.lookahead: f32, closed(0.0, 50.0), "m", "ORCA: heads for the first path point this far ahead",
+            "orca.turn_gain" => planner.orca.turn_gain: f32, closed(0.01, 100.0), "1/s", "ORCA: turn rate per radian between the heading and ORCA's velocity",
+            "social_force.v_max" => planner.social_force.v_max: f32, closed(0.001, 20.0), "m/s", "social-force robot: largest linear velocity and the model's speed cap (follows robot.v_max)",
+            "social_force.w_max" => planner.social_force.w_max: f32, closed(0.001, 20.0), "rad/s", "social-force robot: largest |angular velocity| (follows robot.w_max)",
+            "social_force.acc_v" => planner.social_force.acc_v: f32, above(0.0), "m/s^2", "social-force robot: linear acceleration limit (follows robot.acc_v)",
+            "social_force.acc_w" => planner.social_force.acc_w: f32, above(0.0), "rad/s^2", "social-force robot: angular acceleration limit (follows robot.acc_w)",
+            "social_force.speed" => planner.social_force.speed: f32, closed(0.0, 20.0), "m/s", "social-force robot: desired speed toward the carrot (follows robot.v_max)",
+            "social_force.tau" => planner.social_force.tau: f32, closed(0.001, 100.0), "s", "social-force robot: relaxation time toward the desired velocity (crowd.tau's default)",
+            "social_force.v0" => planner.social_force.v0: f32, closed(0.0, 1e3), "m^2/s^2", "social-force robot: person repulsion strength V0 (people: simulator ground truth the lidar sees, privileged)",
+            "social_force.sigma" => planner.social_force.sigma: f32, closed(0.001, 10.0), "m", "social-force robot: person repulsion range sigma",
+            "social_force.step_time" => planner.social_force.step_time: f32, closed(0.0, 10.0), "s", "social-force robot: time of the elliptical potential's step length",
+            "social_force.u0" => planner.social_force.u0: f32, closed(0.0, 1e3), "m^2/s^2", "social-force robot: repulsion strength U0 of the nearest costmap obstacle",
+            "social_force.r" => planner.social_force.r: f32, closed(0.001, 10.0), "m", "social-force robot: obstacle repulsion range R",
+            "social_force.fov_deg" => planner.social_force.fov_deg: f32, closed(0.0, 180.0), "deg", "social-force robot: half field of view",
+            "social_force.out_of_view_weight" => planner.social_force.out_of_view_weight: f32, closed(0.0, 1.0), "", "social-force robot: weight of people outside the field of view",
+            "social_force.cutoff" => planner.social_force.cutoff: f32, closed(0.0, 100.0), "m", "social-force robot: people and obstacles farther than this are ignored",
+            "social_force.lookahead" => planner.social_force.lookahead: f32, closed(0.0, 50.0), "m", "social-force robot: heads for the first path point this far ahead",
+            "social_force.turn_gain" => planner.social_force.turn_gain: f32, closed(0.01, 100.0), "1/s", "social-force robot: turn rate per radian between the heading and the model's velocity",
             "pure_pursuit.lookahead" => safety.pursuit.lookahead: f32, above(0.0), "m", "safe policy: pure-pursuit lookahead",
             "pure_pursuit.speed" => safety.pursuit.speed: f32, at_least(0.0), "m/s", "safe policy: pure-pursuit speed",
             "pure_pursuit.w_max" => safety.pursuit.w_max: f32, above(0.0), "rad/s", "safe policy: largest |angular velocity| (follows robot.w_max)",

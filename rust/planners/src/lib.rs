@@ -5,6 +5,8 @@
 //! * [`dwa_plan`]: the Dynamic Window Approach as ROS `dwa_local_planner`, the expert.
 //! * [`MppiPlanner`]: Model Predictive Path Integral control as Nav2's
 //!   `nav2_mppi_controller`.
+//! * [`OrcaPlanner`]: the robot as an ORCA agent among the people (`dodgy_2d`).
+//! * [`SocialForcePlanner`]: the robot as one more pedestrian of the social force model.
 //! * [`pure_pursuit`]: the supervisor's safe policy.
 //! * [`backoff`]: moving away from what is close, after checking the way.
 //! * [`SafetyController`]: both of them with the memory that keeps them making progress.
@@ -22,8 +24,10 @@ pub mod forces;
 mod holonomic;
 mod local;
 mod mppi;
+mod orca;
 mod pure_pursuit;
 mod safety;
+mod social_force;
 
 pub use backoff::{backoff, BackoffConfig, BackoffMode};
 pub use costmap::{CostmapView, INSCRIBED, LETHAL};
@@ -36,8 +40,10 @@ pub use local::{
     LocalCommand, LocalPlanner, LocalPlannerConfig, MotionLimits, PersonState, PlannerKind,
 };
 pub use mppi::{MppiConfig, MppiPlanner, MppiResult};
+pub use orca::{OrcaPlanner, OrcaPlannerConfig};
 pub use pure_pursuit::{pure_pursuit, PurePursuitConfig};
 pub use safety::{
     command_clearance, EscalationConfig, MotionWindow, SafetyActions, SafetyConfig,
     SafetyController, Scan, COMMAND_HORIZON_RANGE,
 };
+pub use social_force::{SocialForcePlanner, SocialForcePlannerConfig};

@@ -17,6 +17,8 @@ use crate::costmap::CostmapView;
 use crate::dwa::{DwaConfig, DwaPlanner};
 use crate::error::PlannerError;
 use crate::mppi::{MppiConfig, MppiPlanner};
+use crate::orca::{OrcaPlanner, OrcaPlannerConfig};
+use crate::social_force::{SocialForcePlanner, SocialForcePlannerConfig};
 
 /// One local-planner decision.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -99,12 +101,20 @@ pub enum PlannerKind {
     Dwa,
     /// Model Predictive Path Integral control, as Nav2's ([`MppiPlanner`]).
     Mppi,
+    /// The robot as an ORCA agent among the people it is told about ([`OrcaPlanner`]).
+    Orca,
+    /// The robot as one more pedestrian of the social force model ([`SocialForcePlanner`]).
+    SocialForce,
 }
 
 impl PlannerKind {
     /// Every kind with its name, the one list the settings parsers read.
-    pub const ALL: &'static [(&'static str, PlannerKind)] =
-        &[("dwa", PlannerKind::Dwa), ("mppi", PlannerKind::Mppi)];
+    pub const ALL: &'static [(&'static str, PlannerKind)] = &[
+        ("dwa", PlannerKind::Dwa),
+        ("mppi", PlannerKind::Mppi),
+        ("orca", PlannerKind::Orca),
+        ("social_force", PlannerKind::SocialForce),
+    ];
 
     /// The kind's name in the settings (`"dwa"`).
     pub fn name(self) -> &'static str {
@@ -149,6 +159,10 @@ pub struct LocalPlannerConfig {
     pub dwa: DwaConfig,
     /// MPPI's settings.
     pub mppi: MppiConfig,
+    /// ORCA's settings.
+    pub orca: OrcaPlannerConfig,
+    /// The social-force robot's settings.
+    pub social_force: SocialForcePlannerConfig,
 }
 
 impl LocalPlannerConfig {
@@ -157,7 +171,10 @@ impl LocalPlannerConfig {
     /// reversing, as ROS' `min_vel_x`); MPPI's motion model takes the robot's velocity and
     /// acceleration limits, its warm start shifts by the control period, and its horizon,
     /// noise and control cost are sized for `v_max` on the default 6 m costmap
-    /// ([`MppiConfig::sized_for`]; its `v_min` stays Nav2's -0.35 m/s).
+    /// ([`MppiConfig::sized_for`]; its `v_min` stays Nav2's -0.35 m/s); ORCA takes the
+    /// velocity and acceleration limits and the control period as its time step (its
+    /// footprint radius is the engine's to set: `MotionLimits` has none); the social-force
+    /// robot the same limits, its desired speed `v_max`.
     pub fn for_robot(limits: &MotionLimits) -> Self {
         Self {
             kind: PlannerKind::default(),
@@ -178,6 +195,23 @@ impl LocalPlannerConfig {
                 ..MppiConfig::default()
             }
             .sized_for(MPPI_COSTMAP_RADIUS),
+            orca: OrcaPlannerConfig {
+                v_max: limits.v_max,
+                w_max: limits.w_max,
+                acc_v: limits.acc_v,
+                acc_w: limits.acc_w,
+                control_period: limits.control_period,
+                ..OrcaPlannerConfig::default()
+            },
+            social_force: SocialForcePlannerConfig {
+                v_max: limits.v_max,
+                w_max: limits.w_max,
+                acc_v: limits.acc_v,
+                acc_w: limits.acc_w,
+                control_period: limits.control_period,
+                speed: limits.v_max,
+                ..SocialForcePlannerConfig::default()
+            },
         }
     }
 
@@ -185,7 +219,9 @@ impl LocalPlannerConfig {
     /// when it is set, not when the kind is switched later.
     pub fn validate(&self) -> Result<(), PlannerError> {
         self.dwa.validate()?;
-        self.mppi.validate()
+        self.mppi.validate()?;
+        self.orca.validate()?;
+        self.social_force.validate()
     }
 
     /// The running planner of kind `self.kind` (its settings validated).
@@ -193,6 +229,10 @@ impl LocalPlannerConfig {
         match self.kind {
             PlannerKind::Dwa => Ok(Box::new(DwaPlanner::new(self.dwa.clone())?)),
             PlannerKind::Mppi => Ok(Box::new(MppiPlanner::new(self.mppi.clone())?)),
+            PlannerKind::Orca => Ok(Box::new(OrcaPlanner::new(self.orca.clone())?)),
+            PlannerKind::SocialForce => Ok(Box::new(SocialForcePlanner::new(
+                self.social_force.clone(),
+            )?)),
         }
     }
 }
