@@ -44,7 +44,8 @@ def test_they_are_engine_planners_with_their_settings() -> None:
 def test_each_drives_an_episode_to_the_goal_the_same_way_twice(name: str) -> None:
     info, actions = run_episode({"local_planner": name}, seed=2, people=3)
     again, actions_again = run_episode({"local_planner": name}, seed=2, people=3)
-    assert info["is_success"] and again["is_success"]
+    assert info["is_success"]
+    assert again["is_success"]
     np.testing.assert_array_equal(actions, actions_again)
 
 
