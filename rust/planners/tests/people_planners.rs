@@ -280,4 +280,3 @@ fn the_people_planners_read_people_and_the_others_do_not() {
         assert_eq!(planner(kind).uses_people(), reads, "{name}");
     }
 }
-
