@@ -159,6 +159,45 @@ def test_policy_gets_the_documented_observation_and_drives() -> None:
     assert res.action == pytest.approx((0.3, 0.1))
 
 
+def test_a_people_reading_policy_gets_the_tracked_people_as_the_env_builds_them() -> None:
+    import nav_core
+    from nav_core import tracking
+
+    seen: list[dict[str, np.ndarray]] = []
+
+    class PeoplePolicy:
+        people_k = 3
+
+        def __call__(self, obs: dict[str, np.ndarray]) -> np.ndarray:
+            seen.append(obs)
+            return np.array([0.3, 0.0], np.float32)
+
+    ctrl = NavigationController(ControllerConfig(), PeoplePolicy(), Supervisor())
+    ctrl.set_path(PATH)
+    pose = (1.0, 0.5, 0.3)
+    # tracked people, rows (id, x, y, vx, vy) in the map frame: one near, one far beyond range
+    people = np.array([[7, 2.0, 1.0, -0.5, 0.0], [8, 40.0, 0.0, 0.0, 0.0]])
+    ctrl.step(_open_scan(), pose, (0.2, 0.0), people)
+    rows = seen[-1]["people"]
+    assert rows.shape == (3, 5)
+    max_range = tracking.tracker_settings(nav_core.default_task_config())["tracking.max_range"]
+    want = tracking.people_list(people[:, 1:5], pose, 3, max_range)
+    np.testing.assert_allclose(rows, want)
+    assert rows[0, 0] == 1.0
+    assert rows[1:, 0].sum() == 0.0  # the far one is out of range: one row present
+    ctrl.step(_open_scan(), pose, (0.2, 0.0), None)  # nothing tracked yet: no rows
+    assert seen[-1]["people"].shape == (3, 5)
+    assert seen[-1]["people"][:, 0].sum() == 0.0
+    # a policy that reads no people gets no people key
+    plain: list[dict[str, np.ndarray]] = []
+    ctrl2 = NavigationController(
+        ControllerConfig(), lambda obs: plain.append(obs) or np.zeros(2), Supervisor()
+    )
+    ctrl2.set_path(PATH)
+    ctrl2.step(_open_scan(), pose, (0.2, 0.0), people)
+    assert "people" not in plain[-1]
+
+
 def test_policy_failures_are_reported_not_hidden() -> None:
     from nav_core_robot.controller import ControllerError
 

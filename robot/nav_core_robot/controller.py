@@ -175,12 +175,6 @@ def load_policy(spec: str) -> PolicyFn | None:
             f"(pip install 'nav-core[train]'), but importing it failed: {exc}; "
             "or set policy: dwa"
         ) from exc
-    if getattr(fn, "people_k", 0):
-        # its observation has the tracked people's rows, which the node does not feed it yet
-        raise ConfigError(
-            f"policy {spec!r} reads the people rows of a people-aware observation, which the "
-            "robot node does not build yet; use a policy trained without --people-source"
-        )
     return fn
 
 
@@ -321,6 +315,14 @@ class NavigationController:
         self._nc = nav_core
         self.config = config
         self.policy = policy
+        self.people_k = int(getattr(policy, "people_k", 0))
+        """Rows of tracked people the policy reads (0: none)."""
+        self._people_range = math.inf
+        if self.people_k:  # the env's range for the people rows (tracking.max_range)
+            from nav_core import tracking
+
+            settings = tracking.tracker_settings(nav_core.default_task_config())
+            self._people_range = float(settings["tracking.max_range"])
         self.supervisor = supervisor
         self.path: npt.NDArray[np.float32] | None = None
         self._path_sent = False
@@ -365,6 +367,17 @@ class NavigationController:
         if callable(reset):
             reset()
 
+    def _people_rows(
+        self, people: npt.ArrayLike | None, pose: tuple[float, float, float]
+    ) -> npt.NDArray[np.float32]:
+        """The policy's ``people`` rows (present, x, y, vx, vy), robot frame, from the tracked
+        people, as the env builds them (``nav_core.tracking.people_list``)."""
+        from nav_core import tracking
+
+        rows = np.zeros((0, 5)) if people is None else np.asarray(people, np.float64)
+        seen = rows.reshape(-1, 5)[:, 1:5]
+        return tracking.people_list(seen, pose, self.people_k, self._people_range)
+
     @staticmethod
     def scan_fault(scan: ScanData) -> str | None:
         """Why ``scan``'s geometry is degenerate (its message's :attr:`ScanData.fault`, or
@@ -403,13 +416,21 @@ class NavigationController:
             raise ControllerError(f"nav_core.{name} failed: {type(exc).__name__}: {exc}") from exc
 
     def step(
-        self, scan: ScanData, pose: tuple[float, float, float], velocity: tuple[float, float]
+        self,
+        scan: ScanData,
+        pose: tuple[float, float, float],
+        velocity: tuple[float, float],
+        people: npt.ArrayLike | None = None,
     ) -> ControlResult:
         """Decide the command for one control period.
 
         ``scan`` ranges [m] in the robot frame (``inf`` = no return), ``pose`` (x, y, yaw) in
-        the path's frame, ``velocity`` (v, w). A scan with a degenerate geometry
-        (:meth:`scan_fault`) gives a zero command with ``fault`` set, deciding nothing.
+        the path's frame, ``velocity`` (v, w); ``people`` the tracked people, rows (id, x, y,
+        vx, vy) in the path's frame (``ScanPeople.people``), read by a policy whose
+        observation has people rows (as the env's ``people_source="tracker"`` builds them:
+        the nearest within ``tracking.max_range``; none tracked yet: no rows). A scan with a
+        degenerate geometry (:meth:`scan_fault`) gives a zero command with ``fault`` set,
+        deciding nothing.
         Raises :class:`ControllerError` (naming the nav_core function or the policy that
         failed) or ValueError for a non-finite action; the caller turns either into a zero
         command.
@@ -457,6 +478,8 @@ class NavigationController:
                 "velocity": vel,
                 "waypoint": np.asarray(waypoint_robot, dtype=np.float32),
             }
+            if self.people_k:
+                obs["people"] = self._people_rows(people, pose)
             try:
                 raw = self.policy(obs)
             except Exception as exc:

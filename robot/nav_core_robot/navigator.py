@@ -298,12 +298,14 @@ class NavigatorNode(LifecycleNode):
         self._status_pub = self.create_publisher(String, p["status_topic"], 10)
         self._diagnostics_pub = self.create_publisher(DiagnosticArray, p["diagnostics_topic"], 10)
         self._entities += [self._cmd_pub, self._status_pub, self._diagnostics_pub]
-        # The people tracker runs only when its output is asked for.
+        # The people tracker runs when its output is asked for or the policy reads people.
         self._people: ScanPeople | None = None
+        self._people_pub: Any = None
+        if p["people_topic"] or self.controller.people_k:
+            self._people = ScanPeople(default_dt=self._period)
         if p["people_topic"]:
             from visualization_msgs.msg import MarkerArray
 
-            self._people = ScanPeople(default_dt=self._period)
             self._people_pub = self.create_publisher(MarkerArray, p["people_topic"], 10)
             self._entities.append(self._people_pub)
         sensor_qos = qos_profile_sensor_data
@@ -432,7 +434,8 @@ class NavigatorNode(LifecycleNode):
         if self._pose is None or pose_age > float(self.p["odom_timeout"]):
             return
         people = self._people.update(scan, self._pose)
-        self._people_pub.publish(people_markers(people, self.p["map_frame"], stamp))
+        if self._people_pub is not None:
+            self._people_pub.publish(people_markers(people, self.p["map_frame"], stamp))
 
     def _on_odom(self, msg: Odometry) -> None:
         if not self.p["pose_topic"]:
@@ -666,7 +669,8 @@ class NavigatorNode(LifecycleNode):
         assert self._pose is not None
         assert self._velocity is not None
         try:
-            result = self.controller.step(self._scan, self._pose, self._velocity)
+            people = None if self._people is None else self._people.people
+            result = self.controller.step(self._scan, self._pose, self._velocity, people)
         except Exception as exc:
             self.publish_command(0.0, 0.0)
             reason = (
