@@ -1,6 +1,47 @@
 //! What the planners that model the robot as a holonomic agent (ORCA, the social-force robot)
 //! share: the carrot on the path they head for, and their velocity vector turned into a
-//! differential drive's `(v, w)` within the robot's limits.
+//! differential drive's `(v, w)` within the robot's limits; the checks of their inputs, their
+//! legality and the people they keep.
+
+use crate::costmap::{CostmapView, INSCRIBED};
+use crate::error::{check_point, PlannerError};
+use crate::local::PersonState;
+
+/// The checks of one `plan` call's inputs: the costmap, the goal, the velocity and every path
+/// point finite (the first bad one named).
+pub(crate) fn check_plan_inputs(
+    costmap: &CostmapView,
+    path: &[[f32; 2]],
+    goal: [f32; 2],
+    velocity: [f32; 2],
+) -> Result<(), PlannerError> {
+    costmap.validate()?;
+    check_point("goal", goal)?;
+    check_point("velocity", velocity)?;
+    if let Some(k) = path
+        .iter()
+        .position(|p| !(p[0].is_finite() && p[1].is_finite()))
+    {
+        check_point(&format!("path[{k}]"), path[k])?;
+    }
+    Ok(())
+}
+
+/// Whether the robot may move: not inside an inscribed cell (touching something), where the
+/// control step backs off, as for DWA and MPPI.
+pub(crate) fn legal_here(costmap: &CostmapView) -> bool {
+    costmap.cost_at([0.0, 0.0]).is_none_or(|c| c < INSCRIBED)
+}
+
+/// `people` into `kept`, those with a finite position and velocity only.
+pub(crate) fn keep_finite_people(kept: &mut Vec<PersonState>, people: &[PersonState]) {
+    kept.clear();
+    kept.extend(
+        people
+            .iter()
+            .filter(|p| p.position.iter().chain(&p.velocity).all(|x| x.is_finite())),
+    );
+}
 
 /// The carrot: the first `path` point at least `lookahead` \[m\] from the robot (the frame's
 /// origin), else the path's last point, else `goal` (an empty path).

@@ -17,9 +17,9 @@ use std::borrow::Cow;
 
 use dodgy_2d::{Agent, AvoidanceOptions, Obstacle, Vec2};
 
-use crate::costmap::{CostmapView, INSCRIBED, LETHAL};
-use crate::error::{check_point, check_positive, check_range, PlannerError};
-use crate::holonomic::{path_carrot, Unicycle};
+use crate::costmap::{CostmapView, LETHAL};
+use crate::error::{check_positive, check_range, PlannerError};
+use crate::holonomic::{check_plan_inputs, keep_finite_people, legal_here, path_carrot, Unicycle};
 use crate::local::{LocalCommand, LocalPlanner, PersonState, PlannerKind};
 
 /// ORCA's settings (`orca.*` in the task settings).
@@ -302,22 +302,15 @@ impl LocalPlanner for OrcaPlanner {
         goal: [f32; 2],
         velocity: [f32; 2],
     ) -> Result<LocalCommand, PlannerError> {
-        costmap.validate()?;
-        check_point("goal", goal)?;
-        check_point("velocity", velocity)?;
-        let bad = path
-            .iter()
-            .position(|p| !(p[0].is_finite() && p[1].is_finite()));
-        if let Some(k) = bad {
-            check_point(&format!("path[{k}]"), path[k])?;
-        }
+        check_plan_inputs(costmap, path, goal, velocity)?;
         let carrot = path_carrot(path, goal, self.cfg.lookahead);
         let u = self.avoiding_velocity(costmap, carrot, velocity);
         let [v, w] = self.cfg.unicycle().command(u, velocity);
-        // Inside an inscribed cell (touching something): no legal motion, the control step
-        // backs off, as for DWA and MPPI.
-        let legal = costmap.cost_at([0.0, 0.0]).is_none_or(|c| c < INSCRIBED);
-        Ok(LocalCommand { v, w, legal })
+        Ok(LocalCommand {
+            v,
+            w,
+            legal: legal_here(costmap),
+        })
     }
 
     fn uses_people(&self) -> bool {
@@ -325,11 +318,6 @@ impl LocalPlanner for OrcaPlanner {
     }
 
     fn set_people(&mut self, people: &[PersonState]) {
-        self.people.clear();
-        self.people.extend(
-            people
-                .iter()
-                .filter(|p| p.position.iter().chain(&p.velocity).all(|x| x.is_finite())),
-        );
+        keep_finite_people(&mut self.people, people);
     }
 }

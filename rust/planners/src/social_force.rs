@@ -12,10 +12,10 @@
 //! robot's limits ([`Unicycle::command`]). Stateless: the people last given are its only
 //! memory.
 
-use crate::costmap::{CostmapView, INSCRIBED, LETHAL};
-use crate::error::{check_point, check_positive, check_range, PlannerError};
+use crate::costmap::{CostmapView, LETHAL};
+use crate::error::{check_positive, check_range, PlannerError};
 use crate::forces::{agent_repulsion, integrate_velocity, obstacle_repulsion, view_weight, Agent};
-use crate::holonomic::{path_carrot, Unicycle};
+use crate::holonomic::{check_plan_inputs, keep_finite_people, legal_here, path_carrot, Unicycle};
 use crate::local::{LocalCommand, LocalPlanner, PersonState, PlannerKind};
 
 /// The social-force robot's settings (`social_force.*` in the task settings); the force
@@ -235,22 +235,15 @@ impl LocalPlanner for SocialForcePlanner {
         goal: [f32; 2],
         velocity: [f32; 2],
     ) -> Result<LocalCommand, PlannerError> {
-        costmap.validate()?;
-        check_point("goal", goal)?;
-        check_point("velocity", velocity)?;
-        let bad = path
-            .iter()
-            .position(|p| !(p[0].is_finite() && p[1].is_finite()));
-        if let Some(k) = bad {
-            check_point(&format!("path[{k}]"), path[k])?;
-        }
+        check_plan_inputs(costmap, path, goal, velocity)?;
         let carrot = path_carrot(path, goal, self.cfg.lookahead);
         let u = self.model_velocity(costmap, carrot, velocity);
         let [v, w] = self.cfg.unicycle().command(u, velocity);
-        // Inside an inscribed cell (touching something): no legal motion, the control step
-        // backs off, as for DWA and MPPI.
-        let legal = costmap.cost_at([0.0, 0.0]).is_none_or(|c| c < INSCRIBED);
-        Ok(LocalCommand { v, w, legal })
+        Ok(LocalCommand {
+            v,
+            w,
+            legal: legal_here(costmap),
+        })
     }
 
     fn uses_people(&self) -> bool {
@@ -258,11 +251,6 @@ impl LocalPlanner for SocialForcePlanner {
     }
 
     fn set_people(&mut self, people: &[PersonState]) {
-        self.people.clear();
-        self.people.extend(
-            people
-                .iter()
-                .filter(|p| p.position.iter().chain(&p.velocity).all(|x| x.is_finite())),
-        );
+        keep_finite_people(&mut self.people, people);
     }
 }
