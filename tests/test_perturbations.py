@@ -5,6 +5,8 @@ step does with the pose it believes; domain randomisation draws per episode, by 
 
 from __future__ import annotations
 
+import json
+
 import numpy as np
 import pytest
 
@@ -204,9 +206,12 @@ def test_train_randomises_the_training_envs_only(tmp_path) -> None:
         randomize=ranges,
         agent=AgentHyperparams(net_channels=(4, 8), net_hidden=(32, 16)),
     )
-    train(cfg, env_factory=factory)
+    run = train(cfg, env_factory=factory)
     assert seen[0] == ("train", load_randomization(ranges))
     assert seen[1] == ("test", None)
+    # The exported policy records the ranges it was trained through.
+    meta = json.loads((run.export / "policy.json").read_text())
+    assert meta["randomize"] == {"actuation.delay_steps": [0, 2], "lidar.dropout": [0.0, 0.3]}
 
 
 def test_the_sim_bridge_passes_every_perturbation_through() -> None:

@@ -250,6 +250,11 @@ def export_extra(cfg: TrainConfig) -> dict[str, Any]:
         extra.update(expert=cfg.expert, world=list(cfg.world), task=list(cfg.task))
     if cfg.people_source != "none":
         extra["people_source"] = cfg.people_source
+    if cfg.randomize is not None:  # the ranges themselves: the file may not travel with it
+        from nav_core.perturbations import load_randomization
+
+        ranges = load_randomization(cfg.randomize)
+        extra["randomize"] = {key: [lo, hi] for key, (lo, hi) in ranges.items()}
     return extra
 
 
