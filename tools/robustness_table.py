@@ -9,6 +9,10 @@ docs/robustness.md (``--write``) or printed.
 
     PYTHONPATH=python python tools/robustness_table.py --out out/robustness --write
     PYTHONPATH=python python tools/robustness_table.py --out out/robustness --only nominal delay_0.1
+
+More algorithms beside the table's: ``--algos NAME ...`` runs those into ``--out`` and
+``--with-results DIR`` tabulates an earlier run's folders first (e.g. the randomised policy
+beside the committed rows of docs/results/robustness/).
 """
 
 from __future__ import annotations
@@ -83,7 +87,7 @@ def run_level(name: str, overrides: tuple[str, ...], args: argparse.Namespace) -
         "nav_core_trainer.cli",
         "evaluate",
         "--algos",
-        *ALGOS,
+        *args.algos,
         "--steps",
         str(args.steps),
         "--n-pedestrians",
@@ -116,24 +120,40 @@ def _cell(agg: dict | None, decimals: int) -> str:
     return f"{mean} ± {ci:.{decimals}f}" if ci is not None and math.isfinite(ci) else mean
 
 
+def _aggregates(folder: Path, level: str) -> dict[str, dict]:
+    """``{algorithm: its aggregates}`` of one level's run in ``folder`` ({} if not run)."""
+    path = folder / level / "results.json"
+    return json.loads(path.read_text())["aggregates"] if path.exists() else {}
+
+
 def table(args: argparse.Namespace) -> str:
-    """The markdown table of every level run so far (levels not run yet are listed as such)."""
-    head = "| perturbation | algorithm | episodes | " + " | ".join(c[1] for c in COLUMNS) + " |"
-    rows = [head, "|" + "---|" * (3 + len(COLUMNS))]
+    """The markdown table of every level run so far (levels not run yet are listed as such):
+    the ``--with-results`` folders' algorithms first, then ``--out``'s; the last column is
+    the success kept against the same algorithm's nominal level."""
+    folders = [*args.with_results, args.out]
+    nominal: dict[str, float] = {}
+    for folder in folders:
+        for algo, agg in _aggregates(folder, "nominal").items():
+            nominal[algo] = agg.get("success", {}).get("mean")
+    head = (
+        "| perturbation | algorithm | episodes | "
+        + " | ".join(c[1] for c in COLUMNS)
+        + " | Success kept % |"
+    )
+    rows = [head, "|" + "---|" * (4 + len(COLUMNS))]
     missing = []
     for name, label, _overrides in LEVELS:
-        path = args.out / name / "results.json"
-        if not path.exists():
+        found = [_aggregates(folder, name) for folder in folders]
+        if not any(found):
             missing.append(name)
             continue
-        results = json.loads(path.read_text())
-        for algo in ALGOS:
-            agg = results["aggregates"].get(algo)
-            if agg is None:
-                continue
-            n = agg.get("success", {}).get("n", "")
-            cells = [_cell(agg.get(key), d) for key, _, d in COLUMNS]
-            rows.append(f"| {label} | `{algo}` | {n} | " + " | ".join(cells) + " |")
+        for aggregates in found:
+            for algo, agg in aggregates.items():
+                n = agg.get("success", {}).get("n", "")
+                cells = [_cell(agg.get(key), d) for key, _, d in COLUMNS]
+                base, now = nominal.get(algo), agg.get("success", {}).get("mean")
+                kept = f"{100 * now / base:.0f}" if base and now is not None else "–"
+                rows.append(f"| {label} | `{algo}` | {n} | " + " | ".join(cells) + f" | {kept} |")
     text = "\n".join(rows)
     if missing:
         text += "\n\nNot run yet: " + ", ".join(missing) + "."
@@ -165,6 +185,14 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--jobs", type=int, default=1, help="nav-core evaluate --jobs")
     p.add_argument("--only", nargs="*", help="level folder names to run (default: all)")
+    p.add_argument("--algos", nargs="+", default=list(ALGOS), help="nav-core evaluate --algos")
+    p.add_argument(
+        "--with-results",
+        type=Path,
+        nargs="*",
+        default=[],
+        help="earlier runs' folders (one sub-folder per level) whose rows come first",
+    )
     p.add_argument("--table-only", action="store_true", help="run nothing, only the table")
     p.add_argument("--write", action="store_true", help="write the table into docs/robustness.md")
     args = p.parse_args(argv)
