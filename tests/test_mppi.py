@@ -4,6 +4,7 @@ rust/planners/src/mppi/tests.rs)."""
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 import nav_core
 
@@ -25,7 +26,9 @@ def test_mppi_is_an_engine_planner_with_its_settings() -> None:
     task = nav_core.default_task_config()
     assert task["mppi.batch_size"] == 2000
     assert task["mppi.model_dt"] == 0.05
-    assert task["mppi.temperature"] == 0.3
+    # Two weights are this engine's, not Nav2's (0.3 and 3.81): docs/planners.md.
+    assert task["mppi.temperature"] == pytest.approx(0.1)
+    assert task["mppi.cost_weight"] == 10.0
     # Nav2's 56-step horizon at 1.5 m/s would outrun the 3 m costmap radius: 40 steps.
     assert task["mppi.time_steps"] == 40
 

@@ -126,15 +126,26 @@ const PATH_SPACING: f32 = 0.1;
 /// The engine's costmap radius \[m\] (6 m side).
 const COSTMAP_RADIUS: f32 = 3.0;
 
+/// The softmax temperature for this engine (Nav2's 0.3): at 0.3 the weighted mean of the
+/// samples dithered the robot within 0.1-0.35 m of walls until the time limit on generated
+/// layouts (docs/planners.md, measured).
+pub const ENGINE_TEMPERATURE: f32 = 0.1;
+/// The cost critic's weight for this engine's costmap (Nav2's 3.81): with the lower
+/// temperature alone the sampled motion still hugged walls (docs/planners.md, measured).
+pub const ENGINE_COST_WEIGHT: f32 = 10.0;
+
 impl Default for MppiConfig {
     /// Nav2's defaults for the project's robot (1.5 m/s, 1.5 rad/s, 2.5 m/s², 3.2 rad/s²,
-    /// 0.1 s control period) on its 6 m costmap.
+    /// 0.1 s control period) on its 6 m costmap, with this engine's temperature and cost
+    /// weight ([`ENGINE_TEMPERATURE`], [`ENGINE_COST_WEIGHT`]).
     fn default() -> Self {
         Self {
             v_max: 1.5,
             w_max: 1.5,
             acc_v: 2.5,
             acc_w: 3.2,
+            temperature: ENGINE_TEMPERATURE,
+            cost_weight: ENGINE_COST_WEIGHT,
             ..Self::nav2()
         }
         .sized_for(COSTMAP_RADIUS)

@@ -338,6 +338,11 @@ fn nav2_defaults_and_the_robot_limits() {
     assert!((d.gamma - 0.005).abs() < 1e-7 && (d.vx_std - 0.2 * 3f32.sqrt()).abs() < 1e-6);
     assert_eq!(d.shift(), 2);
     assert_eq!(
+        (d.temperature, d.cost_weight),
+        (0.1, 10.0),
+        "this engine's two weights"
+    );
+    assert_eq!(
         limits_config(),
         d,
         "for_robot of the project's robot is the default"
