@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -196,6 +197,118 @@ def test_a_people_reading_policy_gets_the_tracked_people_as_the_env_builds_them(
     ctrl2.set_path(PATH)
     ctrl2.step(_open_scan(), pose, (0.2, 0.0), people)
     assert "people" not in plain[-1]
+
+
+def _person_scan(centre: tuple[float, float], radius: float = 0.25) -> convert.ScanData:
+    """Open space but for one person: a circle of ``radius`` at ``centre`` (robot frame)."""
+    a = ANGLE_MIN + ANGLE_INC * np.arange(N)
+    dx, dy = np.cos(a), np.sin(a)
+    along = dx * centre[0] + dy * centre[1]
+    miss2 = centre[0] ** 2 + centre[1] ** 2 - along**2
+    with np.errstate(invalid="ignore"):
+        r = along - np.sqrt(radius**2 - miss2)
+    r = np.where((miss2 <= radius**2) & (r > 0.0), r, np.inf)
+    return _scan(r.astype(np.float32))
+
+
+def test_orca_on_the_robot_plans_round_the_tracked_person() -> None:
+    """``policy: orca`` on the robot: the person the scan tracker follows (as the navigator
+    runs it) reaches ORCA, and the command differs from ORCA's with nobody tracked."""
+    from nav_core_robot.controller import expert_task, load_policy, load_supervisor
+    from nav_core_robot.people import ScanPeople
+
+    assert load_policy("orca") is None  # the control step's expert drives
+    ctrl = NavigationController(
+        ControllerConfig(), None, load_supervisor("", "orca"), expert_task("orca")
+    )
+    assert ctrl.planner_reads_people
+    assert ctrl.reads_people
+    ctrl.set_path(PATH)
+    tracker = ScanPeople(default_dt=0.1)
+    pose = (0.0, 0.0, 0.0)
+    # a person walking at the robot down its path, 0.2 m to the left of it
+    for k in range(8):
+        scan = _person_scan((4.0 - 0.1 * k, 0.2))
+        people = tracker.update(scan, pose)
+    assert people.shape == (1, 5), people
+    assert people[0, 3] < -0.5  # tracked walking toward the robot
+    blind = NavigationController(
+        ControllerConfig(), None, load_supervisor("", "orca"), expert_task("orca")
+    )
+    blind.set_path(PATH)
+    seeing = ctrl.step(scan, pose, (0.5, 0.0), people)
+    unseen = blind.step(scan, pose, (0.5, 0.0), None)
+    assert seeing.mode == unseen.mode == Mode.POLICY
+    assert seeing.policy_action != unseen.policy_action
+    # ORCA gives way to the oncoming person: slower, or turned off the line, or both
+    assert seeing.policy_action[0] < unseen.policy_action[0] or abs(seeing.policy_action[1]) > abs(
+        unseen.policy_action[1]
+    )
+
+
+def _drive_with_people(env, obs, info, supervisor: Supervisor) -> tuple[list[int], list[int]]:
+    """DWA supervised by ``supervisor`` on the robot-side chain, handed the env's people each
+    step (``env.people_seen()`` as tracker rows), and in the env: the same mode and action every
+    step. Returns the modes and, per step, the mode the same supervisor without people picks."""
+    from nav_core.supervisor import supervise
+
+    ctrl = NavigationController(ControllerConfig(), None, supervisor)
+    ctrl.set_path(env.global_path)
+    ctrl.set_map(env.grid_map)
+    blind = Supervisor(dataclasses.replace(supervisor.params, people_ttc=0.0))
+    modes, blind_modes = [], []
+    for _ in range(200):
+        seen = env.people_seen()
+        rows = np.column_stack([np.arange(len(seen)), seen[:, :4]])  # (id, x, y, vx, vy)
+        velocity = (float(obs["velocity"][0]), float(obs["velocity"][1]))
+        res = ctrl.step(_scan(env.scan()), env.robot_pose, velocity, rows)
+        if res.goal_reached:
+            break
+        expected, mode = supervise(supervisor, info["expert_action"], obs["velocity"], info)
+        _, blind_mode = supervise(blind, info["expert_action"], obs["velocity"], info)
+        assert res.mode == mode
+        np.testing.assert_array_equal(np.float32(res.action), np.float32(expected))
+        modes.append(int(mode))
+        blind_modes.append(int(blind_mode))
+        obs, _, terminated, truncated, info = env.step(np.asarray(res.action, np.float32))
+        if terminated or truncated:
+            break
+    return modes, blind_modes
+
+
+def test_the_people_aware_supervisor_switches_on_the_robot_as_in_the_env() -> None:
+    """``people_ttc > 0`` on the robot: handed the people the env's supervisor reads, the
+    navigator's chain yields exactly when the env's does (and it does yield: the modes differ
+    from the supervisor's without the people test)."""
+    from nav_core.env import HospitalNavEnv
+    from nav_core.supervisor import SupervisorParams
+    from nav_core_robot.controller import load_supervisor
+
+    assert load_supervisor("", "e2td3_yielding").params.people_aware  # refused before
+    env = HospitalNavEnv(split="train", n_pedestrians=12)
+    obs, info = env.reset(seed=1)
+    sup = Supervisor(SupervisorParams(people_ttc=2.0))
+    modes, blind_modes = _drive_with_people(env, obs, info, sup)
+    assert len(modes) >= 50
+    yields = sum(m != b for m, b in zip(modes, blind_modes, strict=True))
+    assert yields > 0, "the people-aware test never fired"
+
+
+def test_a_people_aware_supervisor_without_people_yields_to_nobody() -> None:
+    from nav_core.supervisor import SupervisorParams
+
+    ctrl = NavigationController(
+        ControllerConfig(), None, Supervisor(SupervisorParams(people_ttc=2.0))
+    )
+    assert ctrl.supervisor_reads_people
+    assert not ctrl.planner_reads_people
+    ctrl.set_path(PATH)
+    res = ctrl.step(_open_scan(), (0.0, 0.0, 0.0), (0.5, 0.0), None)  # nothing tracked yet
+    assert res.mode == Mode.POLICY
+    # one person straight ahead walking at the robot: it yields
+    person = np.array([[3, 1.5, 0.0, -1.0, 0.0]])
+    res = ctrl.step(_person_scan((1.5, 0.0)), (0.0, 0.0, 0.0), (0.5, 0.0), person)
+    assert res.mode == Mode.SAFE
 
 
 def test_policy_failures_are_reported_not_hidden() -> None:

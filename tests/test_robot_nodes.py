@@ -178,6 +178,44 @@ def test_stale_scan_gives_zero_within_two_periods(tmp_path: Path) -> None:
         _assert_driving(status, nav)
 
 
+def _person_in_corridor(x: float, y: float, radius: float = 0.25) -> np.ndarray:
+    """:func:`corridor_scan` with a person (a circle of ``radius``) at ``(x, y)``."""
+    r = corridor_scan()
+    a = ANGLE_MIN + ANGLE_INC * np.arange(N_BEAMS)
+    along = np.cos(a) * x + np.sin(a) * y
+    miss2 = x * x + y * y - along**2
+    with np.errstate(invalid="ignore"):
+        hit = along - np.sqrt(radius**2 - miss2)
+    body = (miss2 <= radius**2) & (hit > 0.0)
+    r[body] = np.minimum(r[body], hit[body])
+    return r.astype(np.float32)
+
+
+def test_the_navigator_runs_orca_on_the_people_it_tracks(tmp_path: Path) -> None:
+    """``policy: orca`` starts the tracker (no ``people_topic`` asked for) and drives; a person
+    walking at the robot is tracked and reaches ORCA."""
+    domain = next_domain_id()
+    with (
+        Peer(domain) as peer,
+        NodeProcess(
+            "navigator", _nav_params(policy="orca"), domain_id=domain, workdir=tmp_path
+        ) as nav,
+    ):
+        h = NavigatorHarness(peer)
+        h.wait_for_navigator(nav)
+        h.warm_up(corridor_scan(), STRAIGHT_PATH, nav)
+        statuses, cmds = [], []
+        for k in range(12):  # the robot is held still; the person walks from 4 m at 1 m/s
+            cmd, status = h.tick(_person_in_corridor(4.0 - 0.1 * k, 0.2))
+            _assert_driving(status, nav)
+            statuses.append(status)
+            cmds.append(cmd)
+        assert statuses[0]["tracked_people"] == 0  # the tracker runs; the person not yet confirmed
+        assert statuses[-1]["tracked_people"] == 1, statuses[-1]
+        assert any(c is not None and c[0] > 0.0 for c in cmds), cmds
+        assert nav.alive(), nav.log()
+
+
 def test_nan_and_empty_scans_and_nan_odometry_do_not_crash(tmp_path: Path) -> None:
     domain = next_domain_id()
     good = corridor_scan()

@@ -6,7 +6,7 @@ classes directly; they take the engine's flat ``{"group.field": number}`` overri
 
 import os
 from collections.abc import Mapping, Sequence
-from typing import Any, Literal, TypedDict, final
+from typing import Any, Literal, NotRequired, TypedDict, final
 
 import numpy as np
 import numpy.typing as npt
@@ -90,6 +90,9 @@ class _ControlOutput(TypedDict):
     backoff_action: tuple[float, float]
     safe_escalated: bool
     scan_clearance: float
+    people: NotRequired[_F32]
+    """Only with ``step(people=...)``: (8, 4) rows (x, y, vx, vy), robot frame, nearest first,
+    inf rows for nobody (the env's ``info["people"]``)."""
 
 def default_config() -> dict[str, float]: ...
 def default_task_config() -> dict[str, float | str]: ...
@@ -187,6 +190,9 @@ class ControlStep:
     def set_path(self, path: _F32, position: tuple[float, float]) -> None: ...
     def set_map(self, static_map: StaticMap | None) -> None: ...
     def path(self) -> _F32: ...
+    @property
+    def reads_people(self) -> bool:
+        """Whether the expert reads people (ORCA, the social-force robot, the people cost)."""
     def step(
         self,
         ranges: _F32,
@@ -194,7 +200,11 @@ class ControlStep:
         angle_increment: float,
         pose: tuple[float, float, float],
         velocity: tuple[float, float],
-    ) -> _ControlOutput: ...
+        people: npt.ArrayLike | None = None,
+    ) -> _ControlOutput:
+        """One control period; ``people`` rows (x, y, vx, vy[, radius]) in the path's frame
+        go to the expert's planner and social layers as the env's ground truth does, and
+        come back as ``people`` (8, 4), the env's ``info["people"]``."""
 
 @final
 class PeopleTracker:
@@ -350,6 +360,9 @@ class BatchNavTask:
     def scan(self, i: int) -> _F32: ...
     def pedestrians(self, i: int) -> _F32: ...
     def pedestrian_radii(self, i: int) -> _F32: ...
+    def people_seen(self, i: int) -> _F32:
+        """World ``i``'s people its expert's layers and ``references()["people"]`` are built
+        from, rows (x, y, vx, vy, radius), world frame."""
     def robot_pose(self, i: int) -> tuple[float, float, float]: ...
     def estimated_pose(self, i: int) -> tuple[float, float, float]: ...
     def command_clearance(self, commands: _F32, horizon: float) -> _F32: ...

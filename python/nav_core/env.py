@@ -706,6 +706,13 @@ class HospitalNavEnv(_Settings, gym.Env):
         :attr:`scan_angles`."""
         return self._core.batch.scan(0)
 
+    def people_seen(self) -> np.ndarray:
+        """The people the expert's layers (a planner that reads people, the people cost) and
+        ``info["people"]`` are built from now: the simulator's people the lidar sees, rows
+        (x, y, vx, vy, radius) in the map frame [m, m/s, m]. ``ControlStep.step(people=...)``
+        fed these decides as this env's task does."""
+        return self._core.batch.people_seen(0)
+
     def command_clearance(self, action: npt.ArrayLike, horizon: float) -> float:
         """Footprint clearance [m] to the nearest return of the current scan while following
         ``action`` (v, w) for ``horizon`` s (``inf``: nothing seen); the action-aware
@@ -824,6 +831,11 @@ class HospitalNavVectorEnv(_Settings, VectorEnv):
     def pedestrian_radii(self, i: int) -> np.ndarray:
         """World ``i``'s people's body radii [m] (``crowd.radius`` unless a kind sets one)."""
         return self._core.batch.pedestrian_radii(i)
+
+    def people_seen(self, i: int) -> np.ndarray:
+        """World ``i``'s people its expert's layers and ``info["people"]`` are built from
+        (:meth:`HospitalNavEnv.people_seen`), rows (x, y, vx, vy, radius), map frame."""
+        return self._core.batch.people_seen(i)
 
     def goal(self, i: int) -> tuple[float, float]:
         """World ``i``'s goal (x, y) [m]."""

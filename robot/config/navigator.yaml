@@ -12,11 +12,11 @@ navigator:
     expert_topic: ''                 # expert Twist (e.g. Nav2 DWB remapped) reported in status; '' = off
     cmd_vel_topic: /cmd_vel          # velocity command output
     status_topic: /nav_status        # std_msgs/String JSON status output
-    people_topic: ''                 # visualization_msgs/MarkerArray output: the people tracked on each scan (map_frame, a cylinder and a velocity arrow each; docs/tracking.md); '' = no tracking
+    people_topic: ''                 # visualization_msgs/MarkerArray output: the people tracked on each scan (map_frame, a cylinder and a velocity arrow each; docs/tracking.md); '' = not published (the tracker still runs when the policy, its planner or the supervisor reads people)
     map_frame: map                   # frame of goals, paths and the pose [frame id]
     base_frame: base_link            # frame of TwistStamped commands [frame id]
     use_twist_stamped: false         # publish TwistStamped instead of Twist
-    policy: e2td3                    # 'e2td3' (the bundled learned policy), 'dwa', or an exported actor
+    policy: e2td3                    # 'e2td3' (the bundled learned policy), 'dwa' or another engine planner ('mppi', 'orca', 'social_force', 'dwa_social': those reading people get the tracked ones), or an exported actor
     supervisor_params: ''            # SupervisorParams file (yaml/json); '' = the policy's own supervisor.json, else the bundled knee (action-aware rule)
     control_rate: 10.0               # [Hz] control (and watchdog) timer rate; > 0
     trigger: timer                   # 'timer': act at control_rate; 'scan': act on every new scan

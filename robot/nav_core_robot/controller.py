@@ -178,39 +178,28 @@ def load_policy(spec: str) -> PolicyFn | None:
     return fn
 
 
-def expert_task(spec: str) -> dict[str, str]:
+def expert_task(spec: str) -> dict[str, Any]:
     """The control step's task settings a ``policy`` parameter needs: a planner name (``dwa``,
-    any engine planner) runs that planner as the expert; a learned policy keeps the default."""
+    ``dwa_social``, any engine planner) runs that planner, with its own settings (the people
+    cost of ``dwa_social``), as the expert; a learned policy keeps the default. A planner that
+    reads people (ORCA, the social-force robot, the people cost) gets the tracked people
+    (:meth:`NavigationController.step`)."""
     from nav_core import controllers
 
-    task = controllers.env_task(controllers.parse(spec.strip() or "dwa", kinds=ROBOT_KINDS))
-    if any(k.startswith("people_cost.") for k in task):  # (dwa_social)
-        # the social layer needs people positions, which the robot has no source of yet
-        raise ConfigError(
-            f"policy {spec!r} plans with the people cost, which needs people positions: the "
-            "robot node gets them once the lidar people tracker lands (docs/social.md); "
-            "set policy: dwa"
-        )
-    return task
+    return controllers.env_task(controllers.parse(spec.strip() or "dwa", kinds=ROBOT_KINDS))
 
 
 def load_supervisor(path: str, policy: str = "dwa", v_max: float | None = None) -> Any:
     """``nav_core.supervisor.Supervisor`` from a params file; ``""``: the one tuned for
     ``policy`` (a policy folder's ``supervisor.json``; the bundled ``e2td3`` carries one), else
     the default params. ``v_max`` [m/s]: the robot's top speed, the top of the fuzzy velocity
-    universe (None: the engine's default robot's). Built by ``nav_core.controllers``."""
+    universe (None: the engine's default robot's). Built by ``nav_core.controllers``. A
+    people-aware one (``people_ttc > 0``) decides on the tracked people
+    (:meth:`NavigationController.step`)."""
     from nav_core import controllers
 
     parsed = controllers.parse(policy.strip() or "dwa", kinds=ROBOT_KINDS)
-    supervisor = controllers.build_supervisor(parsed, params_file=path or None, v_max=v_max)
-    if supervisor.params.people_aware:
-        # its input, info["people"], comes from the lidar people tracker, not landed yet
-        raise ConfigError(
-            "the supervisor is people-aware (people_ttc > 0), which needs the people the robot "
-            "sees: the robot node gets them once the lidar people tracker lands "
-            "(docs/social.md); use a supervisor file with people_ttc 0"
-        )
-    return supervisor
+    return controllers.build_supervisor(parsed, params_file=path or None, v_max=v_max)
 
 
 def _pair(value: Any, what: str) -> tuple[float, float]:
@@ -348,6 +337,24 @@ class NavigationController:
         )
 
     @property
+    def planner_reads_people(self) -> bool:
+        """Whether the control step's expert reads people (ORCA, the social-force robot, the
+        people cost of ``dwa_social``)."""
+        return bool(self._control.reads_people)
+
+    @property
+    def supervisor_reads_people(self) -> bool:
+        """Whether the supervisor is people-aware (``people_ttc > 0``: reads ``info["people"]``)."""
+        return bool(getattr(getattr(self.supervisor, "params", None), "people_aware", False))
+
+    @property
+    def reads_people(self) -> bool:
+        """Whether anything in the chain reads the tracked people: the policy's observation
+        (``people_k``), the expert's planner or the supervisor. The navigator runs the
+        tracker then."""
+        return bool(self.people_k) or self.planner_reads_people or self.supervisor_reads_people
+
+    @property
     def goal(self) -> tuple[float, float] | None:
         """Final goal (x, y) [m] in the map frame, the path's last point; None without a path."""
         if self.path is None:
@@ -426,9 +433,13 @@ class NavigationController:
 
         ``scan`` ranges [m] in the robot frame (``inf`` = no return), ``pose`` (x, y, yaw) in
         the path's frame, ``velocity`` (v, w); ``people`` the tracked people, rows (id, x, y,
-        vx, vy) in the path's frame (``ScanPeople.people``), read by a policy whose
-        observation has people rows (as the env's ``people_source="tracker"`` builds them:
-        the nearest within ``tracking.max_range``; none tracked yet: no rows). A scan with a
+        vx, vy) in the path's frame (``ScanPeople.people``; None: none tracked yet), read by
+        whatever in the chain reads people (:attr:`reads_people`), each as in the env with the
+        simulator's people: a policy whose observation has people rows (as the env's
+        ``people_source="tracker"`` builds them: the nearest within ``tracking.max_range``),
+        an expert planner that reads people (``ControlStep.step(people=...)``, as the env's
+        task gives its ground truth) and a people-aware supervisor (the control step's
+        ``people``, the env's ``info["people"]``). A scan with a
         degenerate geometry (:meth:`scan_fault`) gives a zero command with ``fault`` set,
         deciding nothing.
         Raises :class:`ControllerError` (naming the nav_core function or the policy that
@@ -452,6 +463,12 @@ class NavigationController:
         if not self._path_sent:
             self._call("ControlStep.set_path", self.path, (pose[0], pose[1]))
             self._path_sent = True
+        # The control step gets the people only when its expert or the supervisor reads them
+        # (without, its call is the one before people existed here).
+        step_people = {}
+        if self.planner_reads_people or self.supervisor_reads_people:
+            rows = np.zeros((0, 5)) if people is None else np.asarray(people, np.float64)
+            step_people["people"] = np.ascontiguousarray(rows.reshape(-1, 5)[:, 1:5], np.float32)
         out = self._call(
             "ControlStep.step",
             scan.ranges,
@@ -459,6 +476,7 @@ class NavigationController:
             scan.angle_increment,
             (float(pose[0]), float(pose[1]), float(pose[2])),
             (float(velocity[0]), float(velocity[1])),
+            **step_people,
         )
         # The supervisor's distance comes from the control step, as in the env.
         min_distance = float(out["scan_clearance"])
@@ -488,7 +506,7 @@ class NavigationController:
         safe_action = _pair(out["safe_action"], "safe action")
         backoff_action = _pair(out["backoff_action"], "backoff action")
         # The action-aware supervisor also judges the policy's command on the scan (as the env);
-        # other supervisors get the plain call.
+        # other supervisors get the plain call. A people-aware one reads out["people"].
         clearance = None
         if getattr(getattr(self.supervisor, "params", None), "action_aware", False):
             clearance = self._call(

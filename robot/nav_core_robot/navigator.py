@@ -91,12 +91,18 @@ PARAMETERS: dict[str, Parameter] = {
     "people_topic": P(
         "",
         "visualization_msgs/MarkerArray output: the people tracked on each scan (map_frame, "
-        "a cylinder and a velocity arrow each; docs/tracking.md); '' = no tracking",
+        "a cylinder and a velocity arrow each; docs/tracking.md); '' = not published (the "
+        "tracker still runs when the policy, its planner or the supervisor reads people)",
     ),
     "map_frame": P("map", "frame of goals, paths and the pose [frame id]"),
     "base_frame": P("base_link", "frame of TwistStamped commands [frame id]"),
     "use_twist_stamped": P(False, "publish TwistStamped instead of Twist"),
-    "policy": P("e2td3", "'e2td3' (the bundled learned policy), 'dwa', or an exported actor"),
+    "policy": P(
+        "e2td3",
+        "'e2td3' (the bundled learned policy), 'dwa' or another engine planner ('mppi', "
+        "'orca', 'social_force', 'dwa_social': those reading people get the tracked ones), "
+        "or an exported actor",
+    ),
     "supervisor_params": P(
         "",
         "SupervisorParams file (yaml/json); '' = the policy's own supervisor.json, else the "
@@ -263,6 +269,8 @@ class NavigatorNode(LifecycleNode):
         if supervisor is not None:
             self.controller.supervisor = supervisor
             self._log("info", "supervisor", f"supervisor now from {changes['supervisor_params']!r}")
+            if self.controller.reads_people:  # (a people-aware supervisor)
+                self._start_tracker()
         return SetParametersResult(successful=True)
 
     def _configure(self) -> None:
@@ -298,11 +306,12 @@ class NavigatorNode(LifecycleNode):
         self._status_pub = self.create_publisher(String, p["status_topic"], 10)
         self._diagnostics_pub = self.create_publisher(DiagnosticArray, p["diagnostics_topic"], 10)
         self._entities += [self._cmd_pub, self._status_pub, self._diagnostics_pub]
-        # The people tracker runs when its output is asked for or the policy reads people.
+        # The people tracker runs when its output is asked for or the chain reads people (the
+        # policy, the expert's planner or the supervisor).
         self._people: ScanPeople | None = None
         self._people_pub: Any = None
-        if p["people_topic"] or self.controller.people_k:
-            self._people = ScanPeople(default_dt=self._period)
+        if p["people_topic"] or self.controller.reads_people:
+            self._start_tracker()
         if p["people_topic"]:
             from visualization_msgs.msg import MarkerArray
 
@@ -425,6 +434,14 @@ class NavigatorNode(LifecycleNode):
             self._track_people(scan, msg.header.stamp)
         if self.p["trigger"] == "scan":
             self._tick(act=True)
+
+    def _start_tracker(self) -> None:
+        """Runs the people tracker from the next scan on (on the known map, if any)."""
+        if self._people is not None:
+            return
+        self._people = ScanPeople(default_dt=self._period)
+        if self._grid_map is not None:
+            self._people.set_map(static_map(self._grid_map))
 
     def _track_people(self, scan: convert.ScanData, stamp: Any) -> None:
         """Runs the tracker on ``scan`` in the map frame (skipped until a pose is known or
@@ -695,6 +712,8 @@ class NavigatorNode(LifecycleNode):
             "action": list(result.action),
             "pose": list(self._pose),
             "velocity": list(self._velocity),
+            # people the tracker follows now (None: the tracker is not running)
+            "tracked_people": None if self._people is None else len(self._people.people),
         }
         if result.goal_reached:
             self.publish_command(0.0, 0.0)

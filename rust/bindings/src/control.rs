@@ -3,7 +3,9 @@
 use std::sync::Arc;
 
 use numpy::ndarray::Array2;
-use numpy::{IntoPyArray, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
+use numpy::{
+    AllowTypeChange, IntoPyArray, PyArray2, PyArrayLike2, PyReadonlyArray1, PyReadonlyArray2,
+};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
@@ -15,6 +17,7 @@ use crate::config::{parse_config, parse_task};
 use crate::convert::{pairs_to_py, rows2};
 use crate::errors::{config_error, to_py, IntoPyResult};
 use crate::static_map::StaticMap;
+use crate::task::supervisor_people;
 
 /// A `(v, w)` command [m/s, rad/s].
 pub(crate) type Command = (f32, f32);
@@ -83,6 +86,8 @@ pub(crate) struct PyControlStep {
     pub(crate) image: Vec<u8>,
     pub(crate) resolution: f32,
     pub(crate) robot_radius: f32,
+    /// Body radius of a person given without one [m] (`crowd.radius`).
+    pub(crate) person_radius: f32,
     /// The static map to re-plan on when the robot is pushed off its path (`set_map`).
     pub(crate) map: Option<(Arc<engine::StaticMap>, engine::AStar)>,
 }
@@ -102,6 +107,7 @@ impl PyControlStep {
             image: vec![0; s * s],
             resolution: cfg.costmap.resolution,
             robot_radius: cfg.robot.radius,
+            person_radius: cfg.crowd.radius,
             map: None,
         })
     }
@@ -126,12 +132,26 @@ impl PyControlStep {
         pairs_to_py(py, p.iter().copied(), p.len())
     }
 
+    /// Whether the expert reads people (its planner does, ORCA or the social-force robot, or
+    /// the people cost is on): then `step` wants the `people` the robot sees.
+    #[getter]
+    fn reads_people(&self) -> bool {
+        self.inner.reads_people()
+    }
+
     /// One control period: `ranges` [m] with `angle_min`, `angle_increment` [rad], `pose`
-    /// (x, y, theta) in the path's frame, `velocity` (v, w). Returns a dict: `costmap` (S, S)
-    /// uint8, `waypoint` and `waypoint_robot` (x, y) [m], `waypoint_reached`, `expert_action`,
-    /// `expert_legal`, `safe_action`, `backoff_action`, `safe_escalated`,
-    /// `scan_clearance` (footprint distance to the nearest return [m]). Pushed off the path,
-    /// it re-plans on the map given to `set_map`, as the env does.
+    /// (x, y, theta) in the path's frame, `velocity` (v, w); `people` (optional) the people the
+    /// robot sees, rows (x, y, vx, vy[, radius]) in the path's frame [m, m/s, m] (a row not all
+    /// finite is nobody; no radius: `crowd.radius`), given to the expert's planner and social
+    /// layers as the env's task gives its ground truth (None: nobody). Returns a dict: `costmap`
+    /// (S, S) uint8 (the lidar's, without the people cost), `waypoint` and `waypoint_robot`
+    /// (x, y) [m], `waypoint_reached`, `expert_action`, `expert_legal`, `safe_action`,
+    /// `backoff_action`, `safe_escalated`, `scan_clearance` (footprint distance to the nearest
+    /// return [m]) and, with `people`, `people` (8, 4) float32: the people-aware supervisor's
+    /// input as the env's `info["people"]` (nearest first, robot frame, inf rows for nobody).
+    /// Pushed off the path, it re-plans on the map given to `set_map`, as the env does.
+    #[pyo3(signature = (ranges, angle_min, angle_increment, pose, velocity, people=None))]
+    #[allow(clippy::too_many_arguments)]
     fn step<'py>(
         &mut self,
         py: Python<'py>,
@@ -140,6 +160,7 @@ impl PyControlStep {
         angle_increment: f32,
         pose: (f32, f32, f32),
         velocity: (f32, f32),
+        people: Option<PyArrayLike2<'py, f32, AllowTypeChange>>,
     ) -> PyResult<Bound<'py, PyDict>> {
         for (what, v) in [
             ("pose.x", pose.0),
@@ -154,10 +175,17 @@ impl PyControlStep {
         }
         let r = ranges.as_slice()?;
         check_scan_geometry(r.len(), angle_min, angle_increment)?;
+        let pose3 = [pose.0, pose.1, pose.2];
+        let seen = match &people {
+            Some(rows) => Some(people_in_robot_frame(rows, self.person_radius, pose3)?),
+            None => None,
+        };
+        if self.inner.reads_people() {
+            self.inner.set_people(seen.as_deref().unwrap_or(&[]));
+        }
         self.costmap
             .build(r, angle_min, angle_increment, &mut self.image);
         let min_d = engine::scan_clearance(r, self.robot_radius);
-        let pose3 = [pose.0, pose.1, pose.2];
         let size = self.costmap.size();
         let view = planners::CostmapView::new(&self.image, size, self.resolution)
             .map_err(|e| to_py(e.into()))?;
@@ -202,8 +230,59 @@ impl PyControlStep {
         d.set_item("backoff_action", pair(c.backoff_action()))?;
         d.set_item("safe_escalated", c.safe_escalated())?;
         d.set_item("scan_clearance", min_d)?;
+        if let Some(seen) = seen {
+            let rows = supervisor_people(seen);
+            let flat: Vec<f32> = rows.iter().flatten().copied().collect();
+            let people = Array2::from_shape_vec((rows.len(), 4), flat).expect("shape");
+            d.set_item("people", people.into_pyarray(py))?;
+        }
         Ok(d)
     }
+}
+
+/// `ControlStep.step`'s `people` rows (x, y, vx, vy[, radius]) in the path's frame, seen from
+/// `pose`: robot frame, by the transform of the env's ground truth
+/// ([`engine::social::person_in_robot_frame`]). A row not all finite is nobody (the env's
+/// inf rows); a radius must be > 0.
+fn people_in_robot_frame(
+    rows: &PyArrayLike2<'_, f32, AllowTypeChange>,
+    default_radius: f32,
+    pose: [f32; 3],
+) -> PyResult<Vec<engine::PersonState>> {
+    let a = rows.as_array();
+    if a.ncols() != 4 && a.ncols() != 5 {
+        return Err(config_error(
+            "people",
+            format!(
+                "shape {:?}, expected (N, 4) or (N, 5) rows (x, y, vx, vy[, radius])",
+                a.shape()
+            ),
+        ));
+    }
+    let mut out = Vec::with_capacity(a.nrows());
+    for (k, row) in a.rows().into_iter().enumerate() {
+        if !row.iter().all(|x| x.is_finite()) {
+            continue;
+        }
+        let radius = if a.ncols() == 5 {
+            row[4]
+        } else {
+            default_radius
+        };
+        if radius <= 0.0 {
+            return Err(config_error(
+                "people",
+                format!("row {k}: radius must be > 0 m, got {radius}"),
+            ));
+        }
+        let person = engine::PersonState {
+            position: [row[0], row[1]],
+            velocity: [row[2], row[3]],
+            radius,
+        };
+        out.push(engine::social::person_in_robot_frame(&person, pose));
+    }
+    Ok(out)
 }
 
 /// The supervisor's safe and back-off actions with their memory (turn latch, escalation to a

@@ -20,7 +20,23 @@ use crate::static_map::StaticMap;
 /// stepped together in Rust with the GIL released. The single env is a batch of one.
 /// Rows of `references()["people"]`: the nearest people the lidar sees, padded with inf rows
 /// (not NaN: a NaN never equals itself, and the info of two identical steps must compare equal).
-const PEOPLE_ROWS: usize = 8;
+pub(crate) const PEOPLE_ROWS: usize = 8;
+
+/// The people-aware supervisor's input (`info["people"]`) from `seen` (robot frame): the
+/// [`PEOPLE_ROWS`] nearest (centre distance), rows (x, y, vx, vy), padded with inf rows. The
+/// env's references and a robot's control step both build it here.
+pub(crate) fn supervisor_people(mut seen: Vec<engine::PersonState>) -> [[f32; 4]; PEOPLE_ROWS] {
+    seen.sort_by(|a, b| {
+        let da = a.position[0].hypot(a.position[1]);
+        let db = b.position[0].hypot(b.position[1]);
+        da.total_cmp(&db)
+    });
+    let mut rows = [[f32::INFINITY; 4]; PEOPLE_ROWS];
+    for (row, p) in rows.iter_mut().zip(&seen) {
+        *row = [p.position[0], p.position[1], p.velocity[0], p.velocity[1]];
+    }
+    rows
+}
 
 #[pyclass(module = "nav_core._core")]
 pub(crate) struct BatchNavTask {
@@ -273,14 +289,7 @@ impl BatchNavTask {
         // The people-aware supervisor's input: the nearest people the lidar sees, robot frame.
         let mut people = Array3::from_elem((n, PEOPLE_ROWS, 4), f32::INFINITY);
         for (i, t) in self.tasks.iter().enumerate() {
-            let mut seen = t.people();
-            seen.sort_by(|a, b| {
-                let da = a.position[0].hypot(a.position[1]);
-                let db = b.position[0].hypot(b.position[1]);
-                da.total_cmp(&db)
-            });
-            for (k, p) in seen.iter().take(PEOPLE_ROWS).enumerate() {
-                let row = [p.position[0], p.position[1], p.velocity[0], p.velocity[1]];
+            for (k, row) in supervisor_people(t.people()).into_iter().enumerate() {
                 for (j, x) in row.into_iter().enumerate() {
                     people[[i, k, j]] = x;
                 }
@@ -324,6 +333,28 @@ impl BatchNavTask {
         let p = self.task(i)?.world.pedestrians();
         let v: Vec<f32> = p.iter().flatten().copied().collect();
         Ok(Array2::from_shape_vec((p.len(), 4), v)
+            .expect("shape")
+            .into_pyarray(py))
+    }
+
+    /// World `i`'s people its expert's layers and `references()["people"]` are built from,
+    /// in the world frame: rows (x, y, vx, vy, radius) (what `ControlStep.step(people=...)`
+    /// takes to decide as this task does).
+    fn people_seen<'py>(&self, py: Python<'py>, i: usize) -> PyResult<Bound<'py, PyArray2<f32>>> {
+        let seen = self.task(i)?.people_seen();
+        let v: Vec<f32> = seen
+            .iter()
+            .flat_map(|p| {
+                [
+                    p.position[0],
+                    p.position[1],
+                    p.velocity[0],
+                    p.velocity[1],
+                    p.radius,
+                ]
+            })
+            .collect();
+        Ok(Array2::from_shape_vec((seen.len(), 5), v)
             .expect("shape")
             .into_pyarray(py))
     }

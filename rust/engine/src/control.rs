@@ -15,7 +15,7 @@ use nav_core_planners::{
 
 use crate::astar::waypoint_ahead;
 use crate::error::{check_range, config_error, Result};
-use crate::social::{bend_round_people, PersonState};
+use crate::social::{add_people_cost, bend_round_people, PeopleCostConfig, PersonState};
 
 /// Settings of the control step (a part of `TaskConfig`).
 #[derive(Debug, Clone, PartialEq)]
@@ -41,6 +41,9 @@ pub struct ControlConfig {
     pub planner: LocalPlannerConfig,
     /// The safe policy, the back-off and their escalation.
     pub safety: SafetyConfig,
+    /// The social layers of the expert: the people cost in its costmap and its local path
+    /// bent round people (off by default; [`ControlStep::set_people`]).
+    pub people_cost: PeopleCostConfig,
 }
 
 impl Default for ControlConfig {
@@ -55,6 +58,7 @@ impl Default for ControlConfig {
             replan_distance: 1.0,
             planner: LocalPlannerConfig::default(),
             safety: SafetyConfig::default(),
+            people_cost: PeopleCostConfig::default(),
         }
     }
 }
@@ -79,7 +83,7 @@ impl ControlConfig {
         check_range("task.replan_distance", self.replan_distance, 0.1, 100.0)?;
         self.planner.validate()?;
         self.safety.validate()?;
-        Ok(())
+        self.people_cost.validate()
     }
 }
 
@@ -118,11 +122,12 @@ pub struct ControlStep {
     actions: SafetyActions,
     /// No step since the last `set_path`: the next one only looks (as the env's reset does).
     fresh: bool,
-    /// People the expert's local path is bent round, and how far ([`ControlStep::bend_round_people`]).
-    detour_people: Vec<PersonState>,
-    detour_clearance: f32,
+    /// The people (robot frame) the expert's social layers read ([`ControlStep::set_people`]).
+    people: Vec<PersonState>,
     /// The expert's local path once bent (the safe layer keeps `local_path`).
     expert_path: Vec<[f32; 2]>,
+    /// The costmap with the people cost added (the observation keeps the lidar costmap).
+    expert_costmap: Vec<u8>,
 }
 
 /// How many points of the path, from the nearest one, the local planners see at most.
@@ -169,9 +174,9 @@ impl ControlStep {
             expert_legal: true,
             actions: SafetyActions::default(),
             fresh: true,
-            detour_people: Vec::new(),
-            detour_clearance: 0.0,
+            people: Vec::new(),
             expert_path: Vec::with_capacity(LOCAL_PATH_POINTS),
+            expert_costmap: Vec::new(),
         })
     }
 
@@ -270,8 +275,27 @@ impl ControlStep {
         Ok(reached)
     }
 
-    /// Recomputes the expert, safe and back-off actions for what the robot senses now.
+    /// Recomputes the expert, safe and back-off actions for what the robot senses now (and the
+    /// people last given to [`ControlStep::set_people`]).
     pub fn update(&mut self, s: &Sensing<'_>) -> Result<()> {
+        let pc = self.cfg.people_cost;
+        // With the people cost on, the expert's planner and the safe layer read the lidar
+        // costmap plus the social layer (the caller's observation keeps the lidar costmap).
+        let costmap = if pc.amplitude > 0.0 && !self.people.is_empty() {
+            let lidar = s.costmap;
+            self.expert_costmap.clear();
+            self.expert_costmap.extend_from_slice(lidar.data);
+            add_people_cost(
+                &pc,
+                &self.people,
+                &mut self.expert_costmap,
+                lidar.size,
+                lidar.resolution,
+            );
+            CostmapView::new(&self.expert_costmap, lidar.size, lidar.resolution)?
+        } else {
+            s.costmap
+        };
         let position = [s.pose[0], s.pose[1]];
         let (sin, cos) = s.pose[2].sin_cos();
         let to_robot = |p: [f32; 2]| -> [f32; 2] {
@@ -279,7 +303,7 @@ impl ControlStep {
             [cos * dx + sin * dy, -sin * dx + cos * dy]
         };
         // The path inside the costmap window, in the robot frame.
-        let half = s.costmap.half_extent();
+        let half = costmap.half_extent();
         self.local_path.clear();
         let start = self.path_index.min(self.path.len() - 1);
         for p in &self.path[start..] {
@@ -299,7 +323,7 @@ impl ControlStep {
         if self.local_path.is_empty() {
             self.local_path.push(goal);
         }
-        let r = if self.detour_clearance > 0.0 && !self.detour_people.is_empty() {
+        let r = if pc.path_clearance > 0.0 && !self.people.is_empty() {
             // the expert alone plans on the bent path; the safe layer follows the path itself
             self.expert_path.clear();
             self.expert_path.extend_from_slice(&self.local_path);
@@ -307,23 +331,19 @@ impl ControlStep {
             bend_round_people(
                 &mut self.expert_path,
                 &mut bent_goal,
-                &self.detour_people,
-                self.detour_clearance,
-                &s.costmap,
+                &self.people,
+                pc.path_clearance,
+                &costmap,
             );
             self.planner
-                .plan(&s.costmap, &self.expert_path, bent_goal, s.velocity)?
+                .plan(&costmap, &self.expert_path, bent_goal, s.velocity)?
         } else {
             self.planner
-                .plan(&s.costmap, &self.local_path, goal, s.velocity)?
+                .plan(&costmap, &self.local_path, goal, s.velocity)?
         };
-        self.actions = self.safety.update(
-            position,
-            &self.local_path,
-            &s.costmap,
-            s.scan,
-            s.robot_radius,
-        )?;
+        self.actions =
+            self.safety
+                .update(position, &self.local_path, &costmap, s.scan, s.robot_radius)?;
         // With no legal motion the robot is inside an inscribed cell: the planner's own escape
         // (DWA: rotate or stop) would stop it for good, so the expert backs off instead, as
         // move_base's recovery behaviours do.
@@ -336,25 +356,26 @@ impl ControlStep {
         Ok(())
     }
 
-    /// From the next [`ControlStep::update`] on, the expert's planner gets its local path and
-    /// goal bent round `people` (robot frame) to at least `clearance` from their centres
-    /// ([`crate::social::bend_round_people`]; 0 or nobody: the path as it is, the default).
-    pub fn bend_round_people(&mut self, people: &[PersonState], clearance: f32) {
-        self.detour_people.clear();
-        self.detour_people.extend_from_slice(people);
-        self.detour_clearance = clearance;
+    /// Whether the expert reads people: its planner does (ORCA, the social-force robot) or
+    /// the social layers are on (`people_cost.amplitude` or `people_cost.path_clearance`).
+    /// The env's task gives people only then; so does a robot's control step.
+    pub fn reads_people(&self) -> bool {
+        let pc = &self.cfg.people_cost;
+        pc.amplitude > 0.0 || pc.path_clearance > 0.0 || self.planner.uses_people()
     }
 
-    /// Whether the expert's planner reads people ([`ControlStep::set_people`]).
-    pub fn planner_uses_people(&self) -> bool {
-        self.planner.uses_people()
-    }
-
-    /// The people (robot frame) the expert's planner plans round from the next
-    /// [`ControlStep::update`] on, for a planner that reads them (ORCA, the social-force
-    /// robot); the others ignore them.
+    /// The people (robot frame) the expert reads from the next [`ControlStep::update`] on:
+    /// its local path and goal bent round them to `people_cost.path_clearance` from their
+    /// centres ([`crate::social::bend_round_people`]), the social layer of `people_cost` in its
+    /// costmap ([`crate::social::add_people_cost`]) and its planner's people when it reads
+    /// them ([`LocalPlanner::set_people`]). The env's task and a robot's control step both
+    /// hand people here.
     pub fn set_people(&mut self, people: &[PersonState]) {
-        self.planner.set_people(people);
+        self.people.clear();
+        self.people.extend_from_slice(people);
+        if self.planner.uses_people() {
+            self.planner.set_people(people);
+        }
     }
 
     /// Starts a recovery when the robot has been stuck close to something for `stuck_steps`

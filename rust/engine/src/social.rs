@@ -115,11 +115,21 @@ const VISIBILITY_TOLERANCE: f32 = 0.1;
 /// before their body. The one source of people for the social layer and the supervisor's
 /// people input; a lidar tracker's output can stand in for it.
 pub fn people_ground_truth(world: &World) -> Vec<PersonState> {
+    let pose = world.robot_pose();
+    people_seen(world)
+        .iter()
+        .map(|p| person_in_robot_frame(p, pose))
+        .collect()
+}
+
+/// The people of [`people_ground_truth`] in the world frame (positions and velocities as the
+/// simulator has them): what a robot's control step is handed in its path frame
+/// (`ControlStep.step(people=...)`) to decide exactly as the env's task does.
+pub fn people_seen(world: &World) -> Vec<PersonState> {
     let cfg = world.config();
     let lidar = cfg.lidar;
     let person_radius = cfg.crowd.radius;
     let pose = world.robot_pose();
-    let (sin, cos) = pose[2].sin_cos();
     let scan = world.scan();
     let n = scan.len();
     let mut out = Vec::new();
@@ -128,9 +138,12 @@ pub fn people_ground_truth(world: &World) -> Vec<PersonState> {
         if !row.iter().all(|x| x.is_finite()) {
             continue;
         }
-        let (dx, dy) = (row[0] - pose[0], row[1] - pose[1]);
-        let position = [cos * dx + sin * dy, -sin * dx + cos * dy];
-        let velocity = [cos * row[2] + sin * row[3], -sin * row[2] + cos * row[3]];
+        let person = PersonState {
+            position: [row[0], row[1]],
+            velocity: [row[2], row[3]],
+            radius,
+        };
+        let position = person_in_robot_frame(&person, pose).position;
         let d = position[0].hypot(position[1]);
         if d - person_radius > lidar.range_max {
             continue;
@@ -143,13 +156,24 @@ pub fn people_ground_truth(world: &World) -> Vec<PersonState> {
                 continue;
             }
         }
-        out.push(PersonState {
-            position,
-            velocity,
-            radius,
-        });
+        out.push(person);
     }
     out
+}
+
+/// `person` (world frame, or any frame `pose` is given in) as the robot at `pose` (x, y,
+/// theta) sees it: centre and velocity rotated into the robot frame (x forward, y left).
+/// The one transform of the env's ground truth and of the people a robot's control step is
+/// handed, so that both give the planners the same numbers.
+pub fn person_in_robot_frame(person: &PersonState, pose: [f32; 3]) -> PersonState {
+    let (sin, cos) = pose[2].sin_cos();
+    let (dx, dy) = (person.position[0] - pose[0], person.position[1] - pose[1]);
+    let [vx, vy] = person.velocity;
+    PersonState {
+        position: [cos * dx + sin * dy, -sin * dx + cos * dy],
+        velocity: [cos * vx + sin * vy, -sin * vx + cos * vy],
+        radius: person.radius,
+    }
 }
 
 /// The social layer's cost at robot-frame point `p` for one person (0 when the layer is off).

@@ -9,7 +9,7 @@ use rayon::prelude::*;
 use crate::control::{dist, scan_clearance, ControlConfig, ControlStep, Sensing};
 use crate::error::{check_range, config_error, Result};
 use crate::social::{
-    add_people_cost, people_ground_truth, social_reward, PeopleCostConfig, RobotMotion,
+    people_ground_truth, people_seen, social_reward, PeopleCostConfig, RobotMotion,
     SocialRewardConfig,
 };
 use crate::tracking::TrackerConfig;
@@ -332,8 +332,6 @@ pub struct NavTask {
     goal_waypoint_paid: bool,
     /// Footprint distance to the nearest lidar return at the current state [m].
     clearance: f32,
-    /// The costmap with the social layer the expert reads (empty while the layer is off).
-    expert_costmap: Vec<u8>,
 }
 
 impl TaskConfig {
@@ -349,6 +347,7 @@ impl TaskConfig {
             replan_distance: self.replan_distance,
             planner: self.planner.clone(),
             safety: self.safety.clone(),
+            people_cost: self.people_cost,
         }
     }
 }
@@ -371,7 +370,6 @@ impl NavTask {
             done: true,
             goal_waypoint_paid: false,
             clearance,
-            expert_costmap: Vec::new(),
         })
     }
 
@@ -506,37 +504,13 @@ impl NavTask {
         let w = &self.world;
         let pose = w.estimated_pose();
         let resolution = w.config().costmap.resolution;
-        let pc = self.cfg.people_cost;
-        let social = pc.amplitude > 0.0 || pc.path_clearance > 0.0;
-        // A planner that plans round people (ORCA, the social-force robot) gets the same
-        // ground-truth list as the social layer: privileged information (docs/planners.md).
-        let planner_people = self.control.planner_uses_people();
-        let people = if social || planner_people {
-            people_ground_truth(w)
-        } else {
-            Vec::new()
-        };
-        self.control.bend_round_people(&people, pc.path_clearance);
-        if planner_people {
-            self.control.set_people(&people);
+        // The expert's social layers and a planner that plans round people (ORCA, the
+        // social-force robot) get the people the lidar sees from the ground truth: privileged
+        // information (docs/planners.md); the control step adds the people cost itself.
+        if self.control.reads_people() {
+            self.control.set_people(&people_ground_truth(w));
         }
-        let costmap = if pc.amplitude > 0.0 {
-            // The expert plans on the lidar costmap plus the social layer; the observation
-            // keeps the lidar costmap alone.
-            self.expert_costmap.clear();
-            self.expert_costmap.extend_from_slice(w.costmap());
-            let size = w.costmap_size();
-            add_people_cost(
-                &self.cfg.people_cost,
-                &people,
-                &mut self.expert_costmap,
-                size,
-                resolution,
-            );
-            CostmapView::new(&self.expert_costmap, size, resolution)?
-        } else {
-            CostmapView::new(w.costmap(), w.costmap_size(), resolution)?
-        };
+        let costmap = CostmapView::new(w.costmap(), w.costmap_size(), resolution)?;
         self.control.update(&Sensing {
             pose,
             velocity: w.robot_velocity(),
@@ -619,6 +593,12 @@ impl NavTask {
     /// The people the robot's layers are given now ([`people_ground_truth`]: robot frame).
     pub fn people(&self) -> Vec<crate::social::PersonState> {
         people_ground_truth(&self.world)
+    }
+
+    /// [`NavTask::people`] in the world frame ([`people_seen`]): what a robot's control step
+    /// is handed to decide as this task does.
+    pub fn people_seen(&self) -> Vec<crate::social::PersonState> {
+        people_seen(&self.world)
     }
 }
 
