@@ -25,7 +25,7 @@ def _obs(n: int) -> dict[str, np.ndarray]:
     }
 
 
-@pytest.mark.parametrize("name", ["e2td3", "e2td3_social"])
+@pytest.mark.parametrize("name", ["e2td3", "e2td3_social", "e2td3_randomized"])
 def test_each_bundled_policy_loads_by_name_and_acts_within_bounds(name: str) -> None:
     folder = bundled_policy(name)
     meta = json.loads((folder / "policy.json").read_text())
@@ -39,7 +39,7 @@ def test_each_bundled_policy_loads_by_name_and_acts_within_bounds(name: str) -> 
     assert np.all(a <= policy.action_high)
     with pytest.raises(PolicyError, match="no bundled policy 'sac'"):
         bundled_policy("sac")
-    assert set(BUNDLED_POLICIES) == {"e2td3", "e2td3_social"}
+    assert set(BUNDLED_POLICIES) == {"e2td3", "e2td3_social", "e2td3_randomized"}
 
 
 def test_the_people_aware_policy_says_how_it_was_trained() -> None:
@@ -47,6 +47,15 @@ def test_the_people_aware_policy_says_how_it_was_trained() -> None:
     assert meta["expert"] == "dwa_social"
     assert "social.intrusion_weight=10" in meta["task"]
     assert any(w.startswith("crowd.reaction.") for w in meta["world"])
+
+
+def test_the_randomised_policy_says_what_it_was_trained_through() -> None:
+    meta = json.loads((bundled_policy("e2td3_randomized") / "policy.json").read_text())
+    ranges = meta["randomize"]
+    # it reaches the robustness table's harder levels (docs/robustness.md)
+    assert ranges["actuation.delay_steps"] == [0, 2]
+    assert ranges["odometry.drift"][1] >= 0.03
+    assert ranges["lidar.dropout"][1] >= 0.3
 
 
 def _copy_bundled(tmp_path: Path) -> Path:

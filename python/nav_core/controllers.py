@@ -141,6 +141,14 @@ register(
         bundled="e2td3_social",
     )
 )
+register(
+    Planner(
+        "e2td3_randomized",
+        "learned",
+        "the bundled E2TD3 actor trained with domain randomisation (docs/robustness.md)",
+        bundled="e2td3_randomized",
+    )
+)
 register(Planner("random", "random", "uniform random commands over the action box"))
 
 

@@ -38,11 +38,17 @@ POLICY_FILE = "actor.pt2"
 METADATA_FILE = "policy.json"
 _KEYS = ("costmap", "velocity", "waypoint")
 
-BUNDLED_POLICIES = {"e2td3": "e2td3_hospital", "e2td3_social": "e2td3_hospital_social"}
+BUNDLED_POLICIES = {
+    "e2td3": "e2td3_hospital",
+    "e2td3_social": "e2td3_hospital_social",
+    "e2td3_randomized": "e2td3_hospital_randomized",
+}
 """Policies shipped with the package (``nav_core/data/policies/<folder>``), by name: ``e2td3``
 is the E2TD3 actor trained on the built-in hospital (see ``docs/learning.md``);
 ``e2td3_social`` the people-aware one, trained with the social reward term toward DWA with the
-people cost, among people who react to the robot (``docs/social.md``)."""
+people cost, among people who react to the robot (``docs/social.md``); ``e2td3_randomized``
+trained through a real robot's delays, drift, dropout and jitter drawn per episode
+(``docs/robustness.md``)."""
 
 
 def bundled_policy(name: str = "e2td3") -> Path:
