@@ -141,6 +141,36 @@ def test_a_scenarios_world_settings_hold_for_every_algorithm(tmp_path: Path) -> 
         assert not np.allclose(with_[-1], without[-1])
 
 
+def test_a_scenarios_gatherings_are_recorded_in_each_episode(tmp_path: Path) -> None:
+    import numpy as np
+
+    from nav_core.scenarios import Scenario
+    from nav_core_trainer.evaluation.benchmark import run_scenario
+
+    s = Scenario.from_dict(
+        {
+            "name": "talk",
+            "map": {"draw": "room", "length": 10, "width": 8},
+            "robot": {"start": [1.0, 1.0], "goal": [9.0, 7.0]},
+            "crowd": 2,
+            "gatherings": {"conversations": [{"centre": [5.0, 4.0], "size": 3}]},
+            "time_limit": 2,
+        }
+    )
+    files, _ = run_scenario("dwa", s, BenchmarkConfig(episodes=1, progress=False))
+    (_, data), *_ = files
+    path = tmp_path / "e.npz"
+    path.write_bytes(data)
+    ep = load_episode(path)
+    (talk,) = ep.meta.extra["gatherings"]["conversations"]
+    assert np.allclose(talk["centre"], (5.0, 4.0))
+    assert talk["size"] == 3
+    assert talk["radius"] == pytest.approx(0.8 / (2 * np.sin(np.pi / 3)), abs=1e-6)
+    # its people follow the crowd: on their circle around the centre at the first step
+    members = ep.pedestrians[0, 2:5, :2]
+    assert np.allclose(np.hypot(*(members - (5.0, 4.0)).T), talk["radius"], atol=0.05)
+
+
 def test_a_bad_world_setting_is_one_line_naming_the_file_and_key(tmp_path: Path, capsys) -> None:
     bad = tmp_path / "bad.yaml"
     bad.write_text(

@@ -59,6 +59,7 @@ def test_the_shipped_suites_hold_every_scenario_asked_for() -> None:
     assert names["hospital"] == [
         "patient_with_walker", "bed_in_corridor", "nurse_station_queue",
         "doorway_people_exit", "visiting_hours_lobby", "corridor_visitors",
+        "reception_queue_and_corridor_talk",
     ]  # fmt: skip
     for s in ALL:
         assert all((s.title, s.description, s.source)), s.name
@@ -234,9 +235,13 @@ def test_every_drawn_map_kind_has_free_space_where_its_docstring_says() -> None:
 def test_every_shipped_scenario_runs(scenario: Scenario) -> None:
     env = make_vector_env(2, **scenario.env_settings())
     obs, info = env.reset(seed=11)
+    placed = scenario.gatherings
+    gathered = sum(c["size"] for c in placed.get("conversations", [])) + sum(
+        q["length"] for q in placed.get("queues", [])
+    )
     for i in range(2):
         people = env.pedestrians(i)
-        assert people.shape == (len(scenario.people) + scenario.crowd, 4)
+        assert people.shape == (len(scenario.people) + scenario.crowd + gathered, 4)
         scripts = env.scripts(i)
         assert len(scripts) == len(scenario.people)
         for row, script in zip(people, scripts, strict=False):

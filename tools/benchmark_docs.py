@@ -60,6 +60,27 @@ def _person(k: int, p: Person) -> str:
     return ", ".join(x for x in parts if x)
 
 
+def _spot(v: object) -> str:
+    return f"`{v}`" if isinstance(v, str) else _xy(v)  # type: ignore[arg-type]
+
+
+def _gatherings(s: Scenario) -> str:
+    parts = []
+    for c in s.gatherings.get("conversations") or []:
+        extra = f", radius {c['radius']:g} m" if "radius" in c else ""
+        until = f", for {c['duration']:g} s" if c.get("duration") else ""
+        parts.append(f"{c['size']} people talking around {_spot(c['centre'])}{extra}{until}")
+    for q in s.gatherings.get("queues") or []:
+        d = q.get("direction")
+        if d is None:
+            way = ""
+        else:
+            way = f" toward {d:g}°" if isinstance(d, int | float) else f" along {_xy(d)}"
+        gap = f", {q['spacing']:g} m apart" if "spacing" in q else ""
+        parts.append(f"a queue of {q['length']} at {_spot(q['head'])}{way}{gap}")
+    return "; ".join(parts)
+
+
 def section(s: Scenario, suite: str) -> str:
     r = s.robot
     heading = f"{r.heading:g}°" + (f" ± {r.heading_jitter:g}°" if r.heading_jitter else "")
@@ -81,6 +102,8 @@ def section(s: Scenario, suite: str) -> str:
     if s.world:
         settings = ", ".join(f"`{k}` {v}" for k, v in s.world.items())
         lines.append(f"- Engine settings (`world:`): {settings}.")
+    if s.gatherings:
+        lines.append("- Gatherings (`gatherings:`): " + _gatherings(s) + ".")
     succ = ["goal reached within the time limit"]
     if s.success.no_person_contact:
         succ.append("no person touched")

@@ -47,6 +47,7 @@ from gymnasium.vector.utils import batch_space
 
 from nav_core import _core, cache, tracking
 from nav_core.errors import ConfigError
+from nav_core.gatherings import resolve_gatherings
 from nav_core.map_spec import MapSpec, resolve_map
 from nav_core.maps import GridMap
 from nav_core.perturbations import (
@@ -105,6 +106,10 @@ class EpisodeSpec:
     the env's ``n_pedestrians`` crowd comes after them."""
     route: Route = ("start", "goal")
     """Names the episode reports as its route (``episode_routes()``)."""
+    gatherings: Mapping[str, Any] | None = None
+    """Conversations and queues at given spots for this episode (``nav_core.gatherings``: map
+    coordinates or place names), each with people of its own after the crowd; None keeps the
+    world's (``set_gatherings``, none by default)."""
 
 
 EpisodeSource = Callable[[int, np.random.Generator], EpisodeSpec]
@@ -412,6 +417,8 @@ class _Core:
             if self.episodes is not None:
                 spec = self.episodes(i, rng)
                 self.batch.set_scripts(i, list(spec.people))
+                if spec.gatherings is not None:
+                    self.set_gatherings([i], spec.gatherings)
                 self.episode_routes[i] = (str(spec.route[0]), str(spec.route[1]))
                 sx, sy, heading = (float(v) for v in spec.start_pose)
                 if options and "start_pose" in options:
@@ -441,6 +448,13 @@ class _Core:
             seeds,
         )
         self._observe_people(list(indices), fresh=True)
+
+    def set_gatherings(self, indices: Sequence[int], gatherings: Mapping[str, Any] | None) -> None:
+        """Worlds ``indices``' gatherings from their next reset on (place names resolved on the
+        env's map; the engine checks the rest)."""
+        resolved = resolve_gatherings(gatherings, self.grid_map)
+        for i in indices:
+            self.batch.set_gatherings(int(i), resolved)
 
     def _randomize(self, i: int, episode_seed: int) -> None:
         """World ``i``'s perturbations for its next episode: the env's, with this episode's
@@ -652,6 +666,18 @@ class HospitalNavEnv(_Settings, gym.Env):
         """(start, goal) place names of the current episode."""
         return self._core.episode_routes[0]
 
+    def set_gatherings(self, gatherings: Mapping[str, Any] | None) -> None:
+        """Conversations and queues at given spots from the next reset on, each with people of
+        its own after the crowd: ``{"conversations": [{"centre": (x, y) or a place name,
+        "size": 3, ...}], "queues": [{"head": ..., "length": 4, ...}]}`` (``nav_core.gatherings``
+        has every key); None removes them. An :data:`EpisodeSource` whose episodes carry
+        ``gatherings`` replaces them each episode. ConfigError naming the key."""
+        self._core.set_gatherings([0], gatherings)
+
+    def gatherings(self) -> dict[str, list[dict[str, Any]]]:
+        """The gatherings set, in map coordinates, with what the world filled in."""
+        return self._core.batch.gatherings(0)
+
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         super().reset(seed=seed)
         if seed is not None:
@@ -748,6 +774,12 @@ class HospitalNavEnv(_Settings, gym.Env):
         )
 
 
+def _world_index(i: Any, n: int) -> int:
+    if isinstance(i, bool) or not isinstance(i, (int, np.integer)) or not 0 <= int(i) < n:
+        raise ConfigError(f"world index must be an integer in [0, {n}), got {i!r}")
+    return int(i)
+
+
 class HospitalNavVectorEnv(_Settings, VectorEnv):
     """N hospital worlds stepped together inside Rust (all cores, GIL released).
 
@@ -833,6 +865,18 @@ class HospitalNavVectorEnv(_Settings, VectorEnv):
         """World ``i``'s scripted people (pedestrians ``0..len``) as its episode source set
         them (:class:`EpisodeSpec`), ``[]`` without one."""
         return self._core.batch.scripts(i)
+
+    def set_gatherings(
+        self, gatherings: Mapping[str, Any] | None, worlds: Sequence[int] | None = None
+    ) -> None:
+        """Conversations and queues at given spots in ``worlds`` (all by default) from their
+        next reset on (see :meth:`HospitalNavEnv.set_gatherings`)."""
+        indices = range(self.num_envs) if worlds is None else worlds
+        self._core.set_gatherings([_world_index(i, self.num_envs) for i in indices], gatherings)
+
+    def gatherings(self, i: int) -> dict[str, list[dict[str, Any]]]:
+        """World ``i``'s gatherings, in map coordinates, with what the world filled in."""
+        return self._core.batch.gatherings(i)
 
     @property
     def grid_map(self) -> GridMap:

@@ -39,6 +39,12 @@ Fields (docs/benchmark.md has the full reference):
   ``crowd.reaction.*``, kinds ``crowd.kind.*``, the headway rule ``crowd.headway.*``, the
   perturbations ``actuation.*``, ``odometry.*``, ``lidar.*``, ``timing.*``...), checked by the
   engine when the file is read; every algorithm of a benchmark runs under them.
+- ``gatherings``: conversations and queues at given spots, each with people of its own
+  (after the crowd, placed at every reset): ``{conversations: [{centre, size, radius,
+  duration}], queues: [{head, length, direction, spacing, service_time}]}``, ``centre`` and
+  ``head`` as (x, y) [m] or a place of the map (:mod:`nav_core.gatherings`); checked when the
+  file is read (keys and numbers by the engine, then every member's spot against the map and
+  the robot's start and goal).
 - ``time_limit`` [s]; ``success``: the goal reached within it, plus optionally
   ``no_person_contact``, ``no_wall_contact``, and ``stay_near: {person, distance, share}``
   (the robot within ``distance`` [m] of that person for at least ``share`` of the steps).
@@ -53,6 +59,7 @@ episodes with (:data:`nav_core.env.EpisodeSource`). Suites ship as YAML folders 
 
 from __future__ import annotations
 
+import functools
 import math
 import numbers
 from collections.abc import Mapping, Sequence
@@ -67,6 +74,7 @@ import yaml
 from nav_core import _core
 from nav_core.env import EpisodeSource, EpisodeSpec
 from nav_core.errors import ConfigError
+from nav_core.gatherings import check_gatherings, resolve_gatherings
 from nav_core.layouts import WALL, Canvas, Rect
 from nav_core.map_spec import resolve_map
 from nav_core.maps import GridMap
@@ -398,6 +406,11 @@ class Scenario:
     world: Mapping[str, float | str] = field(default_factory=dict, hash=False)
     """Engine settings of the scenario's worlds (``{dotted.key: value}``; the ``world:``
     section, checked by the engine): the env's ``config``."""
+    gatherings: Mapping[str, Any] = field(default_factory=dict, hash=False)
+    """Conversations and queues at given spots (the ``gatherings:`` section as written, place
+    names kept; :mod:`nav_core.gatherings`); empty: none."""
+    source_file: str = field(default="", compare=False)
+    """Where the scenario was read from (named in the errors of :meth:`check_map`)."""
     base_dir: Path | None = field(default=None, compare=False)
     """Folder a relative map path is read from (the scenario file's)."""
 
@@ -458,7 +471,19 @@ class Scenario:
             goal=(float(goal[0]), float(goal[1])),
             people=tuple(people),
             route=(self.name, "goal"),
+            gatherings=self.placed_gatherings if self.gatherings else None,
         )
+
+    @functools.cached_property
+    def placed_gatherings(self) -> dict[str, list[dict[str, Any]]]:
+        """The ``gatherings:`` section with place names turned into the map's coordinates
+        (what each episode's :class:`EpisodeSpec` carries)."""
+        names = any(
+            isinstance(item.get(key), str)
+            for group, key in (("conversations", "centre"), ("queues", "head"))
+            for item in self.gatherings.get(group) or []
+        )
+        return resolve_gatherings(self.gatherings, self.grid_map() if names else None)
 
     def episode_source(self) -> EpisodeSource:
         """The env's episode source: each world's episodes drawn by :meth:`sample`."""
@@ -541,6 +566,8 @@ class Scenario:
         out["crowd"] = self.crowd
         if self.world:
             out["world"] = dict(self.world)
+        if self.gatherings:
+            out["gatherings"] = _plain(self.gatherings)
         out["time_limit"] = self.time_limit
         out["episodes"] = self.episodes
         s = self.success
@@ -573,7 +600,7 @@ class Scenario:
         where = f"scenario {name!r}"
         keys = [
             "name", "title", "description", "source", "approximation", "map", "robot",
-            "people", "crowd", "world", "time_limit", "success", "episodes",
+            "people", "crowd", "world", "gatherings", "time_limit", "success", "episodes",
         ]  # fmt: skip
         _mapping(where, "scenario", data, keys)
         for key in ("title", "description", "source", "approximation"):
@@ -612,6 +639,8 @@ class Scenario:
             source=str(data.get("source", "")),
             episodes=_int(where, "episodes", data.get("episodes", 20), 1),
             world=_world(f"{source} (scenario {name!r})", data.get("world", {}) or {}),
+            gatherings=_gatherings(f"{source} (scenario {name!r})", data.get("gatherings")),
+            source_file=source,
             base_dir=base_dir,
         )
         return scenario
@@ -640,6 +669,55 @@ class Scenario:
                     raise ScenarioError(
                         f"{where}: {path}: ({x:g}, {y:g}){at} is outside the map or within "
                         f"{CLEARANCE:g} m of an obstacle"
+                    )
+        if self.gatherings:
+            self._check_gatherings(m)
+
+    def completed_gatherings(self, grid_map: GridMap | None = None) -> dict[str, list[dict]]:
+        """The gatherings as a world on the scenario's map places them: map coordinates, every
+        radius, direction and spacing filled in (a ConfigError where the map refuses one)."""
+        from nav_core.world import World
+
+        m = self.grid_map() if grid_map is None else grid_map
+        probe = World(m, n_pedestrians=0, config=dict(self.world))
+        probe.set_gatherings(resolve_gatherings(self.gatherings, m))
+        return probe.gatherings()
+
+    def _check_gatherings(self, m: GridMap) -> None:
+        """The gatherings against the map, as a world places them (place names, every member's
+        spot inside the map and clear of walls), and the robot's start and goal (at every
+        corner of their jitter) clear of every member's spot."""
+        where = f"{self.source_file or 'scenario'} (scenario {self.name!r})"
+        try:
+            placed = self.completed_gatherings(m)
+        except ConfigError as err:
+            raise ScenarioError(f"{where}: gatherings.{err}") from None
+        cfg = _core.resolve_config(dict(self.world))
+        reach = float(cfg["robot.radius"]) + float(cfg["crowd.radius"])
+        # (where a member may stand: centre, radius of the spots) per gathering
+        spots: list[tuple[str, tuple[float, float], float]] = []
+        for k, c in enumerate(placed["conversations"]):
+            spots.append((f"conversations[{k}]", c["centre"], float(c["radius"])))
+        for k, q in enumerate(placed["queues"]):
+            (hx, hy), (dx, dy) = q["head"], q["direction"]
+            n = math.hypot(dx, dy)
+            for j in range(int(q["length"])):
+                s = float(q["spacing"]) * j
+                spots.append((f"queues[{k}]", (hx + dx / n * s, hy + dy / n * s), 0.0))
+        r = self.robot
+        for path, (x, y), (jx, jy) in (
+            ("robot.start", r.start, r.start_jitter),
+            ("robot.goal", r.goal, r.goal_jitter),
+        ):
+            for name, (cx, cy), radius in spots:
+                # the nearest the robot may be: its jitter box's nearest point to the centre
+                nx = min(max(cx, x - jx), x + jx)
+                ny = min(max(cy, y - jy), y + jy)
+                gap = max(0.0, math.hypot(nx - cx, ny - cy) - radius)
+                if gap < reach:
+                    raise ScenarioError(
+                        f"{where}: gatherings.{name}: a member's spot comes within {gap:.2f} m "
+                        f"of {path} ({x:g}, {y:g}) (robot and person need {reach:.2f} m)"
                     )
 
 
@@ -820,6 +898,22 @@ def _world(where: str, v: Any) -> dict[str, float | str]:
         _core.resolve_config(out)
     except ConfigError as err:
         raise ScenarioError(f"{where}: world.{err}") from None
+    return out
+
+
+def _gatherings(where: str, v: Any) -> dict[str, Any]:
+    """The ``gatherings:`` section: keys, types and numbers checked by the engine (the map's
+    part, place names included, by :meth:`Scenario.check_map`); errors name
+    ``gatherings.KEY``."""
+    if v is None:
+        return {}
+    if not isinstance(v, Mapping):
+        raise _fail(where, "gatherings", "a mapping with keys conversations, queues", v)
+    out = _plain(v)
+    try:
+        check_gatherings(out)
+    except ConfigError as err:
+        raise ScenarioError(f"{where}: gatherings.{err}") from None
     return out
 
 

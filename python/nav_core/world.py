@@ -15,6 +15,7 @@ import numpy as np
 
 from nav_core import _core
 from nav_core.errors import ConfigError
+from nav_core.gatherings import resolve_gatherings
 from nav_core.maps import GridMap
 
 if TYPE_CHECKING:
@@ -377,6 +378,34 @@ class World:
     def desired_speeds(self) -> np.ndarray:
         """Each pedestrian's desired walking speed [m/s]."""
         return self._w.desired_speeds()
+
+    def set_gatherings(self, gatherings: Mapping[str, Any] | None) -> None:
+        """Conversations and queues at given spots (map coordinates or place names) from the
+        next reset on, each with people of its own after the crowd (``nav_core.gatherings``);
+        None removes them. A ConfigError naming the key (``queues[0].head: ... is inside an
+        obstacle``)."""
+        self._w.set_gatherings(resolve_gatherings(gatherings, self.grid_map))
+
+    def gatherings(self) -> dict[str, list[dict[str, Any]]]:
+        """The gatherings set, with what the world filled in (radius, direction, spacing)."""
+        return self._w.gatherings()
+
+    def conversations(self) -> list[tuple[tuple[float, float], list[int]]]:
+        """Conversations standing now: (centre (x, y), member pedestrian indices)."""
+        return self._w.conversations()
+
+    def queues(self) -> list[list[int]]:
+        """Each queue's pedestrian indices in line, the head first."""
+        return self._w.queues()
+
+    def queue_events(self) -> list[tuple[float, int, int, bool]]:
+        """Every queue event since the reset: (time [s], queue, person, served)."""
+        return self._w.queue_events()
+
+    def pedestrian_headings(self) -> np.ndarray:
+        """Which way each pedestrian faces [rad]: its walking direction, or the centre of its
+        conversation, or the head of its queue while standing there."""
+        return self._w.pedestrian_headings()
 
 
 class BatchWorld:

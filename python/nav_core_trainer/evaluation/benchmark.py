@@ -20,7 +20,8 @@ With ``--jobs N`` or ``--ray`` every (algorithm, scenario) is one job; the jobs 
 recordings back, so the files and ``results.json`` are those of ``--jobs 1``. The same command
 twice writes the same ``results.json``. A scenario's ``world:`` engine settings (groups,
 reactions, the crowd model, perturbations...) are its worlds' config for every algorithm, and
-recorded in each episode's ``meta.extra["world_settings"]``.
+recorded in each episode's ``meta.extra["world_settings"]``; its ``gatherings:`` (conversations
+and queues at given spots) in ``meta.extra["gatherings"]``, in map coordinates.
 """
 
 from __future__ import annotations
@@ -176,6 +177,9 @@ def run_scenario(
             "time_limit": scenario.time_limit,
             # the scenario's engine settings, for every algorithm alike (only when it has any)
             **({"world_settings": dict(scenario.world)} if scenario.world else {}),
+            # where its conversations and queues stood (map frame, as the world completed
+            # them; their people follow the scripted ones and the crowd), only when it has any
+            **({"gatherings": env.gatherings(i)} if scenario.gatherings else {}),
             **reference_path_extra(scene["path"], float(scene["robot_pose"][2])),
             **pedestrian_radii_extra(env.pedestrian_radii(i), radius),
         }

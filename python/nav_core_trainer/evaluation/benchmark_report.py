@@ -254,7 +254,30 @@ def _scenario_points(s: Scenario) -> np.ndarray:
     for p in s.people:
         pts.append(p.start)
         pts += [w[:2] for w in p.waypoints]
+    placed = s.placed_gatherings if s.gatherings else {}
+    pts += [tuple(c["centre"]) for c in placed.get("conversations", [])]
+    pts += [tuple(q["head"]) for q in placed.get("queues", [])]
     return np.asarray(pts, float)
+
+
+def _draw_gatherings(ax: Any, gatherings: Mapping[str, Any]) -> None:
+    """A conversation's members' circle (dotted, its centre marked) and a queue's places (rings,
+    the head filled), in dark red, each labelled."""
+    import matplotlib.patches as patches
+
+    color = "darkred"
+    for c in gatherings["conversations"]:
+        (x, y), r = c["centre"], float(c["radius"])
+        ax.add_patch(patches.Circle((x, y), r + 0.25, fc="none", ec=color, lw=1.0, ls=":"))
+        ax.plot(x, y, marker="+", color=color, ms=6)
+        ax.text(x, y - r - 0.6, f"talking: {c['size']}", fontsize=6, color=color, ha="center")
+    for q in gatherings["queues"]:
+        (hx, hy), (dx, dy) = q["head"], q["direction"]
+        n, s = math.hypot(dx, dy), float(q["spacing"])
+        for j in range(int(q["length"])):
+            p = (hx + dx / n * s * j, hy + dy / n * s * j)
+            ax.add_patch(patches.Circle(p, 0.25, fc=color if j == 0 else "none", ec=color, lw=1.2))
+        ax.text(hx, hy + 0.5, f"queue: {q['length']}", fontsize=6, color=color, ha="center")
 
 
 def scenario_picture(scenario: Scenario, path: Path, grid_map: GridMap | None = None) -> Path:
@@ -343,6 +366,8 @@ def scenario_picture(scenario: Scenario, path: Path, grid_map: GridMap | None = 
             color=color,
             ha="center",
         )
+    if scenario.gatherings:
+        _draw_gatherings(ax, scenario.completed_gatherings(m))
     crowd = f", crowd of {scenario.crowd}" if scenario.crowd else ""
     ax.set_title(
         f"{scenario.title or scenario.name}{crowd} ({scenario.time_limit:g} s)", fontsize=9

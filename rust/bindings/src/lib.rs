@@ -5,6 +5,7 @@ mod config;
 mod control;
 mod convert;
 mod errors;
+mod gatherings;
 mod planners;
 mod scripts;
 mod static_map;
@@ -46,6 +47,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(settings_schema, m)?)?;
     m.add_function(wrap_pyfunction!(local_planners, m)?)?;
     m.add_function(wrap_pyfunction!(crowd_models, m)?)?;
+    m.add_function(wrap_pyfunction!(gatherings::check_gatherings, m)?)?;
     m.add_function(wrap_pyfunction!(costmap_from_scan, m)?)?;
     m.add_function(wrap_pyfunction!(waypoint_ahead, m)?)?;
     // The one bound of the supervisor's command_horizon [s] (nav_core.supervisor reads it).

@@ -13,6 +13,7 @@ use nav_core_engine as engine;
 use crate::config::{parse_config, parse_task, task_dict, world_dict};
 use crate::convert::{pairs_to_py, points_to_py};
 use crate::errors::{config_error, IntoPyResult};
+use crate::gatherings::{gatherings_to_py, parse_gatherings};
 use crate::scripts::{parse_scripts, scripts_to_py};
 use crate::static_map::StaticMap;
 
@@ -120,6 +121,31 @@ impl BatchNavTask {
     fn set_scripts(&mut self, index: usize, people: &Bound<'_, PyAny>) -> PyResult<()> {
         let scripts = parse_scripts(people)?;
         self.task_mut(index)?.world.set_scripts(scripts).py()
+    }
+
+    /// Conversations and queues at given spots in world `index` from its next reset on, each
+    /// with people of its own (appended after the crowd): `{"conversations": [{"centre": (x, y),
+    /// "size": 2..5, "radius": m (optional), "duration": s (0: for good)}], "queues":
+    /// [{"head": (x, y), "direction": (dx, dy) (optional: the freest line), "length": 1..50,
+    /// "spacing": m (optional), "service_time": s (optional)}]}`, checked against the map;
+    /// None or empty lists remove them.
+    #[pyo3(signature = (index, gatherings=None))]
+    fn set_gatherings(
+        &mut self,
+        index: usize,
+        gatherings: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<()> {
+        let world = &mut self.task_mut(index)?.world;
+        let service_time = world.config().crowd.groups.service_time;
+        let (c, q) = parse_gatherings(gatherings, service_time)?;
+        world.set_gatherings(c, q).py()
+    }
+
+    /// The gatherings of world `index`, as [`BatchNavTask::set_gatherings`] takes them, with
+    /// what the world filled in (radius, direction, spacing, service time).
+    fn gatherings<'py>(&self, py: Python<'py>, index: usize) -> PyResult<Bound<'py, PyDict>> {
+        let (c, q) = self.task(index)?.world.gatherings();
+        gatherings_to_py(py, c, q)
     }
 
     /// The perturbations of world `index` from its next reset on (domain randomisation,

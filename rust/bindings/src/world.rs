@@ -11,6 +11,7 @@ use nav_core_engine as engine;
 use crate::config::parse_config;
 use crate::convert::{finite_pair, points_to_py};
 use crate::errors::{config_error, IntoPyResult};
+use crate::gatherings::{gatherings_to_py, parse_gatherings};
 use crate::scripts::{parse_scripts, scripts_to_py};
 use crate::static_map::StaticMap;
 
@@ -201,6 +202,49 @@ impl World {
     /// The scripts, as `set_scripts` takes them.
     fn scripts<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
         scripts_to_py(py, self.inner.scripts())
+    }
+
+    /// Conversations and queues at given spots from the next reset on, with people of their
+    /// own after the crowd (see `BatchNavTask.set_gatherings`); None or empty lists: none.
+    #[pyo3(signature = (gatherings=None))]
+    fn set_gatherings(&mut self, gatherings: Option<&Bound<'_, PyAny>>) -> PyResult<()> {
+        let service_time = self.inner.config().crowd.groups.service_time;
+        let (c, q) = parse_gatherings(gatherings, service_time)?;
+        self.inner.set_gatherings(c, q).py()
+    }
+
+    /// The gatherings, as `set_gatherings` takes them, with what the world filled in.
+    fn gatherings<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let (c, q) = self.inner.gatherings();
+        gatherings_to_py(py, c, q)
+    }
+
+    /// Conversations standing now: (centre (x, y), member pedestrian indices).
+    fn conversations(&self) -> Vec<((f32, f32), Vec<usize>)> {
+        self.inner
+            .conversations()
+            .into_iter()
+            .map(|(c, m)| ((c[0], c[1]), m))
+            .collect()
+    }
+
+    /// The queues: each one's pedestrian indices in line, the head first.
+    fn queues(&self) -> Vec<Vec<usize>> {
+        self.inner.queues()
+    }
+
+    /// Every queue event since the reset: (time [s], queue, person, served).
+    fn queue_events(&self) -> Vec<(f32, usize, usize, bool)> {
+        self.inner
+            .queue_events()
+            .iter()
+            .map(|e| (e.time, e.queue, e.person, e.served))
+            .collect()
+    }
+
+    /// Which way each pedestrian faces [rad].
+    fn pedestrian_headings<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f32>> {
+        PyArray1::from_vec(py, self.inner.pedestrian_headings())
     }
 }
 

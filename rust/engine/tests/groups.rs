@@ -210,6 +210,7 @@ fn a_conversation_stands_facing_its_centre_while_a_passer_by_walks_around() {
             centre,
             size: 3,
             duration: 0.0,
+            radius: None,
         };
         w.set_gatherings(vec![spec], vec![]).unwrap();
         w.reset([1.0, 1.0, 0.0], [1.0, 1.0], Some(1)).unwrap();
@@ -280,9 +281,10 @@ fn a_queue_serves_people_in_the_order_they_joined() {
     let head = [10.0, 8.5];
     let spec = QueueSpec {
         head,
-        direction: [0.0, -1.0],
+        direction: Some([0.0, -1.0]),
         length: 4,
         service_time: 4.0,
+        spacing: None,
     };
     w.set_gatherings(vec![], vec![spec]).unwrap();
     w.reset([1.0, 1.0, 0.0], [1.0, 1.0], Some(3)).unwrap();
@@ -331,4 +333,107 @@ fn a_queue_serves_people_in_the_order_they_joined() {
     assert!(joined.len() > 4, "nobody joined: {joined:?}");
     assert_eq!(served[..], joined[..served.len()], "served out of order");
     assert_eq!(checked, served.len());
+}
+
+#[test]
+fn gatherings_are_checked_against_the_map_and_completed() {
+    let cfg = WorldConfig::default();
+    let map = room(&cfg, 20.0, 10.0, &[[9.0, 4.0, 11.0, 6.0]], vec![[3.0, 3.0]]);
+    let mut w = World::new(map, cfg, 1).unwrap();
+    let conv = |centre: [f32; 2], radius: Option<f32>| ConversationSpec {
+        centre,
+        size: 3,
+        duration: 0.0,
+        radius,
+    };
+    let queue = |head: [f32; 2], direction: Option<[f32; 2]>, length: usize| QueueSpec {
+        head,
+        direction,
+        length,
+        service_time: 10.0,
+        spacing: None,
+    };
+    let refused = |w: &mut World, c: Vec<ConversationSpec>, q: Vec<QueueSpec>| -> String {
+        w.set_gatherings(c, q).unwrap_err().to_string()
+    };
+    // Off the map, inside the pillar, a circle that reaches a wall, a bad radius.
+    let e = refused(&mut w, vec![conv([25.0, 5.0], None)], vec![]);
+    assert!(
+        e.contains("conversations[0].centre") && e.contains("outside the map"),
+        "{e}"
+    );
+    let e = refused(&mut w, vec![conv([10.0, 5.0], None)], vec![]);
+    assert!(
+        e.contains("conversations[0].centre") && e.contains("inside"),
+        "{e}"
+    );
+    let e = refused(&mut w, vec![conv([3.0, 0.5], None)], vec![]);
+    assert!(e.contains("conversations[0].centre"), "{e}");
+    let e = refused(&mut w, vec![conv([3.0, 5.0], Some(0.1))], vec![]);
+    assert!(e.contains("conversations[0].radius"), "{e}");
+    // A queue whose line runs into the pillar; one with no room in any direction.
+    let e = refused(&mut w, vec![], vec![queue([7.5, 5.0], Some([1.0, 0.0]), 4)]);
+    assert!(
+        e.contains("queues[0]") && e.contains("place 2 in line"),
+        "{e}"
+    );
+    let e = refused(&mut w, vec![], vec![queue([5.0, 5.0], None, 40)]);
+    assert!(e.contains("queues[0].direction"), "{e}");
+    let e = refused(
+        &mut w,
+        vec![],
+        vec![queue([5.0, 5.0], None, 0), queue([5.0, 5.0], None, 3)],
+    );
+    assert!(e.contains("queues[0].length"), "{e}");
+    // Nothing was set by a refused call; a good one is completed.
+    assert!(w.gatherings().0.is_empty() && w.gatherings().1.is_empty());
+    w.set_gatherings(
+        vec![conv([3.0, 5.0], None)],
+        vec![queue([8.5, 5.0], None, 4)],
+    )
+    .unwrap();
+    let (c, q) = w.gatherings();
+    let r = c[0].radius.unwrap();
+    assert!((r - 0.8 / (2.0 * (std::f32::consts::PI / 3.0).sin())).abs() < 1e-6);
+    // Beside the pillar (x from 9 m) the line does not run into it.
+    let d = q[0].direction.unwrap();
+    assert!(
+        d[0] < 1e-3,
+        "the line from beside the pillar runs into it: {d:?}"
+    );
+    assert_eq!(q[0].spacing, Some(cfg.crowd.groups.queue_spacing));
+}
+
+#[test]
+fn a_given_radius_and_spacing_place_the_people() {
+    let mut cfg = WorldConfig::default();
+    cfg.crowd.n_pedestrians = 0;
+    let map = room(&cfg, 20.0, 10.0, &[], vec![[3.0, 3.0]]);
+    let mut w = World::new(map, cfg, 1).unwrap();
+    let conv = ConversationSpec {
+        centre: [5.0, 5.0],
+        size: 4,
+        duration: 0.0,
+        radius: Some(1.2),
+    };
+    let q = QueueSpec {
+        head: [15.0, 2.0],
+        direction: Some([0.0, 2.0]),
+        length: 3,
+        service_time: 1e4,
+        spacing: Some(1.5),
+    };
+    w.set_gatherings(vec![conv], vec![q]).unwrap();
+    w.reset([1.0, 1.0, 0.0], [1.0, 1.0], Some(2)).unwrap();
+    let p = w.pedestrians();
+    for member in &p[..4] {
+        assert!((dist(xy(*member), [5.0, 5.0]) - 1.2).abs() < 1e-4);
+    }
+    for (k, m) in (4..7).enumerate() {
+        assert!(
+            dist(xy(p[m]), [15.0, 2.0 + 1.5 * k as f32]) < 1e-4,
+            "{:?}",
+            p[m]
+        );
+    }
 }

@@ -155,6 +155,15 @@ pub struct ConversationSpec {
     pub size: usize,
     /// Seconds before they disperse into the crowd (0: they never do) [s].
     pub duration: f32,
+    /// The members' circle [m] (None: neighbours `crowd.conversations.spacing` apart); at
+    /// most a range that keeps neighbours 0.5 to 2 m apart ([`conversation_radius_range`]).
+    pub radius: Option<f32>,
+}
+
+/// The members' circle radii [m] a conversation of `size` may have: neighbours 0.5 to 2 m
+/// apart (the range of `crowd.conversations.spacing`).
+pub fn conversation_radius_range(size: usize) -> (f32, f32) {
+    (ring_radius(size, 0.5), ring_radius(size, 2.0))
 }
 
 impl ConversationSpec {
@@ -178,6 +187,19 @@ impl ConversationSpec {
                 &field("duration"),
                 format!("got {}, expected a finite number >= 0 [s]", self.duration),
             ));
+        }
+        if let Some(r) = self.radius {
+            let (lo, hi) = conversation_radius_range(self.size);
+            if !(r.is_finite() && (lo - 1e-4..=hi + 1e-4).contains(&r)) {
+                return Err(config_error(
+                    &field("radius"),
+                    format!(
+                        "got {r}, expected {lo:.2} to {hi:.2} m for {} people (neighbours 0.5 \
+                         to 2 m apart)",
+                        self.size
+                    ),
+                ));
+            }
         }
         Ok(())
     }
@@ -259,18 +281,88 @@ impl World {
     /// Conversations and queues placed at every reset (until replaced; empty: none), with
     /// people of their own appended after the crowd; the random ones of `crowd.conversations.*`
     /// and `crowd.queues.*` come from the crowd beside them.
+    ///
+    /// Checked against the map: every spot a member may stand on (a conversation's whole
+    /// circle, whatever its turn) inside the map and no nearer a wall than half a body. What
+    /// was left to the world is filled in: a conversation's radius, a queue's spacing and its
+    /// direction (the freest line from the head, as for the random queues); [`World::gatherings`]
+    /// gives them back so.
     pub fn set_gatherings(
         &mut self,
-        conversations: Vec<ConversationSpec>,
-        queues: Vec<QueueSpec>,
+        mut conversations: Vec<ConversationSpec>,
+        mut queues: Vec<QueueSpec>,
     ) -> Result<()> {
-        for (k, c) in conversations.iter().enumerate() {
+        let g = self.cfg.crowd.groups;
+        let body = self.cfg.crowd.radius;
+        for (k, c) in conversations.iter_mut().enumerate() {
             c.validate(k)?;
+            let radius = *c
+                .radius
+                .get_or_insert_with(|| ring_radius(c.size, g.conversation_spacing));
+            self.check_clear(
+                &format!("conversations[{k}].centre"),
+                c.centre,
+                radius + 0.5 * body,
+                &format!("the circle of {} people ({radius:.2} m)", c.size),
+            )?;
         }
-        for (k, q) in queues.iter().enumerate() {
+        for (k, q) in queues.iter_mut().enumerate() {
             q.validate(k)?;
+            let spacing = *q.spacing.get_or_insert(g.queue_spacing);
+            let field = format!("queues[{k}].head");
+            self.check_clear(&field, q.head, 0.5 * body, "the person at the head")?;
+            if q.direction.is_none() {
+                q.direction =
+                    Some(self.freest_line(q.head, q.length, spacing).ok_or_else(|| {
+                        config_error(
+                            &format!("queues[{k}].direction"),
+                            format!(
+                                "no line of {} people {spacing} m apart fits from {:?} in any of \
+                             16 directions; give one",
+                                q.length, q.head
+                            ),
+                        )
+                    })?);
+            }
+            let queue = Queue::from_spec(q, spacing);
+            for j in 1..q.length {
+                self.check_clear(
+                    &format!("queues[{k}]"),
+                    queue.spot(j),
+                    0.5 * body,
+                    &format!("place {j} in line"),
+                )?;
+            }
         }
         self.gatherings = (conversations, queues);
+        Ok(())
+    }
+
+    /// The gatherings placed at every reset, as [`World::set_gatherings`] completed them.
+    pub fn gatherings(&self) -> (&[ConversationSpec], &[QueueSpec]) {
+        (&self.gatherings.0, &self.gatherings.1)
+    }
+
+    /// `p` lies inside the map with `clearance` [m] to the nearest obstacle; else an error
+    /// naming `field` and `what` stands there.
+    fn check_clear(&self, field: &str, p: [f32; 2], clearance: f32, what: &str) -> Result<()> {
+        if self.map.grid.cell_of(p[0], p[1]).is_none() {
+            return Err(config_error(
+                field,
+                format!("{what} at ({}, {}) is outside the map", p[0], p[1]),
+            ));
+        }
+        let d = self.map.grid.obstacle_distance(p);
+        if d < clearance {
+            let inside = if d <= 0.0 { "inside" } else { "too near" };
+            return Err(config_error(
+                field,
+                format!(
+                    "{what} at ({}, {}) is {inside} an obstacle ({d:.2} m from it, needs {clearance:.2} m)",
+                    p[0], p[1]
+                ),
+            ));
+        }
         Ok(())
     }
 
@@ -365,11 +457,7 @@ impl World {
             Role::Queues(q) => {
                 let q = &self.social.queues[q];
                 let k = q.members.iter().position(|&m| m == i)?;
-                (
-                    q.spot(k, self.cfg.crowd.groups.queue_spacing),
-                    q.head,
-                    HOLD_TIME,
-                )
+                (q.spot(k), q.head, HOLD_TIME)
             }
             _ => return None,
         };
@@ -538,7 +626,10 @@ impl World {
                 .map(|_| self.spawn_person(spec.centre))
                 .collect();
             let turn = self.rng.random::<f32>() * std::f32::consts::TAU;
-            self.start_conversation(spec.centre, members, turn, until, spacing);
+            let radius = spec
+                .radius
+                .unwrap_or_else(|| ring_radius(spec.size, spacing));
+            self.start_conversation(spec.centre, members, turn, until, radius);
         }
         for spec in &specs.1 {
             let members: Vec<usize> = (0..spec.length)
@@ -585,7 +676,7 @@ impl World {
             let members: Vec<usize> = free.drain(..size).collect();
             let turn = self.rng.random::<f32>() * std::f32::consts::TAU;
             let until = self.rng.random_range(0.5..=1.5) * g.conversation_duration;
-            self.start_conversation(centre, members, turn, until, spacing);
+            self.start_conversation(centre, members, turn, until, radius);
         }
         let places = self.map.places.clone();
         for _ in 0..g.queues {
@@ -598,9 +689,10 @@ impl World {
             };
             let spec = QueueSpec {
                 head,
-                direction,
+                direction: Some(direction),
                 length: g.queue_length,
                 service_time: g.service_time,
+                spacing: Some(g.queue_spacing),
             };
             let members: Vec<usize> = free.drain(..g.queue_length).collect();
             self.start_queue(&spec, members);
@@ -679,10 +771,9 @@ impl World {
         members: Vec<usize>,
         turn: f32,
         until: f32,
-        spacing: f32,
+        radius: f32,
     ) {
         let n = members.len();
-        let radius = ring_radius(n, spacing);
         let c = self.social.conversations.len();
         let spots: Vec<[f32; 2]> = (0..n)
             .map(|k| {

@@ -14,12 +14,15 @@ use crate::error::{config_error, Result};
 pub struct QueueSpec {
     /// Where the person being served stands (x, y) [m].
     pub head: [f32; 2],
-    /// From the head toward the tail (any length; normalised).
-    pub direction: [f32; 2],
+    /// From the head toward the tail (any length; normalised); None: the freest of 16
+    /// directions from the head, as for the random queues.
+    pub direction: Option<[f32; 2]>,
     /// People in line at the start, and what walkers joining keep it at.
     pub length: usize,
     /// Mean service time at the head (each drawn in [0.5, 1.5] of it) [s].
     pub service_time: f32,
+    /// Distance between people in line [m], 0.3 to 3 (None: `crowd.queues.spacing`).
+    pub spacing: Option<f32>,
 }
 
 impl QueueSpec {
@@ -32,12 +35,22 @@ impl QueueSpec {
                 format!("got {:?}, expected finite (x, y) [m]", self.head),
             ));
         }
-        let n = self.direction[0].hypot(self.direction[1]);
-        if !(n.is_finite() && n > 1e-6) {
-            return Err(config_error(
-                &field("direction"),
-                format!("got {:?}, expected a non-zero (dx, dy)", self.direction),
-            ));
+        if let Some(d) = self.direction {
+            let n = d[0].hypot(d[1]);
+            if !(n.is_finite() && n > 1e-6) {
+                return Err(config_error(
+                    &field("direction"),
+                    format!("got {d:?}, expected a non-zero (dx, dy)"),
+                ));
+            }
+        }
+        if let Some(s) = self.spacing {
+            if !(s.is_finite() && (0.3..=3.0).contains(&s)) {
+                return Err(config_error(
+                    &field("spacing"),
+                    format!("got {s}, expected 0.3 to 3 m"),
+                ));
+            }
         }
         if !(1..=50).contains(&self.length) {
             return Err(config_error(
@@ -86,6 +99,8 @@ pub(super) struct Queue {
     pub(super) served_at: Option<f32>,
     /// Walkers on their way to the tail.
     pub(super) coming: usize,
+    /// Distance between people in line [m].
+    pub(super) spacing: f32,
 }
 
 /// The person at the head counts as arrived within this distance of its spot [m].
@@ -96,9 +111,26 @@ const AT_TAIL: f32 = 0.8;
 const GIVE_UP: f32 = 60.0;
 
 impl Queue {
+    /// An empty queue of `spec` (its spacing, when not given, `spacing`; its direction is
+    /// filled in by [`World::set_gatherings`] or the random draw).
+    pub(super) fn from_spec(spec: &QueueSpec, spacing: f32) -> Self {
+        let d = spec.direction.unwrap_or([1.0, 0.0]);
+        let n = d[0].hypot(d[1]);
+        Queue {
+            head: spec.head,
+            direction: [d[0] / n, d[1] / n],
+            members: Vec::new(),
+            length: spec.length,
+            service_time: spec.service_time,
+            served_at: None,
+            coming: 0,
+            spacing: spec.spacing.unwrap_or(spacing),
+        }
+    }
+
     /// Where place `k` in line stands (0: the head).
-    pub(super) fn spot(&self, k: usize, spacing: f32) -> [f32; 2] {
-        let s = spacing * k as f32;
+    pub(super) fn spot(&self, k: usize) -> [f32; 2] {
+        let s = self.spacing * k as f32;
         [
             self.head[0] + self.direction[0] * s,
             self.head[1] + self.direction[1] * s,
@@ -122,20 +154,10 @@ impl World {
     }
 
     pub(super) fn start_queue(&mut self, spec: &QueueSpec, members: Vec<usize>) {
-        let n = spec.direction[0].hypot(spec.direction[1]);
         let q = self.social.queues.len();
-        let mut queue = Queue {
-            head: spec.head,
-            direction: [spec.direction[0] / n, spec.direction[1] / n],
-            members: Vec::new(),
-            length: spec.length,
-            service_time: spec.service_time,
-            served_at: None,
-            coming: 0,
-        };
-        let spacing = self.cfg.crowd.groups.queue_spacing;
+        let mut queue = Queue::from_spec(spec, self.cfg.crowd.groups.queue_spacing);
         for (k, &m) in members.iter().enumerate() {
-            self.teleport(m, queue.spot(k, spacing));
+            self.teleport(m, queue.spot(k));
             self.social.roles[m] = Role::Queues(q);
             self.social.events.push(QueueEvent {
                 time: self.time,
@@ -219,7 +241,7 @@ impl World {
             };
             let pos = self.physics.position(self.peds[i].body);
             let queue = &self.social.queues[q];
-            let tail = queue.spot(queue.members.len(), g.queue_spacing);
+            let tail = queue.spot(queue.members.len());
             let near = (tail[0] - pos[0]).hypot(tail[1] - pos[1]) < AT_TAIL;
             let late = self.peds[i].stuck_steps as f32 * self.cfg.timing.control_period > GIVE_UP;
             let ped = &mut self.peds[i];
@@ -255,7 +277,7 @@ impl World {
                 continue;
             }
             // The nearest lone walker of the crowd goes.
-            let tail = queue.spot(queue.members.len() + queue.coming, g.queue_spacing);
+            let tail = queue.spot(queue.members.len() + queue.coming);
             let walker = (0..self.peds.len())
                 .filter(|&i| self.social.roles[i] == Role::Alone && self.peds[i].script.is_none())
                 .map(|i| {
