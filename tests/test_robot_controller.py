@@ -231,11 +231,13 @@ def test_load_policy_spec() -> None:
         load_policy("")
 
 
-def _drive_both(env, obs, info) -> tuple[set[int], int, bool]:
+def _drive_both(env, obs, info, delay_steps: int = 0) -> tuple[set[int], int, bool]:
     """Supervised DWA on the robot-side chain (through LaserScan messages) and in the env, step
-    by step: the same mode and action every step. Returns (modes, re-plans, goal reached)."""
+    by step: the same mode and action every step. Returns (modes, re-plans, goal reached).
+    ``delay_steps``: the robot's ``actuation_delay_steps`` (the env's delay, compensated)."""
     angle_min, angle_increment, range_max = env.scan_angles
-    ctrl = NavigationController(ControllerConfig(), None, Supervisor())
+    config = ControllerConfig(actuation_delay_steps=delay_steps)
+    ctrl = NavigationController(config, None, Supervisor())
     ctrl.set_path(env.global_path)
     ctrl.set_map(env.grid_map)  # the navigator re-plans on /map, the env on its static map
     sup = Supervisor()
@@ -295,6 +297,29 @@ def test_pushed_off_the_path_the_robot_replans_as_the_env() -> None:
     _, replans, reached = _drive_both(env, obs, info)
     assert replans >= 1
     assert reached
+
+
+def test_with_an_actuation_delay_the_robot_compensates_it_as_the_env() -> None:
+    """``actuation_delay_steps`` = 2 on the robot, the env with a 0.2 s delay and
+    ``task.delay_compensation``: the navigator, fed the last two commands it sent as the ones in
+    flight, decides for the predicted state exactly as the env's task does."""
+    from nav_core.env import HospitalNavEnv
+
+    env = HospitalNavEnv(
+        split="train",
+        n_pedestrians=6,
+        config={"actuation.delay_steps": 2},
+        task={"task.delay_compensation": 1},
+    )
+    obs, info = env.reset(seed=3)
+    modes, _, _ = _drive_both(env, obs, info, delay_steps=2)
+    assert {Mode.POLICY, Mode.SAFE} <= modes
+
+
+def test_actuation_delay_steps_is_checked() -> None:
+    for bad in (-1, 101, 1.5, True):
+        with pytest.raises(Exception, match="actuation_delay_steps"):
+            ControllerConfig(actuation_delay_steps=bad)
 
 
 # --- degenerate scan geometry: zero and a reason, never a decision on a meaningless scan

@@ -9,6 +9,11 @@ docs/robustness.md (``--write``) or printed.
 
     PYTHONPATH=python python tools/robustness_table.py --out out/robustness --write
     PYTHONPATH=python python tools/robustness_table.py --out out/robustness --only nominal delay_0.1
+
+``--compensated`` runs the supervised algorithms under each delay again with the control step's
+delay compensation (``--task task.delay_compensation=1``) and writes the before/after table of
+docs/robustness.md, "Delay compensation" (its own markers; the uncompensated rows are read from
+the delay levels' folders, run first for the supervised algorithms when missing).
 """
 
 from __future__ import annotations
@@ -25,6 +30,8 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 DOC = ROOT / "docs" / "robustness.md"
 BEGIN, END = "<!-- robustness-table:begin -->", "<!-- robustness-table:end -->"
+COMP_BEGIN = "<!-- delay-compensation-table:begin -->"
+COMP_END = "<!-- delay-compensation-table:end -->"
 
 ALGOS = ("dwa", "dwa+supervisor", "rl+dwa", "rl+dwa+supervisor")
 
@@ -61,6 +68,17 @@ RUN_ORDER = (
 """The order levels are run in: the nominal one and the harder level of each first, so that a
 run cut short still compares each perturbation with the perfect simulator."""
 
+SUPERVISED = ("dwa+supervisor", "rl+dwa+supervisor")
+
+COMPENSATED: tuple[tuple[str, str, str], ...] = (
+    ("delay_0.1_compensated", "delay_0.1", "actuation delay 0.1 s (1 period)"),
+    ("delay_0.2_compensated", "delay_0.2", "actuation delay 0.2 s (2 periods)"),
+)
+"""(folder name, the uncompensated level it repeats, what it is): the supervised algorithms
+under that level's delay with ``task.delay_compensation=1``."""
+
+COMPENSATION = ("task.delay_compensation=1",)
+
 COLUMNS = (
     ("success", "Success %", 1),
     ("critical_pct", "Critical %", 1),
@@ -71,7 +89,13 @@ COLUMNS = (
 """(metric key, column header, decimals): per-episode means with their 95 % CI."""
 
 
-def run_level(name: str, overrides: tuple[str, ...], args: argparse.Namespace) -> Path:
+def run_level(
+    name: str,
+    overrides: tuple[str, ...],
+    args: argparse.Namespace,
+    task: tuple[str, ...] = (),
+    algos: tuple[str, ...] = ALGOS,
+) -> Path:
     """Runs `nav-core evaluate` for one level unless its results.json exists; its folder."""
     out = args.out / name
     if (out / "results.json").exists():
@@ -83,7 +107,7 @@ def run_level(name: str, overrides: tuple[str, ...], args: argparse.Namespace) -
         "nav_core_trainer.cli",
         "evaluate",
         "--algos",
-        *ALGOS,
+        *algos,
         "--steps",
         str(args.steps),
         "--n-pedestrians",
@@ -98,6 +122,8 @@ def run_level(name: str, overrides: tuple[str, ...], args: argparse.Namespace) -
     ]
     if overrides:
         cmd += ["--world", *overrides]
+    if task:
+        cmd += ["--task", *task]
     print(f"{name}: {' '.join(cmd)}", flush=True)
     t0 = time.monotonic()
     subprocess.run(cmd, check=True, env=os.environ.copy())
@@ -147,13 +173,44 @@ def table(args: argparse.Namespace) -> str:
     )
 
 
-def write_doc(text: str) -> None:
+def compensation_table(args: argparse.Namespace) -> str:
+    """The supervised algorithms under each delay without and with delay compensation."""
+    head = "| delay | algorithm | compensation | episodes | " + " | ".join(c[1] for c in COLUMNS)
+    rows = [head + " |", "|" + "---|" * (4 + len(COLUMNS))]
+    nominal = args.out / "nominal" / "results.json"
+    sources = [("nominal", "none", "–", nominal)] if nominal.exists() else []
+    for name, plain, label in COMPENSATED:
+        sources.append((plain, label, "off", args.out / plain / "results.json"))
+        sources.append((name, label, "**on**", args.out / name / "results.json"))
+    missing = []
+    for name, label, comp, path in sources:
+        if not path.exists():
+            missing.append(name)
+            continue
+        aggregates = json.loads(path.read_text())["aggregates"]
+        for algo in SUPERVISED:
+            agg = aggregates.get(algo)
+            if agg is None:
+                continue
+            n = agg.get("success", {}).get("n", "")
+            cells = [_cell(agg.get(key), d) for key, _, d in COLUMNS]
+            rows.append(f"| {label} | `{algo}` | {comp} | {n} | " + " | ".join(cells) + " |")
+    text = "\n".join(rows)
+    if missing:
+        text += "\n\nNot run yet: " + ", ".join(missing) + "."
+    return (
+        f"{args.steps} steps per algorithm, {args.n_pedestrians} people, held-out routes, "
+        f"seed {args.seed}; cells as above.\n\n{text}"
+    )
+
+
+def write_doc(text: str, begin: str = BEGIN, end: str = END) -> None:
     doc = DOC.read_text()
-    if BEGIN not in doc or END not in doc:
-        raise SystemExit(f"{DOC} lacks the markers {BEGIN} ... {END}")
-    before, rest = doc.split(BEGIN, 1)
-    _, after = rest.split(END, 1)
-    DOC.write_text(f"{before}{BEGIN}\n{text}\n{END}{after}")
+    if begin not in doc or end not in doc:
+        raise SystemExit(f"{DOC} lacks the markers {begin} ... {end}")
+    before, rest = doc.split(begin, 1)
+    _, after = rest.split(end, 1)
+    DOC.write_text(f"{before}{begin}\n{text}\n{end}{after}")
     print(f"wrote the table into {DOC}")
 
 
@@ -167,7 +224,14 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--only", nargs="*", help="level folder names to run (default: all)")
     p.add_argument("--table-only", action="store_true", help="run nothing, only the table")
     p.add_argument("--write", action="store_true", help="write the table into docs/robustness.md")
+    p.add_argument(
+        "--compensated",
+        action="store_true",
+        help="the supervised algorithms under each delay with delay compensation, and their table",
+    )
     args = p.parse_args(argv)
+    if args.compensated:
+        return main_compensated(args)
     names = [lv[0] for lv in LEVELS]
     unknown = sorted(set(args.only or ()) - set(names))
     if unknown:
@@ -183,6 +247,24 @@ def main(argv: list[str] | None = None) -> int:
     text = table(args)
     if args.write:
         write_doc(text)
+    else:
+        print(text)
+    return 0
+
+
+def main_compensated(args: argparse.Namespace) -> int:
+    """``--compensated``: each delay level (when missing) and its compensated repetition."""
+    by_name = {lv[0]: lv[2] for lv in LEVELS}
+    if not args.table_only:
+        for name, plain, _label in COMPENSATED:
+            if args.only and name not in args.only and plain not in args.only:
+                continue
+            # (only the supervised algorithms: what the table compares)
+            run_level(plain, by_name[plain], args, algos=SUPERVISED)
+            run_level(name, by_name[plain], args, task=COMPENSATION, algos=SUPERVISED)
+    text = compensation_table(args)
+    if args.write:
+        write_doc(text, COMP_BEGIN, COMP_END)
     else:
         print(text)
     return 0

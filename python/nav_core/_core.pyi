@@ -6,7 +6,7 @@ classes directly; they take the engine's flat ``{"group.field": number}`` overri
 
 import os
 from collections.abc import Mapping, Sequence
-from typing import Any, Literal, TypedDict, final
+from typing import Any, Literal, NotRequired, TypedDict, final
 
 import numpy as np
 import numpy.typing as npt
@@ -90,6 +90,7 @@ class _ControlOutput(TypedDict):
     backoff_action: tuple[float, float]
     safe_escalated: bool
     scan_clearance: float
+    control_scan: NotRequired[_F32]
 
 def default_config() -> dict[str, float]: ...
 def default_task_config() -> dict[str, float | str]: ...
@@ -194,6 +195,7 @@ class ControlStep:
         angle_increment: float,
         pose: tuple[float, float, float],
         velocity: tuple[float, float],
+        in_flight: Sequence[tuple[float, float]] | None = None,
     ) -> _ControlOutput: ...
 
 @final

@@ -8,6 +8,7 @@ is nav_core's; this module only moves arrays between frames and calls it.
 
 from __future__ import annotations
 
+import collections
 import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
@@ -79,6 +80,10 @@ class ControllerConfig:
     v_min: float = _engine_default("v_min")  # [m/s]
     v_max: float = _engine_default("v_max")  # [m/s]
     w_max: float = _engine_default("w_max")  # [rad/s]
+    actuation_delay_steps: int = 0
+    """[control periods] the robot's actuation delay; > 0: the control step compensates it
+    (``task.delay_compensation``), deciding for the state predicted after the last this many
+    commands sent (docs/robustness.md, "Delay compensation")."""
 
     def __post_init__(self) -> None:
         positive = (
@@ -98,6 +103,9 @@ class ControllerConfig:
             raise ConfigError(
                 f"velocity limits need v_min <= 0 < v_max, got [{self.v_min}, {self.v_max}] m/s"
             )
+        k = self.actuation_delay_steps
+        if isinstance(k, bool) or not isinstance(k, int) or not 0 <= k <= 100:
+            raise ConfigError(f"actuation_delay_steps must be an integer in [0, 100], got {k!r}")
         if self.inflation_radius < self.robot_radius:
             raise ConfigError(
                 f"inflation_radius ({self.inflation_radius} m) must be >= robot_radius "
@@ -344,8 +352,14 @@ class NavigationController:
                 "pure_pursuit.lookahead": config.safe_lookahead,
                 "pure_pursuit.speed": config.safe_speed,
                 **(expert or {}),  # the engine planner a planner name runs (expert_task)
+                # (only then: without a delay the control step is the env's default one)
+                **({"task.delay_compensation": 1} if config.actuation_delay_steps else {}),
             },
         )
+        self._in_flight: collections.deque[tuple[float, float]] = collections.deque(
+            maxlen=config.actuation_delay_steps
+        )
+        self._in_flight.extend([(0.0, 0.0)] * config.actuation_delay_steps)
 
     @property
     def goal(self) -> tuple[float, float] | None:
@@ -363,6 +377,8 @@ class NavigationController:
             raise ValueError("path points must be finite")
         self.path = path
         self._path_sent = False  # handed to the control step with the next pose
+        # A new path starts as an env episode does: nothing but zeros in flight.
+        self._in_flight.extend([(0.0, 0.0)] * self.config.actuation_delay_steps)
         reset = getattr(self.supervisor, "reset", None)
         if callable(reset):
             reset()
@@ -422,6 +438,20 @@ class NavigationController:
         velocity: tuple[float, float],
         people: npt.ArrayLike | None = None,
     ) -> ControlResult:
+        """Decide the command for one control period (:meth:`_decide`); with an actuation
+        delay (``actuation_delay_steps``) the command joins the ones in flight."""
+        result = self._decide(scan, pose, velocity, people)
+        if self.config.actuation_delay_steps:
+            self._in_flight.append((float(result.action[0]), float(result.action[1])))
+        return result
+
+    def _decide(
+        self,
+        scan: ScanData,
+        pose: tuple[float, float, float],
+        velocity: tuple[float, float],
+        people: npt.ArrayLike | None = None,
+    ) -> ControlResult:
         """Decide the command for one control period.
 
         ``scan`` ranges [m] in the robot frame (``inf`` = no return), ``pose`` (x, y, yaw) in
@@ -459,6 +489,9 @@ class NavigationController:
             scan.angle_increment,
             (float(pose[0]), float(pose[1]), float(pose[2])),
             (float(velocity[0]), float(velocity[1])),
+            # the commands given and not yet applied: the control step decides for the state
+            # after them (task.delay_compensation; none without a delay)
+            list(self._in_flight) if self.config.actuation_delay_steps else None,
         )
         # The supervisor's distance comes from the control step, as in the env.
         min_distance = float(out["scan_clearance"])
@@ -493,7 +526,7 @@ class NavigationController:
         if getattr(getattr(self.supervisor, "params", None), "action_aware", False):
             clearance = self._call(
                 "command_clearance",
-                scan.ranges,
+                out.get("control_scan", scan.ranges),  # (seen from the predicted pose)
                 scan.angle_min,
                 scan.angle_increment,
                 policy_action,

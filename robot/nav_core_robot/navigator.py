@@ -121,6 +121,13 @@ PARAMETERS: dict[str, Parameter] = {
     "v_min": _mirror("v_min"),
     "v_max": _mirror("v_max"),
     "w_max": _mirror("w_max"),
+    "actuation_delay_steps": P(
+        0,
+        "[control periods] the robot's actuation delay (a command acts this many periods "
+        "later); > 0: the control step decides for the state predicted after the commands in "
+        "flight (task.delay_compensation; docs/robustness.md)",
+        closed(0, 100),
+    ),
     "stop_duration": P(
         1.0, "[s] keep publishing zero this long after goal reached/cancelled", at_least(0.0)
     ),
@@ -269,7 +276,10 @@ class NavigatorNode(LifecycleNode):
         p = self.p = read_parameters(self, PARAMETERS)
         if p["trigger"] not in ("timer", "scan"):
             raise ConfigError(f"trigger must be 'timer' or 'scan', got {p['trigger']!r}")
-        config = ControllerConfig(**{name: float(p[name]) for name in ENGINE_SETTINGS})
+        config = ControllerConfig(
+            **{name: float(p[name]) for name in ENGINE_SETTINGS},
+            actuation_delay_steps=int(p["actuation_delay_steps"]),
+        )
         self.controller = NavigationController(
             config,
             load_policy(str(p["policy"])),

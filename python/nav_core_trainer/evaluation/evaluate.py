@@ -114,6 +114,10 @@ class EvalConfig:
     """Engine setting overrides for every algorithm's worlds, as KEY=VALUE (names of
     ``nav_core.default_config()``, and ``crowd.model=ttc|orca``): e.g. ``--world
     crowd.model=ttc crowd.speed_mean=1.0``."""
+    task: tuple[str, ...] = ()
+    """Task setting overrides for every algorithm's env, as KEY=VALUE (names of
+    ``nav_core.default_task_config()``), over what the algorithm sets itself: e.g. ``--task
+    task.delay_compensation=1`` (docs/robustness.md, "Delay compensation")."""
     reward: str = "sparse"
     """Reward the table reports: ``sparse`` (paper's reward 2, as Table I) or ``dense``."""
     seed: int = 0
@@ -216,6 +220,13 @@ def world_overrides(cfg: EvalConfig) -> Any:
     return parse_overrides(cfg.world)
 
 
+def task_overrides(cfg: EvalConfig) -> dict[str, Any]:
+    """``cfg.task`` as the env's task overrides."""
+    from nav_core.world import parse_overrides
+
+    return parse_overrides(cfg.task)
+
+
 def _validate(cfg: EvalConfig) -> None:
     import warnings
 
@@ -258,6 +269,13 @@ def _validate(cfg: EvalConfig) -> None:
                 make_vector_env(1, map=grid_map, config=world_overrides(cfg)).close()
             except NavCoreError as err:
                 problems.append(f"world: {err}")
+        if cfg.task:  # likewise every task override
+            from nav_core.env import make_vector_env
+
+            try:
+                make_vector_env(1, map=grid_map, task=task_overrides(cfg)).close()
+            except NavCoreError as err:
+                problems.append(f"task: {err}")
     if cfg.supervisor is not None:
         # read even when unused, so a broken file is found now and not at the run that needs it
         try:
@@ -306,7 +324,7 @@ def run_algo(
         map=resolve_map(cfg.map),
         n_pedestrians=cfg.n_pedestrians,
         config=world_overrides(cfg),
-        task=controllers.env_task(spec),
+        task={**controllers.env_task(spec), **task_overrides(cfg)},
         **controllers.env_people(spec, _options(cfg)),
     )
     spaces: Any = env.single_observation_space  # a gymnasium Dict (typed as any Space)
@@ -621,6 +639,7 @@ def _evaluate_into(cfg: EvalConfig, out: Path) -> EvalResult:
         + (f"{cfg.episodes} episodes" if cfg.episodes > 0 else f"{cfg.steps} steps")
         + " per algorithm"
         + (f", engine settings {' '.join(cfg.world)}" if cfg.world else "")
+        + (f", task settings {' '.join(cfg.task)}" if cfg.task else "")
         + ". Definitions: docs/evaluation.md.",
     ]
     table_md = report.write_table_md(aggregates, out / "table.md", title="Evaluation", notes=notes)
@@ -631,6 +650,7 @@ def _evaluate_into(cfg: EvalConfig, out: Path) -> EvalResult:
         k: (str(v) if isinstance(v, Path) else v)
         for k, v in asdict(cfg).items()
         if k not in ("jobs", "ray", "record", "live", "live_port", "live_wait")
+        and not (k == "task" and not v)  # (without task overrides: the file as before)
     }
     results_json = report.write_json(
         {"config": config, "aggregates": aggregates, "episodes": per_episode}, out / "results.json"

@@ -85,6 +85,13 @@ pub(crate) struct PyControlStep {
     pub(crate) robot_radius: f32,
     /// The static map to re-plan on when the robot is pushed off its path (`set_map`).
     pub(crate) map: Option<(Arc<engine::StaticMap>, engine::AStar)>,
+    /// Delay compensation (`task.delay_compensation`): the robot's limits and timing to predict
+    /// with, and the scan and costmap seen from the predicted pose.
+    pub(crate) compensate: bool,
+    pub(crate) robot: engine::RobotConfig,
+    pub(crate) timing: engine::Timing,
+    pub(crate) predicted_scan: Vec<f32>,
+    pub(crate) predicted_image: Vec<u8>,
 }
 
 #[pymethods]
@@ -103,6 +110,11 @@ impl PyControlStep {
             resolution: cfg.costmap.resolution,
             robot_radius: cfg.robot.radius,
             map: None,
+            compensate: t.delay_compensation > 0,
+            robot: cfg.robot,
+            timing: cfg.timing,
+            predicted_scan: Vec::new(),
+            predicted_image: vec![0; s * s],
         })
     }
 
@@ -132,6 +144,8 @@ impl PyControlStep {
     /// `expert_legal`, `safe_action`, `backoff_action`, `safe_escalated`,
     /// `scan_clearance` (footprint distance to the nearest return [m]). Pushed off the path,
     /// it re-plans on the map given to `set_map`, as the env does.
+    #[pyo3(signature = (ranges, angle_min, angle_increment, pose, velocity, in_flight=None))]
+    #[allow(clippy::too_many_arguments)]
     fn step<'py>(
         &mut self,
         py: Python<'py>,
@@ -140,6 +154,7 @@ impl PyControlStep {
         angle_increment: f32,
         pose: (f32, f32, f32),
         velocity: (f32, f32),
+        in_flight: Option<Vec<(f32, f32)>>,
     ) -> PyResult<Bound<'py, PyDict>> {
         for (what, v) in [
             ("pose.x", pose.0),
@@ -166,24 +181,79 @@ impl PyControlStep {
             let (m, astar) = map.as_mut()?;
             m.plan(astar, a, b, m.snap_radius).ok().map(|p| p.points)
         };
-        let reached = self
-            .inner
-            .step(
-                &engine::Sensing {
-                    pose: pose3,
-                    velocity: [velocity.0, velocity.1],
-                    scan: planners::Scan {
-                        ranges: r,
-                        angle_min,
-                        angle_increment,
-                    },
-                    costmap: view,
-                    min_obstacle_distance: min_d,
-                    robot_radius: self.robot_radius,
+        let commands: Vec<[f32; 2]> = in_flight
+            .unwrap_or_default()
+            .into_iter()
+            .map(|(v, w)| [v, w])
+            .collect();
+        if let Some(bad) = commands
+            .iter()
+            .find(|c| !(c[0].is_finite() && c[1].is_finite()))
+        {
+            return Err(config_error(
+                "in_flight",
+                format!("every command must be finite, got ({}, {})", bad[0], bad[1]),
+            ));
+        }
+        let sensed = engine::Sensing {
+            pose: pose3,
+            velocity: [velocity.0, velocity.1],
+            scan: planners::Scan {
+                ranges: r,
+                angle_min,
+                angle_increment,
+            },
+            costmap: view,
+            min_obstacle_distance: min_d,
+            robot_radius: self.robot_radius,
+        };
+        // The env's task does the same (NavTask::update_predicted_references).
+        let predicted = self.compensate && !commands.is_empty();
+        let mut decided_d = min_d;
+        let reached = if predicted {
+            let (ahead, drive) = engine::delay::predict_motion(
+                pose3,
+                [velocity.0, velocity.1],
+                &commands,
+                &self.robot,
+                self.timing.control_period,
+                self.timing.substeps,
+            );
+            engine::delay::scan_from(
+                r,
+                angle_min,
+                angle_increment,
+                engine::delay::relative_pose(pose3, ahead),
+                &mut self.predicted_scan,
+            );
+            self.costmap.build(
+                &self.predicted_scan,
+                angle_min,
+                angle_increment,
+                &mut self.predicted_image,
+            );
+            decided_d = engine::scan_clearance(&self.predicted_scan, self.robot_radius);
+            let predicted_view =
+                planners::CostmapView::new(&self.predicted_image, size, self.resolution)
+                    .map_err(|e| to_py(e.into()))?;
+            let decide_for = engine::Sensing {
+                pose: ahead,
+                velocity: drive,
+                scan: planners::Scan {
+                    ranges: &self.predicted_scan,
+                    angle_min,
+                    angle_increment,
                 },
-                &mut replan,
-            )
-            .py()?;
+                costmap: predicted_view,
+                min_obstacle_distance: decided_d,
+                robot_radius: self.robot_radius,
+            };
+            self.inner
+                .step_for(&sensed, &decide_for, &mut replan)
+                .py()?
+        } else {
+            self.inner.step(&sensed, &mut replan).py()?
+        };
         let c = &self.inner;
         let pair = |a: [f32; 2]| (a[0], a[1]);
         let d = PyDict::new(py);
@@ -201,7 +271,14 @@ impl PyControlStep {
         d.set_item("safe_action", pair(c.safe_action()))?;
         d.set_item("backoff_action", pair(c.backoff_action()))?;
         d.set_item("safe_escalated", c.safe_escalated())?;
-        d.set_item("scan_clearance", min_d)?;
+        d.set_item("scan_clearance", decided_d)?;
+        if predicted {
+            // what the action-aware supervisor judges the policy's command on
+            d.set_item(
+                "control_scan",
+                numpy::ndarray::Array1::from_vec(self.predicted_scan.clone()).into_pyarray(py),
+            )?;
+        }
         Ok(d)
     }
 }

@@ -258,15 +258,28 @@ impl ControlStep {
     /// updates (the robot has not moved on this path yet, as at an env reset). The env's task
     /// runs the same sequence. Returns whether a waypoint was reached.
     pub fn step(&mut self, s: &Sensing<'_>, plan: &mut Replanner<'_>) -> Result<bool> {
+        self.step_for(s, s, plan)
+    }
+
+    /// [`ControlStep::step`] with the actions computed for `decide_for` instead of `sensed`:
+    /// the path's progress, the re-join and the recovery's progress check read the sensed
+    /// state, the expert, safe and back-off actions the state predicted when the next command
+    /// applies (delay compensation, [`crate::delay`]; the env's task does the same).
+    pub fn step_for(
+        &mut self,
+        sensed: &Sensing<'_>,
+        decide_for: &Sensing<'_>,
+        plan: &mut Replanner<'_>,
+    ) -> Result<bool> {
         if std::mem::take(&mut self.fresh) {
-            self.update(s)?;
+            self.update(decide_for)?;
             return Ok(false);
         }
-        let position = [s.pose[0], s.pose[1]];
+        let position = [sensed.pose[0], sensed.pose[1]];
         let reached = self.advance(position);
         self.rejoin_path(position, plan)?;
-        self.track_progress(position, s.min_obstacle_distance);
-        self.update(s)?;
+        self.track_progress(position, sensed.min_obstacle_distance);
+        self.update(decide_for)?;
         Ok(reached)
     }
 

@@ -8,6 +8,7 @@
 //!   [`batch`]: many worlds stepped in parallel.
 //! - [`task`] and [`control`]: the navigation episode and the one control step (costmap,
 //!   waypoint, DWA expert, safe layer) that the env and the robot share.
+//! - [`delay`]: actuation-delay compensation (the state predicted when a command applies).
 //! - [`tracking`]: people from the lidar (scan clusters, gated nearest neighbour, a
 //!   constant-velocity Kalman filter per track).
 //! - [`social`]: people for the robot's layers, the social costmap layer and reward term.
@@ -23,6 +24,7 @@ pub mod astar;
 pub mod batch;
 pub mod control;
 pub mod crowd_models;
+pub mod delay;
 pub mod error;
 pub mod grid;
 pub mod raycast;

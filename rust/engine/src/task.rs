@@ -8,6 +8,7 @@ use rayon::prelude::*;
 
 use crate::control::{dist, scan_clearance, ControlConfig, ControlStep, Sensing};
 use crate::error::{check_range, config_error, Result};
+use crate::sensing::CostmapBuilder;
 use crate::social::{
     add_people_cost, people_ground_truth, social_reward, PeopleCostConfig, RobotMotion,
     SocialRewardConfig,
@@ -78,6 +79,11 @@ pub struct TaskConfig {
     pub people_cost: PeopleCostConfig,
     /// The social reward term (off by default).
     pub social: SocialRewardConfig,
+    /// 1: the control step compensates the actuation delay (`actuation.delay_steps`): the
+    /// expert, the safe and back-off actions and the scan clearance are computed for the state
+    /// predicted when the next command applies, after the commands still in flight
+    /// ([`crate::delay`]). 0 (the default): for the state sensed.
+    pub delay_compensation: u32,
 }
 
 impl Default for TaskConfig {
@@ -126,6 +132,7 @@ impl TaskConfig {
             tracking: TrackerConfig::default(),
             people_cost: PeopleCostConfig::default(),
             social: SocialRewardConfig::default(),
+            delay_compensation: 0,
         }
     }
 }
@@ -157,6 +164,7 @@ macro_rules! task_fields {
             "task.stuck_steps" => stuck_steps: u32, any(), "", "expert recovery: window of the stuck check, in steps",
             "task.stuck_distance" => stuck_distance: f32, closed(0.0, 10.0), "m", "expert recovery: moved less than this over the window = stuck",
             "task.recovery_steps" => recovery_steps: u32, any(), "", "expert recovery: steps the expert backs off once stuck",
+            "task.delay_compensation" => delay_compensation: u32, closed(0.0, 1.0), "", "1: the control step (expert, safe and back-off actions, scan clearance) decides for the state predicted after the commands in flight (actuation.delay_steps); 0: for the state sensed",
             "dwa.v_min" => planner.dwa.v_min: f32, closed(-20.0, 20.0), "m/s", "DWA: lowest sampled linear velocity (at most dwa.v_max)",
             "dwa.v_max" => planner.dwa.v_max: f32, open_closed(0.0, 20.0), "m/s", "DWA: highest sampled linear velocity (follows robot.v_max)",
             "dwa.w_max" => planner.dwa.w_max: f32, open_closed(0.0, 20.0), "rad/s", "DWA: largest sampled |angular velocity| (follows robot.w_max)",
@@ -285,6 +293,15 @@ impl TaskConfig {
             10.0,
         )?;
         check_range("task.replan_distance", self.replan_distance, 0.1, 100.0)?;
+        if self.delay_compensation > 1 {
+            return Err(config_error(
+                "task.delay_compensation",
+                format!(
+                    "got {}, expected 0 (off) or 1 (on)",
+                    self.delay_compensation
+                ),
+            ));
+        }
         self.tracking.validate()?;
         self.people_cost.validate()?;
         self.social.validate()?;
@@ -334,6 +351,13 @@ pub struct NavTask {
     clearance: f32,
     /// The costmap with the social layer the expert reads (empty while the layer is off).
     expert_costmap: Vec<u8>,
+    /// Delay compensation's buffers: the commands in flight, the scan seen from the predicted
+    /// pose and its costmap, and whether the current references were computed from them.
+    in_flight: Vec<[f32; 2]>,
+    predicted_scan: Vec<f32>,
+    predicted_costmap: Vec<u8>,
+    predicted_costmap_builder: Option<CostmapBuilder>,
+    predicted: bool,
 }
 
 impl TaskConfig {
@@ -372,6 +396,11 @@ impl NavTask {
             goal_waypoint_paid: false,
             clearance,
             expert_costmap: Vec::new(),
+            in_flight: Vec::new(),
+            predicted_scan: Vec::new(),
+            predicted_costmap: Vec::new(),
+            predicted_costmap_builder: None,
+            predicted: false,
         })
     }
 
@@ -503,6 +532,13 @@ impl NavTask {
     /// `clearance`: the footprint distance to the nearest lidar return ([`scan_clearance`]).
     fn update_references(&mut self, clearance: f32) -> Result<()> {
         self.clearance = clearance;
+        self.predicted = false;
+        if self.cfg.delay_compensation > 0 {
+            self.world.commands_in_flight(&mut self.in_flight);
+            if !self.in_flight.is_empty() {
+                return self.update_predicted_references();
+            }
+        }
         let w = &self.world;
         let pose = w.estimated_pose();
         let resolution = w.config().costmap.resolution;
@@ -544,6 +580,84 @@ impl NavTask {
             costmap,
             min_obstacle_distance: clearance,
             robot_radius: w.config().robot.radius,
+        })
+    }
+
+    /// [`NavTask::update_references`] for the state predicted after the commands in flight
+    /// (`self.in_flight`, not empty): pose and drive velocity by [`crate::delay::predict_motion`],
+    /// the scan from that pose by [`crate::delay::scan_from`], its costmap and clearance as for
+    /// a sensed scan. People (the social layer, a planner that reads them) stay where they are
+    /// seen now.
+    fn update_predicted_references(&mut self) -> Result<()> {
+        let w = &self.world;
+        let wc = w.config();
+        let pose = w.estimated_pose();
+        let (ahead, drive) = crate::delay::predict_motion(
+            pose,
+            w.robot_velocity(),
+            &self.in_flight,
+            &wc.robot,
+            wc.timing.control_period,
+            wc.timing.substeps,
+        );
+        let l = wc.lidar;
+        crate::delay::scan_from(
+            w.scan(),
+            l.angle_min,
+            l.angle_increment,
+            crate::delay::relative_pose(pose, ahead),
+            &mut self.predicted_scan,
+        );
+        if self.predicted_costmap_builder.is_none() {
+            self.predicted_costmap_builder = Some(CostmapBuilder::new(wc.costmap)?);
+        }
+        let builder = self.predicted_costmap_builder.as_mut().expect("just built");
+        let size = builder.size();
+        self.predicted_costmap.resize(size * size, 0);
+        builder.build(
+            &self.predicted_scan,
+            l.angle_min,
+            l.angle_increment,
+            &mut self.predicted_costmap,
+        );
+        let radius = wc.robot.radius;
+        let clearance = scan_clearance(&self.predicted_scan, radius);
+        self.clearance = clearance;
+        self.predicted = true;
+        let resolution = wc.costmap.resolution;
+        let pc = self.cfg.people_cost;
+        let social = pc.amplitude > 0.0 || pc.path_clearance > 0.0;
+        let planner_people = self.control.planner_uses_people();
+        let people = if social || planner_people {
+            people_ground_truth(w)
+        } else {
+            Vec::new()
+        };
+        self.control.bend_round_people(&people, pc.path_clearance);
+        if planner_people {
+            self.control.set_people(&people);
+        }
+        if pc.amplitude > 0.0 {
+            add_people_cost(
+                &self.cfg.people_cost,
+                &people,
+                &mut self.predicted_costmap,
+                size,
+                resolution,
+            );
+        }
+        let costmap = CostmapView::new(&self.predicted_costmap, size, resolution)?;
+        self.control.update(&Sensing {
+            pose: ahead,
+            velocity: drive,
+            scan: Scan {
+                ranges: &self.predicted_scan,
+                angle_min: l.angle_min,
+                angle_increment: l.angle_increment,
+            },
+            costmap,
+            min_obstacle_distance: clearance,
+            robot_radius: radius,
         })
     }
 
@@ -589,7 +703,7 @@ impl NavTask {
     pub fn command_clearance(&self, cmd: [f32; 2], horizon: f32) -> Result<f32> {
         let w = &self.world;
         Ok(nav_core_planners::command_clearance(
-            lidar_scan(w),
+            self.control_scan(),
             w.config().robot.radius,
             cmd,
             horizon,
@@ -659,6 +773,22 @@ pub fn reset_some(tasks: &mut [NavTask], resets: &[Reset]) -> Result<()> {
         .filter_map(|(t, r)| r.map(|r| t.reset(r.1, r.2, r.3)))
         .collect::<Result<Vec<()>>>()?;
     Ok(())
+}
+
+impl NavTask {
+    /// The scan the control step decided on: the world's, or with delay compensation the one
+    /// seen from the predicted pose.
+    fn control_scan(&self) -> Scan<'_> {
+        if !self.predicted {
+            return lidar_scan(&self.world);
+        }
+        let l = self.world.config().lidar;
+        Scan {
+            ranges: &self.predicted_scan,
+            angle_min: l.angle_min,
+            angle_increment: l.angle_increment,
+        }
+    }
 }
 
 /// The world's current lidar scan with its geometry.

@@ -378,6 +378,13 @@ impl World {
         self.set_perturbations(cfg.perturb)
     }
 
+    /// Commands given but not yet applied (`actuation.delay_steps` of them, oldest first: the
+    /// one that applies at the next step first), appended to `out` after clearing it.
+    pub fn commands_in_flight(&self, out: &mut Vec<[f32; 2]>) {
+        out.clear();
+        out.extend(self.perturb.in_flight());
+    }
+
     /// Robot velocity (v, w) as the drive tracks it [m/s, rad/s].
     pub fn robot_velocity(&self) -> [f32; 2] {
         self.drive

@@ -172,6 +172,11 @@ impl Perturbations {
         }
     }
 
+    /// Commands given but not yet applied, oldest first (the next to apply first).
+    pub(super) fn in_flight(&self) -> impl Iterator<Item = [f32; 2]> + '_ {
+        self.in_flight.iter().copied()
+    }
+
     /// The command that applies now, given `command` now.
     pub(super) fn delayed(&mut self, command: [f32; 2]) -> [f32; 2] {
         if self.cfg.delay_steps == 0 {
