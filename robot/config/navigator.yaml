@@ -35,6 +35,7 @@ navigator:
     v_min: -0.5                      # [m/s] lowest linear velocity (reversing below 0; at most robot.v_max); the engine's robot.v_min; [-10, 10]
     v_max: 1.5                       # [m/s] highest linear velocity; the engine's robot.v_max; [0, 10]
     w_max: 1.5                       # [rad/s] largest |angular velocity|; the engine's robot.w_max; [0, 20]
+    actuation_delay_steps: 0         # [control periods] the robot's actuation delay (a command acts this many periods later); > 0: the control step decides for the state predicted after the commands in flight (task.delay_compensation; docs/robustness.md); [0, 100]
     stop_duration: 1.0               # [s] keep publishing zero this long after goal reached/cancelled; >= 0
     log_throttle: 2.0                # [s] shortest interval between two log lines of the same kind (the next one counts those held back); >= 0
     speed_limit: 0.0                 # [m/s] cap on the commanded |v|, changeable at run time; 0 = none (v_max only); >= 0
