@@ -94,6 +94,7 @@ class _ControlOutput(TypedDict):
     people: NotRequired[_F32]
     """Only with ``step(people=...)``: (8, 4) rows (x, y, vx, vy), robot frame, nearest first,
     inf rows for nobody (the env's ``info["people"]``)."""
+    control_scan: NotRequired[_F32]
 
 def default_config() -> dict[str, float]: ...
 def default_task_config() -> dict[str, float | str]: ...
@@ -203,10 +204,13 @@ class ControlStep:
         pose: tuple[float, float, float],
         velocity: tuple[float, float],
         people: npt.ArrayLike | None = None,
+        in_flight: Sequence[tuple[float, float]] | None = None,
     ) -> _ControlOutput:
         """One control period; ``people`` rows (x, y, vx, vy[, radius]) in the path's frame
         go to the expert's planner and social layers as the env's ground truth does, and
-        come back as ``people`` (8, 4), the env's ``info["people"]``."""
+        come back as ``people`` (8, 4), the env's ``info["people"]``; ``in_flight`` the
+        commands not applied yet (the actuation delay), which ``task.delay_compensation``
+        decides ahead of."""
 
 @final
 class PeopleTracker:

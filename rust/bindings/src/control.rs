@@ -90,6 +90,13 @@ pub(crate) struct PyControlStep {
     pub(crate) person_radius: f32,
     /// The static map to re-plan on when the robot is pushed off its path (`set_map`).
     pub(crate) map: Option<(Arc<engine::StaticMap>, engine::AStar)>,
+    /// Delay compensation (`task.delay_compensation`): the robot's limits and timing to predict
+    /// with, and the scan and costmap seen from the predicted pose.
+    pub(crate) compensate: bool,
+    pub(crate) robot: engine::RobotConfig,
+    pub(crate) timing: engine::Timing,
+    pub(crate) predicted_scan: Vec<f32>,
+    pub(crate) predicted_image: Vec<u8>,
 }
 
 #[pymethods]
@@ -109,6 +116,11 @@ impl PyControlStep {
             robot_radius: cfg.robot.radius,
             person_radius: cfg.crowd.radius,
             map: None,
+            compensate: t.delay_compensation > 0,
+            robot: cfg.robot,
+            timing: cfg.timing,
+            predicted_scan: Vec::new(),
+            predicted_image: vec![0; s * s],
         })
     }
 
@@ -150,7 +162,10 @@ impl PyControlStep {
     /// return [m]) and, with `people`, `people` (8, 4) float32: the people-aware supervisor's
     /// input as the env's `info["people"]` (nearest first, robot frame, inf rows for nobody).
     /// Pushed off the path, it re-plans on the map given to `set_map`, as the env does.
-    #[pyo3(signature = (ranges, angle_min, angle_increment, pose, velocity, people=None))]
+    /// `in_flight` (optional): the commands given and not applied yet (the actuation delay),
+    /// oldest first; with `task.delay_compensation` on, the step decides for the state they
+    /// lead to and also returns `control_scan`, the scan seen from there.
+    #[pyo3(signature = (ranges, angle_min, angle_increment, pose, velocity, people=None, in_flight=None))]
     #[allow(clippy::too_many_arguments)]
     fn step<'py>(
         &mut self,
@@ -161,6 +176,7 @@ impl PyControlStep {
         pose: (f32, f32, f32),
         velocity: (f32, f32),
         people: Option<PyArrayLike2<'py, f32, AllowTypeChange>>,
+        in_flight: Option<Vec<(f32, f32)>>,
     ) -> PyResult<Bound<'py, PyDict>> {
         for (what, v) in [
             ("pose.x", pose.0),
@@ -194,24 +210,79 @@ impl PyControlStep {
             let (m, astar) = map.as_mut()?;
             m.plan(astar, a, b, m.snap_radius).ok().map(|p| p.points)
         };
-        let reached = self
-            .inner
-            .step(
-                &engine::Sensing {
-                    pose: pose3,
-                    velocity: [velocity.0, velocity.1],
-                    scan: planners::Scan {
-                        ranges: r,
-                        angle_min,
-                        angle_increment,
-                    },
-                    costmap: view,
-                    min_obstacle_distance: min_d,
-                    robot_radius: self.robot_radius,
+        let commands: Vec<[f32; 2]> = in_flight
+            .unwrap_or_default()
+            .into_iter()
+            .map(|(v, w)| [v, w])
+            .collect();
+        if let Some(bad) = commands
+            .iter()
+            .find(|c| !(c[0].is_finite() && c[1].is_finite()))
+        {
+            return Err(config_error(
+                "in_flight",
+                format!("every command must be finite, got ({}, {})", bad[0], bad[1]),
+            ));
+        }
+        let sensed = engine::Sensing {
+            pose: pose3,
+            velocity: [velocity.0, velocity.1],
+            scan: planners::Scan {
+                ranges: r,
+                angle_min,
+                angle_increment,
+            },
+            costmap: view,
+            min_obstacle_distance: min_d,
+            robot_radius: self.robot_radius,
+        };
+        // The env's task does the same (NavTask::update_predicted_references).
+        let predicted = self.compensate && !commands.is_empty();
+        let mut decided_d = min_d;
+        let reached = if predicted {
+            let (ahead, drive) = engine::delay::predict_motion(
+                pose3,
+                [velocity.0, velocity.1],
+                &commands,
+                &self.robot,
+                self.timing.control_period,
+                self.timing.substeps,
+            );
+            engine::delay::scan_from(
+                r,
+                angle_min,
+                angle_increment,
+                engine::delay::relative_pose(pose3, ahead),
+                &mut self.predicted_scan,
+            );
+            self.costmap.build(
+                &self.predicted_scan,
+                angle_min,
+                angle_increment,
+                &mut self.predicted_image,
+            );
+            decided_d = engine::scan_clearance(&self.predicted_scan, self.robot_radius);
+            let predicted_view =
+                planners::CostmapView::new(&self.predicted_image, size, self.resolution)
+                    .map_err(|e| to_py(e.into()))?;
+            let decide_for = engine::Sensing {
+                pose: ahead,
+                velocity: drive,
+                scan: planners::Scan {
+                    ranges: &self.predicted_scan,
+                    angle_min,
+                    angle_increment,
                 },
-                &mut replan,
-            )
-            .py()?;
+                costmap: predicted_view,
+                min_obstacle_distance: decided_d,
+                robot_radius: self.robot_radius,
+            };
+            self.inner
+                .step_for(&sensed, &decide_for, &mut replan)
+                .py()?
+        } else {
+            self.inner.step(&sensed, &mut replan).py()?
+        };
         let c = &self.inner;
         let pair = |a: [f32; 2]| (a[0], a[1]);
         let d = PyDict::new(py);
@@ -229,12 +300,19 @@ impl PyControlStep {
         d.set_item("safe_action", pair(c.safe_action()))?;
         d.set_item("backoff_action", pair(c.backoff_action()))?;
         d.set_item("safe_escalated", c.safe_escalated())?;
-        d.set_item("scan_clearance", min_d)?;
+        d.set_item("scan_clearance", decided_d)?;
         if let Some(seen) = seen {
             let rows = supervisor_people(seen);
             let flat: Vec<f32> = rows.iter().flatten().copied().collect();
             let people = Array2::from_shape_vec((rows.len(), 4), flat).expect("shape");
             d.set_item("people", people.into_pyarray(py))?;
+        }
+        if predicted {
+            // what the action-aware supervisor judges the policy's command on
+            d.set_item(
+                "control_scan",
+                numpy::ndarray::Array1::from_vec(self.predicted_scan.clone()).into_pyarray(py),
+            )?;
         }
         Ok(d)
     }
