@@ -78,7 +78,12 @@ def test_the_robot_control_step_compensates_as_the_env_does() -> None:
     for t in range(60):
         v, w = (float(x) for x in obs["velocity"])
         out = control.step(
-            env.scan(), angle_min, angle_increment, tuple(env.robot_pose), (v, w), list(sent)
+            env.scan(),
+            angle_min,
+            angle_increment,
+            tuple(env.robot_pose),
+            (v, w),
+            in_flight=list(sent),
         )
         assert np.array_equal(out["costmap"], obs["costmap"]), "the policy sees the sensed map"
         for key in ("expert_action", "safe_action", "backoff_action"):

@@ -37,6 +37,7 @@ LABELS = {
 
 COLUMNS = (
     ("success", "success %", 1, "rate"),
+    ("total_reward", "return", 1, "mean"),
     ("critical_pct", "Critical %", 1, "rate"),
     ("time_to_goal", "time to goal [s]", 1, "mean"),
     ("contact_wall_any", "episodes w/ wall contact %", 1, "rate"),
@@ -110,6 +111,44 @@ def table(args: argparse.Namespace) -> str:
     return text
 
 
+CONTRASTS = (("rl+dwa", "dwa"), ("RL+MPPI", "mppi"))
+"""Each E2TD3 policy against the planner it was regularised toward."""
+CONTRAST_METRICS = ("success", "total_reward", "critical_pct", "time_to_goal")
+
+
+def contrasts(args: argparse.Namespace) -> str:
+    """Paired contrasts (the same episodes; paired bootstrap, Holm-corrected over each map's
+    contrasts) of each E2TD3 policy against its expert."""
+    from nav_core_trainer.evaluation.stats import compare
+
+    rows = [
+        "| map | contrast | metric | pairs | difference [95 % interval] | p (Holm) | verdict |",
+        "|---|---|---|---:|---:|---:|---|",
+    ]
+    for map_name in MAPS:
+        path = args.out / _slug(map_name) / "results.json"
+        if not path.exists():
+            continue
+        episodes = json.loads(path.read_text())["episodes"]
+        # (a metric an episode has none of, e.g. time to goal of a failure, is None there)
+        named = {
+            (k if k in LABELS else "RL+MPPI"): [
+                {m: (math.nan if x is None else x) for m, x in row.items()} for row in rows
+            ]
+            for k, rows in episodes.items()
+        }
+        pairs = [(a, b) for a, b in CONTRASTS if a in named and b in named]
+        for c in compare(named, pairs, CONTRAST_METRICS):
+            a = LABELS.get(c.a, c.a)
+            b = LABELS.get(c.b, c.b)
+            rows.append(
+                f"| {map_name} | {a} − {b} | {c.metric} | {c.n} | "
+                f"{c.mean_diff:+.1f} [{c.low:+.1f}, {c.high:+.1f}] | {c.p_holm:.3g} | "
+                f"{c.verdict} |"
+            )
+    return "\n".join(rows)
+
+
 def write_doc(text: str) -> None:
     doc = DOC.read_text()
     if BEGIN not in doc or END not in doc:
@@ -136,7 +175,7 @@ def main(argv: list[str] | None = None) -> int:
             p.error(f"--rl-mppi {args.rl_mppi}: no exported policy there (policy.json)")
         for map_name in MAPS:
             run_map(map_name, args)
-    text = table(args)
+    text = table(args) + "\n\n" + contrasts(args)
     if args.write:
         write_doc(text)
     else:
