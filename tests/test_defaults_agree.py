@@ -37,11 +37,12 @@ def test_the_schema_declares_every_numeric_setting_with_its_default() -> None:
 
 
 def test_the_controller_defaults_are_the_engines() -> None:
-    from nav_core_robot.controller import ENGINE_SETTINGS, ControllerConfig
+    from nav_core_robot.controller import ENGINE_SETTINGS, ROBOT_SETTINGS, ControllerConfig
 
     schema = nav_core.settings_schema()
     defaults = {f.name: f.default for f in fields(ControllerConfig)}
-    assert set(defaults) == set(ENGINE_SETTINGS)
+    assert set(defaults) == set(ENGINE_SETTINGS) | set(ROBOT_SETTINGS)
+    assert not set(ENGINE_SETTINGS) & set(ROBOT_SETTINGS)
     for name, key in ENGINE_SETTINGS.items():
         assert defaults[name] == schema[key]["default"], name
 

@@ -25,6 +25,7 @@ from .convert import ScanData, scan_geometry_fault
 
 __all__ = [
     "ENGINE_SETTINGS",
+    "ROBOT_SETTINGS",
     "ControlResult",
     "ControllerConfig",
     "ControllerError",
@@ -54,6 +55,8 @@ ENGINE_SETTINGS = {
     "v_max": "robot.v_max",
     "w_max": "robot.w_max",
 }
+ROBOT_SETTINGS = ("actuation_delay_steps",)
+"""ControllerConfig fields that describe the robot itself, mirroring no engine setting."""
 _SCHEMA = settings_schema()
 
 
@@ -67,7 +70,8 @@ class ControllerError(RuntimeError):
 
 @dataclass(frozen=True)
 class ControllerConfig:
-    """Parameters of the control chain; every default is the engine's (``ENGINE_SETTINGS``)."""
+    """Parameters of the control chain; every default is the engine's (``ENGINE_SETTINGS``)
+    but the robot's own ``ROBOT_SETTINGS``."""
 
     robot_radius: float = _engine_default("robot_radius")  # [m] footprint circle
     costmap_size: float = _engine_default("costmap_size")  # [m] side of the robot-centred costmap
