@@ -290,6 +290,64 @@ def test_sim_bridge_runs_with_no_parameters(tmp_path: Path) -> None:
     assert "outside the map" not in bridge.log()
 
 
+def test_sim_bridge_places_the_gatherings_of_a_scenario_file(tmp_path: Path) -> None:
+    """Parameter ``gatherings`` reads a scenario file's section: the conversation's three members
+    stand on its circle round the centre given, the queue's four in a line from the place named
+    (the reception desk), and a file without gatherings is refused by name."""
+    from visualization_msgs.msg import Marker, MarkerArray
+
+    import nav_core
+
+    scenario = tmp_path / "talk.yaml"
+    scenario.write_text(
+        "name: talk\nmap: hospital\ngatherings:\n"
+        "  conversations:\n    - {centre: [15.5, 12.9], size: 3, radius: 0.6}\n"
+        "  queues:\n    - {head: reception, direction: [1, 0], length: 4, spacing: 0.8, "
+        "service_time: 1000}\n"
+    )
+    domain = next_domain_id()
+    bodies: list[list[tuple[float, float]]] = []
+
+    def on_markers(m: MarkerArray) -> None:
+        bodies.append(
+            [(k.pose.position.x, k.pose.position.y) for k in m.markers if k.type == Marker.CYLINDER]
+        )
+
+    # a step per 0.5 s of wall time (lockstep, no commands), the robot away from the queue,
+    # nobody served for long: people stand where they were placed
+    params = {"n_pedestrians": 0, "gatherings": str(scenario), "lockstep": True,
+              "lockstep_timeout": 0.5, "step_rate": 0.0, "start_pose": [24.0, 12.5, 0.0],
+              "goal": [30.0, 12.5]}  # fmt: skip
+    with (
+        Peer(domain) as peer,
+        NodeProcess("sim_bridge", params, domain_id=domain, workdir=tmp_path) as bridge,
+    ):
+        peer.node.create_subscription(MarkerArray, "/pedestrians", on_markers, 50)
+        assert peer.spin_until(lambda: len(bodies) >= 2, 60.0), bridge.log()
+        assert bridge.alive(), bridge.log()
+    people = np.asarray(bodies[-1])
+    assert people.shape == (7, 2), people
+    from_centre = np.hypot(people[:, 0] - 15.5, people[:, 1] - 12.9)
+    talking = from_centre < 1.0
+    assert talking.sum() == 3, people
+    np.testing.assert_allclose(from_centre[talking], 0.6, atol=0.1)
+    desk = np.asarray(nav_core.hospital_map().places["reception"][:2])
+    queue = people[~talking]
+    along = np.sort(queue[:, 0] - desk[0])
+    assert np.all(np.abs(queue[:, 1] - desk[1]) < 0.3), queue  # a line along +x
+    np.testing.assert_allclose(np.diff(along), 0.8, atol=0.15)
+
+    empty = tmp_path / "none.yaml"
+    empty.write_text("name: none\nmap: hospital\n")
+    bad = NodeProcess("sim_bridge", {"gatherings": str(empty)}, domain_id=domain, workdir=tmp_path)
+    try:
+        bad.proc.wait(timeout=60.0)
+    finally:
+        rc = bad.stop()
+    assert rc == 2, bad.log()
+    assert "parameter 'gatherings'" in bad.log()
+
+
 def _short_route(grid_map: Any) -> tuple[str, str]:
     """Two places in one straight stretch of corridor, ~6.5 m apart (west -> centre)."""
     places = grid_map.places

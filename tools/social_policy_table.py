@@ -100,12 +100,15 @@ def run_group(
     steps: int,
     jobs: int,
     work: Path,
+    supervisor: Path | None = None,
 ) -> dict[str, list[dict[str, Any]]]:
-    """Per-episode rows of ``algos`` in one setting (reused when ``work`` holds them)."""
+    """Per-episode rows of ``algos`` in one setting (reused when ``work`` holds them), with
+    ``supervisor`` (a parameter file) for every ``+supervisor`` if given."""
     out = work / name / group
     done = out / "results.json"
     same = dict(world=list(setting.world), steps=steps, map=setting.map,
-                n_pedestrians=setting.n_pedestrians, algos=list(algos))  # fmt: skip
+                n_pedestrians=setting.n_pedestrians, algos=list(algos),
+                supervisor=None if supervisor is None else str(supervisor))  # fmt: skip
     if done.exists():
         old = json.loads(done.read_text())
         if all(old["config"].get(k) == v for k, v in same.items()):
@@ -118,7 +121,7 @@ def run_group(
     print(f"{name}/{group}: evaluating {', '.join(algos)} over {steps} steps each")
     cfg = EvalConfig(
         algos=algos, steps=steps, world=setting.world, out=out, split="test", map=setting.map,
-        n_pedestrians=setting.n_pedestrians, jobs=jobs, supervisor=supervisor_file(group, work),
+        n_pedestrians=setting.n_pedestrians, jobs=jobs, supervisor=supervisor,
     )  # fmt: skip
     return evaluate(cfg).per_episode
 
@@ -145,7 +148,8 @@ def run_setting(
     DWA's episodes, as in one evaluation."""
     per_episode: dict[str, list[dict[str, Any]]] = {}
     for group in groups:
-        rows = run_group(name, group, GROUPS[group], setting, steps, jobs, work)
+        supervisor = supervisor_file(group, work)
+        rows = run_group(name, group, GROUPS[group], setting, steps, jobs, work, supervisor)
         if group == "yielding":
             rows = {YIELDING: rows[GROUPS[group][0]]}
         per_episode.update(rows)

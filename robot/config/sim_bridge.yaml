@@ -18,6 +18,7 @@ sim_bridge:
     crowd_conversations: 0            # standing conversations (F-formations) drawn from the crowd at each reset; the engine's crowd.conversations.count; [0, 100]
     crowd_queues: 0                   # queues drawn at the map's places at each reset (from the crowd); the engine's crowd.queues.count; [0, 100]
     crowd_headway_time: 0.0           # [s] headway rule: a walker's desired speed is capped at (free gap to the person ahead walking its way - crowd.headway.min_gap) / this (0 = off; docs/crowd.md); the engine's crowd.headway.time; [0, 10]
+    gatherings: ''                    # YAML file of conversations and queues at given spots: a scenario file (its gatherings: section) or that section alone (docs/crowd.md); '' = none
     actuation_delay_steps: 0          # actuation delay: a command applies this many control periods after it is given (0 = at once); in lockstep, a command then acts this many steps after the one it answers; the engine's actuation.delay_steps; [0, 100]
     actuation_lag: 0.0                # [s] time constant of a first-order lag from the command to the tracked velocity (0 = none); the engine's actuation.lag; [0, 10]
     actuation_velocity_noise: 0.0     # velocity-tracking noise: relative std of the achieved v and w, per control period (0 = exact); the engine's actuation.velocity_noise; [0, 1]

@@ -12,6 +12,10 @@ noise and slip, odometry drift and jumps, lidar dropout, period jitter) are para
 same names with ``_`` for ``.`` (``actuation_delay_steps``), passed to the world as they are
 and checked as the engine declares them; all off by default. With drift, ``/odom`` carries the
 pose the robot believes it has, ``/sim_state`` the true one as well.
+
+Conversations and queues at given spots (docs/crowd.md, "Gatherings at given spots") come from
+a YAML file (parameter ``gatherings``): a scenario file, whose ``gatherings:`` section is read,
+or a file holding only that section; spots as map coordinates or the map's place names.
 """
 
 from __future__ import annotations
@@ -82,6 +86,11 @@ PARAMETERS: dict[str, Parameter] = {
     "crowd_conversations": engine_parameter("crowd.conversations.count"),
     "crowd_queues": engine_parameter("crowd.queues.count"),
     "crowd_headway_time": engine_parameter("crowd.headway.time"),
+    "gatherings": P(
+        "",
+        "YAML file of conversations and queues at given spots: a scenario file (its "
+        "gatherings: section) or that section alone (docs/crowd.md); '' = none",
+    ),
     # What a real robot adds (docs/robustness.md): passed to the engine as declared there.
     **{
         name: engine_parameter(key, _PERTURBATION_NOTES.get(key, ""))
@@ -165,6 +174,25 @@ def _perturbation_config(p: Any) -> dict[str, float]:
     return _changed_settings(p, PERTURBATIONS)
 
 
+def _load_gatherings(path: Path) -> Any:
+    """The gatherings of a YAML file: a scenario's ``gatherings:`` section, or the file itself
+    when it has no such key (a mapping with ``conversations`` and/or ``queues``)."""
+    import yaml
+
+    try:
+        data = yaml.safe_load(path.read_text("utf-8"))
+    except (OSError, yaml.YAMLError) as e:
+        raise ConfigError(f"parameter 'gatherings': cannot read {str(path)!r}: {e}") from e
+    if isinstance(data, dict) and "gatherings" in data:
+        data = data["gatherings"]
+    if not isinstance(data, dict) or not set(data) & {"conversations", "queues"}:
+        raise ConfigError(
+            f"parameter 'gatherings': {str(path)!r} holds no conversations or queues "
+            "(a scenario file with a gatherings: section, or that section alone)"
+        )
+    return data
+
+
 class SimBridgeNode(Node):
     """Owns a ``nav_core.World`` and exchanges its state over ROS (module docstring)."""
 
@@ -193,6 +221,8 @@ class SimBridgeNode(Node):
                 **_perturbation_config(p),
             },
         )
+        if p["gatherings"]:
+            self.world.set_gatherings(_load_gatherings(Path(str(p["gatherings"]))))
         self.world.reset(robot_pose=tuple(start), goal=self.goal)
         self.angle_min, self.angle_increment, self.range_max = self.world.scan_angles()
 

@@ -264,7 +264,13 @@ impl World {
             } else {
                 (desired, None)
             };
-            let mut force = wall_repulsion(&f, &self.map.grid, a.pos);
+            // A person standing at a spot (checked clear of walls when it was set) stays there:
+            // the walls' push, meant to keep walkers off them, would shove a member who
+            // stands by a wall into the o-space.
+            let mut force = match held {
+                Some(_) => [0.0; 2],
+                None => wall_repulsion(&f, &self.map.grid, a.pos),
+            };
             let near = |b: &Agent| {
                 (a.pos[0] - b.pos[0]).powi(2) + (a.pos[1] - b.pos[1]).powi(2) <= cutoff2
             };

@@ -283,7 +283,8 @@ impl World {
     /// and `crowd.queues.*` come from the crowd beside them.
     ///
     /// Checked against the map: every spot a member may stand on (a conversation's whole
-    /// circle, whatever its turn) inside the map and no nearer a wall than half a body. What
+    /// circle, whatever its turn) inside the map, its whole body clear of walls (standing
+    /// people feel no wall force: crowd.rs, which would otherwise shove them off). What
     /// was left to the world is filled in: a conversation's radius, a queue's spacing and its
     /// direction (the freest line from the head, as for the random queues); [`World::gatherings`]
     /// gives them back so.
@@ -302,7 +303,7 @@ impl World {
             self.check_clear(
                 &format!("conversations[{k}].centre"),
                 c.centre,
-                radius + 0.5 * body,
+                radius + body,
                 &format!("the circle of {} people ({radius:.2} m)", c.size),
             )?;
         }
@@ -310,7 +311,7 @@ impl World {
             q.validate(k)?;
             let spacing = *q.spacing.get_or_insert(g.queue_spacing);
             let field = format!("queues[{k}].head");
-            self.check_clear(&field, q.head, 0.5 * body, "the person at the head")?;
+            self.check_clear(&field, q.head, body, "the person at the head")?;
             if q.direction.is_none() {
                 q.direction =
                     Some(self.freest_line(q.head, q.length, spacing).ok_or_else(|| {
@@ -329,7 +330,7 @@ impl World {
                 self.check_clear(
                     &format!("queues[{k}]"),
                     queue.spot(j),
-                    0.5 * body,
+                    body,
                     &format!("place {j} in line"),
                 )?;
             }

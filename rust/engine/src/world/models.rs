@@ -75,7 +75,12 @@ impl World {
                 (desired, None)
             };
             let vmax = f.vmax_factor * v0 * react.speed_cap;
-            let mut wall = wall_repulsion(&f, &self.map.grid, a.pos);
+            // Standing at a spot: no push of the walls (as for the social force, crowd.rs).
+            let mut wall = if walking {
+                wall_repulsion(&f, &self.map.grid, a.pos)
+            } else {
+                [0.0; 2]
+            };
             if social {
                 // The group forces and the o-space, with the walls (outside the ttc cap,
                 // a velocity term for ORCA).

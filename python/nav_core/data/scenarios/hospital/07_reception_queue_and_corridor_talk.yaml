@@ -30,5 +30,5 @@ gatherings:
   queues:
     - {head: reception, direction: [1, 0], length: 4}
   conversations:
-    - {centre: [15.5, 13.1], size: 3}
+    - {centre: [15.5, 13.1], size: 3, radius: 0.55}
 time_limit: 50
