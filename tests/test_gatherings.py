@@ -57,6 +57,23 @@ def test_an_f_formation_stays_put_facing_its_centre_while_others_walk_past() -> 
     assert closest > 0.7 + 0.3
 
 
+def test_members_standing_by_a_wall_stay_on_their_circle() -> None:
+    """The corridor conversation of the hospital suite stands 0.25 m from the north wall: its
+    members are not pushed off their spots into the o-space (standing people feel no wall
+    force), whatever the circle's turn."""
+    w = nav_core.World(nav_core.hospital_map(), n_pedestrians=0, seed=0)
+    centre = (15.5, 13.1)
+    w.set_gatherings({"conversations": [{"centre": centre, "size": 3, "radius": 0.55}]})
+    for seed in range(3):
+        w.reset(robot_pose=(24.0, 12.5, 0.0), goal=(30.0, 12.5), seed=seed)
+        spots = w.pedestrians()[:, :2].copy()
+        for _ in range(100):
+            w.step(0.0, 0.0)
+        moved = np.hypot(*(w.pedestrians()[:, :2] - spots).T)
+        assert moved.max() < 0.01, (seed, moved)
+        assert np.allclose(np.hypot(*(spots - centre).T), 0.55, atol=1e-4)
+
+
 def test_a_queue_keeps_its_order() -> None:
     w = _room(8, {"crowd.queues.join_rate": 0.5})
     w.set_gatherings(
