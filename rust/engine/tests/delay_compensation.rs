@@ -1,25 +1,12 @@
 //! Actuation-delay compensation (docs/robustness.md, "Delay compensation"): the prediction is
 //! where the delayed robot gets to, the scan seen from there is the scan measured there, and
 //! with the setting off (or no delay) the task is what it was.
-use std::sync::Arc;
-
 use nav_core_engine::delay::{predict_motion, relative_pose, scan_from};
 use nav_core_engine::task::{NavTask, TaskConfig};
-use nav_core_engine::{Grid, PerturbConfig, StaticMap, World, WorldConfig};
+use nav_core_engine::{PerturbConfig, World, WorldConfig};
 
-/// A 20 x 6 m room with a wall all round (0.1 m cells).
-fn room() -> Arc<StaticMap> {
-    let (w, h) = (200, 60);
-    let mut obs = vec![false; w * h];
-    for r in 0..h {
-        for c in 0..w {
-            obs[r * w + c] = r < 2 || c < 2 || r >= h - 2 || c >= w - 2;
-        }
-    }
-    let grid = Grid::new(w, h, 0.1, [0.0, 0.0], obs).unwrap();
-    let places = vec![[2.0, 3.0], [18.0, 3.0], [10.0, 1.5], [10.0, 4.5]];
-    Arc::new(StaticMap::new(grid, places, &WorldConfig::default()).unwrap())
-}
+mod common;
+use common::room;
 
 fn delayed(k: u32) -> WorldConfig {
     let mut cfg = WorldConfig::default();
