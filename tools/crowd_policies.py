@@ -7,6 +7,7 @@ seeded episodes: success, Critical %, person contacts by cause, time in personal
 
 Each mix's evaluation is kept under ``--work`` (``{work}/{mix}/results.json``); a rerun skips
 the mixes already there with the same settings, so a killed run resumes where it stopped.
+``--mixes`` reruns some crowds; the table keeps the others' rows from the last policies.json.
 
 Usage: python tools/crowd_policies.py [--mixes social_force ttc] [--steps 10000]
 """
@@ -126,7 +127,10 @@ def main() -> None:
     ap.add_argument("--work", type=Path, default=ROOT / "out" / "crowd_policies")
     ap.add_argument("--out", type=Path, default=ROOT / "docs" / "crowd")
     args = ap.parse_args()
-    results = {name: run_mix(name, MIXES[name], args.steps, args.work) for name in args.mixes}
+    fresh = {name: run_mix(name, MIXES[name], args.steps, args.work) for name in args.mixes}
+    # The table keeps the crowds not rerun from the last policies.json, in MIXES' order.
+    kept = json.loads(old.read_text()) if (old := args.out / "policies.json").exists() else {}
+    results = {n: fresh.get(n) or kept[n] for n in MIXES if n in fresh or n in kept}
     args.out.mkdir(parents=True, exist_ok=True)
     write_table(results, args.steps, args.out / "policies.md")
     summary = {
