@@ -52,6 +52,26 @@ def test_parse_reads_names_paths_and_the_supervisor_suffix(tmp_path: Path) -> No
     assert controllers.slug(f"{tmp_path}+supervisor") == f"{tmp_path.name}_supervisor"
 
 
+def test_folder_names_tell_apart_policies_in_folders_of_one_name() -> None:
+    # every `nav-core train` run exports to a folder named `export`
+    a, b = "runs/people/run0/export", "runs/no_term/run0/export"
+    names = controllers.folder_names(["dwa", a, b, f"{a}+supervisor", f"{b}+supervisor"])
+    assert names == {
+        "dwa": "dwa",
+        a: "people_run0_export",
+        b: "no_term_run0_export",
+        f"{a}+supervisor": "people_run0_export_supervisor",
+        f"{b}+supervisor": "no_term_run0_export_supervisor",
+    }
+    assert controllers.folder_names(["dwa", "runs/a/export"]) == {
+        "dwa": "dwa",
+        "runs/a/export": "export",  # the plain slug where nothing clashes
+    }
+    # the same folder written two ways: only a number tells them apart
+    same = controllers.folder_names(["a/export", "./a/export"])
+    assert sorted(same.values()) == ["a_export", "a_export-2"]
+
+
 def test_parsing_and_building_dwa_does_not_import_torch() -> None:
     code = (
         "import sys; from nav_core import controllers as c; "

@@ -72,6 +72,35 @@ def test_tiny_evaluation_writes_tables_json_and_plot(tmp_path: Path, exported_po
     assert all(np.all(e.mode == Mode.POLICY) for e in dwa)
 
 
+@pytest.mark.parametrize("jobs", [1, 2])
+def test_policies_exported_to_folders_of_one_name_keep_their_own_recordings(
+    tmp_path: Path, jobs: int
+) -> None:
+    # Two runs' `export` folders: each spec's episodes must be its own (they once shared the
+    # recordings folder `export_supervisor`, and one policy's files stood for both).
+    import torch
+
+    from nav_core_trainer.learning.export import export_actor
+    from nav_core_trainer.learning.networks import Actor
+
+    specs = []
+    for seed, run in enumerate(("run_a", "run_b")):
+        torch.manual_seed(seed)
+        actor = Actor((-0.5, -1.5), (1.5, 1.5), image_size=60)
+        specs.append(f"{export_actor(actor, tmp_path / run / 'export')}+supervisor")
+    result = evaluate(_cfg(tmp_path / "ev", tuple(specs), episodes=2, jobs=jobs))
+    a, b = (result.recordings[s] for s in specs)
+    assert {f.parent for f in a}.isdisjoint({f.parent for f in b})
+    for spec in specs:
+        assert len(result.recordings[spec]) == 2
+        assert all(load_episode(f).meta.policy_name == spec for f in result.recordings[spec])
+    first = [load_episode(f).action for f in a]
+    second = [load_episode(f).action for f in b]
+    assert not all(
+        x.shape == y.shape and np.array_equal(x, y) for x, y in zip(first, second, strict=True)
+    )
+
+
 def test_every_algorithm_sees_the_same_episodes(tmp_path: Path) -> None:
     result = evaluate(_cfg(tmp_path, ("dwa", "dwa+supervisor"), episodes=4))
     by_algo = {}

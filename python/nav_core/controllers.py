@@ -231,13 +231,36 @@ def parse(
     return ControllerSpec(text, base, supervised, None, path)
 
 
-def slug(text: str) -> str:
-    """A folder name for a spec (a path becomes its last component; ``+`` becomes ``_``)."""
+def slug(text: str, depth: int = 1) -> str:
+    """A folder name for a spec (a path becomes its last ``depth`` components joined by ``_``;
+    ``+`` becomes ``_``)."""
     base = text[: -len(SUPERVISED)] if text.endswith(SUPERVISED) else text
     sup = text[len(base) :]
     if base not in PLANNERS:
-        base = Path(base).name or "policy"
+        base = "_".join(Path(base).parts[-depth:]).lstrip("/") or "policy"
     return (base + sup).replace("+", "_")
+
+
+def folder_names(specs: Sequence[str]) -> dict[str, str]:
+    """A distinct folder name for each spec: its :func:`slug`, with as many of its path's
+    parent folders as it takes to tell apart specs that share one (``runs/a/export`` and
+    ``runs/b/export`` become ``a_export`` and ``b_export``), then ``-2``, ``-3``, ...
+    for specs no folder tells apart."""
+    names = {s: slug(s) for s in specs}
+    for depth in range(2, 1 + max((len(Path(s).parts) for s in specs), default=1)):
+        clash = [s for s in names if list(names.values()).count(names[s]) > 1]
+        if not clash:
+            return names
+        names.update({s: slug(s, depth) for s in clash})
+    taken: set[str] = set()
+    for s, name in names.items():
+        k, unique = 1, name
+        while unique in taken:
+            k += 1
+            unique = f"{name}-{k}"
+        taken.add(unique)
+        names[s] = unique
+    return names
 
 
 def policy_source(spec: ControllerSpec, options: Mapping[str, Any] | None = None) -> Path | None:

@@ -317,9 +317,8 @@ def _benchmark_into(cfg: BenchmarkConfig, scenarios: list[Scenario], out: Path) 
             costmap_shape=default_costmap_shape(),
         )
     pairs = [(algo, s) for algo in cfg.algos for s in scenarios]
-    folders = {
-        (algo, s.name): out / "episodes" / s.name / controllers.slug(algo) for algo, s in pairs
-    }
+    names = controllers.folder_names(cfg.algos)
+    folders = {(algo, s.name): out / "episodes" / s.name / names[algo] for algo, s in pairs}
     written: dict[tuple[str, str], list[Path]] = {}
     job_cfg, root = _for_workers(cfg), str(Path.cwd())
     total = sum(_episodes(cfg, s) for _, s in pairs)
@@ -342,7 +341,7 @@ def _benchmark_into(cfg: BenchmarkConfig, scenarios: list[Scenario], out: Path) 
 
         if backend.parallel:
             jobs = [
-                Job(f"bench-{controllers.slug(a)}-{s.name}", run_scenario, (a, s, job_cfg, root))
+                Job(f"bench-{names[a]}-{s.name}", run_scenario, (a, s, job_cfg, root))
                 for a, s in pairs
             ]
 

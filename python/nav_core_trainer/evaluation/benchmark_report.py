@@ -624,6 +624,7 @@ def write_report(
     )
     for key in SMALL_MULTIPLES:
         _small_multiples(key, algos, scenarios, intervals, out / "figures" / f"{key}.png")
+    names = controllers.folder_names(algos)  # the recordings' folder names
     for s in scenarios:
         m = s.grid_map()
         runs = [(algo, episodes[(algo, s.name)]) for algo in algos]
@@ -633,7 +634,7 @@ def write_report(
                 trajectory_picture(
                     m,
                     eps,
-                    out / "trajectories" / s.name / f"{controllers.slug(algo)}.png",
+                    out / "trajectories" / s.name / f"{names[algo]}.png",
                     f"{s.title or s.name}, {label(algo)}",
                     extent,
                 )

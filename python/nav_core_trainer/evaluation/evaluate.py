@@ -163,11 +163,6 @@ class EvalResult:
     recordings: dict[str, list[Path]] = field(default_factory=dict)
 
 
-def _slug(algo: str) -> str:
-    """A folder name for an algorithm key (paths become their last component)."""
-    return controllers.slug(algo)
-
-
 Controller = Callable[[dict[str, np.ndarray], dict[str, Any]], tuple[np.ndarray, np.ndarray]]
 
 EVAL_KINDS = ("expert", "learned")
@@ -300,6 +295,7 @@ def run_algo(
     worlds: range | None = None,
     root: Path | None = None,
     live: Any = None,
+    folder_name: str | None = None,
 ) -> list[Path]:
     """Drive ``algo`` over the configured episodes; record each; return the episode files.
 
@@ -307,6 +303,7 @@ def run_algo(
     quota and file names it has in the full run (one job's share); None: all of them.
     ``root``: folder a relative policy path in ``algo`` is read from (default: the cwd).
     ``live``: a :class:`~nav_core.live_view.LiveView` that world 0 is streamed to.
+    ``folder_name``: the recordings' folder under ``episodes/`` (default: the spec's slug).
     The episodes run in :func:`nav_core.rollout.run_episodes`, the one episode loop.
     """
     from nav_core.env import make_vector_env
@@ -332,7 +329,7 @@ def run_algo(
         algo, cfg, n, first_row=mine.start, root=root, command_clearance=env.command_clearance,
         costmap_shape=spaces["costmap"].shape,
     )  # fmt: skip
-    folder = Path(cfg.out) / "episodes" / _slug(algo)
+    folder = Path(cfg.out) / "episodes" / (folder_name or controllers.slug(algo))
     folder.mkdir(parents=True, exist_ok=True)
     if worlds is None:
         for old in folder.glob("*.npz"):
@@ -492,12 +489,13 @@ def _run_in_jobs(cfg: EvalConfig, backend: Any, bar: Any) -> dict[str, list[Path
     chunks = split_evenly(cfg.num_envs, backend.capacity())
     job_cfg, root = _for_workers(cfg), str(Path.cwd())
     jobs, algo_of = [], []
+    names = controllers.folder_names(cfg.algos)
     for algo in cfg.algos:
         for r in chunks:
-            name = f"eval-{_slug(algo)}-w{r.start}-{r.stop - 1}"
+            name = f"eval-{names[algo]}-w{r.start}-{r.stop - 1}"
             jobs.append(Job(name, recordings_of, (algo, job_cfg, r, root)))
             algo_of.append(algo)
-    folders = {algo: Path(cfg.out) / "episodes" / _slug(algo) for algo in cfg.algos}
+    folders = {algo: Path(cfg.out) / "episodes" / names[algo] for algo in cfg.algos}
     for folder in folders.values():
         folder.mkdir(parents=True, exist_ok=True)
         for old in [*folder.glob("*.npz"), *folder.glob("*.mcap")]:
@@ -610,9 +608,10 @@ def _evaluate_into(cfg: EvalConfig, out: Path) -> EvalResult:
         if backend.parallel:
             recordings = _run_in_jobs(work, backend, bar)
         else:
+            names = controllers.folder_names(cfg.algos)
             for algo in cfg.algos:
                 bar.set_postfix_str(algo)
-                recordings[algo] = run_algo(algo, work, bar, live=view)
+                recordings[algo] = run_algo(algo, work, bar, live=view, folder_name=names[algo])
 
     per_episode: dict[str, list[dict[str, Any]]] = {}
     for algo, files in recordings.items():
