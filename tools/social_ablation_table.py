@@ -11,7 +11,11 @@ people cost and the bundled RL+DWA policy with its supervisor. Per setting one `
 evaluate`` per group over the same seeded episodes, kept under ``--work`` so that a rerun (or
 tools/social_policy_table.py with the same ``--work``) reuses what is there.
 
+``--tuned-supervisor FILE`` adds the bundled ``e2td3_social`` with that supervisor (one tuned
+by NSGA-II with people, docs/social.md) against its own.
+
 Usage: python tools/social_ablation_table.py --with-people DIR --no-term DIR [--jobs 2]
+    [--tuned-supervisor FILE]
 """
 
 from __future__ import annotations
@@ -34,6 +38,7 @@ COSTMAP_ONLY = "costmap only + social term (e2td3_social)"
 NO_TERM = "people rows, no social term"
 SUP = " + supervisor"
 TTC = " + supervisor with the moving-people test"
+TUNED = COSTMAP_ONLY + " + supervisor tuned with people"
 BASELINES = ("dwa", "dwa_social", "rl+dwa+supervisor")
 ROWS = (*BASELINES, PEOPLE, PEOPLE + SUP, PEOPLE + TTC, COSTMAP_ONLY + SUP, NO_TERM + SUP)
 # (a, b, what the contrast ablates)
@@ -45,6 +50,8 @@ PAIRS = (
     (PEOPLE + SUP, "dwa_social", "against DWA with the people cost"),
     (PEOPLE + SUP, "rl+dwa+supervisor", "against the bundled policy + supervisor"),
 )
+# with --tuned-supervisor
+TUNED_PAIRS = ((TUNED, COSTMAP_ONLY + SUP, "supervisor: tuned with people vs the bundled one"),)
 DEFAULT_SETTINGS = ("hospital_12", "hospital_mixed_12", "hospital_24", "layout7001_12")
 
 
@@ -58,7 +65,13 @@ def ttc_supervisor(policy: Path, work: Path) -> Path:
 
 
 def run_setting(
-    name: str, people: Path, no_term: Path, steps: int, jobs: int, work: Path
+    name: str,
+    people: Path,
+    no_term: Path,
+    steps: int,
+    jobs: int,
+    work: Path,
+    tuned: Path | None = None,
 ) -> tuple[dict[str, Any], dict[str, list[dict[str, Any]]]]:
     """Aggregates and per-episode rows of every row of the table in one setting."""
     setting = spt.SETTINGS[name]
@@ -74,6 +87,10 @@ def run_setting(
     rows[NO_TERM + SUP] = got[n + "+supervisor"]
     got = run("ablation_ttc", (p + "+supervisor",), ttc_supervisor(people, work))
     rows[PEOPLE + TTC] = got[p + "+supervisor"]
+    if tuned is not None:
+        rows[TUNED] = run("tuned_supervisor", ("e2td3_social+supervisor",), tuned)[
+            "e2td3_social+supervisor"
+        ]
     add_snqi(rows, baseline="dwa")
     aggs = {a: {k: asdict(v) for k, v in aggregate(r).items()} for a, r in rows.items()}
     return aggs, rows
@@ -91,7 +108,7 @@ def write_table(results: dict[str, Any], steps: int, path: Path) -> None:
         "|---|---|---|" + "---|" * len(spt.COLUMNS),
     ]
     for name, (aggs, _) in results.items():
-        for algo in ROWS:
+        for algo in (a for a in (*ROWS, TUNED) if a in aggs):
             n = int(aggs[algo]["success"]["n"])
             cells = " | ".join(spt.cell(aggs[algo], k) for k, _ in spt.COLUMNS)
             lines.append(f"| {name} | {algo} | {n} | {cells} |")
@@ -103,7 +120,7 @@ def write_table(results: dict[str, Any], steps: int, path: Path) -> None:
         "| Setting | ablates | a | b | metric | pairs | a − b | 95 % interval | Holm p | verdict |",
         "|---|---|---|---|---|---|---|---|---|---|",
     ]
-    what = {(a, b): w for a, b, w in PAIRS}
+    what = {(a, b): w for a, b, w in (*PAIRS, *TUNED_PAIRS)}
     for name, (_, rows) in results.items():
         for c in contrasts(rows):
             lines.append(
@@ -123,7 +140,8 @@ def write_table(results: dict[str, Any], steps: int, path: Path) -> None:
 
 
 def contrasts(rows: dict[str, list[dict[str, Any]]]) -> list[stats.Contrast]:
-    return stats.compare(rows, pairs=[(a, b) for a, b, _ in PAIRS], metrics=spt.CONTRASTS)
+    pairs = [(a, b) for a, b, _ in (*PAIRS, *TUNED_PAIRS) if a in rows and b in rows]
+    return stats.compare(rows, pairs=pairs, metrics=spt.CONTRASTS)
 
 
 def main() -> None:
@@ -132,21 +150,25 @@ def main() -> None:
     ap.add_argument("--no-term", type=Path, required=True, help="policy folder")
     ap.add_argument("--settings", nargs="*", default=list(DEFAULT_SETTINGS),
                     choices=list(spt.SETTINGS))  # fmt: skip
+    ap.add_argument("--tuned-supervisor", type=Path, help="a supervisor.json for e2td3_social")
     ap.add_argument("--steps", type=int, default=10_000)
     ap.add_argument("--jobs", type=int, default=1)
     ap.add_argument("--work", type=Path, default=spt.ROOT / "out" / "social_policy")
     ap.add_argument("--out", type=Path, default=spt.ROOT / "docs" / "social" / "ablation.md")
     args = ap.parse_args()
     people, no_term = args.with_people.resolve(), args.no_term.resolve()
+    tuned = args.tuned_supervisor.resolve() if args.tuned_supervisor else None
     results = {
-        name: run_setting(name, people, no_term, args.steps, args.jobs, args.work)
+        name: run_setting(name, people, no_term, args.steps, args.jobs, args.work, tuned)
         for name in args.settings
     }
     args.out.parent.mkdir(parents=True, exist_ok=True)
     write_table(results, args.steps, args.out)
     summary = {
         name: {
-            "aggregates": {a: {k: aggs[a][k] for k, _ in spt.COLUMNS} for a in ROWS},
+            "aggregates": {
+                a: {k: aggs[a][k] for k, _ in spt.COLUMNS} for a in (*ROWS, TUNED) if a in aggs
+            },
             "contrasts": [asdict(c) for c in contrasts(rows)],
         }
         for name, (aggs, rows) in results.items()
