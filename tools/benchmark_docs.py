@@ -13,6 +13,8 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
+from doc_block import replace_block
+
 from nav_core.scenarios import SUITES, Person, Scenario, load_suite
 from nav_core_trainer.evaluation.benchmark_report import scenario_picture
 
@@ -129,13 +131,7 @@ def main() -> int:
         for s in scenarios:
             scenario_picture(s, ROOT / "docs" / "benchmark" / suite / f"{s.name}.png")
             parts.append(section(s, suite))
-    text = DOC.read_text()
-    if BEGIN not in text or END not in text:
-        print(f"{DOC} has no {BEGIN} ... {END} block", file=sys.stderr)
-        return 1
-    head, rest = text.split(BEGIN, 1)
-    _, tail = rest.split(END, 1)
-    DOC.write_text(head + BEGIN + "\n\n" + "\n".join(parts) + "\n" + END + tail)
+    replace_block(DOC, BEGIN, END, "\n" + "\n".join(parts))
     print(f"wrote {DOC} and the pictures in docs/benchmark/")
     return 0
 

@@ -20,6 +20,8 @@ import sys
 import time
 from pathlib import Path
 
+from doc_block import replace_block
+
 ROOT = Path(__file__).resolve().parents[1]
 DOC = ROOT / "docs" / "planners.md"
 BEGIN, END = "<!-- planners-table:begin -->", "<!-- planners-table:end -->"
@@ -150,12 +152,7 @@ def contrasts(args: argparse.Namespace) -> str:
 
 
 def write_doc(text: str) -> None:
-    doc = DOC.read_text()
-    if BEGIN not in doc or END not in doc:
-        raise SystemExit(f"{DOC} lacks the markers {BEGIN} ... {END}")
-    before, rest = doc.split(BEGIN, 1)
-    _, after = rest.split(END, 1)
-    DOC.write_text(f"{before}{BEGIN}\n{text}\n{END}{after}")
+    replace_block(DOC, BEGIN, END, text)
     print(f"wrote the table into {DOC}")
 
 

@@ -31,6 +31,8 @@ import sys
 import time
 from pathlib import Path
 
+from doc_block import replace_block
+
 ROOT = Path(__file__).resolve().parents[1]
 DOC = ROOT / "docs" / "robustness.md"
 BEGIN, END = "<!-- robustness-table:begin -->", "<!-- robustness-table:end -->"
@@ -225,12 +227,7 @@ def compensation_table(args: argparse.Namespace) -> str:
 
 
 def write_doc(text: str, begin: str = BEGIN, end: str = END) -> None:
-    doc = DOC.read_text()
-    if begin not in doc or end not in doc:
-        raise SystemExit(f"{DOC} lacks the markers {begin} ... {end}")
-    before, rest = doc.split(begin, 1)
-    _, after = rest.split(end, 1)
-    DOC.write_text(f"{before}{begin}\n{text}\n{end}{after}")
+    replace_block(DOC, begin, end, text)
     print(f"wrote the table into {DOC}")
 
 
