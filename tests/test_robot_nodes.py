@@ -261,17 +261,20 @@ def test_nan_and_empty_scans_and_nan_odometry_do_not_crash(tmp_path: Path) -> No
         assert nav.stop() == 0, nav.log()
 
 
-def test_invalid_parameter_exits_with_a_clear_message(tmp_path: Path) -> None:
-    domain = next_domain_id()
-    nav = NodeProcess(
-        "navigator", _nav_params(trigger="sometimes"), domain_id=domain, workdir=tmp_path
-    )
+def _refusal(node: str, params: dict[str, Any], tmp_path: Path) -> tuple[int, str]:
+    """Start ``node`` with ``params`` and wait for it to exit on its own: its code and log."""
+    proc = NodeProcess(node, params, domain_id=next_domain_id(), workdir=tmp_path)
     try:
-        nav.proc.wait(timeout=60.0)
+        proc.proc.wait(timeout=60.0)
     finally:
-        rc = nav.stop()
+        rc = proc.stop()
+    return rc, proc.log()
+
+
+def test_invalid_parameter_exits_with_a_clear_message(tmp_path: Path) -> None:
+    rc, log = _refusal("navigator", _nav_params(trigger="sometimes"), tmp_path)
     assert rc == 2
-    assert "trigger must be 'timer' or 'scan'" in nav.log()
+    assert "trigger must be 'timer' or 'scan'" in log
 
 
 def test_sim_bridge_runs_with_no_parameters(tmp_path: Path) -> None:
@@ -339,13 +342,9 @@ def test_sim_bridge_places_the_gatherings_of_a_scenario_file(tmp_path: Path) -> 
 
     empty = tmp_path / "none.yaml"
     empty.write_text("name: none\nmap: hospital\n")
-    bad = NodeProcess("sim_bridge", {"gatherings": str(empty)}, domain_id=domain, workdir=tmp_path)
-    try:
-        bad.proc.wait(timeout=60.0)
-    finally:
-        rc = bad.stop()
-    assert rc == 2, bad.log()
-    assert "parameter 'gatherings'" in bad.log()
+    rc, log = _refusal("sim_bridge", {"gatherings": str(empty)}, tmp_path)
+    assert rc == 2, log
+    assert "parameter 'gatherings'" in log
 
 
 def _short_route(grid_map: Any) -> tuple[str, str]:
@@ -531,16 +530,10 @@ def test_sim_bridge_delays_the_velocity_response_by_k_periods(tmp_path: Path) ->
 
 
 def test_sim_bridge_refuses_a_delay_the_engine_refuses(tmp_path: Path) -> None:
-    bridge = NodeProcess(
-        "sim_bridge", {"actuation_delay_steps": 101}, domain_id=next_domain_id(), workdir=tmp_path
-    )
-    try:
-        bridge.proc.wait(timeout=60.0)
-    finally:
-        rc = bridge.stop()
-    assert rc == 2, bridge.log()
-    assert "actuation_delay_steps" in bridge.log()
-    assert "actuation.delay_steps" in bridge.log()
+    rc, log = _refusal("sim_bridge", {"actuation_delay_steps": 101}, tmp_path)
+    assert rc == 2, log
+    assert "actuation_delay_steps" in log
+    assert "actuation.delay_steps" in log
 
 
 # --- bad robot inputs: the navigator stops, says why, and lives on
