@@ -182,6 +182,18 @@ def test_target_bootstraps_on_truncation_and_not_on_termination() -> None:
     assert not agent.critic_target.training
 
 
+def test_an_n_step_batch_bootstraps_with_its_own_discount() -> None:
+    agent = _agent(policy_noise=0.0, gamma=0.9)
+    batch = _batch(3)
+    batch.terminated[:] = 0.0
+    one_step = agent.critic_target_value(batch)
+    q_min = (one_step - batch.reward) / 0.9
+    batch.discount = torch.tensor([[0.9], [0.81], [0.729]])  # 1, 2 and 3 steps summed
+    torch.testing.assert_close(
+        agent.critic_target_value(batch), batch.reward + batch.discount * q_min
+    )
+
+
 def test_target_smoothing_noise_is_clipped() -> None:
     agent = _agent(policy_noise=5.0, noise_clip=0.5)
     nx = _batch(64).next_obs

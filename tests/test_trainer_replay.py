@@ -77,6 +77,50 @@ def test_sampled_next_obs_is_the_true_successor(capacity: int) -> None:
     assert b.reward.shape == (64, 1)
 
 
+def _n_step_truth(
+    truth: dict[int, tuple[int, bool, bool]], first: int, n: int, gamma: float
+) -> tuple[float, int, int, bool]:
+    """(discounted reward sum, steps, next id, terminated) of the n-step window from ``first``,
+    walked on the true stream (the reward of transition ``id`` is ``id``)."""
+    total, at = 0.0, first
+    for j in range(n):
+        total += gamma**j * at
+        nxt, term, trunc = truth[at]
+        written = nxt in truth and (truth[nxt][0] < 0 or truth[nxt][0] in truth)
+        if term or trunc or j == n - 1 or not written:
+            return total, j + 1, nxt, term
+        at = nxt
+    raise AssertionError("unreachable")
+
+
+@pytest.mark.parametrize("capacity", [4000, 120])  # no wrap / wraps many times
+def test_n_step_samples_sum_the_rewards_up_to_the_episode_end(capacity: int) -> None:
+    buf = ReplayBuffer(capacity, num_envs=3, image_size=8, seed=1)
+    truth = _drive(buf, steps=300, seed=2)
+    gamma, steps_seen = 0.9, set()
+    for _ in range(20):
+        b = buf.sample(64, n_step=3, gamma=gamma)
+        ids = b.obs["waypoint"][:, 0].numpy().astype(int)
+        nxt = b.next_obs["waypoint"][:, 0].numpy().astype(int)
+        for k in range(ids.size):
+            total, steps, want_next, term = _n_step_truth(truth, int(ids[k]), 3, gamma)
+            assert nxt[k] == want_next
+            assert float(b.reward[k, 0]) == pytest.approx(total, rel=1e-6)
+            assert float(b.discount[k, 0]) == pytest.approx(gamma**steps, rel=1e-6)
+            assert bool(b.terminated[k, 0]) == term
+            assert float(b.action[k, 0]) == 0.0
+            assert float(b.expert_action[k, 0]) == ids[k]
+            steps_seen.add(steps)
+    assert steps_seen == {1, 2, 3}  # windows cut by episode ends, and whole ones
+
+
+def test_one_step_samples_carry_no_discount_of_their_own() -> None:
+    buf = ReplayBuffer(400, num_envs=2, image_size=8, seed=1)
+    _drive(buf, steps=50, seed=3)
+    assert buf.sample(8).discount is None
+    assert buf.sample(8, n_step=1).discount is None
+
+
 def test_newest_rows_are_not_sampled_before_their_successor() -> None:
     buf = ReplayBuffer(100, num_envs=2, image_size=4)
     buf.add(_obs(np.array([1, 2]), 4), np.zeros((2, 2)), np.zeros((2, 2)), np.zeros(2),

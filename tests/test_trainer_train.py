@@ -243,6 +243,54 @@ def test_lam_decay_steps_ends_the_decay_early_and_holds_lam_final(tmp_path: Path
         train(small_config(tmp_path, lam_final=1.0, lam_decay_steps=0), make_toy_vector_env)
 
 
+def test_killed_and_resumed_n_step_run_equals_uninterrupted_run(tmp_path: Path) -> None:
+    _check_exact_resume(tmp_path, make_toy_vector_env, n_step=3)
+
+
+def test_n_step_out_of_range_is_refused(tmp_path: Path) -> None:
+    with pytest.raises(ConfigError, match="n_step must be in \\[1, 64\\], got 0"):
+        train(small_config(tmp_path, n_step=0), make_toy_vector_env)
+
+
+def test_a_run_out_of_minutes_ends_as_a_finished_one(tmp_path: Path) -> None:
+    # 0.0001 min = 6 ms of training: far short of the 1e6 steps asked for
+    res = train(small_config(tmp_path, total_steps=1_000_000, max_minutes=1e-4),
+                make_toy_vector_env)  # fmt: skip
+    assert 0 < res.global_step < 1_000_000
+    assert not res.interrupted
+    assert res.final_eval
+    assert (res.export / "policy.json").is_file()
+    loop = torch.load(res.checkpoint / "trainer.pt", weights_only=True)["loop"]
+    assert loop["global_step"] == res.global_step
+    assert loop["train_seconds"] >= 60.0 * 1e-4
+
+
+def test_snapshots_export_the_actor_with_the_minutes_it_had_trained(tmp_path: Path) -> None:
+    # 3e-3 min = 0.18 s; the run trains for longer than that (its warm start and evaluations)
+    cfg = small_config(tmp_path, snapshot_minutes=3e-3)
+    res = train(cfg, make_toy_vector_env)
+    snaps = sorted((res.run_dir / "snapshots").iterdir())
+    assert snaps, "no snapshot"
+    meta = [json.loads((d / "policy.json").read_text()) for d in snaps]
+    steps = [m["global_step"] for m in meta]
+    assert steps == sorted(steps)
+    assert [d.name for d in snaps] == [f"{k:09d}" for k in steps]
+    minutes = [m["minutes"] for m in meta]
+    assert minutes == sorted(minutes)
+    assert minutes[0] >= 3e-3
+    load_policy(snaps[-1])  # a policy like any export
+
+    def trained_seconds() -> float:
+        loop = torch.load(res.checkpoint / "trainer.pt", weights_only=True)["loop"]
+        return float(loop["train_seconds"])
+
+    # the clock goes on over a resumption, from the checkpoint's seconds
+    first = trained_seconds()
+    assert first >= 60.0 * minutes[-1]
+    train(dataclasses.replace(cfg, resume=True, total_steps=400), make_toy_vector_env)
+    assert trained_seconds() > first
+
+
 def test_final_observations_reads_both_final_obs_layouts() -> None:
     nxt = {"velocity": np.array([[1.0, 1.0], [2.0, 2.0]], np.float32)}
     done = np.array([False, True])

@@ -283,7 +283,8 @@ class E2TD3Agent:
         """TD target ``y = r + gamma * (1 - terminated) * min(Q1', Q2')(s', a~)``, ``(B, 1)``.
 
         ``a~`` from :meth:`smoothed_target_action`. Truncation is not termination: a truncated
-        transition bootstraps from ``s'``.
+        transition bootstraps from ``s'``. An n-step batch brings its own discount
+        (``gamma ** k``, ``Batch.discount``) for its ``k``-step reward sums.
         """
         cfg = self.config
         self.critic_target.eval()
@@ -291,7 +292,8 @@ class E2TD3Agent:
         a_next = self.smoothed_target_action(nxt)
         q1, q2 = self.critic_target(*critic_inputs(nxt, a_next))
         reward = batch.reward * cfg.reward_scale
-        return reward + cfg.gamma * (1.0 - batch.terminated) * torch.min(q1, q2)
+        discount = cfg.gamma if batch.discount is None else batch.discount
+        return reward + discount * (1.0 - batch.terminated) * torch.min(q1, q2)
 
     def bc_target(self, expert_action: torch.Tensor) -> torch.Tensor:
         """Expert actions (env units) -> normalised MSE targets inside the ``tanh`` range."""

@@ -34,6 +34,12 @@ class LoopState:
     episode_rows: int = 0
     eval_rows: int = 0
     final_eval: dict[str, float] = field(default_factory=dict)
+    train_seconds: float = 0.0
+    """Wall time of the training loop so far [s], over every resumption (``max_minutes``,
+    ``snapshot_minutes``); a checkpoint from before it counts from 0. The logs stay free of
+    wall time, so a resumed run's logs equal an uninterrupted run's."""
+    snapshots: int = 0
+    """Actor snapshots exported so far (``snapshot_minutes``)."""
 
 
 def save_checkpoint(

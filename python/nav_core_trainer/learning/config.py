@@ -74,6 +74,9 @@ class TrainConfig:
     the device and a seed."""
     batch_size: int = 128
     """Mini-batch size."""
+    n_step: int = 1
+    """Rewards summed into each TD target (n-step returns, cut at episode ends; the replay
+    buffer's module doc); 1 is TD3's one-step target."""
     buffer_size: int = 200_000
     """Replay capacity [rows]; 60x60 costmaps take 3639 bytes per row."""
     utd: float = 1.0
@@ -116,6 +119,14 @@ class TrainConfig:
     """Domain randomisation: a YAML file of per-episode perturbation ranges for the training
     envs (``nav_core.perturbations``, docs/robustness.md; the held-out evaluation stays
     nominal). None trains in the perfect simulator."""
+    max_minutes: float = 0.0
+    """Stop after this many minutes of training wall time (0: no limit; ``total_steps`` still
+    bounds the run). A run stopped by its clock ends as a finished one does (evaluation,
+    checkpoint, export); where it stops depends on the machine's speed."""
+    snapshot_minutes: float = 0.0
+    """Export the actor to ``snapshots/<step>/`` every this many minutes of training wall time
+    (0: never): the points of a wall-time learning curve (``tools/wall_time_curves.py``). The
+    clock leaves out the time of the exports themselves."""
     log_every: int = 1_000
     """Env steps between TensorBoard writes of the training losses."""
     progress: bool = True
@@ -170,6 +181,8 @@ def validate(cfg: TrainConfig) -> None:
         "warm_start_bc_steps",
         "dagger_steps",
         "warm_start_critic_steps",
+        "max_minutes",
+        "snapshot_minutes",
     ):
         if not np.isfinite(getattr(cfg, name)):  # NaN passes every comparison below
             problems.append(f"{name} must be a finite number, got {getattr(cfg, name)}")
@@ -184,6 +197,8 @@ def validate(cfg: TrainConfig) -> None:
     device_problem = _device_problem(cfg.device)
     if device_problem:
         problems.append(device_problem)
+    if not 1 <= cfg.n_step <= 64:
+        problems.append(f"n_step must be in [1, 64], got {cfg.n_step}")
     if cfg.lam_decay_steps is not None and cfg.lam_decay_steps <= 0:
         problems.append(f"lam_decay_steps must be > 0, got {cfg.lam_decay_steps}")
     problems += _env_problems(cfg)
@@ -278,11 +293,17 @@ ADDED_FIELDS: dict[str, Any] = {
     "task": [],
     "people_source": "none",
     "people_k": 6,
+    "n_step": 1,
+    "max_minutes": 0.0,
+    "snapshot_minutes": 0.0,
 }
 """Fields added after runs were made, with the value those runs had (a run folder from before
 them resumes)."""
 
-RESUME_FREE = {"total_steps", "resume", "run_dir", "out", "progress", "device", "torch_threads"}
+RESUME_FREE = {
+    "total_steps", "resume", "run_dir", "out", "progress", "device", "torch_threads",
+    "max_minutes", "snapshot_minutes",
+}  # fmt: skip
 """Fields that may differ between a run and its resumption."""
 
 

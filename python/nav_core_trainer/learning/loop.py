@@ -27,7 +27,7 @@ from nav_core_trainer.learning.config import TrainConfig, env_settings, export_e
 from nav_core_trainer.learning.csv_log import EPISODE_FIELDS, EVAL_FIELDS, CsvLog
 from nav_core_trainer.learning.export import export_actor
 from nav_core_trainer.learning.held_out import evaluate
-from nav_core_trainer.learning.replay import ReplayBuffer
+from nav_core_trainer.learning.replay import Batch, ReplayBuffer
 from nav_core_trainer.learning.schedule import agent_lam, run_phases, scheduled_lam
 from nav_core_trainer.learning.seeding import env_reset_seed, eval_seed, seed_everything
 from nav_core_trainer.learning.vector_env import EnvFactory, check_spaces, expert_actions
@@ -143,6 +143,38 @@ class TrainingRun:
         self.obs: dict[str, np.ndarray] = {}
         self.expert = np.zeros((n, 2), dtype=np.float32)
         self._sps_start = (time.perf_counter(), self.state.global_step)
+        self.start_clock()
+
+    # ------------------------------------------------------------------ the training clock
+    def start_clock(self) -> None:
+        """The clock goes on from the checkpoint's seconds (0 for a new run)."""
+        self._clock_start = time.perf_counter()
+        self._clock_base = self.state.train_seconds
+        self._clock_paused = 0.0
+
+    def clock(self) -> float:
+        """Wall seconds of training so far, over every resumption, without snapshot exports."""
+        return self._clock_base + time.perf_counter() - self._clock_start - self._clock_paused
+
+    def out_of_time(self) -> bool:
+        """Whether ``max_minutes`` of training wall time are spent."""
+        return bool(self.cfg.max_minutes) and self.clock() >= 60.0 * self.cfg.max_minutes
+
+    def snapshot_if_due(self) -> None:
+        """Export the actor to ``snapshots/<step>/`` each ``snapshot_minutes`` of the clock."""
+        cfg, state = self.cfg, self.state
+        if not cfg.snapshot_minutes:
+            return
+        minutes = self.clock() / 60.0
+        if minutes < (state.snapshots + 1) * cfg.snapshot_minutes:
+            return
+        started = time.perf_counter()
+        extra = {**export_extra(cfg), "global_step": state.global_step, "minutes": minutes}
+        export_actor(
+            self.agent.actor, self.run_dir / "snapshots" / f"{state.global_step:09d}", extra
+        )
+        state.snapshots = int(minutes // cfg.snapshot_minutes)
+        self._clock_paused += time.perf_counter() - started
 
     # ------------------------------------------------------------------ episodes and logs
     def log_episode(self, i: int, success: bool, cut: bool) -> None:
@@ -208,6 +240,7 @@ class TrainingRun:
         self.evals_csv.flush()
         self.writer.flush()
         self.state.episode_rows, self.state.eval_rows = self.episodes_csv.rows, self.evals_csv.rows
+        self.state.train_seconds = self.clock()
         self.checkpoint_path = save_checkpoint(
             self.run_dir, self.agent, self.buffer, self.state, self.rng, kind
         )
@@ -222,7 +255,7 @@ class TrainingRun:
         for _ in tqdm(
             range(steps), desc=f"warm start: {kind}", disable=not self.cfg.progress, leave=False
         ):
-            metrics = step_fn(self.buffer.sample(self.cfg.batch_size, self.agent.device))
+            metrics = step_fn(self.sample())
         for k, v in metrics.items():
             self.writer.add_scalar(f"warm_start/{kind}_{k}", v, self.state.global_step)
         if metrics:
@@ -273,6 +306,13 @@ class TrainingRun:
             for i in np.flatnonzero(done):
                 self.log_episode(int(i), bool(succ[i]), False)
 
+    def sample(self) -> Batch:
+        """A mini-batch of the replay buffer (``n_step`` returns when set)."""
+        cfg = self.cfg
+        return self.buffer.sample(
+            cfg.batch_size, self.agent.device, n_step=cfg.n_step, gamma=cfg.agent.gamma
+        )
+
     def learn(self) -> None:
         """Catch the RL updates up with ``utd`` * (env steps since learning started)."""
         cfg, state, agent = self.cfg, self.state, self.agent
@@ -282,7 +322,7 @@ class TrainingRun:
         if self.phases.decays_lam:
             agent.config.lam = scheduled_lam(cfg, state.global_step)
         while state.updates < target:
-            self.last_losses = agent.update(self.buffer.sample(cfg.batch_size, agent.device))
+            self.last_losses = agent.update(self.sample())
             state.updates += 1
         if state.global_step >= state.next_log and self.last_losses:
             for k, v in self.last_losses.items():
@@ -332,15 +372,17 @@ class TrainingRun:
             dynamic_ncols=True,
         )
         self._sps_start = (time.perf_counter(), state.global_step)
+        self.start_clock()
         try:
             with _defer_sigint() as stop:
-                while state.global_step < cfg.total_steps:
+                while state.global_step < cfg.total_steps and not self.out_of_time():
                     if state.warm_stage < WARM_DONE:
                         self.warm_start()
                     self.collect()
                     self.learn()
                     self.evaluate_if_due()
                     self.checkpoint_if_due()
+                    self.snapshot_if_due()
                     self._show_progress(bar)
                     if stop.is_set():
                         raise KeyboardInterrupt

@@ -11,6 +11,13 @@ per *episode*, not one per transition (the authors' buffer held two float64 copi
 A row can be sampled when it is a transition (``valid``) and its successor row is written
 (it is not the newest row of its stream). Sampling is uniform over those rows.
 
+n-step returns (``sample(..., n_step=n, gamma=g)``): a sampled row's reward becomes the
+discounted sum of up to ``n`` rewards of its stream, cut at the episode's end (terminated or
+truncated) and at the newest row, and its next observation the row after the last one summed;
+``Batch.discount`` carries ``g ** k`` for the ``k`` steps summed. The intermediate actions are
+the behaviour policy's, so the target is biased off-policy; small ``n`` (3) is the usual
+trade (DrQ-v2, Rainbow).
+
 Memory per row for a 60x60 costmap: 3600 (uint8 image) + 4 * (2 + 2 + 2 + 2 + 1) (velocity,
 waypoint, action, expert action, reward as float32) + 3 flags = 3639 bytes; 2e5 rows = 0.73 GB.
 See :meth:`ReplayBuffer.bytes_per_row`.
@@ -48,6 +55,9 @@ class Batch:
     next_obs: dict[str, torch.Tensor]
     terminated: torch.Tensor
     truncated: torch.Tensor
+    discount: torch.Tensor | None = None
+    """``float32 (B, 1)``: the bootstrap's discount ``gamma ** k`` of n-step samples (``k`` the
+    steps summed into ``reward``); None for one-step samples (the agent's ``gamma``)."""
 
 
 class ReplayBuffer:
@@ -218,10 +228,16 @@ class ReplayBuffer:
             need -= int(ok.sum())
         return np.concatenate(envs_out), np.concatenate(rows_out)
 
-    def sample(self, batch_size: int, device: torch.device | str = "cpu") -> Batch:
-        """A uniform mini-batch of transitions as torch tensors on ``device``."""
+    def sample(
+        self,
+        batch_size: int,
+        device: torch.device | str = "cpu",
+        n_step: int = 1,
+        gamma: float = 0.99,
+    ) -> Batch:
+        """A uniform mini-batch of transitions as torch tensors on ``device``; with ``n_step``
+        > 1, n-step transitions discounted by ``gamma`` (module doc)."""
         e, r = self.sample_indices(batch_size)
-        rn = (r + 1) % self.stream_capacity
         dev = torch.device(device)
 
         def t(x: np.ndarray) -> torch.Tensor:
@@ -230,15 +246,45 @@ class ReplayBuffer:
         def col(x: np.ndarray) -> torch.Tensor:
             return t(x.astype(np.float32).reshape(-1, 1))
 
+        if n_step > 1:
+            last, reward, steps = self._n_step_window(e, r, int(n_step), float(gamma))
+            discount: torch.Tensor | None = col(np.power(np.float32(gamma), steps))
+        else:
+            last, reward, discount = r, self.reward[e, r], None
+        rn = (last + 1) % self.stream_capacity
         return Batch(
             obs={k: t(getattr(self, k)[e, r]) for k in self.obs_keys},
             action=t(self.action[e, r]),
             expert_action=t(self.expert_action[e, r]),
-            reward=col(self.reward[e, r]),
+            reward=col(reward),
             next_obs={k: t(getattr(self, k)[e, rn]) for k in self.obs_keys},
-            terminated=col(self.terminated[e, r]),
-            truncated=col(self.truncated[e, r]),
+            terminated=col(self.terminated[e, last]),
+            truncated=col(self.truncated[e, last]),
+            discount=discount,
         )
+
+    def _n_step_window(
+        self, e: np.ndarray, r: np.ndarray, n_step: int, gamma: float
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """For samplable rows ``(e, r)``: the last row summed, the discounted reward sum and
+        the number of steps summed (1 to ``n_step``), stopping after an episode's last
+        transition and before a row whose successor is not written yet."""
+        cap = self.stream_capacity
+        newest = (self.pos[e] - 1) % cap
+        last = r.copy()
+        reward = self.reward[e, r].astype(np.float64)
+        steps = np.ones(r.shape, dtype=np.int64)
+        going = ~(self.terminated[e, r] | self.truncated[e, r])
+        for j in range(1, n_step):
+            nxt = (r + j) % cap
+            going &= self.valid[e, nxt] & (nxt != newest)
+            if not going.any():
+                break
+            reward[going] += gamma**j * self.reward[e[going], nxt[going]]
+            last[going] = nxt[going]
+            steps[going] = j + 1
+            going &= ~(self.terminated[e, nxt] | self.truncated[e, nxt])
+        return last, reward.astype(np.float32), steps
 
     # ------------------------------------------------------------------ checkpoints
     _ARRAYS = (
