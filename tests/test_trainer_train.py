@@ -131,6 +131,7 @@ def test_smoke_run_writes_checkpoint_tensorboard_csv_and_export(tmp_path: Path) 
     obs, _ = make_toy_vector_env(5, seed=7).reset(seed=7)
     np.testing.assert_allclose(policy(obs), agent.act(obs), rtol=1e-5, atol=1e-6)
     assert policy.metadata["global_step"] == 200
+    assert policy.metadata["minutes"] > 0  # the training clock at the end
 
 
 def _check_exact_resume(tmp_path: Path, factory: Any, **kw: Any) -> None:

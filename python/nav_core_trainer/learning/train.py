@@ -104,7 +104,11 @@ def train(cfg: TrainConfig, env_factory: EnvFactory | None = None) -> TrainResul
         export_path = export_actor(
             training.agent.actor,
             run / "export",
-            extra={**export_extra(cfg), "global_step": state.global_step},
+            extra={
+                **export_extra(cfg),
+                "global_step": state.global_step,
+                "minutes": round(training.clock() / 60.0, 3),
+            },
         )
         return TrainResult(
             run_dir=run,
