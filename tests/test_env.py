@@ -72,6 +72,34 @@ def test_every_reward_term_as_specified(reward: str) -> None:
     assert seen_bonus, "the run must reach a waypoint"
 
 
+def _drive_into_a_wall(room: nav_core.GridMap, penalty: float) -> tuple[np.ndarray, np.ndarray]:
+    """Rewards and wall-contact flags of 120 steps at full speed straight ahead."""
+    env = nav_core.HospitalNavEnv(map=room, n_pedestrians=0,
+                                  task={"task.wall_contact_penalty": penalty})  # fmt: skip
+    env.reset(seed=4)
+    rewards, contact = [], []
+    for _ in range(120):
+        _obs, r, terminated, truncated, info = env.step(np.array([ACTION_HIGH[0], 0.0]))
+        rewards.append(r)
+        contact.append(bool(info["contact_wall"]))
+        if terminated or truncated:
+            break
+    return np.asarray(rewards), np.asarray(contact)
+
+
+def test_the_wall_contact_penalty_is_paid_in_each_step_touching_a_wall(
+    room: nav_core.GridMap,
+) -> None:
+    assert nav_core.default_task_config()["task.wall_contact_penalty"] == 0.0
+    plain, contact = _drive_into_a_wall(room, 0.0)
+    penalised, contact_too = _drive_into_a_wall(room, -10.0)
+    np.testing.assert_array_equal(contact, contact_too)  # the same drive: a reward term only
+    assert contact.sum() >= 5, "the drive must press against a wall"
+    np.testing.assert_allclose(penalised - plain, np.where(contact, -10.0, 0.0), atol=1e-5)
+    with pytest.raises(ConfigError, match=r"task\.wall_contact_penalty"):
+        nav_core.HospitalNavEnv(map=room, task={"task.wall_contact_penalty": 1.0})
+
+
 def test_progress_is_signed_distance_gained_toward_the_waypoint(room: nav_core.GridMap) -> None:
     env = nav_core.HospitalNavEnv(reward="dense", map=room, n_pedestrians=0)
     obs, info = env.reset(seed=0)

@@ -52,6 +52,10 @@ pub struct TaskConfig {
     pub waypoint_bonus: f32,
     /// r_collision = -(|v| + 1) while the footprint is closer than this to an obstacle [m].
     pub collision_distance: f32,
+    /// Reward added in each step the robot touches a wall (<= 0; 0, the default, leaves the
+    /// paper's reward as it was). r_collision is the same at 0.49 m as in contact, so without
+    /// it the critic cannot tell touching a wall from passing near one (docs/learning.md).
+    pub wall_contact_penalty: f32,
     /// A step is critical when the footprint is closer than this [m].
     pub critical_distance: f32,
     /// What `collision_distance` and `critical_distance` are measured from.
@@ -112,6 +116,7 @@ impl TaskConfig {
             step_penalty: -0.5,
             waypoint_bonus: 10.0,
             collision_distance: 0.5,
+            wall_contact_penalty: 0.0,
             critical_distance: 0.3,
             distance_reference: DistanceReference::Footprint,
             replan_distance: 1.0,
@@ -159,6 +164,7 @@ macro_rules! task_fields {
             "task.step_penalty" => step_penalty: f32, closed(-1e3, 1e3), "", "reward per step",
             "task.waypoint_bonus" => waypoint_bonus: f32, closed(-1e3, 1e3), "", "sparse reward per waypoint reached",
             "task.collision_distance" => collision_distance: f32, closed(0.0, 10.0), "m", "r_collision applies while the footprint is closer than this to an obstacle",
+            "task.wall_contact_penalty" => wall_contact_penalty: f32, closed(-1e3, 0.0), "", "reward added in each step the robot touches a wall (0 = off)",
             "task.critical_distance" => critical_distance: f32, closed(0.0, 10.0), "m", "a step is critical when the footprint is closer than this",
             "task.replan_distance" => replan_distance: f32, closed(0.1, 100.0), "m", "farther than this from its path, the robot plans back onto it",
             "task.stuck_steps" => stuck_steps: u32, any(), "", "expert recovery: window of the stuck check, in steps",
@@ -291,6 +297,12 @@ impl TaskConfig {
             self.collision_distance,
             0.0,
             10.0,
+        )?;
+        check_range(
+            "task.wall_contact_penalty",
+            self.wall_contact_penalty,
+            -1e3,
+            0.0,
         )?;
         check_range("task.replan_distance", self.replan_distance, 0.1, 100.0)?;
         if self.delay_compensation > 1 {
@@ -500,6 +512,9 @@ impl NavTask {
             reward += r_social;
         }
         let contacts = self.world.contacts();
+        if contacts.wall && c.wall_contact_penalty != 0.0 {
+            reward += c.wall_contact_penalty;
+        }
         let info = StepInfo {
             reward,
             r_collision,
