@@ -82,22 +82,35 @@ fn count(path: &str, v: &Bound<'_, PyAny>) -> PyResult<usize> {
         .map_err(|_| config_error(path, format!("expected an integer >= 0, got {v}")))
 }
 
-fn required<'py>(
+/// `d[key]` read by `parse` (errors name `path.key`); an error saying `what` was expected
+/// when absent.
+fn required<T>(
     path: &str,
-    d: &Bound<'py, PyDict>,
+    d: &Bound<'_, PyDict>,
     key: &str,
     what: &str,
-) -> PyResult<Bound<'py, PyAny>> {
-    d.get_item(key)?.ok_or_else(|| {
+    parse: fn(&str, &Bound<'_, PyAny>) -> PyResult<T>,
+) -> PyResult<T> {
+    let v = d.get_item(key)?.ok_or_else(|| {
         config_error(
             &format!("{path}.{key}"),
             format!("missing; expected {what}"),
         )
-    })
+    })?;
+    parse(&format!("{path}.{key}"), &v)
 }
 
-fn optional<'py>(d: &Bound<'py, PyDict>, key: &str) -> PyResult<Option<Bound<'py, PyAny>>> {
-    Ok(d.get_item(key)?.filter(|v| !v.is_none()))
+/// `d[key]` read by `parse` (errors name `path.key`); None when absent or None.
+fn optional<T>(
+    path: &str,
+    d: &Bound<'_, PyDict>,
+    key: &str,
+    parse: fn(&str, &Bound<'_, PyAny>) -> PyResult<T>,
+) -> PyResult<Option<T>> {
+    d.get_item(key)?
+        .filter(|v| !v.is_none())
+        .map(|v| parse(&format!("{path}.{key}"), &v))
+        .transpose()
 }
 
 /// The conversations and queues of `items` (None: none), their numbers checked (the map is
@@ -129,17 +142,11 @@ pub(crate) fn parse_gatherings(
     for (k, item) in list_of(top, "conversations")?.iter().enumerate() {
         let path = format!("conversations[{k}]");
         let d = dict_of(&path, item, &CONVERSATION_KEYS)?;
-        let at = |key: &str| format!("{path}.{key}");
         let spec = ConversationSpec {
-            centre: pair(&at("centre"), &required(&path, d, "centre", "(x, y) [m]")?)?,
-            size: count(&at("size"), &required(&path, d, "size", "2 to 5 people")?)?,
-            duration: optional(d, "duration")?
-                .map(|v| number(&at("duration"), &v))
-                .transpose()?
-                .unwrap_or(0.0),
-            radius: optional(d, "radius")?
-                .map(|v| number(&at("radius"), &v))
-                .transpose()?,
+            centre: required(&path, d, "centre", "(x, y) [m]", pair)?,
+            size: required(&path, d, "size", "2 to 5 people", count)?,
+            duration: optional(&path, d, "duration", number)?.unwrap_or(0.0),
+            radius: optional(&path, d, "radius", number)?,
         };
         spec.validate(k).py()?;
         conversations.push(spec);
@@ -148,23 +155,12 @@ pub(crate) fn parse_gatherings(
     for (k, item) in list_of(top, "queues")?.iter().enumerate() {
         let path = format!("queues[{k}]");
         let d = dict_of(&path, item, &QUEUE_KEYS)?;
-        let at = |key: &str| format!("{path}.{key}");
         let spec = QueueSpec {
-            head: pair(&at("head"), &required(&path, d, "head", "(x, y) [m]")?)?,
-            direction: optional(d, "direction")?
-                .map(|v| pair(&at("direction"), &v))
-                .transpose()?,
-            length: count(
-                &at("length"),
-                &required(&path, d, "length", "1 to 50 people")?,
-            )?,
-            service_time: optional(d, "service_time")?
-                .map(|v| number(&at("service_time"), &v))
-                .transpose()?
-                .unwrap_or(service_time),
-            spacing: optional(d, "spacing")?
-                .map(|v| number(&at("spacing"), &v))
-                .transpose()?,
+            head: required(&path, d, "head", "(x, y) [m]", pair)?,
+            direction: optional(&path, d, "direction", pair)?,
+            length: required(&path, d, "length", "1 to 50 people", count)?,
+            service_time: optional(&path, d, "service_time", number)?.unwrap_or(service_time),
+            spacing: optional(&path, d, "spacing", number)?,
         };
         spec.validate(k).py()?;
         queues.push(spec);
