@@ -70,3 +70,8 @@ def test_actors_are_the_snapshots_then_the_final_export(tmp_path: Path) -> None:
     assert [(m, s, f.name) for m, s, f in found] == [
         (1.5, 1000, "000001000"), (3.0, 2000, "000002000"), (4.2, 2500, "export")
     ]  # fmt: skip
+    # an export at a snapshot's step is that snapshot's actor: counted once
+    (tmp_path / "export" / "policy.json").write_text(
+        json.dumps({"minutes": 3.1, "global_step": 2000})
+    )
+    assert [f.name for _, _, f in curves.actors(tmp_path)] == ["000001000", "000002000"]

@@ -44,6 +44,8 @@ def actors(run: Path) -> list[tuple[float, int, Path]]:
         found.append((float(minutes), int(meta["global_step"]), folder))
     if not found:
         raise SystemExit(f"{run}: no snapshots/ or export/ with a policy.json")
+    if len(found) > 1 and found[-1][1] == found[-2][1]:  # the export is the last snapshot's actor
+        found.pop()
     return sorted(found)
 
 
@@ -110,6 +112,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--jobs", type=int, default=2)
     p.add_argument("--target-minutes", type=float, default=30.0)
+    p.add_argument("--labels", nargs="*", default=[], help="RECIPE=TEXT: the figure's legend")
     args = p.parse_args(argv)
 
     dwa = aggregates(args.out / "dwa", "dwa", None, args)
@@ -140,7 +143,8 @@ def main(argv: list[str] | None = None) -> int:
             w.writeheader()
             w.writerows(rows)
         (args.results / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
-        plot(rows, dwa, args.results / "wall_time_curves.png")
+        labels = dict(spec.partition("=")[::2] for spec in args.labels)
+        plot(rows, dwa, args.results / "wall_time_curves.png", labels)
     return 0
 
 
@@ -168,7 +172,7 @@ def summarise(rows: list[dict[str, Any]], dwa: dict, target: float) -> dict[str,
     return out
 
 
-def plot(rows: list[dict[str, Any]], dwa: dict, path: Path) -> None:
+def plot(rows: list[dict[str, Any]], dwa: dict, path: Path, labels: dict[str, str]) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -191,9 +195,10 @@ def plot(rows: list[dict[str, Any]], dwa: dict, path: Path) -> None:
                 m, h = band([r[metric] for r in at])
                 ms.append(m)
                 hs.append(h)
-            (line,) = ax.plot(xs, ms, marker="o", ms=3, label=recipe)
+            (line,) = ax.plot(xs, ms, marker="o", ms=3, label=labels.get(recipe, recipe))
+            top = 100.0 if metric == "success" else math.inf  # a rate's band stops at 100 %
             ax.fill_between(xs, [m - h for m, h in zip(ms, hs, strict=True)],
-                            [m + h for m, h in zip(ms, hs, strict=True)],
+                            [min(m + h, top) for m, h in zip(ms, hs, strict=True)],
                             color=line.get_color(), alpha=0.2)  # fmt: skip
         ax.set_xlabel("minutes of training")
         ax.set_ylabel(label)
