@@ -27,7 +27,7 @@ from typing import Any
 
 from nav_core_trainer.evaluation.evaluate import EvalConfig, evaluate
 
-METRICS = ("success", "total_reward", "contact_wall_any", "critical_pct")
+METRICS = ("success", "total_reward", "contact_wall_any", "contact_wall_steps", "critical_pct")
 
 
 def actors(run: Path) -> list[tuple[float, int, Path]]:
