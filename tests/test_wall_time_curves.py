@@ -52,11 +52,11 @@ def test_the_summary_gives_each_seeds_first_minute_and_the_count_within_target()
     assert seeds["0"]["final"]["minutes"] == 9  # the last actor, whether or not it beats DWA
 
 
-def test_band_is_the_t_interval_over_seeds() -> None:
-    assert curves.band([1.0]) == (1.0, 0.0)
-    mean, half = curves.band([1.0, 2.0, 3.0])
+def test_the_bands_are_the_t_interval_over_seeds() -> None:
+    assert curves.ci95([1.0]) == (1.0, 0.0)
+    mean, half = curves.ci95([1.0, 2.0, 3.0])
     assert mean == 2.0
-    assert half == pytest.approx(4.303 * 1.0 / 3**0.5)
+    assert half == pytest.approx(4.303 * 1.0 / 3**0.5, rel=1e-3)
 
 
 def test_actors_are_the_snapshots_then_the_final_export(tmp_path: Path) -> None:

@@ -26,6 +26,7 @@ from pathlib import Path
 from typing import Any
 
 from nav_core_trainer.evaluation.evaluate import EvalConfig, evaluate
+from nav_core_trainer.learning.curves import ci95
 
 METRICS = ("success", "total_reward", "contact_wall_any", "contact_wall_steps", "critical_pct")
 
@@ -86,21 +87,6 @@ def beats(row: dict[str, Any], dwa: dict) -> bool:
         row["success"] >= dwa["success"]["mean"]
         and row["total_reward_low"] > dwa["total_reward"]["high"]
     )
-
-
-def t95(n: int) -> float:
-    """Student t's 97.5 % quantile for n - 1 degrees of freedom (n <= 6; else normal)."""
-    return {2: 12.706, 3: 4.303, 4: 3.182, 5: 2.776, 6: 2.571}.get(n, 1.96)
-
-
-def band(values: list[float]) -> tuple[float, float]:
-    """Mean and 95 % half-width over seeds (0 with one seed)."""
-    n = len(values)
-    mean = sum(values) / n
-    if n < 2:
-        return mean, 0.0
-    sd = math.sqrt(sum((v - mean) ** 2 for v in values) / (n - 1))
-    return mean, t95(n) * sd / math.sqrt(n)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -192,7 +178,7 @@ def plot(rows: list[dict[str, Any]], dwa: dict, path: Path, labels: dict[str, st
                 if len(at) < len({r["seed"] for r in mine}):
                     continue  # a snapshot not every seed reached
                 xs.append(sum(r["minutes"] for r in at) / len(at))
-                m, h = band([r[metric] for r in at])
+                m, h = ci95([r[metric] for r in at])
                 ms.append(m)
                 hs.append(h)
             (line,) = ax.plot(xs, ms, marker="o", ms=3, label=labels.get(recipe, recipe))
