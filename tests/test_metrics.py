@@ -235,3 +235,25 @@ def test_table_i_adds_success_and_path_length_in_their_units() -> None:
     header, _, line = table.splitlines()
     assert header.endswith("| Success (ours) | Path length (ours) |")
     assert line.endswith("| 80.0 ± 10.0 % | 19.5 ± 1.2 |")
+
+
+def test_tables_tell_apart_policies_exported_to_folders_of_one_name(tmp_path: Path) -> None:
+    from nav_core_trainer.evaluation.metrics import Aggregate
+    from nav_core_trainer.evaluation.report import label, labels, write_table_md
+
+    a, b = "runs/people/export", "runs/no_term/export"
+    algos = ["dwa", a, f"{a}+supervisor", b, f"{b}+supervisor"]
+    assert labels(algos) == {
+        "dwa": "DWA",
+        a: "people/export",
+        f"{a}+supervisor": "people/export+Supervisor",
+        b: "no_term/export",
+        f"{b}+supervisor": "no_term/export+Supervisor",
+    }
+    assert label(a) == "export"  # alone, the folder's own name
+    assert labels(["dwa", a]) == {"dwa": "DWA", a: "export"}
+    row = {"success": Aggregate(80.0, 10.0, 10)}
+    text = write_table_md({k: row for k in algos}, tmp_path / "t.md", metrics=["success"])
+    text = text.read_text()
+    shown = [line.split("|")[1].strip() for line in text.splitlines() if line.startswith("| ")]
+    assert shown[1:] == [labels(algos)[k] for k in algos]  # after the header row

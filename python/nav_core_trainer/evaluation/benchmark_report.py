@@ -28,7 +28,7 @@ from nav_core.maps import GridMap
 from nav_core.recording import Episode
 from nav_core.scenarios import Scenario
 from nav_core_trainer.evaluation.metrics import METRICS, Aggregate
-from nav_core_trainer.evaluation.report import label, write_json
+from nav_core_trainer.evaluation.report import labels, write_json
 
 __all__ = [
     "FAMILIES",
@@ -144,11 +144,12 @@ def leaderboard_markdown(
 ) -> str:
     """The leaderboard as markdown (see the module docstring)."""
     base = algos[0]
+    shown = labels(algos)
     verdict = {(c.a, c.metric): c.verdict for c in pooled_contrasts}
     lines = [f"# {title}", "", *notes, ""]
     lines += [
         f"Pooled over every episode of every scenario: mean [95 % interval]. ▲ / ▼: better / "
-        f"worse than {label(base)} on the same episodes (paired bootstrap, Holm-corrected over "
+        f"worse than {shown[base]} on the same episodes (paired bootstrap, Holm-corrected over "
         "this table; ↑ / ↓ for metrics with no better direction). Definitions: "
         "docs/metrics.md.",
         "",
@@ -164,16 +165,16 @@ def leaderboard_markdown(
                 _cell(pooled[k], k) + (_mark(verdict.get((algo, k), "")) if algo != base else "")
                 for k in keys
             ]
-            lines.append(f"| {label(algo)} | " + " | ".join(cells) + " |")
+            lines.append(f"| {shown[algo]} | " + " | ".join(cells) + " |")
         lines.append("")
     lines += [
         "## Success per scenario",
         "",
         f"Success % (goal within the time limit and the scenario's own conditions), 95 % Wilson "
-        f"interval; ▲ / ▼ against {label(base)} per scenario (Holm over every scenario and "
+        f"interval; ▲ / ▼ against {shown[base]} per scenario (Holm over every scenario and "
         f"headline metric).",
         "",
-        "| Scenario | " + " | ".join(label(a) for a in algos) + " |",
+        "| Scenario | " + " | ".join(shown[a] for a in algos) + " |",
         "|---|" + "---|" * len(algos),
     ]
     by = {(c.a, c.group, c.metric): c.verdict for c in scenario_contrasts}
@@ -184,7 +185,7 @@ def leaderboard_markdown(
             mark = _mark(by.get((algo, s.name, "success"), "")) if algo != base else ""
             cells.append(_cell(agg, "success") + mark)
         lines.append(f"| {s.title or s.name} | " + " | ".join(cells) + " |")
-    lines += ["", f"## Where an algorithm differs from {label(base)}", ""]
+    lines += ["", f"## Where an algorithm differs from {shown[base]}", ""]
     diffs = [c for c in scenario_contrasts if c.group != "pooled" and c.verdict != "no difference"]
     if not diffs:
         lines.append(
@@ -200,7 +201,7 @@ def leaderboard_markdown(
             info = METRICS[c.metric]
             unit = " pp" if info.percent else (f" {info.unit}" if info.unit else "")
             lines.append(
-                f"| {c.group} | {label(c.a)} | {info.label} | {c.mean_diff:+.2f}{unit} "
+                f"| {c.group} | {shown[c.a]} | {info.label} | {c.mean_diff:+.2f}{unit} "
                 f"[{c.low:+.2f}, {c.high:+.2f}] | {c.p_holm:.3g} | {c.verdict} |"
             )
     lines.append("")
@@ -469,6 +470,7 @@ def _gif(
     scale = min(1.0, 360.0 / max(1, width))
     length = max(ep.n_steps for _, ep in runs)
     steps = list(range(0, length, every))[:max_frames]
+    shown = labels(name for name, _ in runs)
     frames = []
     for t in steps:
         panels = []
@@ -493,7 +495,7 @@ def _gif(
             canvas = Image.new("RGB", (panel.width, panel.height + 14), (255, 255, 255))
             canvas.paste(panel, (0, 14))
             done = "" if t < ep.n_steps else (" ✓" if ep.meta.success else " ✗")
-            ImageDraw.Draw(canvas).text((2, 1), f"{label(name)}{done}", fill=(0, 0, 0))
+            ImageDraw.Draw(canvas).text((2, 1), f"{shown[name]}{done}", fill=(0, 0, 0))
             panels.append(canvas)
         full = Image.new(
             "RGB",
@@ -541,7 +543,9 @@ def _small_multiples(
         ax.set_xticks([])
         ax.tick_params(labelsize=6)
     handles = [plt.Rectangle((0, 0), 1, 1, color=f"C{i}") for i in range(len(algos))]
-    fig.legend(handles, [label(a) for a in algos], loc="lower center", ncol=len(algos), fontsize=7)
+    fig.legend(
+        handles, list(labels(algos).values()), loc="lower center", ncol=len(algos), fontsize=7
+    )
     unit = "%" if info.percent else info.unit
     fig.suptitle(
         f"{info.label}{f' [{unit}]' if unit else ''} per scenario (95 % intervals)", fontsize=9
@@ -625,6 +629,7 @@ def write_report(
     for key in SMALL_MULTIPLES:
         _small_multiples(key, algos, scenarios, intervals, out / "figures" / f"{key}.png")
     names = controllers.folder_names(algos)  # the recordings' folder names
+    shown = labels(algos)
     for s in scenarios:
         m = s.grid_map()
         runs = [(algo, episodes[(algo, s.name)]) for algo in algos]
@@ -635,7 +640,7 @@ def write_report(
                     m,
                     eps,
                     out / "trajectories" / s.name / f"{names[algo]}.png",
-                    f"{s.title or s.name}, {label(algo)}",
+                    f"{s.title or s.name}, {shown[algo]}",
                     extent,
                 )
         if cfg.gifs:

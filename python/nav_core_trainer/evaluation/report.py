@@ -11,7 +11,7 @@ from __future__ import annotations
 import csv
 import json
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -109,15 +109,29 @@ PAPER_TABLE_I: dict[str, dict[str, tuple[float, float]]] = {
 """Paper Table I (mean +- interval), per algorithm and metric. The DWA row's MSE is 0.0 %."""
 
 
-def label(algo: str) -> str:
-    """Display name of an algorithm key (``rl+dwa`` -> ``RL+DWA``; paths keep their name)."""
+def label(algo: str, depth: int = 1) -> str:
+    """Display name of an algorithm key (``rl+dwa`` -> ``RL+DWA``; a path keeps its last
+    ``depth`` folders: ``runs/a/export`` -> ``export``, with ``depth`` 2 ``a/export``)."""
     if algo in ALGO_LABELS:
         return ALGO_LABELS[algo]
     base, sup = (
         (algo[: -len("+supervisor")], True) if algo.endswith("+supervisor") else (algo, False)
     )
-    name = ALGO_LABELS.get(base, Path(base).name or base)
+    name = ALGO_LABELS.get(base, "/".join(Path(base).parts[-depth:]) or base)
     return f"{name}+Supervisor" if sup else name
+
+
+def labels(algos: Iterable[str]) -> dict[str, str]:
+    """Display names of one table's algorithms, told apart: policies exported to folders of
+    one name (``runs/a/export``, ``runs/b/export``) show as many parent folders as it takes."""
+    algos = list(dict.fromkeys(algos))
+    names = {a: label(a) for a in algos}
+    for depth in range(2, 1 + max((len(Path(a).parts) for a in algos), default=1)):
+        clash = [a for a in algos if list(names.values()).count(names[a]) > 1]
+        if not clash:
+            break
+        names.update({a: label(a, depth) for a in clash})
+    return names
 
 
 def fmt(mean: float, half: float, digits: int = 1) -> str:
@@ -164,6 +178,7 @@ def write_table_md(
     ]
     lines = [f"# {title}", ""] if title else []
     n_eps = {a: max((agg.n for agg in r.values()), default=0) for a, r in results.items()}
+    names = labels(results)
     for group in (g for g in groups if g):
         for start in range(0, len(group), 7):
             cols = group[start : start + 7]
@@ -171,7 +186,7 @@ def write_table_md(
             lines.append("|---|---:|" + "---:|" * len(cols))
             for algo, res in results.items():
                 cells = [fmt_agg(res[k]) for k in cols]
-                lines.append(f"| {label(algo)} | {n_eps[algo]} | " + " | ".join(cells) + " |")
+                lines.append(f"| {names[algo]} | {n_eps[algo]} | " + " | ".join(cells) + " |")
             lines.append("")
     lines += [
         "Cells: mean and 95 % confidence interval over episodes: `mean ± half-width` (Student t)"
@@ -259,7 +274,7 @@ def plot_metrics(
             capsize=3,
         )
         ax.set_xticks(
-            range(len(algos)), [label(a) for a in algos], rotation=30, ha="right", fontsize=7
+            range(len(algos)), list(labels(algos).values()), rotation=30, ha="right", fontsize=7
         )
         info = METRICS[key]
         unit = f" [{info.unit}]" if info.unit and not info.label.endswith(info.unit) else ""
@@ -288,6 +303,7 @@ def table_i_markdown(results: Mapping[str, Mapping[str, Aggregate]]) -> str:
         + " |"
     )
     lines = [head, "|---|" + "---:|---:|" * len(TABLE_I_METRICS) + "---:|" * len(TABLE_I_EXTRA)]
+    names = labels(results)
     for algo, res in results.items():
         paper = PAPER_TABLE_I.get(algo, {})
         cells = []
@@ -304,5 +320,5 @@ def table_i_markdown(results: Mapping[str, Mapping[str, Aggregate]]) -> str:
                 cells.append(fmt_agg(res[k]) + " %")
             else:
                 cells.append(fmt_agg(res[k]))
-        lines.append(f"| {label(algo)} | " + " | ".join(cells) + " |")
+        lines.append(f"| {names[algo]} | " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
