@@ -151,6 +151,9 @@ def test_resume_with_a_different_config_is_refused(tmp_path: Path) -> None:
         ("workers", -2, "workers"),
         ("max_success_drop", -0.1, "max_success_drop"),
         ("max_success_drop", 1.5, "max_success_drop"),
+        ("world", ("crowd.reaction.scared=2",), "world"),
+        ("world", ("crowd.no_such_setting=1",), "world"),
+        ("world", ("crowd.reaction.scared",), "KEY=VALUE"),
     ],
 )
 def test_bad_config_raises_config_error(
@@ -159,6 +162,22 @@ def test_bad_config_raises_config_error(
     with pytest.raises(ConfigError, match=match):
         tune(_tiny(tmp_path / "bad", **{field: value}))
     assert not (tmp_path / "bad" / CHECKPOINT).exists()
+
+
+def test_the_world_overrides_reach_every_tuning_world_and_a_resume_compares_them(
+    tmp_path: Path,
+) -> None:
+    from nav_core_trainer.tuning.fitness import make_tuning_env
+
+    world = ("crowd.reaction.scared=0.5", "crowd.kind.staff=0.25")
+    env = make_tuning_env(_tiny(tmp_path / "w", world=world), 2)
+    assert (env.settings["crowd.reaction.scared"], env.settings["crowd.kind.staff"]) == (0.5, 0.25)
+    assert make_tuning_env(_tiny(tmp_path / "w"), 1).settings["crowd.reaction.scared"] == 0.0
+    out = tmp_path / "run"
+    tune(_tiny(out, generations=1, eval_episodes=0, max_steps=10, world=world))
+    assert json.loads((out / "config.json").read_text())["world"] == list(world)
+    with pytest.raises(ConfigError, match="world"):
+        tune(_tiny(out, generations=2, eval_episodes=0, max_steps=10))
 
 
 def test_a_success_floor_keeps_the_chosen_supervisor_among_those_reaching_goals(

@@ -3,6 +3,7 @@ env runs the same routes with the same controller in-process. Both rates are pri
 
     python tools/closed_loop_ros.py --routes 8 --out runs/closed_loop.json
     python tools/closed_loop_ros.py --routes 40 --world actuation.delay_steps=1 --jobs 3 --out FILE
+    python tools/closed_loop_ros.py --routes 40 --world actuation.delay_steps=1 --compensate ...
 
 Both sides run DWA under the default supervisor (the navigator always supervises; the env side
 builds the same controller through ``nav_core.controllers``), no pedestrians, the same start
@@ -11,7 +12,9 @@ rclpy nodes as processes over loopback DDS (Fast DDS), the bridge in lockstep wi
 navigator's commands (``--jobs``: that many routes at once, each in its own ROS domain; the
 episodes do not depend on it). ``--world KEY=VALUE`` sets a real-robot perturbation
 (docs/robustness.md) on both sides: in the env's engine settings and as the bridge's parameter
-of that name.
+of that name. ``--compensate`` turns on delay compensation on both sides: the env's
+``task.delay_compensation`` and the navigator's ``actuation_delay_steps`` (the delay set by
+``--world actuation.delay_steps``).
 """
 
 from __future__ import annotations
@@ -46,7 +49,19 @@ def bridge_parameters(world: dict[str, float]) -> dict[str, float | int]:
     }
 
 
-def env_episode(route: tuple[str, str], yaw: float, world: dict[str, float]) -> dict[str, Any]:
+def compensated_delay(world: dict[str, float], compensate: bool) -> int:
+    """Control periods the controllers compensate for: the world's delay with ``compensate``."""
+    if not compensate:
+        return 0
+    delay = int(world.get("actuation.delay_steps", 0))
+    if delay == 0:
+        raise SystemExit("--compensate needs a delay: --world actuation.delay_steps=K")
+    return delay
+
+
+def env_episode(
+    route: tuple[str, str], yaw: float, world: dict[str, float], delay_steps: int = 0
+) -> dict[str, Any]:
     """DWA + supervisor in the env: (reached, steps).
 
     The controller is the navigator's (``nav_core.controllers``: ``dwa`` under the default
@@ -57,7 +72,11 @@ def env_episode(route: tuple[str, str], yaw: float, world: dict[str, float]) -> 
     from nav_core.rollout import run_episodes
 
     env = nav_core.make_vector_env(
-        1, split="all", n_pedestrians=0, config=world, task={"task.max_steps": MAX_STEPS}
+        1,
+        split="all",
+        n_pedestrians=0,
+        config=world,
+        task={"task.max_steps": MAX_STEPS, "task.delay_compensation": int(delay_steps > 0)},
     )
     start = env.grid_map.places[route[0]]
     high = env.single_action_space.high
@@ -70,7 +89,12 @@ def env_episode(route: tuple[str, str], yaw: float, world: dict[str, float]) -> 
 
 
 def ros_episode(
-    route: tuple[str, str], yaw: float, workdir: Path, world: dict[str, float], domain: int
+    route: tuple[str, str],
+    yaw: float,
+    workdir: Path,
+    world: dict[str, float],
+    domain: int,
+    delay_steps: int = 0,
 ) -> dict[str, Any]:
     """The navigator node driving the sim_bridge node: (reached, steps)."""
     from std_msgs.msg import String
@@ -102,6 +126,7 @@ def ros_episode(
         "scan_timeout": 0.5,
         "odom_timeout": 0.5,
         "log_throttle": 0.0,
+        "actuation_delay_steps": delay_steps,
     }
     statuses: list[dict[str, Any]] = []
     period = 1.0 / nav_params["control_rate"]
@@ -148,7 +173,7 @@ def ros_episode(
 
 
 def run_route(
-    k: int, route: tuple[str, str], world: dict[str, float], domain: int
+    k: int, route: tuple[str, str], world: dict[str, float], domain: int, delay_steps: int = 0
 ) -> dict[str, Any]:
     """Both sides of one route (route ``k``): its row of the results."""
     import nav_core
@@ -157,9 +182,9 @@ def run_route(
     (sx, sy), (gx, gy) = grid_map.places[route[0]], grid_map.places[route[1]]
     yaw = math.atan2(gy - sy, gx - sx)
     t0 = time.perf_counter()
-    env = env_episode(route, yaw, world)
+    env = env_episode(route, yaw, world, delay_steps)
     with tempfile.TemporaryDirectory() as tmp:
-        ros = ros_episode(route, yaw, Path(tmp), world, domain)
+        ros = ros_episode(route, yaw, Path(tmp), world, domain, delay_steps)
     print(
         f"[{k + 1}] {route[0]} -> {route[1]}: env "
         f"{'reached' if env['reached'] else 'timeout'} ({env['steps']} steps), ROS "
@@ -181,6 +206,12 @@ def main(argv: list[str] | None = None) -> int:
         metavar="KEY=VALUE",
         help="real-robot perturbations on both sides, e.g. actuation.delay_steps=1",
     )
+    parser.add_argument(
+        "--compensate",
+        action="store_true",
+        help="delay compensation on both sides (env task.delay_compensation, navigator "
+        "actuation_delay_steps)",
+    )
     parser.add_argument("--jobs", type=int, default=1, help="routes run at once")
     args = parser.parse_args(argv)
     import nav_core
@@ -189,12 +220,15 @@ def main(argv: list[str] | None = None) -> int:
 
     world = {k: float(v) for k, v in parse_overrides(args.world).items()}
     bridge_parameters(world)  # refuse a setting the bridge cannot pass before any run
+    delay_steps = compensated_delay(world, args.compensate)
 
     from nav_core_robot.testing import next_domain_id
 
     routes = route_split(nav_core.hospital_map(), "test")[: args.routes]
     domains = [next_domain_id() for _ in routes]  # one ROS domain per route, all distinct
-    jobs = [(k, (route[0], route[1]), world, domains[k]) for k, route in enumerate(routes)]
+    jobs = [
+        (k, (route[0], route[1]), world, domains[k], delay_steps) for k, route in enumerate(routes)
+    ]
     if args.jobs > 1:
         spawn = multiprocessing.get_context("spawn")  # (this process has imported rclpy)
         with ProcessPoolExecutor(args.jobs, mp_context=spawn) as pool:
@@ -213,6 +247,7 @@ def main(argv: list[str] | None = None) -> int:
         args.out.parent.mkdir(parents=True, exist_ok=True)
         payload = {
             "world": world,
+            "delay_compensation_steps": delay_steps,
             "routes": rows,
             "env_success": env_rate,
             "ros_success": ros_rate,

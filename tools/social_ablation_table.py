@@ -12,10 +12,13 @@ evaluate`` per group over the same seeded episodes, kept under ``--work`` so tha
 tools/social_policy_table.py with the same ``--work``) reuses what is there.
 
 ``--tuned-supervisor FILE`` adds the bundled ``e2td3_social`` with that supervisor (one tuned
-by NSGA-II with people, docs/social.md) against its own.
+by NSGA-II with people, docs/social.md) against its own. ``--fast-recipe DIR`` adds a policy
+trained with the bundled one's settings but the 30-minute recipe (3-step targets, the
+regulariser's weight decayed over 100k steps; docs/learning.md), alone and with its
+supervisor, against the bundled one and DWA.
 
 Usage: python tools/social_ablation_table.py --with-people DIR --no-term DIR [--jobs 2]
-    [--tuned-supervisor FILE]
+    [--tuned-supervisor FILE] [--fast-recipe DIR]
 """
 
 from __future__ import annotations
@@ -39,6 +42,7 @@ NO_TERM = "people rows, no social term"
 SUP = " + supervisor"
 TTC = " + supervisor with the moving-people test"
 TUNED = COSTMAP_ONLY + " + supervisor tuned with people"
+FAST = "costmap only + social term, 30-minute recipe"
 BASELINES = ("dwa", "dwa_social", "rl+dwa+supervisor")
 ROWS = (*BASELINES, PEOPLE, PEOPLE + SUP, PEOPLE + TTC, COSTMAP_ONLY + SUP, NO_TERM + SUP)
 # (a, b, what the contrast ablates)
@@ -52,6 +56,13 @@ PAIRS = (
 )
 # with --tuned-supervisor
 TUNED_PAIRS = ((TUNED, COSTMAP_ONLY + SUP, "supervisor: tuned with people vs the bundled one"),)
+# with --fast-recipe
+FAST_PAIRS = (
+    (FAST + SUP, COSTMAP_ONLY + SUP, "recipe: 30-minute vs the bundled one's"),
+    (FAST + SUP, "dwa", "30-minute recipe against DWA"),
+    (FAST + SUP, "dwa_social", "30-minute recipe against DWA with the people cost"),
+)
+EXTRA_ROWS = (TUNED, FAST, FAST + SUP)
 DEFAULT_SETTINGS = ("hospital_12", "hospital_mixed_12", "hospital_24", "layout7001_12")
 
 
@@ -72,6 +83,7 @@ def run_setting(
     jobs: int,
     work: Path,
     tuned: Path | None = None,
+    fast: Path | None = None,
 ) -> tuple[dict[str, Any], dict[str, list[dict[str, Any]]]]:
     """Aggregates and per-episode rows of every row of the table in one setting."""
     setting = spt.SETTINGS[name]
@@ -91,6 +103,10 @@ def run_setting(
         rows[TUNED] = run("tuned_supervisor", ("e2td3_social+supervisor",), tuned)[
             "e2td3_social+supervisor"
         ]
+    if fast is not None:
+        f = str(fast)
+        got = run("fast_recipe", (f, f + "+supervisor"))
+        rows[FAST], rows[FAST + SUP] = got[f], got[f + "+supervisor"]
     add_snqi(rows, baseline="dwa")
     aggs = {a: {k: asdict(v) for k, v in aggregate(r).items()} for a, r in rows.items()}
     return aggs, rows
@@ -108,7 +124,7 @@ def write_table(results: dict[str, Any], steps: int, path: Path) -> None:
         "|---|---|---|" + "---|" * len(spt.COLUMNS),
     ]
     for name, (aggs, _) in results.items():
-        for algo in (a for a in (*ROWS, TUNED) if a in aggs):
+        for algo in (a for a in (*ROWS, *EXTRA_ROWS) if a in aggs):
             n = int(aggs[algo]["success"]["n"])
             cells = " | ".join(spt.cell(aggs[algo], k) for k, _ in spt.COLUMNS)
             lines.append(f"| {name} | {algo} | {n} | {cells} |")
@@ -120,7 +136,7 @@ def write_table(results: dict[str, Any], steps: int, path: Path) -> None:
         "| Setting | ablates | a | b | metric | pairs | a − b | 95 % interval | Holm p | verdict |",
         "|---|---|---|---|---|---|---|---|---|---|",
     ]
-    what = {(a, b): w for a, b, w in (*PAIRS, *TUNED_PAIRS)}
+    what = {(a, b): w for a, b, w in (*PAIRS, *TUNED_PAIRS, *FAST_PAIRS)}
     for name, (_, rows) in results.items():
         for c in contrasts(rows):
             lines.append(
@@ -140,7 +156,7 @@ def write_table(results: dict[str, Any], steps: int, path: Path) -> None:
 
 
 def contrasts(rows: dict[str, list[dict[str, Any]]]) -> list[stats.Contrast]:
-    pairs = [(a, b) for a, b, _ in (*PAIRS, *TUNED_PAIRS) if a in rows and b in rows]
+    pairs = [(a, b) for a, b, _ in (*PAIRS, *TUNED_PAIRS, *FAST_PAIRS) if a in rows and b in rows]
     return stats.compare(rows, pairs=pairs, metrics=spt.CONTRASTS)
 
 
@@ -151,6 +167,7 @@ def main() -> None:
     ap.add_argument("--settings", nargs="*", default=list(DEFAULT_SETTINGS),
                     choices=list(spt.SETTINGS))  # fmt: skip
     ap.add_argument("--tuned-supervisor", type=Path, help="a supervisor.json for e2td3_social")
+    ap.add_argument("--fast-recipe", type=Path, help="policy folder (the 30-minute recipe)")
     ap.add_argument("--steps", type=int, default=10_000)
     ap.add_argument("--jobs", type=int, default=1)
     ap.add_argument("--work", type=Path, default=spt.ROOT / "out" / "social_policy")
@@ -158,8 +175,9 @@ def main() -> None:
     args = ap.parse_args()
     people, no_term = args.with_people.resolve(), args.no_term.resolve()
     tuned = args.tuned_supervisor.resolve() if args.tuned_supervisor else None
+    fast = args.fast_recipe.resolve() if args.fast_recipe else None
     results = {
-        name: run_setting(name, people, no_term, args.steps, args.jobs, args.work, tuned)
+        name: run_setting(name, people, no_term, args.steps, args.jobs, args.work, tuned, fast)
         for name in args.settings
     }
     args.out.parent.mkdir(parents=True, exist_ok=True)
@@ -167,7 +185,9 @@ def main() -> None:
     summary = {
         name: {
             "aggregates": {
-                a: {k: aggs[a][k] for k, _ in spt.COLUMNS} for a in (*ROWS, TUNED) if a in aggs
+                a: {k: aggs[a][k] for k, _ in spt.COLUMNS}
+                for a in (*ROWS, *EXTRA_ROWS)
+                if a in aggs
             },
             "contrasts": [asdict(c) for c in contrasts(rows)],
         }

@@ -45,6 +45,10 @@ class TuneConfig:
     """Map: ``hospital``, ``empty_room``, ``layout:<seed>`` or a map_server YAML path."""
     n_pedestrians: int = 12
     """People walking room to room in every world."""
+    world: tuple[str, ...] = ()
+    """Engine setting overrides of every tuning world, as KEY=VALUE (names of
+    ``nav_core.default_config()``): e.g. the crowd that reacts to the robot,
+    ``--world crowd.reaction.scared=0.1 crowd.kind.staff=0.2``."""
     seed: int = 0
     """Seeds NSGA-II and the episodes (episode e uses env seed ``seed + e``)."""
     eval_episodes: int = 20
@@ -143,6 +147,20 @@ def validate(cfg: TuneConfig) -> None:
         resolve_map(cfg.map)
     except NavCoreError as err:
         raise ConfigError(f"TuneConfig.map {cfg.map!r}: {err}") from None
+    if cfg.world:
+        _check_world(cfg)
+
+
+def _check_world(cfg: TuneConfig) -> None:
+    """The engine checks every override's name and range on a one-world env, before any run."""
+    import nav_core
+    from nav_core.world import parse_overrides
+
+    try:
+        nav_core.make_vector_env(1, map=resolve_map(cfg.map), n_pedestrians=cfg.n_pedestrians,
+                                 config=parse_overrides(cfg.world)).close()  # fmt: skip
+    except (NavCoreError, ValueError) as err:
+        raise ConfigError(f"TuneConfig.world: {err}") from None
 
 
 def write_json(path: Path, obj: Any) -> None:
@@ -155,4 +173,5 @@ def config_dict(cfg: TuneConfig) -> dict[str, Any]:
     compares with)."""
     d = dataclasses.asdict(cfg)
     d["out"] = str(cfg.out)
+    d["world"] = list(cfg.world)
     return d

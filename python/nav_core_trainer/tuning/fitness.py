@@ -38,6 +38,7 @@ def make_tuning_env(cfg: TuneConfig, num_envs: int) -> Any:
     the behaviour policy's engine planner as its expert when the policy is a planner name."""
     import nav_core
     from nav_core import controllers
+    from nav_core.world import parse_overrides
 
     expert = controllers.env_task(parse_policy(cfg.policy))
     return nav_core.make_vector_env(
@@ -45,6 +46,7 @@ def make_tuning_env(cfg: TuneConfig, num_envs: int) -> Any:
         split=cfg.split,
         map=resolve_map(cfg.map),
         n_pedestrians=cfg.n_pedestrians,
+        config=parse_overrides(cfg.world),
         task={"task.max_steps": cfg.max_steps, **expert},
     )
 
@@ -90,7 +92,8 @@ def evaluate_chunk(cfg: TuneConfig, x: np.ndarray, first: int) -> np.ndarray:
     individuals get in the serial run's single vector env.
     """
     n_ep = cfg.episodes_per_eval  # (the job runner sized RAYON_NUM_THREADS to the job's CPUs)
-    env_key = (cfg.map, cfg.split, cfg.n_pedestrians, cfg.max_steps, len(x) * n_ep)
+    env_key = (cfg.map, cfg.split, cfg.n_pedestrians, tuple(cfg.world), cfg.max_steps,
+               len(x) * n_ep)  # fmt: skip
     env = _cached(("env", *env_key), lambda: make_tuning_env(cfg, len(x) * n_ep))
     policy = _cached(("policy", cfg.policy, first * n_ep),
                      lambda: make_policy(cfg.policy, first_row=first * n_ep))  # fmt: skip

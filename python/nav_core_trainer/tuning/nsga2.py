@@ -147,6 +147,7 @@ def _load_checkpoint(cfg: TuneConfig) -> dict[str, Any] | None:
     theirs.setdefault("command_horizon", 0.0)  # checkpoints from before the option
     theirs.setdefault("people_ttc", 0.0)  # (and the people-aware ones)
     theirs.setdefault("person_contact_weight", 0.0)
+    theirs.setdefault("world", [])
     if mine != theirs:
         diff = sorted(k for k in set(mine) | set(theirs) if mine.get(k) != theirs.get(k))
         raise ConfigError(
