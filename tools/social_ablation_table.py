@@ -131,7 +131,8 @@ def write_table(results: dict[str, Any], steps: int, path: Path) -> None:
     lines += [
         "",
         "Paired contrasts (a − b on the episodes both ran, paired bootstrap 95 % interval, "
-        "Holm-corrected per setting over every contrast shown):",
+        "Holm-corrected per setting over every contrast shown; the 30-minute recipe's rows "
+        "over their own):",
         "",
         "| Setting | ablates | a | b | metric | pairs | a − b | 95 % interval | Holm p | verdict |",
         "|---|---|---|---|---|---|---|---|---|---|",
@@ -156,8 +157,14 @@ def write_table(results: dict[str, Any], steps: int, path: Path) -> None:
 
 
 def contrasts(rows: dict[str, list[dict[str, Any]]]) -> list[stats.Contrast]:
-    pairs = [(a, b) for a, b, _ in (*PAIRS, *TUNED_PAIRS, *FAST_PAIRS) if a in rows and b in rows]
-    return stats.compare(rows, pairs=pairs, metrics=spt.CONTRASTS)
+    """The ablation's contrasts (Holm over them), then the 30-minute recipe's (Holm over
+    those alone: adding that policy leaves the ablation's verdicts as they were)."""
+    out = []
+    for family in ((*PAIRS, *TUNED_PAIRS), FAST_PAIRS):
+        pairs = [(a, b) for a, b, _ in family if a in rows and b in rows]
+        if pairs:
+            out += stats.compare(rows, pairs=pairs, metrics=spt.CONTRASTS)
+    return out
 
 
 def main() -> None:
