@@ -15,7 +15,8 @@ tools/social_policy_table.py with the same ``--work``) reuses what is there.
 by NSGA-II with people, docs/social.md) against its own. ``--fast-recipe DIR`` adds a policy
 trained with the bundled one's settings but the 30-minute recipe (3-step targets, the
 regulariser's weight decayed over 100k steps; docs/learning.md), alone and with its
-supervisor, against the bundled one and DWA.
+supervisor, against the bundled one and DWA. ``--tuned-reacting FILE`` adds ``e2td3_social``
+with a supervisor tuned among the reacting crowd (``tune-supervisor --world ...``).
 
 Usage: python tools/social_ablation_table.py --with-people DIR --no-term DIR [--jobs 2]
     [--tuned-supervisor FILE] [--fast-recipe DIR]
@@ -42,6 +43,7 @@ NO_TERM = "people rows, no social term"
 SUP = " + supervisor"
 TTC = " + supervisor with the moving-people test"
 TUNED = COSTMAP_ONLY + " + supervisor tuned with people"
+REACTING = COSTMAP_ONLY + " + supervisor tuned among the reacting crowd"
 FAST = "costmap only + social term, 30-minute recipe"
 BASELINES = ("dwa", "dwa_social", "rl+dwa+supervisor")
 ROWS = (*BASELINES, PEOPLE, PEOPLE + SUP, PEOPLE + TTC, COSTMAP_ONLY + SUP, NO_TERM + SUP)
@@ -62,7 +64,15 @@ FAST_PAIRS = (
     (FAST + SUP, "dwa", "30-minute recipe against DWA"),
     (FAST + SUP, "dwa_social", "30-minute recipe against DWA with the people cost"),
 )
-EXTRA_ROWS = (TUNED, FAST, FAST + SUP)
+# with --tuned-reacting
+REACTING_PAIRS = (
+    (REACTING, COSTMAP_ONLY + SUP, "supervisor: tuned among the reacting crowd vs the bundled one"),
+    (REACTING, "dwa", "supervisor tuned among the reacting crowd against DWA"),
+)
+FAMILIES = ((*PAIRS, *TUNED_PAIRS), FAST_PAIRS, REACTING_PAIRS)
+"""Each family's contrasts are Holm-corrected together (rows added later keep the earlier
+families' verdicts)."""
+EXTRA_ROWS = (TUNED, FAST, FAST + SUP, REACTING)
 DEFAULT_SETTINGS = ("hospital_12", "hospital_mixed_12", "hospital_24", "layout7001_12")
 
 
@@ -84,6 +94,7 @@ def run_setting(
     work: Path,
     tuned: Path | None = None,
     fast: Path | None = None,
+    reacting: Path | None = None,
 ) -> tuple[dict[str, Any], dict[str, list[dict[str, Any]]]]:
     """Aggregates and per-episode rows of every row of the table in one setting."""
     setting = spt.SETTINGS[name]
@@ -107,6 +118,9 @@ def run_setting(
         f = str(fast)
         got = run("fast_recipe", (f, f + "+supervisor"))
         rows[FAST], rows[FAST + SUP] = got[f], got[f + "+supervisor"]
+    if reacting is not None:
+        got = run("reacting_supervisor", ("e2td3_social+supervisor",), reacting)
+        rows[REACTING] = got["e2td3_social+supervisor"]
     add_snqi(rows, baseline="dwa")
     aggs = {a: {k: asdict(v) for k, v in aggregate(r).items()} for a, r in rows.items()}
     return aggs, rows
@@ -131,13 +145,13 @@ def write_table(results: dict[str, Any], steps: int, path: Path) -> None:
     lines += [
         "",
         "Paired contrasts (a − b on the episodes both ran, paired bootstrap 95 % interval, "
-        "Holm-corrected per setting over every contrast shown; the 30-minute recipe's rows "
-        "over their own):",
+        "Holm-corrected per setting within each family: the ablation's, the 30-minute recipe's, "
+        "the supervisor tuned among the reacting crowd's):",
         "",
         "| Setting | ablates | a | b | metric | pairs | a − b | 95 % interval | Holm p | verdict |",
         "|---|---|---|---|---|---|---|---|---|---|",
     ]
-    what = {(a, b): w for a, b, w in (*PAIRS, *TUNED_PAIRS, *FAST_PAIRS)}
+    what = {(a, b): w for family in FAMILIES for a, b, w in family}
     for name, (_, rows) in results.items():
         for c in contrasts(rows):
             lines.append(
@@ -157,10 +171,9 @@ def write_table(results: dict[str, Any], steps: int, path: Path) -> None:
 
 
 def contrasts(rows: dict[str, list[dict[str, Any]]]) -> list[stats.Contrast]:
-    """The ablation's contrasts (Holm over them), then the 30-minute recipe's (Holm over
-    those alone: adding that policy leaves the ablation's verdicts as they were)."""
+    """Every family's contrasts, each family Holm-corrected over its own (:data:`FAMILIES`)."""
     out = []
-    for family in ((*PAIRS, *TUNED_PAIRS), FAST_PAIRS):
+    for family in FAMILIES:
         pairs = [(a, b) for a, b, _ in family if a in rows and b in rows]
         if pairs:
             out += stats.compare(rows, pairs=pairs, metrics=spt.CONTRASTS)
@@ -175,6 +188,9 @@ def main() -> None:
                     choices=list(spt.SETTINGS))  # fmt: skip
     ap.add_argument("--tuned-supervisor", type=Path, help="a supervisor.json for e2td3_social")
     ap.add_argument("--fast-recipe", type=Path, help="policy folder (the 30-minute recipe)")
+    ap.add_argument(
+        "--tuned-reacting", type=Path, help="supervisor.json for e2td3_social (reacting crowd)"
+    )
     ap.add_argument("--steps", type=int, default=10_000)
     ap.add_argument("--jobs", type=int, default=1)
     ap.add_argument("--work", type=Path, default=spt.ROOT / "out" / "social_policy")
@@ -183,8 +199,11 @@ def main() -> None:
     people, no_term = args.with_people.resolve(), args.no_term.resolve()
     tuned = args.tuned_supervisor.resolve() if args.tuned_supervisor else None
     fast = args.fast_recipe.resolve() if args.fast_recipe else None
+    reacting = args.tuned_reacting.resolve() if args.tuned_reacting else None
     results = {
-        name: run_setting(name, people, no_term, args.steps, args.jobs, args.work, tuned, fast)
+        name: run_setting(
+            name, people, no_term, args.steps, args.jobs, args.work, tuned, fast, reacting
+        )
         for name in args.settings
     }
     args.out.parent.mkdir(parents=True, exist_ok=True)
