@@ -19,7 +19,7 @@ supervisor, against the bundled one and DWA. ``--tuned-reacting FILE`` adds ``e2
 with a supervisor tuned among the reacting crowd (``tune-supervisor --world ...``).
 
 Usage: python tools/social_ablation_table.py --with-people DIR --no-term DIR [--jobs 2]
-    [--tuned-supervisor FILE] [--fast-recipe DIR]
+    [--tuned-supervisor FILE] [--fast-recipe DIR] [--tuned-reacting FILE]
 """
 
 from __future__ import annotations

@@ -182,8 +182,9 @@ def plot(rows: list[dict[str, Any]], dwa: dict, path: Path, labels: dict[str, st
                 ms.append(m)
                 hs.append(h)
             (line,) = ax.plot(xs, ms, marker="o", ms=3, label=labels.get(recipe, recipe))
-            top = 100.0 if metric == "success" else math.inf  # a rate's band stops at 100 %
-            ax.fill_between(xs, [m - h for m, h in zip(ms, hs, strict=True)],
+            # a rate's band stays inside 0-100 %
+            low, top = (0.0, 100.0) if metric == "success" else (-math.inf, math.inf)
+            ax.fill_between(xs, [max(m - h, low) for m, h in zip(ms, hs, strict=True)],
                             [min(m + h, top) for m, h in zip(ms, hs, strict=True)],
                             color=line.get_color(), alpha=0.2)  # fmt: skip
         ax.set_xlabel("minutes of training")
