@@ -44,13 +44,22 @@ class Managed:
         self.get = node.create_client(GetState, "/navigator/get_state")
         self.params = node.create_client(SetParameters, "/navigator/set_parameters")
         self.diagnostics: list[DiagnosticStatus] = []
+        self.connected: list[Any] = []  # clients whose reply path is matched
         node.create_subscription(
             DiagnosticArray, "/diagnostics", lambda m: self.diagnostics.extend(m.status), 50
         )
 
     def _call(self, client: Any, request: Any) -> Any:
-        ready = self.peer.spin_until(client.service_is_ready, timeout=30.0)
-        assert ready, f"{client.srv_name} not offered:\n{self.nav.log()}"
+        if client not in self.connected:
+            # A request that changes nothing: an unknown transition label, no parameters.
+            probe = {
+                self.change: ChangeState.Request(transition=Transition(label="no_such_label")),
+                self.get: GetState.Request(),
+                self.params: SetParameters.Request(),
+            }[client]
+            connected = self.peer.connect_service(client, probe)
+            assert connected, f"{client.srv_name} not answering:\n{self.nav.log()}"
+            self.connected.append(client)
         future = client.call_async(request)
         assert self.peer.spin_until(future.done, timeout=WAIT), self.nav.log()
         return future.result()

@@ -170,6 +170,22 @@ class Peer:
             self.executor.spin_once(timeout_sec=min(remaining, 0.05))
         return True
 
+    def connect_service(self, client: Any, probe: Any, timeout: float = 60.0) -> bool:
+        """Wait until ``client``'s service answers ``probe``, a request that changes nothing.
+
+        ``service_is_ready`` only says the request path is matched; until the server has also
+        matched the reply path, it drops its response ("failed to send response"). Probing
+        until one answer arrives makes the first real call safe to make once."""
+        deadline = time.monotonic() + timeout
+        if not self.spin_until(client.service_is_ready, timeout=timeout):
+            return False
+        while time.monotonic() < deadline:
+            future = client.call_async(probe)
+            if self.spin_until(future.done, timeout=min(2.0, max(deadline - time.monotonic(), 0))):
+                return True
+            client.remove_pending_request(future)
+        return False
+
     def close(self) -> None:
         """Destroy the node and shut the context down."""
         self.executor.shutdown(timeout_sec=1.0)
