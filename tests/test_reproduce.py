@@ -196,6 +196,7 @@ def test_the_paper_preset_trains_e2td3_with_the_bundled_policys_recipe(tmp_path:
         "num_envs",
         "lam_final",
         "lam_decay_steps",
+        "n_step",
         "eval_every",
         "eval_episodes",
         "checkpoint_every",
@@ -209,6 +210,7 @@ def test_the_paper_preset_trains_e2td3_with_the_bundled_policys_recipe(tmp_path:
     )
     assert quick.lam_final is None  # the quick preset is unchanged
     assert quick.lam_decay_steps is None
+    assert quick.n_step == 1
 
 
 def _summary(e2td3: list[float], td3: list[float]) -> dict:

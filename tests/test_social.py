@@ -208,6 +208,32 @@ def test_the_people_aware_test_is_off_in_the_bundled_supervisor_and_a_registry_o
         )
 
 
+def test_an_expert_safe_supervisor_hands_over_to_the_capped_expert_action():
+    """``expert_safe_speed > 0``: SAFE executes ``info["expert_action"]`` with |v| capped; the
+    back-off is unchanged; without the expert's action in info it refuses with a message."""
+    info = _info(np.full((3, 8, 4), np.nan))
+    info["scan_clearance"] = np.array([5.0, 0.3, 0.05], np.float32)  # open, near, critical
+    info["expert_action"] = np.array([[1.2, 0.4], [1.2, -0.4], [-0.9, 0.1]], np.float32)
+    params = SupervisorParams(expert_safe_speed=0.8, sigma_r_small=1.0, sigma_r_big=0.05)
+    policy = np.tile([1.0, 0.0], (3, 1)).astype(np.float32)
+    velocity = np.tile([1.0, 0.0], (3, 1)).astype(np.float32)
+    actions, modes = supervise(Supervisor(params, 3), policy, velocity, info)
+    assert modes.tolist() == [Mode.POLICY, Mode.SAFE, Mode.BACKOFF]
+    assert actions[1].tolist() == pytest.approx([0.8, -0.4])  # the expert's, its speed capped
+    assert actions[2].tolist() == pytest.approx([-0.15, 0.0])  # the back-off, not the expert
+    pursuit, _ = supervise(Supervisor(SupervisorParams(sigma_r_small=1.0, sigma_r_big=0.05), 3),
+                           policy, velocity, info)  # fmt: skip
+    assert pursuit[1].tolist() == pytest.approx([0.5, 0.0])  # off: the safe policy's action
+    del info["expert_action"]
+    with pytest.raises(nav_core.ConfigError, match="expert_action"):
+        supervise(Supervisor(params, 3), policy, velocity, info)
+    with pytest.raises(nav_core.ConfigError, match="expert_safe_speed"):
+        SupervisorParams(expert_safe_speed=-0.1)
+    spec = controllers.parse("e2td3_social_dwa_safe+supervisor")
+    assert controllers.build_supervisor(spec).params.expert_safe
+    assert controllers.env_task(spec) == controllers.SOCIAL_DWA_TASK
+
+
 def test_the_tuning_can_count_person_contacts_in_its_second_objective():
     from nav_core_trainer.tuning.config import TuneConfig, validate
     from nav_core_trainer.tuning.episodes import EpisodeStats

@@ -57,6 +57,7 @@ def test_default_parameters_are_the_documented_ones() -> None:
         "command_horizon": 0.0,
         "people_ttc": 0.0,
         "people_margin": 0.1,
+        "expert_safe_speed": 0.0,
     }
 
 

@@ -228,7 +228,8 @@ def test_invalid_config_is_reported_with_the_field(tmp_path: Path) -> None:
 
 
 def test_lam_schedule_is_linear_from_the_first_update_to_the_end(tmp_path: Path) -> None:
-    cfg = TrainConfig(agent=AgentHyperparams(lam=5.0), lam_final=1.0, total_steps=120,
+    cfg = TrainConfig(agent=AgentHyperparams(lam=5.0), lam_final=1.0, lam_decay_steps=None,
+                      total_steps=120,
                       prefill_steps=20)  # fmt: skip
     assert [scheduled_lam(cfg, s) for s in (0, 20, 70, 120, 500)] == [5.0, 5.0, 3.0, 1.0, 1.0]
     assert scheduled_lam(dataclasses.replace(cfg, lam_final=None), 70) == 5.0
@@ -326,8 +327,11 @@ def test_tyro_parses_the_train_config() -> None:
     assert (cfg.algo, cfg.num_envs, cfg.map, cfg.resume) == ("td3", 2, "empty_room", True)
     assert cfg.agent.net_channels == (8, 16)
     assert (cfg.agent.actor_lr, cfg.agent.critic_lr) == (1e-3, 3e-4)
-    assert cfg.prefill_steps == 8_000
+    assert cfg.prefill_steps == 20_000
     assert cfg.batch_size == 128
+    # "None" switches the lam decay off from the command line (the old recipes' fixed lam)
+    cfg = tyro.cli(TrainConfig, args=["--lam-final", "None", "--lam-decay-steps", "None"])
+    assert (cfg.lam_final, cfg.lam_decay_steps) == (None, None)
 
 
 def test_e2td3_learns_the_toy_task(tmp_path: Path) -> None:
@@ -467,3 +471,21 @@ def test_train_help_names_the_command(capsys: pytest.CaptureFixture[str]) -> Non
     with pytest.raises(SystemExit):
         cli_train(["--help"])
     assert capsys.readouterr().out.lstrip().startswith("usage: nav-core train")
+
+
+def test_the_defaults_are_the_30_minute_recipe() -> None:
+    """docs/learning.md measures the 30-minute recipe; ``nav-core train`` with no options must
+    be it. The bundled randomised policy was trained with it (plus its randomisation file)."""
+    from nav_core.policy import bundled_policy
+
+    path = bundled_policy("e2td3_randomized") / "train_config.json"
+    recipe = json.loads(path.read_text())
+    defaults = json.loads(json.dumps(dataclasses.asdict(TrainConfig()), default=str))
+    chosen_on_top = {"randomize", "torch_threads", "progress"}
+    differing = {
+        k: (defaults[k], v)
+        for k, v in recipe.items()
+        if k not in chosen_on_top and defaults[k] != v
+    }
+    assert differing == {}
+    assert defaults["agent"] == recipe["agent"]

@@ -25,7 +25,8 @@ run_one() {
     local resume=()
     compgen -G "$dir/*/checkpoint" > /dev/null && resume=(--resume)
     nav-core train --algo "$algo" --reward sparse --seed "$seed" --total-steps "$steps" \
-        --prefill-steps 20000 --utd 0.25 --eval-every 10000 --eval-episodes 10 \
+        --prefill-steps 20000 --utd 0.25 --n-step 1 --lam-final None --eval-every 10000 \
+        --eval-episodes 10 \
         --checkpoint-every 20000 --torch-threads 1 --no-progress --out "$dir" "${resume[@]}" \
         > "$out/$algo-$seed.log" 2>&1
     echo "done $algo seed $seed: $(tail -n 1 "$out/$algo-$seed.log")"

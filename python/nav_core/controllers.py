@@ -70,8 +70,9 @@ class Planner:
     """For an ``expert`` name: the engine's local planner the env runs as its expert (the task
     key ``local_planner``); None: whatever the env's task names (DWA by default)."""
     task: Mapping[str, float] | None = None
-    """For an ``expert`` name: further task settings its env runs with (``dwa_social``: the
-    social costmap layer, ``people_cost.*``)."""
+    """Further task settings its env runs with: an ``expert`` name's planner settings
+    (``dwa_social``: the social costmap layer, ``people_cost.*``); for a ``learned`` name,
+    the settings of the env's expert its supervisor hands over to (``expert_safe_speed``)."""
     supervisor: Mapping[str, float] | None = None
     """``SupervisorParams`` fields set over the supervisor's parameters under ``+supervisor``
     (``e2td3_yielding``: the people-aware test, ``people_ttc``)."""
@@ -141,6 +142,21 @@ register(
         bundled="e2td3_social",
     )
 )
+EXPERT_SAFE_SUPERVISOR: dict[str, float] = {"expert_safe_speed": 1.5}
+"""What ``e2td3_social_dwa_safe+supervisor`` sets over ``e2td3_social``'s supervisor: SAFE
+executes ``dwa_social``'s action (capped at the robot's top speed: uncapped) instead of pure
+pursuit (docs/social.md)."""
+register(
+    Planner(
+        "e2td3_social_dwa_safe",
+        "learned",
+        "the bundled e2td3_social actor; +supervisor hands over to dwa_social instead of pure "
+        "pursuit (docs/social.md)",
+        bundled="e2td3_social",
+        task=SOCIAL_DWA_TASK,
+        supervisor=EXPERT_SAFE_SUPERVISOR,
+    )
+)
 register(
     Planner(
         "e2td3_randomized",
@@ -168,11 +184,14 @@ _register_engine_planners()
 
 def env_task(spec: ControllerSpec) -> dict[str, Any]:
     """The env task settings ``spec`` needs: its local planner as the env's expert and that
-    planner's own settings (none for a learned or random spec, whose env keeps its own expert:
-    DWA, the reference of MSE)."""
+    planner's own settings. A learned or random spec keeps the env's own expert (DWA, the
+    reference of MSE), with the settings its name carries (``e2td3_social_dwa_safe``: the
+    people cost of the expert its supervisor hands over to)."""
     planner = spec.planner
-    if planner is None or planner.local_planner is None:
+    if planner is None:
         return {}
+    if planner.local_planner is None:
+        return dict(planner.task or {})
     return {"local_planner": planner.local_planner, **(planner.task or {})}
 
 

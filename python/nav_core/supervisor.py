@@ -135,6 +135,7 @@ _DISTANCE_RANGE: tuple[float, float] = (0.0, RADIUS_UNIVERSE[1])  # critical_dis
 # command_horizon [s]: the engine's one bound (what command_clearance accepts).
 _HORIZON_RANGE: tuple[float, float] = _core.COMMAND_HORIZON_RANGE
 _PEOPLE_TTC_RANGE: tuple[float, float] = (0.0, 10.0)  # [s] people_ttc
+_EXPERT_SAFE_SPEED_RANGE: tuple[float, float] = (0.0, 3.0)  # [m/s] expert_safe_speed
 _ROBOT_RADIUS = float(_core.default_config()["robot.radius"])  # [m] the default robot's
 _PERSON_RADIUS = float(_core.default_config()["crowd.radius"])  # [m] a person's body
 CLOSING_TOLERANCE = 1e-3
@@ -244,6 +245,11 @@ class SupervisorParams:
     people_margin: float = 0.1
     """[m] the people-aware test's contact: footprints closer than this (person radius: the
     engine's ``crowd.radius``)."""
+    expert_safe_speed: float = 0.0
+    """[m/s] 0: SAFE executes the safe policy (pure pursuit along the path, the paper's).
+    > 0: SAFE executes the expert's action (``info["expert_action"]``) with its speed capped
+    at this, so that with ``dwa_social``'s people cost the hand-over keeps its distance from
+    people (docs/social.md); the yielding stop and the back-off are unchanged."""
 
     def __post_init__(self) -> None:
         lo, hi = SIGMA_RANGE
@@ -261,11 +267,20 @@ class SupervisorParams:
         object.__setattr__(self, "people_ttc", value)
         value = _check_number("people_margin", self.people_margin, *_DISTANCE_RANGE, open_lo=False)
         object.__setattr__(self, "people_margin", value)
+        value = _check_number(
+            "expert_safe_speed", self.expert_safe_speed, *_EXPERT_SAFE_SPEED_RANGE, open_lo=False
+        )
+        object.__setattr__(self, "expert_safe_speed", value)
 
     @property
     def people_aware(self) -> bool:
         """Whether the robot also yields to people on a collision course (``people_ttc > 0``)."""
         return self.people_ttc > 0.0
+
+    @property
+    def expert_safe(self) -> bool:
+        """Whether SAFE executes the expert's (speed-capped) action (``expert_safe_speed > 0``)."""
+        return self.expert_safe_speed > 0.0
 
     @property
     def action_aware(self) -> bool:
@@ -361,9 +376,9 @@ class SupervisorParams:
         return params
 
 
-OFF_WHEN_MISSING = ("people_ttc", "people_margin")
+OFF_WHEN_MISSING = ("people_ttc", "people_margin", "expert_safe_speed")
 """Fields whose default switches their feature off: a file without them (every file written
-before the people-aware test) means exactly what it meant, so no warning."""
+before the option) means exactly what it meant, so no warning."""
 
 POLICY_SUPERVISOR_FILE = "supervisor.json"
 """A policy export folder may hold the supervisor tuned for that policy (``nav-core
@@ -859,6 +874,7 @@ INFO_BACKOFF_ACTION = "backoff_action"
 INFO_MIN_DISTANCE = "scan_clearance"
 INFO_ESCALATED = "safe_escalated"
 INFO_PEOPLE = "people"
+INFO_EXPERT_ACTION = "expert_action"
 
 
 def people_time_to_contact(
@@ -928,6 +944,17 @@ def people_yield(
     return closing, action
 
 
+def expert_safe_action(params: SupervisorParams, expert: Any) -> npt.NDArray[np.float64]:
+    """The expert's action(s) ``(v, w)`` (``(2,)`` or ``(N, 2)``) with ``|v|`` capped at
+    ``params.expert_safe_speed``: the safe action of an expert-safe supervisor."""
+    a = np.array(expert, dtype=np.float64)
+    if a.shape[-1:] != (2,):
+        raise ConfigError(f"info[{INFO_EXPERT_ACTION!r}] must end in (v, w), got shape {a.shape}")
+    cap = params.expert_safe_speed
+    a[..., 0] = np.clip(a[..., 0], -cap, cap)
+    return a
+
+
 def _from_info(info: Mapping[str, Any], key: str) -> Any:
     try:
         return info[key]
@@ -961,6 +988,9 @@ def supervise(
     """
     v = np.asarray(velocity)
     safe = _from_info(info, INFO_SAFE_ACTION)
+    if supervisor.params.expert_safe:
+        expert = _from_info(info, INFO_EXPERT_ACTION)
+        safe = expert_safe_action(supervisor.params, expert).astype(np.asarray(safe).dtype)
     backoff = _from_info(info, INFO_BACKOFF_ACTION)
     distance = _from_info(info, INFO_MIN_DISTANCE)
     escalated = info.get(INFO_ESCALATED) if isinstance(info, Mapping) else None

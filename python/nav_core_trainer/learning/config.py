@@ -34,8 +34,10 @@ class TrainConfig:
     (``agent.lam`` is then 0)."""
     reward: Literal["sparse", "dense"] = "sparse"
     """Reward function of the env: (2) sparse waypoint bonus or (1) dense progress."""
-    total_steps: int = 500_000
-    """Env steps to train for, summed over all vector envs."""
+    total_steps: int = 200_000
+    """Env steps to train for, summed over all vector envs. The defaults of this and the
+    other learning fields are the 30-minute recipe (docs/learning.md): about 30 minutes on one
+    CPU thread, beating DWA on held-out routes in each measured seed."""
     seed: int = 0
     """Master seed: network init, noise, replay sampling and env resets all derive from it."""
     num_envs: int = 8
@@ -46,17 +48,17 @@ class TrainConfig:
     """Exact run directory to resume (default: the newest matching run in ``out``)."""
     resume: bool = False
     """Continue a run from its latest checkpoint (same config, ``total_steps`` may grow)."""
-    prefill_steps: int = 8_000
+    prefill_steps: int = 20_000
     """Env steps before learning starts: expert + noise (e2td3) or uniform actions (td3)."""
     expert_noise_std: float = 0.2
     """Std of the Gaussian noise added to the expert during the e2td3 pre-fill (normalised)."""
-    lam_final: float | None = None
+    lam_final: float | None = 0.5
     """If set, ``agent.lam`` decays linearly from its value at the first RL update to this value
     at ``total_steps`` (or after ``lam_decay_steps``), as the critic matures; None keeps it
-    fixed."""
-    lam_decay_steps: int | None = None
+    fixed (``--lam-final None``)."""
+    lam_decay_steps: int | None = 100_000
     """With ``lam_final``: env steps after the pre-fill over which ``lam`` decays, then held at
-    ``lam_final`` (default: until ``total_steps``; set it to train on at ``lam_final``)."""
+    ``lam_final`` (None: until ``total_steps``)."""
     warm_start_bc_steps: int = 3_000
     """e2td3: behaviour-cloning steps of the actor on the pre-fill before any RL update (and
     again after the DAgger collection); 0 disables. Ignored for td3."""
@@ -74,18 +76,18 @@ class TrainConfig:
     the device and a seed."""
     batch_size: int = 128
     """Mini-batch size."""
-    n_step: int = 1
+    n_step: int = 3
     """Rewards summed into each TD target (n-step returns, cut at episode ends; the replay
     buffer's module doc); 1 is TD3's one-step target."""
     buffer_size: int = 200_000
     """Replay capacity [rows]; 60x60 costmaps take 3639 bytes per row."""
-    utd: float = 1.0
+    utd: float = 0.5
     """Gradient updates per env step (update-to-data ratio)."""
     eval_every: int = 20_000
     """Env steps between evaluations on the held-out ``test`` split (0 = only at the end)."""
     eval_episodes: int = 10
     """Episodes per evaluation (one per eval env, deterministic policy)."""
-    checkpoint_every: int = 50_000
+    checkpoint_every: int = 20_000
     """Env steps between periodic checkpoints (each also resets all envs, see module doc)."""
     device: str = "auto"
     """Torch device: ``auto`` (cuda if available, else cpu), ``cpu``, ``cuda``, ``cuda:1``."""

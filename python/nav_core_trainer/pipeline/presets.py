@@ -68,6 +68,11 @@ PRESETS: dict[str, Preset] = {
             eval_episodes=4,
             checkpoint_every=20_000,
             batch_size=128,
+            # the recipe this preset was measured with (TrainConfig's defaults are since the
+            # 30-minute recipe: docs/learning.md)
+            n_step=1,
+            lam_final=None,
+            lam_decay_steps=None,
         ),
         tune_population=6,
         tune_generations=3,
@@ -93,6 +98,7 @@ PRESETS: dict[str, Preset] = {
             batch_size=128,
             lam_final=0.5,
             lam_decay_steps=220_000,
+            n_step=1,
         ),
         tune_population=16,
         tune_generations=16,
