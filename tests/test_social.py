@@ -224,14 +224,29 @@ def test_an_expert_safe_supervisor_hands_over_to_the_capped_expert_action():
     pursuit, _ = supervise(Supervisor(SupervisorParams(sigma_r_small=1.0, sigma_r_big=0.05), 3),
                            policy, velocity, info)  # fmt: skip
     assert pursuit[1].tolist() == pytest.approx([0.5, 0.0])  # off: the safe policy's action
-    del info["expert_action"]
     with pytest.raises(nav_core.ConfigError, match="expert_action"):
-        supervise(Supervisor(params, 3), policy, velocity, info)
+        supervise(Supervisor(params, 3), policy, velocity,
+                  {k: v for k, v in info.items() if k != "expert_action"})  # fmt: skip
     with pytest.raises(nav_core.ConfigError, match="expert_safe_speed"):
         SupervisorParams(expert_safe_speed=-0.1)
     spec = controllers.parse("e2td3_social_dwa_safe+supervisor")
     assert controllers.build_supervisor(spec).params.expert_safe
     assert controllers.env_task(spec) == controllers.SOCIAL_DWA_TASK
+
+    # near people only: the expert's action while someone is within 1 m, else pure pursuit
+    info["expert_action"] = np.array([[1.2, 0.4], [1.2, -0.4], [-0.9, 0.1]], np.float32)
+    info["people"][1, 0] = [1.45, 0.0, 0.0, 0.0]  # footprints 0.95 m apart
+    near = SupervisorParams(**{**params.to_dict(), "expert_safe_people_within": 1.0})
+    actions, _ = supervise(Supervisor(near, 3), policy, velocity, info)
+    assert actions[1].tolist() == pytest.approx([0.8, -0.4])
+    info["people"][1, 0] = [1.55, 0.0, 0.0, 0.0]  # 1.05 m: nobody near, pure pursuit
+    actions, _ = supervise(Supervisor(near, 3), policy, velocity, info)
+    assert actions[1].tolist() == pytest.approx([0.5, 0.0])
+    assert near.reads_people
+    assert not params.reads_people
+    with pytest.raises(nav_core.ConfigError, match="people"):
+        supervise(Supervisor(near, 3), policy, velocity,
+                  {k: v for k, v in info.items() if k != "people"})  # fmt: skip
 
 
 def test_the_tuning_can_count_person_contacts_in_its_second_objective():

@@ -11,7 +11,7 @@ import torch
 
 from nav_core.errors import PolicyError
 from nav_core.policy import load_policy
-from nav_core_trainer.learning.agent import AgentConfig, E2TD3Agent
+from nav_core_trainer.learning.agent import AgentConfig, E2TD3Agent, near_obstacle
 from nav_core_trainer.learning.export import export_actor
 from nav_core_trainer.learning.networks import (
     NETWORKS,
@@ -149,6 +149,38 @@ def test_actor_loss_is_minus_q1_plus_lambda_mse(lam: float, normalize: bool, net
     assert metrics["bc_mse"] == pytest.approx(mse.item(), rel=1e-5)
     if lam == 0.0:
         assert loss.item() == pytest.approx(-q.mean().item(), rel=1e-5)
+
+
+def test_near_obstacle_reads_the_inscribed_centre_of_the_costmap() -> None:
+    costmap = torch.zeros((4, 60, 60), dtype=torch.uint8)
+    costmap[0, 29, 30] = 253  # inscribed at one of the 2 x 2 centre pixels
+    costmap[1, 30, 30] = 252  # inflated only: not at the obstacle
+    costmap[2, 28, 30] = 254  # lethal, but off the centre
+    costmap[3, 30, 29] = 254
+    assert near_obstacle(costmap)[:, 0].tolist() == [1.0, 0.0, 0.0, 1.0]
+    odd = torch.zeros((2, 5, 5), dtype=torch.uint8)
+    odd[0, 2, 2] = 253
+    odd[1, 1, 2] = 253
+    assert near_obstacle(odd)[:, 0].tolist() == [1.0, 0.0]
+
+
+def test_lam_near_obstacles_weights_the_expert_mse_of_samples_at_an_obstacle() -> None:
+    batch = _batch()
+    near = torch.zeros(len(batch.action), dtype=torch.bool)
+    near[::2] = True  # every other sample at an obstacle
+    batch.obs["costmap"][:, 29:31, 29:31] = torch.where(near, 253, 0).to(torch.uint8)[:, None, None]
+    plain, weighted = _agent(lam=2.0), _agent(lam=2.0, lam_near_obstacles=3.0)
+    for a in (plain, weighted):
+        a.actor.train()
+        a.critic.eval()
+    loss0, metrics0 = plain.actor_loss(batch)
+    loss1, metrics1 = weighted.actor_loss(batch)
+    o = batch.obs
+    pi = _norm(plain.actor(o["costmap"], o["velocity"], o["waypoint"]))
+    per_sample = ((pi - _norm(batch.expert_action).clamp(-0.98, 0.98)) ** 2).mean(-1)
+    extra = 2.0 * 3.0 * per_sample[near].sum() / len(per_sample)
+    assert (loss1 - loss0).item() == pytest.approx(extra.item(), rel=1e-4)
+    assert metrics1["bc_mse"] == pytest.approx(metrics0["bc_mse"])  # the log stays unweighted
 
 
 def test_expert_term_pulls_the_policy_towards_the_expert() -> None:

@@ -479,7 +479,9 @@ def test_the_defaults_are_the_30_minute_recipe() -> None:
     from nav_core.policy import bundled_policy
 
     path = bundled_policy("e2td3_randomized") / "train_config.json"
-    recipe = json.loads(path.read_text())
+    from nav_core_trainer.learning.config import upgrade_config_json
+
+    recipe = upgrade_config_json(json.loads(path.read_text()))
     defaults = json.loads(json.dumps(dataclasses.asdict(TrainConfig()), default=str))
     chosen_on_top = {"randomize", "torch_threads", "progress"}
     differing = {

@@ -157,6 +157,24 @@ register(
         supervisor=EXPERT_SAFE_SUPERVISOR,
     )
 )
+EXPERT_NEAR_PEOPLE_SUPERVISOR: dict[str, float] = {
+    "expert_safe_speed": 1.5,
+    "expert_safe_people_within": 1.0,
+}
+"""What ``e2td3_social_dwa_near_people+supervisor`` sets over ``e2td3_social``'s supervisor:
+SAFE executes ``dwa_social``'s action while someone is within 1 m (footprints), pure pursuit
+otherwise (docs/social.md)."""
+register(
+    Planner(
+        "e2td3_social_dwa_near_people",
+        "learned",
+        "the bundled e2td3_social actor; +supervisor hands over to dwa_social while someone is "
+        "within 1 m, else to pure pursuit (docs/social.md)",
+        bundled="e2td3_social",
+        task=SOCIAL_DWA_TASK,
+        supervisor=EXPERT_NEAR_PEOPLE_SUPERVISOR,
+    )
+)
 register(
     Planner(
         "e2td3_randomized",

@@ -250,6 +250,11 @@ class SupervisorParams:
     > 0: SAFE executes the expert's action (``info["expert_action"]``) with its speed capped
     at this, so that with ``dwa_social``'s people cost the hand-over keeps its distance from
     people (docs/social.md); the yielding stop and the back-off are unchanged."""
+    expert_safe_people_within: float = 0.0
+    """[m] with ``expert_safe_speed``: 0 hands over to the expert whatever is near; > 0 only
+    while someone's footprint is within this distance of the robot's (``info["people"]``),
+    pure pursuit otherwise, so that beside walls the safe policy stays the one that keeps off
+    them."""
 
     def __post_init__(self) -> None:
         lo, hi = SIGMA_RANGE
@@ -271,11 +276,24 @@ class SupervisorParams:
             "expert_safe_speed", self.expert_safe_speed, *_EXPERT_SAFE_SPEED_RANGE, open_lo=False
         )
         object.__setattr__(self, "expert_safe_speed", value)
+        value = _check_number(
+            "expert_safe_people_within",
+            self.expert_safe_people_within,
+            *_DISTANCE_RANGE,
+            open_lo=False,
+        )
+        object.__setattr__(self, "expert_safe_people_within", value)
 
     @property
     def people_aware(self) -> bool:
         """Whether the robot also yields to people on a collision course (``people_ttc > 0``)."""
         return self.people_ttc > 0.0
+
+    @property
+    def reads_people(self) -> bool:
+        """Whether deciding needs ``info["people"]`` (the people-aware test, or an expert
+        hand-over near people only)."""
+        return self.people_aware or (self.expert_safe and self.expert_safe_people_within > 0)
 
     @property
     def expert_safe(self) -> bool:
@@ -376,7 +394,7 @@ class SupervisorParams:
         return params
 
 
-OFF_WHEN_MISSING = ("people_ttc", "people_margin", "expert_safe_speed")
+OFF_WHEN_MISSING = ("people_ttc", "people_margin", "expert_safe_speed", "expert_safe_people_within")
 """Fields whose default switches their feature off: a file without them (every file written
 before the option) means exactly what it meant, so no warning."""
 
@@ -944,14 +962,38 @@ def people_yield(
     return closing, action
 
 
-def expert_safe_action(params: SupervisorParams, expert: Any) -> npt.NDArray[np.float64]:
-    """The expert's action(s) ``(v, w)`` (``(2,)`` or ``(N, 2)``) with ``|v|`` capped at
-    ``params.expert_safe_speed``: the safe action of an expert-safe supervisor."""
+def people_footprint_distance(
+    people: npt.ArrayLike,
+    robot_radius: float = _ROBOT_RADIUS,
+    person_radius: float = _PERSON_RADIUS,
+) -> npt.NDArray[np.float64]:
+    """Footprint-to-footprint distance [m] to the nearest person, ``(N,)`` from ``(N, K, 4)``
+    people rows (or a float from ``(K, 4)``); ``inf`` with nobody seen."""
+    p = np.asarray(people, np.float64)
+    single = p.ndim == 2
+    if single:
+        p = p[None]
+    d = np.hypot(p[..., 0], p[..., 1]) - robot_radius - person_radius
+    d = np.where(np.isfinite(p).all(-1), d, np.inf)
+    out = d.min(-1) if d.shape[-1] else np.full(d.shape[0], np.inf)
+    return float(out[0]) if single else out
+
+
+def expert_safe_action(
+    params: SupervisorParams, expert: Any, pursuit: Any, people: Any = None
+) -> npt.NDArray[np.float64]:
+    """The safe action(s) ``(v, w)`` (``(2,)`` or ``(N, 2)``) of an expert-safe supervisor:
+    the expert's with ``|v|`` capped at ``params.expert_safe_speed``, or where
+    ``params.expert_safe_people_within > 0`` and nobody is that near (``people``), the safe
+    policy's ``pursuit``."""
     a = np.array(expert, dtype=np.float64)
     if a.shape[-1:] != (2,):
         raise ConfigError(f"info[{INFO_EXPERT_ACTION!r}] must end in (v, w), got shape {a.shape}")
     cap = params.expert_safe_speed
     a[..., 0] = np.clip(a[..., 0], -cap, cap)
+    if params.expert_safe_people_within > 0:
+        near = people_footprint_distance(people) < params.expert_safe_people_within
+        a = np.where(np.reshape(near, (*np.shape(near), 1)), a, np.asarray(pursuit, np.float64))
     return a
 
 
@@ -987,22 +1029,25 @@ def supervise(
     batched.
     """
     v = np.asarray(velocity)
+    params = supervisor.params
     safe = _from_info(info, INFO_SAFE_ACTION)
-    if supervisor.params.expert_safe:
-        expert = _from_info(info, INFO_EXPERT_ACTION)
-        safe = expert_safe_action(supervisor.params, expert).astype(np.asarray(safe).dtype)
     backoff = _from_info(info, INFO_BACKOFF_ACTION)
     distance = _from_info(info, INFO_MIN_DISTANCE)
     escalated = info.get(INFO_ESCALATED) if isinstance(info, Mapping) else None
-    people = None
-    if supervisor.params.people_aware:
-        people = info.get(INFO_PEOPLE) if isinstance(info, Mapping) else None
-        if people is None:
+    seen = None
+    if params.reads_people:
+        seen = info.get(INFO_PEOPLE) if isinstance(info, Mapping) else None
+        if seen is None:
             raise ConfigError(
-                f"a people-aware supervisor (people_ttc > 0) needs info[{INFO_PEOPLE!r}]: the "
-                f"people the robot sees, rows (x, y, vx, vy) in the robot frame (the nav_core "
-                f"envs put the simulator's; on a robot, a people tracker's)"
+                f"a people-aware supervisor (people_ttc > 0 or expert_safe_people_within > 0) "
+                f"needs info[{INFO_PEOPLE!r}]: the people the robot sees, rows (x, y, vx, vy) "
+                f"in the robot frame (the nav_core envs put the simulator's; on a robot, a "
+                f"people tracker's)"
             )
+    if params.expert_safe:
+        expert = _from_info(info, INFO_EXPERT_ACTION)
+        safe = expert_safe_action(params, expert, safe, seen).astype(np.asarray(safe).dtype)
+    people = seen if params.people_aware else None
     if v.ndim == 1:
         yielding = False
         if people is not None:

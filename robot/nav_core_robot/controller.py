@@ -362,8 +362,9 @@ class NavigationController:
 
     @property
     def supervisor_reads_people(self) -> bool:
-        """Whether the supervisor is people-aware (``people_ttc > 0``: reads ``info["people"]``)."""
-        return bool(getattr(getattr(self.supervisor, "params", None), "people_aware", False))
+        """Whether the supervisor reads ``info["people"]`` (``people_ttc > 0``, or a hand-over
+        to the expert near people only: ``SupervisorParams.reads_people``)."""
+        return bool(getattr(getattr(self.supervisor, "params", None), "reads_people", False))
 
     @property
     def reads_people(self) -> bool:

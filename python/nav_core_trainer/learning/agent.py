@@ -86,6 +86,12 @@ class AgentHyperparams:
     ``normalize_lambda`` (the paper's raw loss used 1; measured here with normalisation on the
     hospital: 1 lost every goal once RL updates began, 5 and 20 kept 70-80 %); 0 gives plain
     TD3, which is what the trainer uses for ``algo=td3``."""
+    lam_near_obstacles: float = 0.0
+    """Extra weight of the expert MSE on samples taken at an obstacle (the costmap marks the
+    robot's centre inscribed: its footprint within about one 0.1 m pixel of a return;
+    :func:`near_obstacle`): such a sample's MSE counts ``1 + lam_near_obstacles`` times. 0:
+    every sample alike (the paper's). Keeps DWA's pull where the policy alone touches walls
+    once ``lam`` has decayed (docs/learning.md)."""
     normalize_lambda: bool = True
     """TD3+BC-style scaling: divide the Q term by mean |Q| (detached), so ``lam`` is relative
     (without it the MSE is swamped once |Q| grows). Applies only when ``lam > 0``."""
@@ -113,7 +119,7 @@ class AgentHyperparams:
         problems = []
         if self.policy_delay < 1:
             problems.append(f"policy_delay must be >= 1, got {self.policy_delay}")
-        for name in ("policy_noise", "noise_clip", "lam", "reward_scale"):
+        for name in ("policy_noise", "noise_clip", "lam", "lam_near_obstacles", "reward_scale"):
             value = getattr(self, name)
             if not np.isfinite(value):  # NaN passes every comparison below
                 problems.append(f"{name} must be a finite number, got {value}")
@@ -158,6 +164,18 @@ class AgentConfig(AgentHyperparams):
     only)."""
     net_kwargs: dict[str, Any] = field(default_factory=dict)
     """Other keyword arguments of the networks (``feature_dim``, ...; see ``make_networks``)."""
+
+
+INSCRIBED_COST = 253
+"""costmap_2d's inscribed value: a cell whose centre is within the robot radius of a return."""
+
+
+def near_obstacle(costmap: torch.Tensor) -> torch.Tensor:
+    """``float32 (B, 1)``: 1 where the robot-centred costmap ``(B, S, S)`` is inscribed (or
+    lethal) at the robot's centre (its central 2 x 2 pixels, 1 x 1 for an odd side), else 0."""
+    c, lo = costmap.shape[-1] // 2, (costmap.shape[-1] + 1) % 2
+    centre = costmap[:, c - lo : c + 1, c - lo : c + 1]
+    return (centre.amax(dim=(1, 2)) >= INSCRIBED_COST).float().unsqueeze(-1)
 
 
 def inputs(o: Mapping[str, torch.Tensor]) -> tuple[torch.Tensor, ...]:
@@ -321,8 +339,14 @@ class E2TD3Agent:
         if cfg.normalize_lambda and cfg.lam > 0.0:
             q_term = q_term / q.abs().mean().detach().clamp_min(1e-6)
         # --- E2TD3: the expert regulariser (lam = 0 is TD3) -------------------------------
-        bc_mse = F.mse_loss(pi, self.bc_target(batch.expert_action))
-        loss = q_term + cfg.lam * bc_mse
+        target = self.bc_target(batch.expert_action)
+        bc_mse = F.mse_loss(pi, target)
+        bc_term = bc_mse
+        if cfg.lam_near_obstacles > 0.0:
+            per_sample = (pi - target).pow(2).mean(-1, keepdim=True)
+            weight = 1.0 + cfg.lam_near_obstacles * near_obstacle(o["costmap"])
+            bc_term = (weight * per_sample).mean()
+        loss = q_term + cfg.lam * bc_term
         # -----------------------------------------------------------------------------------
         return loss, {
             "actor_loss": loss.item(),

@@ -302,6 +302,9 @@ ADDED_FIELDS: dict[str, Any] = {
 """Fields added after runs were made, with the value those runs had (a run folder from before
 them resumes)."""
 
+ADDED_AGENT_FIELDS: dict[str, Any] = {"lam_near_obstacles": 0.0}
+"""The same for the agent's settings (``agent.*``)."""
+
 RESUME_FREE = {
     "total_steps", "resume", "run_dir", "out", "progress", "device", "torch_threads",
     "max_minutes", "snapshot_minutes",
@@ -328,13 +331,13 @@ def upgrade_config_json(saved: dict[str, Any]) -> dict[str, Any]:
     today's shape (its one ``lr`` became ``actor_lr`` and ``critic_lr``); today's unchanged."""
     saved = {**ADDED_FIELDS, **saved}
     if "agent" in saved:
-        return saved
+        return {**saved, "agent": {**ADDED_AGENT_FIELDS, **saved["agent"]}}
     agent_fields = {f.name for f in fields(AgentHyperparams)}
     top = {k: v for k, v in saved.items() if k not in agent_fields and k != "lr"}
     agent = {k: v for k, v in saved.items() if k in agent_fields}
     if "lr" in saved:
         agent["actor_lr"] = agent["critic_lr"] = saved["lr"]
-    return {**top, "agent": agent}
+    return {**top, "agent": {**ADDED_AGENT_FIELDS, **agent}}
 
 
 def _dotted(config: dict[str, Any], prefix: str = "") -> dict[str, Any]:
