@@ -311,6 +311,35 @@ def test_a_people_aware_supervisor_without_people_yields_to_nobody() -> None:
     assert res.mode == Mode.SAFE
 
 
+def test_the_hand_over_near_people_runs_on_the_robot() -> None:
+    """``policy: e2td3_social_dwa_near_people`` on the robot (its supervisor, here with a
+    policy that drives at a person standing 0.4 m ahead): the control step's expert runs the
+    people cost, the supervisor reads the tracked people, and SAFE executes the expert's
+    action, not pure pursuit's, which would drive on at the person."""
+    import dataclasses
+
+    from nav_core_robot.controller import expert_task, load_supervisor
+
+    name = "e2td3_social_dwa_near_people"
+    near = load_supervisor("", name)
+    plain = Supervisor(
+        dataclasses.replace(near.params, expert_safe_speed=0.0, expert_safe_people_within=0.0)
+    )
+    person = np.array([[3, 0.9, 0.0, 0.0, 0.0]])
+    results = {}
+    for label, sup in (("near", near), ("plain", plain)):
+        ctrl = NavigationController(
+            ControllerConfig(), lambda o: np.array([1.0, 0.0], np.float32), sup, expert_task(name)
+        )
+        assert ctrl.planner_reads_people
+        assert ctrl.supervisor_reads_people == (label == "near")
+        ctrl.set_path(PATH)
+        results[label] = ctrl.step(_person_scan((0.9, 0.0)), (0.0, 0.0, 0.0), (1.0, 0.0), person)
+    assert results["plain"].mode == results["near"].mode == Mode.SAFE
+    assert results["plain"].action == pytest.approx(results["plain"].safe_action)  # on at 0.5
+    assert results["near"].action[0] < results["plain"].safe_action[0]
+
+
 def test_policy_failures_are_reported_not_hidden() -> None:
     from nav_core_robot.controller import ControllerError
 

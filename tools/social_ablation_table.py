@@ -17,9 +17,12 @@ trained with the bundled one's settings but the 30-minute recipe (3-step targets
 regulariser's weight decayed over 100k steps; docs/learning.md), alone and with its
 supervisor, against the bundled one and DWA. ``--tuned-reacting FILE`` adds ``e2td3_social``
 with a supervisor tuned among the reacting crowd (``tune-supervisor --world ...``).
+``--near-people-handover`` adds ``e2td3_social_dwa_near_people`` (its supervisor hands over to
+``dwa_social`` while someone is within 1 m, else to pure pursuit).
 
 Usage: python tools/social_ablation_table.py --with-people DIR --no-term DIR [--jobs 2]
     [--tuned-supervisor FILE] [--fast-recipe DIR] [--tuned-reacting FILE]
+    [--near-people-handover]
 """
 
 from __future__ import annotations
@@ -45,6 +48,8 @@ TTC = " + supervisor with the moving-people test"
 TUNED = COSTMAP_ONLY + " + supervisor tuned with people"
 REACTING = COSTMAP_ONLY + " + supervisor tuned among the reacting crowd"
 FAST = "costmap only + social term, 30-minute recipe"
+NEAR_PEOPLE = COSTMAP_ONLY + " + supervisor handing over to dwa_social near people"
+NEAR_PEOPLE_ALGO = "e2td3_social_dwa_near_people+supervisor"
 BASELINES = ("dwa", "dwa_social", "rl+dwa+supervisor")
 ROWS = (*BASELINES, PEOPLE, PEOPLE + SUP, PEOPLE + TTC, COSTMAP_ONLY + SUP, NO_TERM + SUP)
 # (a, b, what the contrast ablates)
@@ -69,10 +74,15 @@ REACTING_PAIRS = (
     (REACTING, COSTMAP_ONLY + SUP, "supervisor: tuned among the reacting crowd vs the bundled one"),
     (REACTING, "dwa", "supervisor tuned among the reacting crowd against DWA"),
 )
-FAMILIES = ((*PAIRS, *TUNED_PAIRS), FAST_PAIRS, REACTING_PAIRS)
+# with --near-people-handover
+NEAR_PEOPLE_PAIRS = (
+    (NEAR_PEOPLE, COSTMAP_ONLY + SUP, "hand-over: dwa_social near people vs pure pursuit"),
+    (NEAR_PEOPLE, "dwa", "hand-over to dwa_social near people against DWA"),
+)
+FAMILIES = ((*PAIRS, *TUNED_PAIRS), FAST_PAIRS, REACTING_PAIRS, NEAR_PEOPLE_PAIRS)
 """Each family's contrasts are Holm-corrected together (rows added later keep the earlier
 families' verdicts)."""
-EXTRA_ROWS = (TUNED, FAST, FAST + SUP, REACTING)
+EXTRA_ROWS = (TUNED, FAST, FAST + SUP, REACTING, NEAR_PEOPLE)
 DEFAULT_SETTINGS = ("hospital_12", "hospital_mixed_12", "hospital_24", "layout7001_12")
 
 
@@ -95,6 +105,7 @@ def run_setting(
     tuned: Path | None = None,
     fast: Path | None = None,
     reacting: Path | None = None,
+    near_people: bool = False,
 ) -> tuple[dict[str, Any], dict[str, list[dict[str, Any]]]]:
     """Aggregates and per-episode rows of every row of the table in one setting."""
     setting = spt.SETTINGS[name]
@@ -121,6 +132,8 @@ def run_setting(
     if reacting is not None:
         got = run("reacting_supervisor", ("e2td3_social+supervisor",), reacting)
         rows[REACTING] = got["e2td3_social+supervisor"]
+    if near_people:
+        rows[NEAR_PEOPLE] = run("near_people_handover", (NEAR_PEOPLE_ALGO,))[NEAR_PEOPLE_ALGO]
     add_snqi(rows, baseline="dwa")
     aggs = {a: {k: asdict(v) for k, v in aggregate(r).items()} for a, r in rows.items()}
     return aggs, rows
@@ -146,7 +159,7 @@ def write_table(results: dict[str, Any], steps: int, path: Path) -> None:
         "",
         "Paired contrasts (a − b on the episodes both ran, paired bootstrap 95 % interval, "
         "Holm-corrected per setting within each family: the ablation's, the 30-minute recipe's, "
-        "the supervisor tuned among the reacting crowd's):",
+        "the supervisor tuned among the reacting crowd's, the hand-over near people's):",
         "",
         "| Setting | ablates | a | b | metric | pairs | a − b | 95 % interval | Holm p | verdict |",
         "|---|---|---|---|---|---|---|---|---|---|",
@@ -191,6 +204,9 @@ def main() -> None:
     ap.add_argument(
         "--tuned-reacting", type=Path, help="supervisor.json for e2td3_social (reacting crowd)"
     )
+    ap.add_argument(
+        "--near-people-handover", action="store_true", help="add e2td3_social_dwa_near_people"
+    )
     ap.add_argument("--steps", type=int, default=10_000)
     ap.add_argument("--jobs", type=int, default=1)
     ap.add_argument("--work", type=Path, default=spt.ROOT / "out" / "social_policy")
@@ -202,7 +218,16 @@ def main() -> None:
     reacting = args.tuned_reacting.resolve() if args.tuned_reacting else None
     results = {
         name: run_setting(
-            name, people, no_term, args.steps, args.jobs, args.work, tuned, fast, reacting
+            name,
+            people,
+            no_term,
+            args.steps,
+            args.jobs,
+            args.work,
+            tuned,
+            fast,
+            reacting,
+            args.near_people_handover,
         )
         for name in args.settings
     }
