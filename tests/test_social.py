@@ -244,6 +244,14 @@ def test_an_expert_safe_supervisor_hands_over_to_the_capped_expert_action():
     assert actions[1].tolist() == pytest.approx([0.5, 0.0])
     assert near.reads_people
     assert not params.reads_people
+    # ... and only while that person is the nearest obstacle: a wall at 0.3 m keeps pursuit
+    info["people"][1, 0] = [1.45, 0.0, 0.0, 0.0]
+    nearest = SupervisorParams(**{**near.to_dict(), "expert_safe_nearest_tolerance": 0.1})
+    actions, _ = supervise(Supervisor(nearest, 3), policy, velocity, info)
+    assert actions[1].tolist() == pytest.approx([0.5, 0.0])
+    info["people"][1, 0] = [0.8, 0.0, 0.0, 0.0]  # the person is what is 0.3 m away
+    actions, _ = supervise(Supervisor(nearest, 3), policy, velocity, info)
+    assert actions[1].tolist() == pytest.approx([0.8, -0.4])
     with pytest.raises(nav_core.ConfigError, match="people"):
         supervise(Supervisor(near, 3), policy, velocity,
                   {k: v for k, v in info.items() if k != "people"})  # fmt: skip

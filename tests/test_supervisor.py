@@ -58,6 +58,8 @@ def test_default_parameters_are_the_documented_ones() -> None:
         "people_ttc": 0.0,
         "people_margin": 0.1,
         "expert_safe_speed": 0.0,
+        "expert_safe_people_within": 0.0,
+        "expert_safe_nearest_tolerance": 0.0,
     }
 
 

@@ -18,7 +18,8 @@ regulariser's weight decayed over 100k steps; docs/learning.md), alone and with 
 supervisor, against the bundled one and DWA. ``--tuned-reacting FILE`` adds ``e2td3_social``
 with a supervisor tuned among the reacting crowd (``tune-supervisor --world ...``).
 ``--near-people-handover`` adds ``e2td3_social_dwa_near_people`` (its supervisor hands over to
-``dwa_social`` while someone is within 1 m, else to pure pursuit).
+``dwa_social`` while someone is within 1 m, else to pure pursuit) and
+``e2td3_social_dwa_nearest_people`` (the same while that person is the nearest obstacle).
 
 Usage: python tools/social_ablation_table.py --with-people DIR --no-term DIR [--jobs 2]
     [--tuned-supervisor FILE] [--fast-recipe DIR] [--tuned-reacting FILE]
@@ -50,6 +51,8 @@ REACTING = COSTMAP_ONLY + " + supervisor tuned among the reacting crowd"
 FAST = "costmap only + social term, 30-minute recipe"
 NEAR_PEOPLE = COSTMAP_ONLY + " + supervisor handing over to dwa_social near people"
 NEAR_PEOPLE_ALGO = "e2td3_social_dwa_near_people+supervisor"
+NEAREST = COSTMAP_ONLY + " + supervisor handing over to dwa_social near people, nearest only"
+NEAREST_ALGO = "e2td3_social_dwa_nearest_people+supervisor"
 BASELINES = ("dwa", "dwa_social", "rl+dwa+supervisor")
 ROWS = (*BASELINES, PEOPLE, PEOPLE + SUP, PEOPLE + TTC, COSTMAP_ONLY + SUP, NO_TERM + SUP)
 # (a, b, what the contrast ablates)
@@ -79,10 +82,20 @@ NEAR_PEOPLE_PAIRS = (
     (NEAR_PEOPLE, COSTMAP_ONLY + SUP, "hand-over: dwa_social near people vs pure pursuit"),
     (NEAR_PEOPLE, "dwa", "hand-over to dwa_social near people against DWA"),
 )
-FAMILIES = ((*PAIRS, *TUNED_PAIRS), FAST_PAIRS, REACTING_PAIRS, NEAR_PEOPLE_PAIRS)
+NEAREST_PAIRS = (
+    (NEAREST, COSTMAP_ONLY + SUP, "hand-over: dwa_social near the nearest person vs pure pursuit"),
+    (NEAREST, "dwa", "hand-over to dwa_social near the nearest person against DWA"),
+)
+FAMILIES = (
+    (*PAIRS, *TUNED_PAIRS),
+    FAST_PAIRS,
+    REACTING_PAIRS,
+    NEAR_PEOPLE_PAIRS,
+    NEAREST_PAIRS,
+)
 """Each family's contrasts are Holm-corrected together (rows added later keep the earlier
 families' verdicts)."""
-EXTRA_ROWS = (TUNED, FAST, FAST + SUP, REACTING, NEAR_PEOPLE)
+EXTRA_ROWS = (TUNED, FAST, FAST + SUP, REACTING, NEAR_PEOPLE, NEAREST)
 DEFAULT_SETTINGS = ("hospital_12", "hospital_mixed_12", "hospital_24", "layout7001_12")
 
 
@@ -133,7 +146,8 @@ def run_setting(
         got = run("reacting_supervisor", ("e2td3_social+supervisor",), reacting)
         rows[REACTING] = got["e2td3_social+supervisor"]
     if near_people:
-        rows[NEAR_PEOPLE] = run("near_people_handover", (NEAR_PEOPLE_ALGO,))[NEAR_PEOPLE_ALGO]
+        got = run("near_people_handover", (NEAR_PEOPLE_ALGO, NEAREST_ALGO))
+        rows[NEAR_PEOPLE], rows[NEAREST] = got[NEAR_PEOPLE_ALGO], got[NEAREST_ALGO]
     add_snqi(rows, baseline="dwa")
     aggs = {a: {k: asdict(v) for k, v in aggregate(r).items()} for a, r in rows.items()}
     return aggs, rows
@@ -205,7 +219,9 @@ def main() -> None:
         "--tuned-reacting", type=Path, help="supervisor.json for e2td3_social (reacting crowd)"
     )
     ap.add_argument(
-        "--near-people-handover", action="store_true", help="add e2td3_social_dwa_near_people"
+        "--near-people-handover",
+        action="store_true",
+        help="add e2td3_social_dwa_near_people and e2td3_social_dwa_nearest_people",
     )
     ap.add_argument("--steps", type=int, default=10_000)
     ap.add_argument("--jobs", type=int, default=1)

@@ -175,6 +175,24 @@ register(
         supervisor=EXPERT_NEAR_PEOPLE_SUPERVISOR,
     )
 )
+EXPERT_NEAREST_PEOPLE_SUPERVISOR: dict[str, float] = {
+    **EXPERT_NEAR_PEOPLE_SUPERVISOR,
+    "expert_safe_nearest_tolerance": 0.1,
+}
+"""What ``e2td3_social_dwa_nearest_people+supervisor`` sets: as
+``e2td3_social_dwa_near_people``, but only while that person is also the nearest obstacle (a
+door frame or wall nearer than them keeps pure pursuit; docs/social.md)."""
+register(
+    Planner(
+        "e2td3_social_dwa_nearest_people",
+        "learned",
+        "as e2td3_social_dwa_near_people, but hands over to dwa_social only while the person "
+        "within 1 m is also the nearest obstacle (docs/social.md)",
+        bundled="e2td3_social",
+        task=SOCIAL_DWA_TASK,
+        supervisor=EXPERT_NEAREST_PEOPLE_SUPERVISOR,
+    )
+)
 register(
     Planner(
         "e2td3_randomized",

@@ -255,6 +255,11 @@ class SupervisorParams:
     while someone's footprint is within this distance of the robot's (``info["people"]``),
     pure pursuit otherwise, so that beside walls the safe policy stays the one that keeps off
     them."""
+    expert_safe_nearest_tolerance: float = 0.0
+    """[m] with ``expert_safe_people_within``: > 0 hands over to the expert only while that
+    person is also the nearest obstacle (the scan's clearance no more than this below the
+    person's footprint distance), so that at a door frame or a wall nearer than the person the
+    safe policy is pure pursuit; 0: whatever else is near."""
 
     def __post_init__(self) -> None:
         lo, hi = SIGMA_RANGE
@@ -283,6 +288,13 @@ class SupervisorParams:
             open_lo=False,
         )
         object.__setattr__(self, "expert_safe_people_within", value)
+        value = _check_number(
+            "expert_safe_nearest_tolerance",
+            self.expert_safe_nearest_tolerance,
+            *_DISTANCE_RANGE,
+            open_lo=False,
+        )
+        object.__setattr__(self, "expert_safe_nearest_tolerance", value)
 
     @property
     def people_aware(self) -> bool:
@@ -394,7 +406,13 @@ class SupervisorParams:
         return params
 
 
-OFF_WHEN_MISSING = ("people_ttc", "people_margin", "expert_safe_speed", "expert_safe_people_within")
+OFF_WHEN_MISSING = (
+    "people_ttc",
+    "people_margin",
+    "expert_safe_speed",
+    "expert_safe_people_within",
+    "expert_safe_nearest_tolerance",
+)
 """Fields whose default switches their feature off: a file without them (every file written
 before the option) means exactly what it meant, so no warning."""
 
@@ -980,19 +998,28 @@ def people_footprint_distance(
 
 
 def expert_safe_action(
-    params: SupervisorParams, expert: Any, pursuit: Any, people: Any = None
+    params: SupervisorParams,
+    expert: Any,
+    pursuit: Any,
+    people: Any = None,
+    clearance: Any = None,
 ) -> npt.NDArray[np.float64]:
     """The safe action(s) ``(v, w)`` (``(2,)`` or ``(N, 2)``) of an expert-safe supervisor:
     the expert's with ``|v|`` capped at ``params.expert_safe_speed``, or where
-    ``params.expert_safe_people_within > 0`` and nobody is that near (``people``), the safe
-    policy's ``pursuit``."""
+    ``params.expert_safe_people_within > 0`` and nobody is that near (``people``), or with
+    ``params.expert_safe_nearest_tolerance > 0`` something nearer than that person (the scan's
+    ``clearance``), the safe policy's ``pursuit``."""
     a = np.array(expert, dtype=np.float64)
     if a.shape[-1:] != (2,):
         raise ConfigError(f"info[{INFO_EXPERT_ACTION!r}] must end in (v, w), got shape {a.shape}")
     cap = params.expert_safe_speed
     a[..., 0] = np.clip(a[..., 0], -cap, cap)
     if params.expert_safe_people_within > 0:
-        near = people_footprint_distance(people) < params.expert_safe_people_within
+        person = people_footprint_distance(people)
+        near = person < params.expert_safe_people_within
+        if params.expert_safe_nearest_tolerance > 0:
+            wall = np.asarray(clearance, np.float64)
+            near = near & ~(wall < person - params.expert_safe_nearest_tolerance)
         a = np.where(np.reshape(near, (*np.shape(near), 1)), a, np.asarray(pursuit, np.float64))
     return a
 
@@ -1046,7 +1073,8 @@ def supervise(
             )
     if params.expert_safe:
         expert = _from_info(info, INFO_EXPERT_ACTION)
-        safe = expert_safe_action(params, expert, safe, seen).astype(np.asarray(safe).dtype)
+        safe = expert_safe_action(params, expert, safe, seen, distance)
+        safe = safe.astype(np.asarray(_from_info(info, INFO_SAFE_ACTION)).dtype)
     people = seen if params.people_aware else None
     if v.ndim == 1:
         yielding = False
