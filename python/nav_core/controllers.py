@@ -27,6 +27,7 @@ __all__ = [
     "PEOPLE_AWARE_SUPERVISOR",
     "PLANNERS",
     "SOCIAL_DWA_TASK",
+    "SOCIAL_HANDOVERS",
     "SUPERVISED",
     "Controller",
     "ControllerSpec",
@@ -142,57 +143,40 @@ register(
         bundled="e2td3_social",
     )
 )
-EXPERT_SAFE_SUPERVISOR: dict[str, float] = {"expert_safe_speed": 1.5}
-"""What ``e2td3_social_dwa_safe+supervisor`` sets over ``e2td3_social``'s supervisor: SAFE
-executes ``dwa_social``'s action (capped at the robot's top speed: uncapped) instead of pure
-pursuit (docs/social.md)."""
-register(
-    Planner(
-        "e2td3_social_dwa_safe",
-        "learned",
-        "the bundled e2td3_social actor; +supervisor hands over to dwa_social instead of pure "
-        "pursuit (docs/social.md)",
-        bundled="e2td3_social",
-        task=SOCIAL_DWA_TASK,
-        supervisor=EXPERT_SAFE_SUPERVISOR,
-    )
-)
-EXPERT_NEAR_PEOPLE_SUPERVISOR: dict[str, float] = {
-    "expert_safe_speed": 1.5,
-    "expert_safe_people_within": 1.0,
+SOCIAL_HANDOVERS: dict[str, tuple[dict[str, float], str]] = {
+    "e2td3_social_dwa_safe": (
+        {"expert_safe_speed": 1.5},
+        "hands over to dwa_social instead of pure pursuit",
+    ),
+    "e2td3_social_dwa_near_people": (
+        {"expert_safe_speed": 1.5, "expert_safe_people_within": 1.0},
+        "hands over to dwa_social while someone is within 1 m, else to pure pursuit",
+    ),
+    "e2td3_social_dwa_nearest_people": (
+        {
+            "expert_safe_speed": 1.5,
+            "expert_safe_people_within": 1.0,
+            "expert_safe_nearest_tolerance": 0.1,
+        },
+        "hands over to dwa_social while the person within 1 m is also the nearest obstacle",
+    ),
 }
-"""What ``e2td3_social_dwa_near_people+supervisor`` sets over ``e2td3_social``'s supervisor:
-SAFE executes ``dwa_social``'s action while someone is within 1 m (footprints), pure pursuit
-otherwise (docs/social.md)."""
-register(
-    Planner(
-        "e2td3_social_dwa_near_people",
-        "learned",
-        "the bundled e2td3_social actor; +supervisor hands over to dwa_social while someone is "
-        "within 1 m, else to pure pursuit (docs/social.md)",
-        bundled="e2td3_social",
-        task=SOCIAL_DWA_TASK,
-        supervisor=EXPERT_NEAR_PEOPLE_SUPERVISOR,
+"""The bundled ``e2td3_social`` actor with a supervisor whose SAFE mode executes
+``dwa_social``'s action (uncapped: 1.5 m/s is the top speed) in place of pure pursuit, always
+or near people only; its env's expert runs ``dwa_social``'s people cost (docs/social.md,
+section 4). Name -> (the ``SupervisorParams`` set over ``e2td3_social``'s, what it does)."""
+for _name, (_params, _what) in SOCIAL_HANDOVERS.items():
+    register(
+        Planner(
+            _name,
+            "learned",
+            f"the bundled e2td3_social actor; +supervisor {_what} (docs/social.md)",
+            bundled="e2td3_social",
+            task=SOCIAL_DWA_TASK,
+            supervisor=_params,
+        )
     )
-)
-EXPERT_NEAREST_PEOPLE_SUPERVISOR: dict[str, float] = {
-    **EXPERT_NEAR_PEOPLE_SUPERVISOR,
-    "expert_safe_nearest_tolerance": 0.1,
-}
-"""What ``e2td3_social_dwa_nearest_people+supervisor`` sets: as
-``e2td3_social_dwa_near_people``, but only while that person is also the nearest obstacle (a
-door frame or wall nearer than them keeps pure pursuit; docs/social.md)."""
-register(
-    Planner(
-        "e2td3_social_dwa_nearest_people",
-        "learned",
-        "as e2td3_social_dwa_near_people, but hands over to dwa_social only while the person "
-        "within 1 m is also the nearest obstacle (docs/social.md)",
-        bundled="e2td3_social",
-        task=SOCIAL_DWA_TASK,
-        supervisor=EXPERT_NEAREST_PEOPLE_SUPERVISOR,
-    )
-)
+del _name, _params, _what
 register(
     Planner(
         "e2td3_randomized",
