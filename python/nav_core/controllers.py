@@ -73,7 +73,7 @@ class Planner:
     task: Mapping[str, float] | None = None
     """Further task settings its env runs with: an ``expert`` name's planner settings
     (``dwa_social``: the social costmap layer, ``people_cost.*``); for a ``learned`` name,
-    the settings of the env's expert its supervisor hands over to (``expert_safe_speed``)."""
+    those of the env's expert its supervisor hands over to (:data:`SOCIAL_HANDOVERS`)."""
     supervisor: Mapping[str, float] | None = None
     """``SupervisorParams`` fields set over the supervisor's parameters under ``+supervisor``
     (``e2td3_yielding``: the people-aware test, ``people_ttc``)."""

@@ -281,20 +281,9 @@ class SupervisorParams:
             "expert_safe_speed", self.expert_safe_speed, *_EXPERT_SAFE_SPEED_RANGE, open_lo=False
         )
         object.__setattr__(self, "expert_safe_speed", value)
-        value = _check_number(
-            "expert_safe_people_within",
-            self.expert_safe_people_within,
-            *_DISTANCE_RANGE,
-            open_lo=False,
-        )
-        object.__setattr__(self, "expert_safe_people_within", value)
-        value = _check_number(
-            "expert_safe_nearest_tolerance",
-            self.expert_safe_nearest_tolerance,
-            *_DISTANCE_RANGE,
-            open_lo=False,
-        )
-        object.__setattr__(self, "expert_safe_nearest_tolerance", value)
+        for name in ("expert_safe_people_within", "expert_safe_nearest_tolerance"):
+            value = _check_number(name, getattr(self, name), *_DISTANCE_RANGE, open_lo=False)
+            object.__setattr__(self, name, value)
 
     @property
     def people_aware(self) -> bool:
@@ -1073,8 +1062,8 @@ def supervise(
             )
     if params.expert_safe:
         expert = _from_info(info, INFO_EXPERT_ACTION)
-        safe = expert_safe_action(params, expert, safe, seen, distance)
-        safe = safe.astype(np.asarray(_from_info(info, INFO_SAFE_ACTION)).dtype)
+        dtype = np.asarray(safe).dtype
+        safe = expert_safe_action(params, expert, safe, seen, distance).astype(dtype)
     people = seen if params.people_aware else None
     if v.ndim == 1:
         yielding = False
