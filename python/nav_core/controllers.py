@@ -329,8 +329,9 @@ def policy_source(spec: ControllerSpec, options: Mapping[str, Any] | None = None
 
 def env_people(spec: ControllerSpec, options: Mapping[str, Any] | None = None) -> dict[str, Any]:
     """The env keyword arguments a learned spec's observation needs: ``people_source`` and
-    ``people_k`` when its policy reads people rows (its ``policy.json`` says so), else ``{}``.
-    Reads the metadata only (no torch for a spec that is not learned)."""
+    ``people_k`` when its policy reads people rows, ``clearance_sectors`` when it reads the
+    clearances (its ``policy.json`` says so), else ``{}``. Reads the metadata only (no torch
+    for a spec that is not learned)."""
     if not spec.learned:
         return {}
     source = policy_source(spec, options)
@@ -342,13 +343,15 @@ def env_people(spec: ControllerSpec, options: Mapping[str, Any] | None = None) -
     if not meta_file.is_file():
         return {}  # load_learned says what is missing
     meta = json.loads(meta_file.read_text())
-    people = meta.get("observation", {}).get("people")
-    if not people:
-        return {}
-    return {
-        "people_source": str(meta.get("people_source", "tracker")),
-        "people_k": int(people["shape"][0]),
-    }
+    observation = meta.get("observation", {})
+    people, clearance = observation.get("people"), observation.get("clearance")
+    kwargs: dict[str, Any] = {}
+    if people:
+        kwargs["people_source"] = str(meta.get("people_source", "tracker"))
+        kwargs["people_k"] = int(people["shape"][0])
+    if clearance:
+        kwargs["clearance_sectors"] = int(clearance["shape"][0])
+    return kwargs
 
 
 def load_learned(

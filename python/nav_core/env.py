@@ -11,6 +11,9 @@ Observation (Dict):
     people   float32 (k, 5)  only with ``people_source`` "tracker" or "ground_truth": the k
                              (``people_k``) nearest people, rows (present, x, y, vx, vy) in
                              the robot frame (``nav_core.tracking``, docs/tracking.md)
+    clearance float32 (n,)   only with ``clearance_sectors`` n > 0: per sector around the
+                             robot, the footprint distance to the nearest return of the scan
+                             [m], clipped to 1 m (``nav_core.clearance``)
 Action: Box((2,)) = (v, w) in physical units, v in [robot.v_min, robot.v_max] m/s and w in
 [-robot.w_max, robot.w_max] rad/s of the env's own robot (``config`` overrides move it; the
 default robot's box is ``ACTION_LOW`` / ``ACTION_HIGH``). Out-of-bounds actions are clipped to
@@ -45,7 +48,7 @@ from gymnasium import spaces
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
-from nav_core import _core, cache, tracking
+from nav_core import _core, cache, clearance, tracking
 from nav_core.errors import ConfigError
 from nav_core.gatherings import resolve_gatherings
 from nav_core.map_spec import MapSpec, resolve_map
@@ -251,7 +254,11 @@ def route_split(
 
 
 def _observation_space(
-    size: int, low: np.ndarray, high: np.ndarray, people_k: int | None = None
+    size: int,
+    low: np.ndarray,
+    high: np.ndarray,
+    people_k: int | None = None,
+    clearance_sectors: int = 0,
 ) -> spaces.Dict:
     keys: dict[str, spaces.Space[Any]] = {
         "costmap": spaces.Box(0, 255, (size, size), np.uint8),
@@ -260,6 +267,10 @@ def _observation_space(
     }
     if people_k is not None:
         keys["people"] = spaces.Box(-np.inf, np.inf, (people_k, 5), np.float32)
+    if clearance_sectors:
+        keys["clearance"] = spaces.Box(
+            0.0, clearance.CLEARANCE_RANGE, (clearance_sectors,), np.float32
+        )
     return spaces.Dict(keys)
 
 
@@ -303,6 +314,7 @@ class _Core:
         people_source: str = "none",
         people_k: int = 6,
         randomize: Randomization | None = None,
+        clearance_sectors: int = 0,
     ) -> None:
         if reward not in ("dense", "sparse"):
             raise ConfigError(f"reward must be 'dense' or 'sparse', got {reward!r}")
@@ -349,6 +361,7 @@ class _Core:
         # Domain randomisation (docs/robustness.md): per-episode perturbations over the env's.
         self.randomize = parse_randomization(randomize) if randomize else None
         self._init_people(people_source, people_k)
+        self.clearance_sectors = clearance.check_sectors(clearance_sectors)
 
     def _init_people(self, source: str, k: int) -> None:
         """The ``people`` observation's source: one tracker per world on its own scans, or the
@@ -534,6 +547,13 @@ class _Core:
         obs = self.batch.observe()
         if self.people_source != "none":
             obs["people"] = self.people.copy()
+        if self.clearance_sectors:
+            b = self.batch
+            angle_min, angle_increment, _ = b.scan_angles()
+            scans = np.stack([np.asarray(b.scan(i)) for i in range(self.num_envs)])
+            obs["clearance"] = clearance.sector_clearance(
+                scans, angle_min, angle_increment, self.robot_radius, self.clearance_sectors
+            )
         return obs
 
     @property
@@ -626,6 +646,8 @@ class HospitalNavEnv(_Settings, gym.Env):
         people_source: "none" (default: no ``people`` key), "tracker" (tracked from the
             scan) or "ground_truth" (the simulator's people, an ablation).
         people_k: rows of the ``people`` observation.
+        clearance_sectors: 0 (default: no ``clearance`` key) or the sectors of the
+            ``clearance`` observation (``nav_core.clearance``).
     """
 
     metadata: ClassVar[dict[str, Any]] = {"render_modes": ["rgb_array"], "render_fps": 10}
@@ -642,15 +664,28 @@ class HospitalNavEnv(_Settings, gym.Env):
         episodes: EpisodeSource | None = None,
         people_source: str = "none",
         people_k: int = 6,
+        clearance_sectors: int = 0,
     ) -> None:
         if render_mode not in (None, "rgb_array"):
             raise ConfigError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
         self._core = _Core(
-            1, reward, split, map, n_pedestrians, config, task, episodes, people_source, people_k
+            1,
+            reward,
+            split,
+            map,
+            n_pedestrians,
+            config,
+            task,
+            episodes,
+            people_source,
+            people_k,
+            clearance_sectors=clearance_sectors,
         )
         size = self._core.observe()["costmap"].shape[1]
         low, high = self._core.action_low, self._core.action_high
-        self.observation_space = _observation_space(size, low, high, self._core.observed_people)
+        self.observation_space = _observation_space(
+            size, low, high, self._core.observed_people, self._core.clearance_sectors
+        )
         self.action_space = spaces.Box(low, high, dtype=np.float32)
         self.render_mode = render_mode
         self.reward_kind = reward
@@ -814,6 +849,7 @@ class HospitalNavVectorEnv(_Settings, VectorEnv):
         people_source: str = "none",
         people_k: int = 6,
         randomize: Mapping[str, Any] | None = None,
+        clearance_sectors: int = 0,
     ) -> None:
         if not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
             raise ConfigError(f"num_envs must be an integer >= 1, got {num_envs!r}")
@@ -829,12 +865,13 @@ class HospitalNavVectorEnv(_Settings, VectorEnv):
             people_source,
             people_k,
             randomize,
+            clearance_sectors,
         )
         self.num_envs = int(num_envs)
         size = self._core.observe()["costmap"].shape[1]
         low, high = self._core.action_low, self._core.action_high
         self.single_observation_space = _observation_space(
-            size, low, high, self._core.observed_people
+            size, low, high, self._core.observed_people, self._core.clearance_sectors
         )
         self.single_action_space = spaces.Box(low, high, dtype=np.float32)
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
@@ -954,11 +991,13 @@ def make_vector_env(
     people_source: str = "none",
     people_k: int = 6,
     randomize: Mapping[str, Any] | None = None,
+    clearance_sectors: int = 0,
 ) -> HospitalNavVectorEnv:
     """The batched env, already reset with `seed` (when given); ``episodes``: an
     :data:`EpisodeSource` drawing every episode (``nav_core.scenarios``); ``people_source``
     and ``people_k``: the ``people`` observation (:class:`HospitalNavEnv`); ``randomize``:
-    per-episode perturbation ranges (``nav_core.perturbations``, docs/robustness.md)."""
+    per-episode perturbation ranges (``nav_core.perturbations``, docs/robustness.md);
+    ``clearance_sectors``: the ``clearance`` observation (``nav_core.clearance``)."""
     env = HospitalNavVectorEnv(
         num_envs,
         reward,
@@ -971,6 +1010,7 @@ def make_vector_env(
         people_source=people_source,
         people_k=people_k,
         randomize=randomize,
+        clearance_sectors=clearance_sectors,
     )
     if seed is not None:
         env.reset(seed=seed)

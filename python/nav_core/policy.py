@@ -88,7 +88,14 @@ class TorchPolicy:
         people = obs.get("people")
         self.people_k = int(people["shape"][0]) if people else 0
         """Rows of the ``people`` observation the policy reads (0: it reads none)."""
-        self.keys = _KEYS + (("people",) if self.people_k else ())
+        clearance = obs.get("clearance")
+        self.clearance_sectors = int(clearance["shape"][0]) if clearance else 0
+        """Sectors of the ``clearance`` observation the policy reads (0: none)."""
+        self.keys = (
+            _KEYS
+            + (("people",) if self.people_k else ())
+            + (("clearance",) if self.clearance_sectors else ())
+        )
         self.action_low = np.asarray(self.metadata["action"]["low"], dtype=np.float32)
         self.action_high = np.asarray(self.metadata["action"]["high"], dtype=np.float32)
 

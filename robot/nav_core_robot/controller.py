@@ -318,6 +318,8 @@ class NavigationController:
         self.policy = policy
         self.people_k = int(getattr(policy, "people_k", 0))
         """Rows of tracked people the policy reads (0: none)."""
+        self.clearance_sectors = int(getattr(policy, "clearance_sectors", 0))
+        """Sectors of the scan clearances the policy reads (0: none)."""
         self._people_range = math.inf
         if self.people_k:  # the env's range for the people rows (tracking.max_range)
             from nav_core import tracking
@@ -536,6 +538,14 @@ class NavigationController:
             }
             if self.people_k:
                 obs["people"] = self._people_rows(people, pose)
+            if self.clearance_sectors:  # from the scan received, as the env's
+                obs["clearance"] = self._nc.clearance.sector_clearance(
+                    scan.ranges,
+                    scan.angle_min,
+                    scan.angle_increment,
+                    self.config.robot_radius,
+                    self.clearance_sectors,
+                )
             try:
                 raw = self.policy(obs)
             except Exception as exc:

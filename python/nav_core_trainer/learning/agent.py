@@ -48,7 +48,12 @@ import torch.nn.functional as F
 from torch import nn
 
 from nav_core.env import ACTION_HIGH, ACTION_LOW
-from nav_core_trainer.learning.networks import NETWORKS, make_networks, unscale_action
+from nav_core_trainer.learning.networks import (
+    EXTRA_KEYS,
+    NETWORKS,
+    make_networks,
+    unscale_action,
+)
 from nav_core_trainer.learning.replay import OBS_KEYS, Batch
 
 __all__ = ["AgentConfig", "AgentHyperparams", "E2TD3Agent", "resolve_device"]
@@ -162,6 +167,9 @@ class AgentConfig(AgentHyperparams):
     people_k: int = 0
     """Rows of the ``people`` observation the networks read (0: none; the ``fast`` network
     only)."""
+    clearance_sectors: int = 0
+    """Sectors of the ``clearance`` observation the networks read (0: none; the ``fast``
+    network only)."""
     net_kwargs: dict[str, Any] = field(default_factory=dict)
     """Other keyword arguments of the networks (``feature_dim``, ...; see ``make_networks``)."""
 
@@ -178,20 +186,23 @@ def near_obstacle(costmap: torch.Tensor) -> torch.Tensor:
     return (centre.amax(dim=(1, 2)) >= INSCRIBED_COST).float().unsqueeze(-1)
 
 
+def _extras(o: Mapping[str, torch.Tensor]) -> tuple[torch.Tensor, ...]:
+    """The observation's extra inputs the networks read, in their order (``EXTRA_KEYS``)."""
+    return tuple(o[k] for k in EXTRA_KEYS if k in o)
+
+
 def inputs(o: Mapping[str, torch.Tensor]) -> tuple[torch.Tensor, ...]:
-    """The networks' observation arguments in order: costmap, velocity, waypoint, and the
-    people rows when the observation has them."""
-    people = (o["people"],) if "people" in o else ()
-    return (o["costmap"], o["velocity"], o["waypoint"], *people)
+    """The networks' observation arguments in order: costmap, velocity, waypoint, then the
+    people rows and the clearances when the observation has them."""
+    return (o["costmap"], o["velocity"], o["waypoint"], *_extras(o))
 
 
 def critic_inputs(
     o: Mapping[str, torch.Tensor], action_norm: torch.Tensor
 ) -> tuple[torch.Tensor, ...]:
-    """The critics' arguments: costmap, velocity, waypoint, the action, and the people rows
-    when the observation has them."""
-    people = (o["people"],) if "people" in o else ()
-    return (o["costmap"], o["velocity"], o["waypoint"], action_norm, *people)
+    """The critics' arguments: costmap, velocity, waypoint, the action, then the extra inputs
+    as :func:`inputs`."""
+    return (o["costmap"], o["velocity"], o["waypoint"], action_norm, *_extras(o))
 
 
 def _soft_update(target: nn.Module, source: nn.Module, tau: float) -> None:
@@ -226,6 +237,8 @@ class E2TD3Agent:
         )
         if config.people_k:
             kw["people_k"] = int(config.people_k)
+        if config.clearance_sectors:
+            kw["clearance_sectors"] = int(config.clearance_sectors)
         actor, critic = make_networks(config.network, **kw)
         self.actor = actor.to(self.device)
         self.critic = critic.to(self.device)
@@ -250,7 +263,7 @@ class E2TD3Agent:
         costmap = np.asarray(obs["costmap"])
         single = costmap.ndim == 2
         out = {}
-        for key in OBS_KEYS + (("people",) if self.config.people_k else ()):
+        for key in OBS_KEYS + tuple(getattr(self.actor, "extra_keys", ())):
             x = np.asarray(obs[key])
             if single:
                 x = x[None]

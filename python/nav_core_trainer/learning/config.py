@@ -117,6 +117,10 @@ class TrainConfig:
     docs/tracking.md)."""
     people_k: int = 6
     """Rows of the ``people`` observation (the nearest people) with ``people_source``."""
+    clearance_sectors: int = 0
+    """The ``clearance`` observation: per sector around the robot, the footprint distance to
+    the nearest scan return, finer than the costmap's cells (``nav_core.clearance``; 0: none,
+    else 4..64 sectors; ``fast`` network only; docs/learning.md)."""
     randomize: Path | None = None
     """Domain randomisation: a YAML file of per-episode perturbation ranges for the training
     envs (``nav_core.perturbations``, docs/robustness.md; the held-out evaluation stays
@@ -213,6 +217,15 @@ def validate(cfg: TrainConfig) -> None:
             problems.append(f"people_k must be in [1, 64], got {cfg.people_k}")
         if cfg.agent.network != "fast":
             problems.append("people_source needs agent.network fast (the people input)")
+    if cfg.clearance_sectors:
+        from nav_core.clearance import check_sectors
+
+        try:
+            check_sectors(cfg.clearance_sectors)
+        except ConfigError as err:
+            problems.append(str(err))
+        if cfg.agent.network != "fast":
+            problems.append("clearance_sectors needs agent.network fast (the clearance input)")
     if cfg.randomize is not None:
         from nav_core.perturbations import load_randomization
 
@@ -295,6 +308,7 @@ ADDED_FIELDS: dict[str, Any] = {
     "task": [],
     "people_source": "none",
     "people_k": 6,
+    "clearance_sectors": 0,
     "n_step": 1,
     "max_minutes": 0.0,
     "snapshot_minutes": 0.0,

@@ -8,6 +8,7 @@ the input scaling and the action scaling inside, for any batch size >= 1. Load i
 from __future__ import annotations
 
 import copy
+import inspect
 import json
 from collections.abc import Mapping
 from pathlib import Path
@@ -16,6 +17,7 @@ from typing import Any
 import torch
 from torch import nn
 
+from nav_core.clearance import CLEARANCE_RANGE
 from nav_core.policy import METADATA_FILE, POLICY_FILE
 
 __all__ = ["export_actor"]
@@ -39,15 +41,21 @@ def export_actor(
     model = copy.deepcopy(actor).cpu().eval().to(memory_format=torch.contiguous_format)
     size = int(model.image_size)
     people_k = int(getattr(model, "people_k", 0))
+    sectors = int(getattr(model, "clearance_sectors", 0))
     example: tuple[torch.Tensor, ...] = (
         torch.zeros(2, size, size, dtype=torch.uint8),
         torch.zeros(2, 2, dtype=torch.float32),
         torch.zeros(2, 2, dtype=torch.float32),
     )
-    if people_k:
+    if people_k:  # the extra inputs in the order the network reads them (EXTRA_KEYS)
         example += (torch.zeros(2, people_k, 5, dtype=torch.float32),)
+    if sectors:
+        example += (torch.zeros(2, sectors, dtype=torch.float32),)
     batch = torch.export.Dim("batch", min=1, max=MAX_BATCH)
-    program = torch.export.export(model, example, dynamic_shapes=tuple({0: batch} for _ in example))
+    shapes: tuple[Any, ...] = tuple({0: batch} for _ in example)
+    if len(example) > 3 and _takes_extras(model):  # forward(costmap, velocity, waypoint, *extras)
+        shapes = (*shapes[:3], shapes[3:])
+    program = torch.export.export(model, example, dynamic_shapes=shapes)
     torch.export.save(program, str(out / POLICY_FILE))
     metadata = {
         "format": "nav_core.policy/1",
@@ -74,6 +82,20 @@ def export_actor(
                 if people_k
                 else {}
             ),
+            **(
+                {
+                    "clearance": {
+                        "shape": [sectors],
+                        "dtype": "float32",
+                        "units": "m",
+                        "range": CLEARANCE_RANGE,
+                        "sectors": "k spans bearings [-pi + 2 pi k / n, -pi + 2 pi (k + 1) / n)",
+                        "frame": "robot (x forward, y left)",
+                    }
+                }
+                if sectors
+                else {}
+            ),
         },
         "action": {
             "names": ["v", "w"],
@@ -86,3 +108,9 @@ def export_actor(
     }
     (out / METADATA_FILE).write_text(json.dumps(metadata, indent=2))
     return out
+
+
+def _takes_extras(model: nn.Module) -> bool:
+    """Whether ``model.forward`` takes its extra inputs as ``*extras`` (the fast actor)."""
+    params = inspect.signature(model.forward).parameters.values()
+    return any(p.kind is inspect.Parameter.VAR_POSITIONAL for p in params)

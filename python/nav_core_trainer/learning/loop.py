@@ -47,8 +47,8 @@ def make_agent(
     people_k: int = 0,
 ) -> E2TD3Agent:
     """The run's agent (``cfg.agent``) for an env with action bounds ``low``/``high``,
-    ``image_size`` costmaps and ``people_k`` people rows (0: none; its weights come from
-    torch's global RNG, seeded before)."""
+    ``image_size`` costmaps, ``people_k`` people rows (0: none) and ``cfg.clearance_sectors``
+    clearances (its weights come from torch's global RNG, seeded before)."""
     hyperparams = replace(cfg.agent, lam=agent_lam(cfg))
     return E2TD3Agent(
         AgentConfig(
@@ -59,6 +59,7 @@ def make_agent(
             device=str(resolve_device(cfg.device)),
             seed=seed,
             people_k=people_k,
+            clearance_sectors=cfg.clearance_sectors,
         )
     )
 
@@ -88,6 +89,8 @@ class TrainingRun:
             env_kw.update(env_settings(cfg))
         if cfg.people_source != "none":  # the people rows in the observation
             env_kw.update(people_source=cfg.people_source, people_k=cfg.people_k)
+        if cfg.clearance_sectors:  # the clearances in the observation
+            env_kw.update(clearance_sectors=cfg.clearance_sectors)
         train_kw: dict[str, Any] = dict(env_kw)
         if cfg.randomize is not None:  # per-episode perturbations (docs/robustness.md)
             from nav_core.perturbations import load_randomization
@@ -103,7 +106,12 @@ class TrainingRun:
         people_k = cfg.people_k if cfg.people_source != "none" else 0
         self.agent = make_agent(cfg, self.low, self.high, image_size, seeds["agent"], people_k)
         self.buffer = ReplayBuffer(
-            cfg.buffer_size, cfg.num_envs, image_size, seed=seeds["buffer"], people_k=people_k
+            cfg.buffer_size,
+            cfg.num_envs,
+            image_size,
+            seed=seeds["buffer"],
+            people_k=people_k,
+            clearance_sectors=cfg.clearance_sectors,
         )
         self.phases = run_phases(cfg)
 

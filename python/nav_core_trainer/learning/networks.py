@@ -39,6 +39,8 @@ from typing import Any
 import torch
 from torch import nn
 
+from nav_core.clearance import CLEARANCE_RANGE
+
 __all__ = [
     "NETWORKS",
     "Actor",
@@ -401,6 +403,7 @@ class FastActor(nn.Module):
         feature_dim: int = 64,
         hidden: Sequence[int] = (128, 128),
         people_k: int = 0,
+        clearance_sectors: int = 0,
     ) -> None:
         super().__init__()
         low, high = _bounds(action_low, action_high)
@@ -408,21 +411,20 @@ class FastActor(nn.Module):
         self.register_buffer("action_high", high)
         self.costmap = LeanCostmapEncoder(image_size, channels, feature_dim)
         self.scales = _Scales(torch.maximum(low.abs(), high.abs()), waypoint_scale)
-        self.people = PeopleEncoder() if people_k > 0 else None
-        people_dim = 0 if self.people is None else self.people.out_dim
-        self.head = _mlp(self.costmap.out_dim + 4 + people_dim, hidden, 2)
+        extra_dim = _init_extra_inputs(self, people_k, clearance_sectors)
+        self.head = _mlp(self.costmap.out_dim + 4 + extra_dim, hidden, 2)
         self.image_size = int(image_size)
-        self.people_k = int(people_k)
 
     def normalized(
         self,
         costmap: torch.Tensor,
         velocity: torch.Tensor,
         waypoint: torch.Tensor,
-        people: torch.Tensor | None = None,
+        *extras: torch.Tensor,
     ) -> torch.Tensor:
-        """The action in normalised units, ``tanh`` output in ``[-1, 1]``, shape ``(B, 2)``."""
-        z = _features(self, costmap, velocity, waypoint, people)
+        """The action in normalised units, ``tanh`` output in ``[-1, 1]``, shape ``(B, 2)``.
+        ``extras``: the inputs of :attr:`extra_keys`, in that order."""
+        z = _features(self, costmap, velocity, waypoint, extras)
         return torch.tanh(self.head(z))
 
     def forward(
@@ -430,10 +432,10 @@ class FastActor(nn.Module):
         costmap: torch.Tensor,
         velocity: torch.Tensor,
         waypoint: torch.Tensor,
-        people: torch.Tensor | None = None,
+        *extras: torch.Tensor,
     ) -> torch.Tensor:
         """The action in env units ``[low, high]``, shape ``(B, 2)``."""
-        a = self.normalized(costmap, velocity, waypoint, people)
+        a = self.normalized(costmap, velocity, waypoint, *extras)
         return scale_action(a, self.action_low, self.action_high)
 
 
@@ -458,14 +460,14 @@ class FastCritic(nn.Module):
         feature_dim: int = 64,
         hidden: Sequence[int] = (128, 128),
         people_k: int = 0,
+        clearance_sectors: int = 0,
     ) -> None:
         super().__init__()
         low, high = _bounds(action_low, action_high)
         self.costmap = LeanCostmapEncoder(image_size, channels, feature_dim)
         self.scales = _Scales(torch.maximum(low.abs(), high.abs()), waypoint_scale)
-        self.people = PeopleEncoder() if people_k > 0 else None
-        people_dim = 0 if self.people is None else self.people.out_dim
-        in_dim = self.costmap.out_dim + 4 + people_dim + 2
+        extra_dim = _init_extra_inputs(self, people_k, clearance_sectors)
+        in_dim = self.costmap.out_dim + 4 + extra_dim + 2
         self.head1 = _mlp(in_dim, hidden, 1)
         self.head2 = _mlp(in_dim, hidden, 1)
 
@@ -474,10 +476,10 @@ class FastCritic(nn.Module):
         costmap: torch.Tensor,
         velocity: torch.Tensor,
         waypoint: torch.Tensor,
-        people: torch.Tensor | None = None,
+        *extras: torch.Tensor,
     ) -> torch.Tensor:
-        """The shared observation features, ``(B, feature_dim + 4 [+ people features])``."""
-        return _features(self, costmap, velocity, waypoint, people)
+        """The shared observation features, ``(B, feature_dim + 4 [+ the extra inputs'])``."""
+        return _features(self, costmap, velocity, waypoint, extras)
 
     def heads(
         self, features: torch.Tensor, action_norm: torch.Tensor
@@ -496,10 +498,10 @@ class FastCritic(nn.Module):
         velocity: torch.Tensor,
         waypoint: torch.Tensor,
         action_norm: torch.Tensor,
-        people: torch.Tensor | None = None,
+        *extras: torch.Tensor,
     ) -> torch.Tensor:
         """First Q head only, shape ``(B, 1)``."""
-        features = self.features(costmap, velocity, waypoint, people)
+        features = self.features(costmap, velocity, waypoint, *extras)
         return self.q1_from_features(features, action_norm)
 
     def q2(
@@ -508,10 +510,10 @@ class FastCritic(nn.Module):
         velocity: torch.Tensor,
         waypoint: torch.Tensor,
         action_norm: torch.Tensor,
-        people: torch.Tensor | None = None,
+        *extras: torch.Tensor,
     ) -> torch.Tensor:
         """Second Q head, shape ``(B, 1)``."""
-        return self.heads(self.features(costmap, velocity, waypoint, people), action_norm)[1]
+        return self.heads(self.features(costmap, velocity, waypoint, *extras), action_norm)[1]
 
     def forward(
         self,
@@ -519,10 +521,27 @@ class FastCritic(nn.Module):
         velocity: torch.Tensor,
         waypoint: torch.Tensor,
         action_norm: torch.Tensor,
-        people: torch.Tensor | None = None,
+        *extras: torch.Tensor,
     ) -> tuple[torch.Tensor, torch.Tensor]:
         """Both heads: ``(Q1, Q2)``, each ``(B, 1)``."""
-        return self.heads(self.features(costmap, velocity, waypoint, people), action_norm)
+        return self.heads(self.features(costmap, velocity, waypoint, *extras), action_norm)
+
+
+EXTRA_KEYS = ("people", "clearance")
+"""The observation keys beyond costmap, velocity and waypoint a fast network may read, in the
+order its ``extras`` arguments take them."""
+
+
+def _init_extra_inputs(net: FastActor | FastCritic, people_k: int, clearance_sectors: int) -> int:
+    """Sets up ``net``'s extra inputs (``people``: a :class:`PeopleEncoder`; ``clearance``:
+    the sectors' clearances [m] divided by ``CLEARANCE_RANGE``) and returns their width."""
+    net.people = PeopleEncoder() if people_k > 0 else None
+    net.people_k = int(people_k)
+    net.clearance_sectors = int(clearance_sectors)
+    net.extra_keys = tuple(
+        key for key, n in zip(EXTRA_KEYS, (people_k, clearance_sectors), strict=True) if n > 0
+    )
+    return (0 if net.people is None else net.people.out_dim) + net.clearance_sectors
 
 
 def _features(
@@ -530,15 +549,22 @@ def _features(
     costmap: torch.Tensor,
     velocity: torch.Tensor,
     waypoint: torch.Tensor,
-    people: torch.Tensor | None,
+    extras: Sequence[torch.Tensor],
 ) -> torch.Tensor:
-    """The fast networks' observation features: image, scaled (v, w, waypoint), and the
-    people's feature when the network reads people (which it then requires)."""
+    """The fast networks' observation features: image, scaled (v, w, waypoint), then each
+    extra input the network reads (``net.extra_keys``, which it then requires)."""
+    if len(extras) != len(net.extra_keys):
+        raise ValueError(
+            f"this network reads {' and '.join(net.extra_keys) or 'no extra inputs'}: pass "
+            f"them after the waypoint ((B, k, 5) people rows, (B, n) clearances), "
+            f"got {len(extras)} extra inputs"
+        )
     parts = [net.costmap(costmap), net.scales(velocity, waypoint)]
-    if net.people is not None:
-        if people is None:
-            raise ValueError("this network reads people: pass the (B, k, 5) people rows")
-        parts.append(net.people(people))
+    for key, x in zip(net.extra_keys, extras, strict=True):
+        if key == "people":
+            parts.append(net.people(x))
+        else:
+            parts.append(x.to(torch.float32) / CLEARANCE_RANGE)
     return torch.cat(parts, dim=1)
 
 
@@ -552,7 +578,7 @@ def make_networks(network: str, **kwargs: Any) -> tuple[nn.Module, nn.Module]:
     if network == "fast":
         return FastActor(**kwargs), FastCritic(**kwargs)
     if network == "paper":
-        if kwargs.pop("people_k", 0):
-            raise ValueError("the people input exists in the fast network only")
+        if kwargs.pop("people_k", 0) or kwargs.pop("clearance_sectors", 0):
+            raise ValueError("the people and clearance inputs exist in the fast network only")
         return Actor(**kwargs), Critic(**kwargs)
     raise ValueError(f"unknown network {network!r}; expected one of {list(NETWORKS)}")

@@ -70,10 +70,18 @@ class ReplayBuffer:
         seed: seed of the buffer's own sampling generator (saved in :meth:`state_dict`).
         people_k: rows of the ``people`` observation, stored beside the others (0: none);
             ``float32 (k, 5)``, 20 k bytes per row.
+        clearance_sectors: sectors of the ``clearance`` observation, stored beside the others
+            (0: none); ``float32 (n,)``, 4 n bytes per row.
     """
 
     def __init__(
-        self, capacity: int, num_envs: int, image_size: int = 60, seed: int = 0, people_k: int = 0
+        self,
+        capacity: int,
+        num_envs: int,
+        image_size: int = 60,
+        seed: int = 0,
+        people_k: int = 0,
+        clearance_sectors: int = 0,
     ) -> None:
         if num_envs < 1:
             raise ValueError(f"num_envs must be >= 1, got {num_envs}")
@@ -93,7 +101,10 @@ class ReplayBuffer:
         self.people_k = int(people_k)
         if self.people_k:
             self.people = np.zeros((n, c, self.people_k, 5), dtype=np.float32)
-        self.obs_keys = OBS_KEYS + (("people",) if self.people_k else ())
+        self.clearance_sectors = int(clearance_sectors)
+        if self.clearance_sectors:
+            self.clearance = np.zeros((n, c, self.clearance_sectors), dtype=np.float32)
+        self.obs_keys = OBS_KEYS + self._optional_arrays()
         self.action = np.zeros((n, c, 2), dtype=np.float32)
         self.expert_action = np.zeros((n, c, 2), dtype=np.float32)
         self.reward = np.zeros((n, c), dtype=np.float32)
@@ -293,8 +304,15 @@ class ReplayBuffer:
     )  # fmt: skip
 
     def _arrays(self) -> tuple[str, ...]:
-        """The arrays a checkpoint holds (``people`` only when stored)."""
-        return self._ARRAYS + (("people",) if self.people_k else ())
+        """The arrays a checkpoint holds (``people`` and ``clearance`` only when stored)."""
+        return self._ARRAYS + self._optional_arrays()
+
+    def _optional_arrays(self) -> tuple[str, ...]:
+        """The observation arrays stored only when the observation has them, in the order the
+        networks read them (``networks.EXTRA_KEYS``)."""
+        return (("people",) if self.people_k else ()) + (
+            ("clearance",) if self.clearance_sectors else ()
+        )
 
     def state_dict(self) -> dict[str, Any]:
         """Everything needed to restore the buffer exactly (arrays are not copied)."""

@@ -35,19 +35,21 @@ __all__ = [
 
 def make_tuning_env(cfg: TuneConfig, num_envs: int) -> Any:
     """A vector env of ``num_envs`` worlds on the tuning's map, split, crowd and step cap, with
-    the behaviour policy's engine planner as its expert when the policy is a planner name."""
+    the behaviour policy's engine planner as its expert when the policy is a planner name, and
+    the observation a learned policy reads (people rows, clearances)."""
     import nav_core
     from nav_core import controllers
     from nav_core.world import parse_overrides
 
-    expert = controllers.env_task(parse_policy(cfg.policy))
+    spec = parse_policy(cfg.policy)
     return nav_core.make_vector_env(
         num_envs,
         split=cfg.split,
         map=resolve_map(cfg.map),
         n_pedestrians=cfg.n_pedestrians,
         config=parse_overrides(cfg.world),
-        task={"task.max_steps": cfg.max_steps, **expert},
+        task={"task.max_steps": cfg.max_steps, **controllers.env_task(spec)},
+        **controllers.env_people(spec),
     )
 
 

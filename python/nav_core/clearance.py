@@ -1,0 +1,68 @@
+"""Footprint clearance by direction, from the scan: the policy's fine view of what is close.
+
+The costmap's 0.1 m cells cannot tell a robot 2 cm from a wall from one 8 cm away, and that
+is where DWA's answer changes (turn in place or back off against creep on): a policy that
+sees only the costmap learns the mean of the two and grazes the wall (docs/learning.md,
+"Why the policy alone touches walls"). The ``clearance`` observation gives, for each of
+``sectors`` equal sectors around the robot, the footprint distance [m] to the nearest scan
+return in it, clipped to ``[0, CLEARANCE_RANGE]``. Sector ``k`` spans the robot-frame
+bearings ``[-pi + k * 2 pi / sectors, -pi + (k + 1) * 2 pi / sectors)`` (0 is straight ahead,
+counter-clockwise positive). Readings that are not finite and non-negative (REP 117's NaN and
+inf, a dropped beam) are not returns, as in the costmap; a sector with no return (or no beam:
+a 270 degree lidar's back) reads ``CLEARANCE_RANGE``.
+
+The env (``clearance_sectors``) and the robot node compute it with this one function.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import numpy.typing as npt
+
+from nav_core.errors import ConfigError
+
+CLEARANCE_RANGE = 1.0
+"""[m] clearances are clipped to this: beyond it nothing about a return matters to contact."""
+
+MAX_SECTORS = 64
+
+
+def check_sectors(sectors: object) -> int:
+    """``sectors`` as an int, ConfigError unless 0 (no clearance observation) or 4..64."""
+    ok = isinstance(sectors, int | np.integer) and not isinstance(sectors, bool)
+    if not ok or not (sectors == 0 or 4 <= int(sectors) <= MAX_SECTORS):  # type: ignore[operator]
+        raise ConfigError(
+            f"clearance_sectors must be 0 (none) or an integer in [4, {MAX_SECTORS}], "
+            f"got {sectors!r}"
+        )
+    return int(sectors)  # type: ignore[call-overload]
+
+
+def sector_of_beams(n_beams: int, angle_min: float, angle_increment: float, sectors: int):
+    """``int (n_beams,)``: the sector of each beam (bearing ``angle_min + i * increment``)."""
+    bearings = angle_min + angle_increment * np.arange(n_beams, dtype=np.float64)
+    wrapped = np.mod(bearings + math.pi, 2.0 * math.pi)
+    return np.minimum((wrapped * (sectors / (2.0 * math.pi))).astype(np.int64), sectors - 1)
+
+
+def sector_clearance(
+    ranges: npt.ArrayLike,
+    angle_min: float,
+    angle_increment: float,
+    radius: float,
+    sectors: int,
+) -> np.ndarray:
+    """``float32 (..., sectors)``: per sector, the footprint clearance ``range - radius`` [m]
+    of its nearest return, clipped to ``[0, CLEARANCE_RANGE]``. ``ranges``: one scan
+    ``(B,)`` or a stack ``(N, B)`` [m], robot frame."""
+    r = np.asarray(ranges, dtype=np.float64)
+    sector = sector_of_beams(r.shape[-1], angle_min, angle_increment, sectors)
+    with np.errstate(invalid="ignore"):
+        is_return = np.isfinite(r) & (r >= 0.0)
+    gap = np.where(is_return, r - radius, np.inf)
+    out = np.full((*r.shape[:-1], sectors), np.inf)
+    for k in np.unique(sector):
+        out[..., k] = gap[..., sector == k].min(axis=-1)
+    return np.clip(out, 0.0, CLEARANCE_RANGE).astype(np.float32)
