@@ -35,7 +35,8 @@ def test_each_sector_reads_its_nearest_return_minus_the_radius() -> None:
     ranges[left + 20] = np.nan  # not returns (REP 117), whatever their place
     ranges[ahead - 3] = -np.inf
     c = sector_clearance(ranges, ANGLE_MIN, ANGLE_INC, radius=0.3, sectors=16)
-    assert c.dtype == np.float32 and c.shape == (16,)
+    assert c.dtype == np.float32
+    assert c.shape == (16,)
     assert c[8] == pytest.approx(0.10, abs=1e-6)
     assert c[12] == 0.0
     rest = np.delete(c, [8, 12])
@@ -135,7 +136,8 @@ def test_a_run_with_clearances_exports_a_policy_that_evaluate_and_the_robot_feed
 
     spec = controllers.parse(str(result.export))
     kwargs = controllers.env_people(spec)
-    assert kwargs["clearance_sectors"] == 12 and kwargs["people_k"] == 2
+    assert kwargs["clearance_sectors"] == 12
+    assert kwargs["people_k"] == 2
 
     # on the robot, the same function of the received scan
     fed: list[dict[str, np.ndarray]] = []
@@ -158,3 +160,26 @@ def test_a_run_with_clearances_exports_a_policy_that_evaluate_and_the_robot_feed
     want = sector_clearance(ranges, ANGLE_MIN, ANGLE_INC, radius, 12)
     np.testing.assert_array_equal(fed[-1]["clearance"], want)
     assert fed[-1]["clearance"][6] == pytest.approx(0.5 - radius)
+
+
+def test_the_clearance_table_bins_each_step_by_its_footprint_distance(tmp_path: Path) -> None:
+    import importlib.util
+
+    path = Path(__file__).resolve().parents[1] / "tools" / "clearance_by_distance.py"
+    spec = importlib.util.spec_from_file_location("clearance_by_distance", path)
+    assert spec is not None
+    assert spec.loader is not None
+    tool: Any = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(tool)
+    # three steps at 1 cm (DWA turns in place twice, the actor never) and one at 5 cm
+    np.savez(
+        tmp_path / "e.npz",
+        min_obstacle_distance=np.array([0.01, 0.01, 0.01, 0.05]),
+        expert_action=np.array([[0.0, 0.5], [-0.15, 0.0], [0.3, 0.0], [0.4, 0.0]]),
+        action=np.array([[0.2, 0.0], [0.2, 0.0], [0.2, 0.0], [0.1, 0.0]]),
+    )
+    rows = tool.table([str(tmp_path / "e.npz")]).splitlines()
+    assert rows[0] == "1 episodes, 4 steps"
+    assert rows[4] == "| 0.00–0.02 | 3 | 66.7 | +0.05 | 0.0 | +0.20 |"
+    assert rows[5] == "| 0.04–0.06 | 1 | 0.0 | +0.40 | 0.0 | +0.10 |"
+    assert len(rows) == 6  # empty bins are left out
