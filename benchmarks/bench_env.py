@@ -63,8 +63,12 @@ def bench_single(steps: int, seed: int, repeats: int) -> dict[str, float]:
     return summary(runs)
 
 
-def bench_batched(num_envs: int, batch_steps: int, seed: int, repeats: int) -> dict[str, float]:
-    env = nav_core.make_vector_env(num_envs, split="train", seed=seed)
+def bench_batched(
+    num_envs: int, batch_steps: int, seed: int, repeats: int, clearance_sectors: int = 0
+) -> dict[str, float]:
+    env = nav_core.make_vector_env(
+        num_envs, split="train", seed=seed, clearance_sectors=clearance_sectors
+    )
     _obs, info = env.reset(seed=seed)
     runs = []
     for _ in range(repeats):
@@ -84,9 +88,23 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--repeats", type=int, default=5, help="timed runs per figure")
     parser.add_argument("--out", type=Path, default=RESULTS / "env.json", help="result JSON")
+    parser.add_argument(
+        "--clearance-sectors",
+        type=int,
+        default=0,
+        help="also time the batched env with the clearance observation of this many sectors",
+    )
     args = parser.parse_args()
     single = bench_single(args.steps, args.seed, args.repeats)
     batched = bench_batched(args.num_envs, args.batch_steps, args.seed, args.repeats)
+    rows = [("single", single), (f"batched x{args.num_envs}", batched)]
+    with_clearance = None
+    if args.clearance_sectors:
+        with_clearance = bench_batched(
+            args.num_envs, args.batch_steps, args.seed, args.repeats, args.clearance_sectors
+        )
+        name = f"batched x{args.num_envs}, {args.clearance_sectors} clearance sectors"
+        rows.append((name, with_clearance))
     load = os.getloadavg()
     result = {
         "date": time.strftime("%Y-%m-%d %H:%M:%S UTC", time.gmtime()),
@@ -99,10 +117,16 @@ def main() -> None:
         "single": single,
         "batched": {"num_envs": args.num_envs, **batched},
     }
+    if with_clearance is not None:
+        result["batched_clearance"] = {
+            "num_envs": args.num_envs,
+            "clearance_sectors": args.clearance_sectors,
+            **with_clearance,
+        }
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(json.dumps(result, indent=2))
     print("| env | steps/s (median) | range | CPU-s per s |\n|---|---|---|---|")
-    for name, r in [("single", single), (f"batched x{args.num_envs}", batched)]:
+    for name, r in rows:
         print(
             f"| {name} (DWA expert every step) | {r['steps_per_s']:.0f} | "
             f"{r['min_steps_per_s']:.0f}-{r['max_steps_per_s']:.0f} | {r['cpu_s_per_s']:.2f} |"
