@@ -183,3 +183,32 @@ def test_the_clearance_table_bins_each_step_by_its_footprint_distance(tmp_path: 
     assert rows[4] == "| 0.00–0.02 | 3 | 66.7 | +0.05 | 0.0 | +0.20 |"
     assert rows[5] == "| 0.04–0.06 | 1 | 0.0 | +0.40 | 0.0 | +0.10 |"
     assert len(rows) == 6  # empty bins are left out
+
+
+def test_the_critic_survey_reads_a_run_and_ranks_the_actions_it_compares(tmp_path: Path) -> None:
+    import importlib.util
+
+    from nav_core_trainer.learning.config import AgentHyperparams, TrainConfig
+    from nav_core_trainer.learning.train import train
+
+    path = Path(__file__).resolve().parents[1] / "tools" / "critic_at_walls.py"
+    spec = importlib.util.spec_from_file_location("critic_at_walls", path)
+    assert spec is not None
+    assert spec.loader is not None
+    tool: Any = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(tool)
+    cfg = TrainConfig(
+        total_steps=64, num_envs=2, out=tmp_path / "runs", map="empty_room", n_pedestrians=2,
+        prefill_steps=32, batch_size=8, buffer_size=500, eval_every=0, eval_episodes=1,
+        checkpoint_every=64, warm_start_bc_steps=2, warm_start_critic_steps=2, log_every=32,
+        device="cpu", torch_threads=1, progress=False, clearance_sectors=8,
+        agent=AgentHyperparams(net_channels=(4, 8), net_hidden=(32, 16)),
+    )  # fmt: skip
+    run = train(cfg, env_factory=None).export.parent
+    # every step counts as near a wall: the survey compares the three actions at each one
+    s = tool.survey(run, steps=5, within=100.0, seed=0, num_envs=2)
+    assert s["near_steps"] == 10
+    assert 0 <= s["disagree_steps"] <= 10
+    if s["disagree_steps"]:
+        assert 0.0 <= s["critic_prefers_actor_pct"] <= 100.0
+    assert np.isfinite(s["q_spread"])
