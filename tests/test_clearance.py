@@ -24,6 +24,33 @@ ANGLE_MIN = -math.pi
 ANGLE_INC = 2 * math.pi / N
 
 
+def _tool(name: str) -> Any:
+    """The module of ``tools/<name>.py``."""
+    import importlib.util
+
+    path = Path(__file__).resolve().parents[1] / "tools" / f"{name}.py"
+    spec = importlib.util.spec_from_file_location(name, path)
+    assert spec is not None
+    assert spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def _tiny_run(out: Path, **overrides: Any) -> Any:
+    """The TrainConfig of a run of a few seconds on the empty room, with ``overrides``."""
+    from nav_core_trainer.learning.config import AgentHyperparams, TrainConfig
+
+    settings: dict[str, Any] = dict(
+        total_steps=64, num_envs=2, out=out, map="empty_room", n_pedestrians=3,
+        prefill_steps=32, batch_size=8, buffer_size=500, eval_every=0, eval_episodes=1,
+        checkpoint_every=64, warm_start_bc_steps=2, warm_start_critic_steps=2, log_every=32,
+        device="cpu", torch_threads=1, progress=False,
+        agent=AgentHyperparams(net_channels=(4, 8), net_hidden=(32, 16)),
+    )  # fmt: skip
+    return TrainConfig(**{**settings, **overrides})
+
+
 def test_each_sector_reads_its_nearest_return_minus_the_radius() -> None:
     ranges = np.full(N, np.inf, np.float32)
     bearings = ANGLE_MIN + ANGLE_INC * np.arange(N)
@@ -96,7 +123,6 @@ def test_a_run_with_clearances_exports_a_policy_that_evaluate_and_the_robot_feed
     from nav_core.supervisor import Supervisor
     from nav_core_robot import convert
     from nav_core_robot.controller import ControllerConfig, NavigationController
-    from nav_core_trainer.learning.config import AgentHyperparams, TrainConfig
     from nav_core_trainer.learning.train import train
 
     seen: list[dict[str, Any]] = []
@@ -105,14 +131,10 @@ def test_a_run_with_clearances_exports_a_policy_that_evaluate_and_the_robot_feed
         seen.append(kw)
         return nav_core.make_vector_env(num_envs, **kw)
 
-    cfg = TrainConfig(
-        total_steps=64, num_envs=2, out=tmp_path / "runs", map="empty_room", n_pedestrians=3,
-        prefill_steps=32, batch_size=8, buffer_size=500, eval_every=0, eval_episodes=1,
-        checkpoint_every=64, warm_start_bc_steps=2, warm_start_critic_steps=2, log_every=32,
-        device="cpu", torch_threads=1, progress=False, clearance_sectors=12,
-        people_source="ground_truth", people_k=2,  # both extra inputs: their order matters
-        agent=AgentHyperparams(net_channels=(4, 8), net_hidden=(32, 16)),
-    )  # fmt: skip
+    # both extra inputs, people rows and clearances: their order matters
+    cfg = _tiny_run(
+        tmp_path / "runs", clearance_sectors=12, people_source="ground_truth", people_k=2
+    )
     result = train(cfg, env_factory=factory)
     assert all(kw["clearance_sectors"] == 12 for kw in seen)
     meta = json.loads((result.export / "policy.json").read_text())
@@ -163,14 +185,7 @@ def test_a_run_with_clearances_exports_a_policy_that_evaluate_and_the_robot_feed
 
 
 def test_the_clearance_table_bins_each_step_by_its_footprint_distance(tmp_path: Path) -> None:
-    import importlib.util
-
-    path = Path(__file__).resolve().parents[1] / "tools" / "clearance_by_distance.py"
-    spec = importlib.util.spec_from_file_location("clearance_by_distance", path)
-    assert spec is not None
-    assert spec.loader is not None
-    tool: Any = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(tool)
+    tool = _tool("clearance_by_distance")
     # three steps at 1 cm (DWA turns in place twice, the actor never) and one at 5 cm
     np.savez(
         tmp_path / "e.npz",
@@ -186,24 +201,10 @@ def test_the_clearance_table_bins_each_step_by_its_footprint_distance(tmp_path: 
 
 
 def test_the_critic_survey_reads_a_run_and_ranks_the_actions_it_compares(tmp_path: Path) -> None:
-    import importlib.util
-
-    from nav_core_trainer.learning.config import AgentHyperparams, TrainConfig
     from nav_core_trainer.learning.train import train
 
-    path = Path(__file__).resolve().parents[1] / "tools" / "critic_at_walls.py"
-    spec = importlib.util.spec_from_file_location("critic_at_walls", path)
-    assert spec is not None
-    assert spec.loader is not None
-    tool: Any = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(tool)
-    cfg = TrainConfig(
-        total_steps=64, num_envs=2, out=tmp_path / "runs", map="empty_room", n_pedestrians=2,
-        prefill_steps=32, batch_size=8, buffer_size=500, eval_every=0, eval_episodes=1,
-        checkpoint_every=64, warm_start_bc_steps=2, warm_start_critic_steps=2, log_every=32,
-        device="cpu", torch_threads=1, progress=False, clearance_sectors=8,
-        agent=AgentHyperparams(net_channels=(4, 8), net_hidden=(32, 16)),
-    )  # fmt: skip
+    tool = _tool("critic_at_walls")
+    cfg = _tiny_run(tmp_path / "runs", n_pedestrians=2, clearance_sectors=8)
     run = train(cfg, env_factory=None).export.parent
     # every step counts as near a wall: the survey compares the three actions at each one
     s = tool.survey(run, steps=5, within=100.0, seed=0, num_envs=2)
