@@ -1,9 +1,9 @@
 """Footprint clearance by direction, from the scan: the policy's fine view of what is close.
 
-The costmap's 0.1 m cells cannot tell a robot 2 cm from a wall from one 8 cm away, and that
-is where DWA's answer changes (turn in place or back off against creep on): a policy that
-sees only the costmap learns the mean of the two and grazes the wall (docs/learning.md,
-"Why the policy alone touches walls"). The ``clearance`` observation gives, for each of
+The costmap's 0.1 m cells hardly tell a robot 2 cm from a wall from one 8 cm away, and that
+is where DWA's answer changes (turn in place or back off against creep on; docs/learning.md,
+"What the costmap cannot see", where this observation is measured as a lever on the policy's
+wall grazes: alone it does not remove them). The ``clearance`` observation gives, for each of
 ``sectors`` equal sectors around the robot, the footprint distance [m] to the nearest scan
 return in it, clipped to ``[0, CLEARANCE_RANGE]``. Sector ``k`` spans the robot-frame
 bearings ``[-pi + k * 2 pi / sectors, -pi + (k + 1) * 2 pi / sectors)`` (0 is straight ahead,
