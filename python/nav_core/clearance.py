@@ -16,6 +16,7 @@ The env (``clearance_sectors``) and the robot node compute it with this one func
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -40,11 +41,25 @@ def check_sectors(sectors: object) -> int:
     return int(sectors)  # type: ignore[call-overload]
 
 
-def sector_of_beams(n_beams: int, angle_min: float, angle_increment: float, sectors: int):
+def sector_of_beams(
+    n_beams: int, angle_min: float, angle_increment: float, sectors: int
+) -> np.ndarray:
     """``int (n_beams,)``: the sector of each beam (bearing ``angle_min + i * increment``)."""
     bearings = angle_min + angle_increment * np.arange(n_beams, dtype=np.float64)
     wrapped = np.mod(bearings + math.pi, 2.0 * math.pi)
     return np.minimum((wrapped * (sectors / (2.0 * math.pi))).astype(np.int64), sectors - 1)
+
+
+@functools.lru_cache(maxsize=16)
+def _grouping(
+    n_beams: int, angle_min: float, angle_increment: float, sectors: int
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The beams sorted by sector, where each sector's run starts, and which sectors have
+    beams (one scan geometry's, kept: every step of an env has the same)."""
+    sector = sector_of_beams(n_beams, angle_min, angle_increment, sectors)
+    order = np.argsort(sector, kind="stable")
+    present, starts = np.unique(sector[order], return_index=True)
+    return order, starts, present
 
 
 def sector_clearance(
@@ -57,12 +72,13 @@ def sector_clearance(
     """``float32 (..., sectors)``: per sector, the footprint clearance ``range - radius`` [m]
     of its nearest return, clipped to ``[0, CLEARANCE_RANGE]``. ``ranges``: one scan
     ``(B,)`` or a stack ``(N, B)`` [m], robot frame."""
-    r = np.asarray(ranges, dtype=np.float64)
-    sector = sector_of_beams(r.shape[-1], angle_min, angle_increment, sectors)
+    r = np.asarray(ranges, dtype=np.float32)
+    order, starts, present = _grouping(
+        r.shape[-1], float(angle_min), float(angle_increment), int(sectors)
+    )
     with np.errstate(invalid="ignore"):
         is_return = np.isfinite(r) & (r >= 0.0)
-    gap = np.where(is_return, r - radius, np.inf)
-    out = np.full((*r.shape[:-1], sectors), np.inf)
-    for k in np.unique(sector):
-        out[..., k] = gap[..., sector == k].min(axis=-1)
-    return np.clip(out, 0.0, CLEARANCE_RANGE).astype(np.float32)
+    gap = np.where(is_return, r - np.float32(radius), np.float32(np.inf))
+    out = np.full((*r.shape[:-1], sectors), np.inf, dtype=np.float32)
+    out[..., present] = np.minimum.reduceat(gap[..., order], starts, axis=-1)
+    return np.clip(out, 0.0, CLEARANCE_RANGE, out=out)
