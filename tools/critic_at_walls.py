@@ -26,7 +26,7 @@ from nav_core_trainer.learning.agent import critic_inputs
 from nav_core_trainer.learning.config import (
     AgentHyperparams,
     TrainConfig,
-    env_settings,
+    env_kwargs,
     upgrade_config_json,
 )
 from nav_core_trainer.learning.loop import make_agent
@@ -38,7 +38,7 @@ STOP_SPEED = 0.05  # [m/s] at or below: standing, turning in place or backing of
 def load_run(run: Path) -> tuple[TrainConfig, Any]:
     """The run's TrainConfig and its agent with the last checkpoint's weights."""
     saved = upgrade_config_json(json.loads((run / "config.json").read_text()))
-    agent = AgentHyperparams(**{**saved.pop("agent")})
+    agent = AgentHyperparams(**saved.pop("agent"))
     known = TrainConfig.__dataclass_fields__
     cfg = TrainConfig(**{k: v for k, v in saved.items() if k in known}, agent=agent)
     low = np.asarray(nav_core.env.ACTION_LOW, np.float32)
@@ -59,32 +59,24 @@ def q_min(learner: Any, obs: dict[str, torch.Tensor], action: np.ndarray) -> np.
 
 def survey(run: Path, steps: int, within: float, seed: int, num_envs: int) -> dict[str, Any]:
     cfg, learner = load_run(run)
-    kw: dict[str, Any] = {}
-    if cfg.world or cfg.task or cfg.expert != "dwa":
-        kw.update(env_settings(cfg))
-    if cfg.clearance_sectors:
-        kw["clearance_sectors"] = cfg.clearance_sectors
-    env = nav_core.make_vector_env(
-        num_envs, split="test", map=cfg.map, n_pedestrians=cfg.n_pedestrians, seed=seed, **kw
-    )
+    env = nav_core.make_vector_env(num_envs, split="test", seed=seed, **env_kwargs(cfg))
     obs, info = env.reset(seed=seed)
     rows = []
     for _ in range(steps):
         action = learner.act(obs)
-        near = np.asarray(info["min_obstacle_distance"]) < within
+        dist = np.asarray(info["min_obstacle_distance"])
+        near = dist < within
         if near.any():
             o, _ = learner._obs_to_torch({k: v[near] for k, v in obs.items()})
+            mine = action[near]
             expert = np.asarray(info["expert_action"], np.float32)[near]
-            q_actor = q_min(learner, o, action[near])
-            q_expert = q_min(learner, o, expert)
-            q_stop = q_min(learner, o, np.zeros_like(expert))
-            dist = np.asarray(info["min_obstacle_distance"])[near]
-            for i in range(int(near.sum())):
-                rows.append((dist[i], action[near][i, 0], expert[i, 0], q_actor[i], q_expert[i],
-                             q_stop[i]))  # fmt: skip
+            rows.append(np.stack([
+                dist[near], mine[:, 0], expert[:, 0], q_min(learner, o, mine),
+                q_min(learner, o, expert), q_min(learner, o, np.zeros_like(expert)),
+            ], axis=1))  # fmt: skip
         obs, _, _, _, info = env.step(action)
     env.close()
-    r = np.asarray(rows, dtype=np.float64).reshape(-1, 6)
+    r = np.concatenate(rows) if rows else np.zeros((0, 6))
     dwa_stops = r[:, 2] <= STOP_SPEED
     actor_creeps = r[:, 1] > STOP_SPEED
     disagree = dwa_stops & actor_creeps

@@ -18,6 +18,7 @@ import numpy as np
 import numpy.typing as npt
 
 from nav_core import settings_schema
+from nav_core.clearance import sector_clearance
 from nav_core.errors import ConfigError
 from nav_core.supervisor import supervise
 
@@ -539,7 +540,7 @@ class NavigationController:
             if self.people_k:
                 obs["people"] = self._people_rows(people, pose)
             if self.clearance_sectors:  # from the scan received, as the env's
-                obs["clearance"] = self._nc.clearance.sector_clearance(
+                obs["clearance"] = sector_clearance(
                     scan.ranges,
                     scan.angle_min,
                     scan.angle_increment,

@@ -18,6 +18,7 @@ __all__ = [
     "TrainConfig",
     "config_differences",
     "config_json",
+    "env_kwargs",
     "env_settings",
     "export_extra",
     "upgrade_config_json",
@@ -250,6 +251,20 @@ def env_settings(cfg: TrainConfig) -> dict[str, Any]:
     spec = controllers.parse(cfg.expert, kinds=("expert",))
     task = {**controllers.env_task(spec), **parse_overrides(cfg.task)}
     return {"config": parse_overrides(cfg.world), "task": task}
+
+
+def env_kwargs(cfg: TrainConfig) -> dict[str, Any]:
+    """The ``make_vector_env`` keyword arguments of the run's envs but the split and seed: the
+    reward, map and crowd, the expert's and the given settings, and the observation's extra
+    keys (people rows, clearances)."""
+    kw: dict[str, Any] = dict(reward=cfg.reward, map=cfg.map, n_pedestrians=cfg.n_pedestrians)
+    if cfg.world or cfg.task or cfg.expert != "dwa":  # the expert's and the given settings
+        kw.update(env_settings(cfg))
+    if cfg.people_source != "none":  # the people rows in the observation
+        kw.update(people_source=cfg.people_source, people_k=cfg.people_k)
+    if cfg.clearance_sectors:  # the clearances in the observation
+        kw.update(clearance_sectors=cfg.clearance_sectors)
+    return kw
 
 
 def _env_problems(cfg: TrainConfig) -> list[str]:

@@ -23,7 +23,7 @@ import numpy as np
 from nav_core.rollout import final_observations, step_info
 from nav_core_trainer.learning.agent import AgentConfig, E2TD3Agent, resolve_device
 from nav_core_trainer.learning.checkpoint import LoopState, load_checkpoint, save_checkpoint
-from nav_core_trainer.learning.config import TrainConfig, env_settings, export_extra
+from nav_core_trainer.learning.config import TrainConfig, env_kwargs, export_extra
 from nav_core_trainer.learning.csv_log import EPISODE_FIELDS, EVAL_FIELDS, CsvLog
 from nav_core_trainer.learning.export import export_actor
 from nav_core_trainer.learning.held_out import evaluate
@@ -82,15 +82,7 @@ class TrainingRun:
         seeds = seed_everything(cfg.seed)
         self.rng = np.random.default_rng(seeds["trainer"])
         # the env reads the map spec (nav_core.map_spec.resolve_map: "7001" is a layout seed)
-        env_kw: dict[str, Any] = dict(
-            reward=cfg.reward, map=cfg.map, n_pedestrians=cfg.n_pedestrians
-        )
-        if cfg.world or cfg.task or cfg.expert != "dwa":  # the expert's and the given settings
-            env_kw.update(env_settings(cfg))
-        if cfg.people_source != "none":  # the people rows in the observation
-            env_kw.update(people_source=cfg.people_source, people_k=cfg.people_k)
-        if cfg.clearance_sectors:  # the clearances in the observation
-            env_kw.update(clearance_sectors=cfg.clearance_sectors)
+        env_kw = env_kwargs(cfg)
         train_kw: dict[str, Any] = dict(env_kw)
         if cfg.randomize is not None:  # per-episode perturbations (docs/robustness.md)
             from nav_core.perturbations import load_randomization
