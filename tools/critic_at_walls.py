@@ -43,7 +43,8 @@ def load_run(run: Path) -> tuple[TrainConfig, Any]:
     cfg = TrainConfig(**{k: v for k, v in saved.items() if k in known}, agent=agent)
     low = np.asarray(nav_core.env.ACTION_LOW, np.float32)
     high = np.asarray(nav_core.env.ACTION_HIGH, np.float32)
-    learner = make_agent(cfg, low, high, 60, 0)
+    settings = nav_core.default_config() if cfg.speed_limit_margin else None
+    learner = make_agent(cfg, low, high, 60, 0, settings=settings)
     learner.load(run / "checkpoint" / "agent.pt")
     return cfg, learner
 

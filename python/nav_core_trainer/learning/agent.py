@@ -170,6 +170,9 @@ class AgentConfig(AgentHyperparams):
     clearance_sectors: int = 0
     """Sectors of the ``clearance`` observation the networks read (0: none; the ``fast``
     network only)."""
+    speed_limit: dict[str, float] = field(default_factory=dict)
+    """The actor's stopping-distance speed limit (``SpeedLimitSettings`` fields; empty: none;
+    needs ``clearance_sectors``). Applied to the exploration and smoothing noise's actions too."""
     net_kwargs: dict[str, Any] = field(default_factory=dict)
     """Other keyword arguments of the networks (``feature_dim``, ...; see ``make_networks``)."""
 
@@ -239,6 +242,8 @@ class E2TD3Agent:
             kw["people_k"] = int(config.people_k)
         if config.clearance_sectors:
             kw["clearance_sectors"] = int(config.clearance_sectors)
+        if config.speed_limit:
+            kw["speed_limit"] = dict(config.speed_limit)
         actor, critic = make_networks(config.network, **kw)
         self.actor = actor.to(self.device)
         self.critic = critic.to(self.device)
@@ -284,6 +289,7 @@ class E2TD3Agent:
         a = self.actor.normalized(*inputs(o)).cpu().numpy()
         if noise_std > 0.0:
             a = a + self.np_rng.normal(0.0, noise_std, size=a.shape)
+            a = self._limited(self.actor, np.clip(a, -1.0, 1.0), o)
         a = np.clip(a, -1.0, 1.0)
         low = self.low.cpu().numpy()
         high = self.high.cpu().numpy()
@@ -307,7 +313,17 @@ class E2TD3Agent:
                 * cfg.policy_noise
             )
             a_next = a_next + noise.clamp(-cfg.noise_clip, cfg.noise_clip)
+            a_next = self._limited(self.actor_target, a_next.clamp(-1.0, 1.0), nxt)
         return a_next.clamp(-1.0, 1.0)
+
+    def _limited(self, actor: nn.Module, a_norm: Any, o: Mapping[str, torch.Tensor]) -> Any:
+        """A noisy normalised action within ``actor``'s speed limit (as is; none set)."""
+        if getattr(actor, "speed_limit", None) is None:
+            return a_norm
+        as_array = isinstance(a_norm, np.ndarray)
+        a = torch.as_tensor(a_norm, dtype=torch.float32, device=self.device)
+        out = actor.limit(a, *_extras(o))
+        return out.cpu().numpy() if as_array else out
 
     @torch.no_grad()
     def critic_target_value(self, batch: Batch) -> torch.Tensor:

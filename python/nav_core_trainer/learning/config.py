@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
 from typing import Any, Literal
@@ -122,6 +123,10 @@ class TrainConfig:
     """The ``clearance`` observation: per sector around the robot, the footprint distance to
     the nearest scan return, finer than the costmap's cells (``nav_core.clearance``; 0: none,
     else 4..64 sectors; ``fast`` network only; docs/learning.md)."""
+    speed_limit_margin: float = 0.0
+    """> 0: the actor's last layer limits its linear speed to one it can brake from before
+    the nearest return ahead (or behind) less this margin [m], from the clearances (needs
+    ``clearance_sectors`` >= 16; ``nav_core_trainer.learning.speed_limit``). 0: no limit."""
     randomize: Path | None = None
     """Domain randomisation: a YAML file of per-episode perturbation ranges for the training
     envs (``nav_core.perturbations``, docs/robustness.md; the held-out evaluation stays
@@ -227,6 +232,18 @@ def validate(cfg: TrainConfig) -> None:
             problems.append(str(err))
         if cfg.agent.network != "fast":
             problems.append("clearance_sectors needs agent.network fast (the clearance input)")
+    if cfg.speed_limit_margin:
+        from nav_core_trainer.learning.speed_limit import MIN_SECTORS
+
+        if not 0.0 < cfg.speed_limit_margin <= 0.5:
+            problems.append(
+                f"speed_limit_margin must be 0 (off) or in (0, 0.5] m, got {cfg.speed_limit_margin}"
+            )
+        if cfg.clearance_sectors < MIN_SECTORS:
+            problems.append(
+                f"speed_limit_margin needs clearance_sectors >= {MIN_SECTORS} (the limit reads "
+                f"them), got {cfg.clearance_sectors}"
+            )
     if cfg.randomize is not None:
         from nav_core.perturbations import load_randomization
 
@@ -265,6 +282,19 @@ def env_kwargs(cfg: TrainConfig) -> dict[str, Any]:
     if cfg.clearance_sectors:  # the clearances in the observation
         kw.update(clearance_sectors=cfg.clearance_sectors)
     return kw
+
+
+def speed_limit(cfg: TrainConfig, settings: Mapping[str, float]) -> dict[str, float]:
+    """The actor's speed limit (``SpeedLimitSettings`` fields) for a run whose env has these
+    engine ``settings`` (footprint, braking, period); ``{}`` without one."""
+    if not cfg.speed_limit_margin:
+        return {}
+    return {
+        "radius": float(settings["robot.radius"]),
+        "accel": float(settings["robot.acc_v"]),
+        "period": float(settings["timing.control_period"]),
+        "margin": float(cfg.speed_limit_margin),
+    }
 
 
 def _env_problems(cfg: TrainConfig) -> list[str]:
@@ -324,6 +354,7 @@ ADDED_FIELDS: dict[str, Any] = {
     "people_source": "none",
     "people_k": 6,
     "clearance_sectors": 0,
+    "speed_limit_margin": 0.0,
     "n_step": 1,
     "max_minutes": 0.0,
     "snapshot_minutes": 0.0,

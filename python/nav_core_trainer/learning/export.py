@@ -19,6 +19,7 @@ from torch import nn
 
 from nav_core.clearance import CLEARANCE_RANGE
 from nav_core.policy import METADATA_FILE, POLICY_FILE
+from nav_core_trainer.learning.speed_limit import speed_limit_json
 
 __all__ = ["export_actor"]
 
@@ -102,6 +103,7 @@ def export_actor(
             "units": ["m/s", "rad/s"],
             "low": [float(x) for x in model.action_low],
             "high": [float(x) for x in model.action_high],
+            **speed_limit_json(getattr(model, "speed_limit", None)),
         },
         "torch_version": torch.__version__,
         **dict(extra or {}),

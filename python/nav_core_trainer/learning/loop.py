@@ -12,7 +12,7 @@ import signal
 import threading
 import time
 from collections import deque
-from collections.abc import Iterator
+from collections.abc import Iterator, Mapping
 from contextlib import ExitStack, contextmanager
 from dataclasses import asdict, replace
 from pathlib import Path
@@ -20,10 +20,11 @@ from typing import Any
 
 import numpy as np
 
+from nav_core.errors import ConfigError
 from nav_core.rollout import final_observations, step_info
 from nav_core_trainer.learning.agent import AgentConfig, E2TD3Agent, resolve_device
 from nav_core_trainer.learning.checkpoint import LoopState, load_checkpoint, save_checkpoint
-from nav_core_trainer.learning.config import TrainConfig, env_kwargs, export_extra
+from nav_core_trainer.learning.config import TrainConfig, env_kwargs, export_extra, speed_limit
 from nav_core_trainer.learning.csv_log import EPISODE_FIELDS, EVAL_FIELDS, CsvLog
 from nav_core_trainer.learning.export import export_actor
 from nav_core_trainer.learning.held_out import evaluate
@@ -45,10 +46,14 @@ def make_agent(
     image_size: int,
     seed: int,
     people_k: int = 0,
+    settings: Mapping[str, float] | None = None,
 ) -> E2TD3Agent:
     """The run's agent (``cfg.agent``) for an env with action bounds ``low``/``high``,
-    ``image_size`` costmaps, ``people_k`` people rows (0: none) and ``cfg.clearance_sectors``
-    clearances (its weights come from torch's global RNG, seeded before)."""
+    ``image_size`` costmaps, ``people_k`` people rows (0: none), ``cfg.clearance_sectors``
+    clearances and engine ``settings`` (the speed limit's footprint and braking; needed only
+    with ``cfg.speed_limit_margin``). Its weights come from torch's global RNG, seeded before."""
+    if cfg.speed_limit_margin and settings is None:
+        raise ConfigError("the speed limit needs the env's engine settings")
     hyperparams = replace(cfg.agent, lam=agent_lam(cfg))
     return E2TD3Agent(
         AgentConfig(
@@ -60,6 +65,7 @@ def make_agent(
             seed=seed,
             people_k=people_k,
             clearance_sectors=cfg.clearance_sectors,
+            speed_limit=speed_limit(cfg, settings or {}),
         )
     )
 
@@ -96,7 +102,10 @@ class TrainingRun:
         stack.callback(self.eval_envs.close)
         self.low, self.high, image_size = check_spaces(self.envs, cfg.num_envs)
         people_k = cfg.people_k if cfg.people_source != "none" else 0
-        self.agent = make_agent(cfg, self.low, self.high, image_size, seeds["agent"], people_k)
+        self.agent = make_agent(
+            cfg, self.low, self.high, image_size, seeds["agent"], people_k,
+            getattr(self.envs, "settings", None),
+        )  # fmt: skip
         self.buffer = ReplayBuffer(
             cfg.buffer_size,
             cfg.num_envs,

@@ -33,13 +33,14 @@ actions in the normalised ``[-1, 1]`` space.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 import torch
 from torch import nn
 
 from nav_core.clearance import CLEARANCE_RANGE
+from nav_core_trainer.learning.speed_limit import SpeedLimitSettings, StoppingSpeedLimit
 
 __all__ = [
     "NETWORKS",
@@ -404,6 +405,7 @@ class FastActor(nn.Module):
         hidden: Sequence[int] = (128, 128),
         people_k: int = 0,
         clearance_sectors: int = 0,
+        speed_limit: Mapping[str, float] | None = None,
     ) -> None:
         super().__init__()
         low, high = _bounds(action_low, action_high)
@@ -414,6 +416,13 @@ class FastActor(nn.Module):
         extra_dim = _init_extra_inputs(self, people_k, clearance_sectors)
         self.head = _mlp(self.costmap.out_dim + 4 + extra_dim, hidden, 2)
         self.image_size = int(image_size)
+        self.speed_limit: StoppingSpeedLimit | None = None
+        if speed_limit:  # the last layer: a linear speed it can stop from (speed_limit.py)
+            if not clearance_sectors:
+                raise ValueError("the speed limit reads the clearance input: clearance_sectors > 0")
+            self.speed_limit = StoppingSpeedLimit(
+                clearance_sectors, SpeedLimitSettings(**speed_limit)
+            )
 
     def normalized(
         self,
@@ -423,9 +432,22 @@ class FastActor(nn.Module):
         *extras: torch.Tensor,
     ) -> torch.Tensor:
         """The action in normalised units, ``tanh`` output in ``[-1, 1]``, shape ``(B, 2)``.
-        ``extras``: the inputs of :attr:`extra_keys`, in that order."""
+        ``extras``: the inputs of :attr:`extra_keys`, in that order. With a speed limit the
+        linear speed is the limited one (:meth:`limit`)."""
         z = _features(self, costmap, velocity, waypoint, extras)
-        return torch.tanh(self.head(z))
+        return self.limit(torch.tanh(self.head(z)), *extras)
+
+    def limit(self, a_norm: torch.Tensor, *extras: torch.Tensor) -> torch.Tensor:
+        """``a_norm`` (normalised ``(B, 2)``) with its linear speed within the speed limit
+        for these observations' clearances; unchanged without one (the trainer applies it to
+        the noisy actions too, so every action it executes or bootstraps from obeys it)."""
+        if self.speed_limit is None:
+            return a_norm
+        clearance = extras[self.extra_keys.index("clearance")]
+        lo, hi = self.action_low[0], self.action_high[0]
+        v = lo + (a_norm[:, 0] + 1.0) * 0.5 * (hi - lo)
+        v = self.speed_limit(v, clearance)
+        return torch.stack((2.0 * (v - lo) / (hi - lo) - 1.0, a_norm[:, 1]), dim=1)
 
     def forward(
         self,
@@ -575,10 +597,13 @@ def make_networks(network: str, **kwargs: Any) -> tuple[nn.Module, nn.Module]:
     family's own sizes (``channels``, ``hidden``; ``feature_dim`` for ``fast``, ``branch_dim``
     for ``paper``).
     """
+    speed_limit = kwargs.pop("speed_limit", None)  # the actor's last layer only
     if network == "fast":
-        return FastActor(**kwargs), FastCritic(**kwargs)
+        return FastActor(**kwargs, speed_limit=speed_limit), FastCritic(**kwargs)
     if network == "paper":
-        if kwargs.pop("people_k", 0) or kwargs.pop("clearance_sectors", 0):
-            raise ValueError("the people and clearance inputs exist in the fast network only")
+        if kwargs.pop("people_k", 0) or kwargs.pop("clearance_sectors", 0) or speed_limit:
+            raise ValueError(
+                "the people and clearance inputs and the speed limit exist in the fast network only"
+            )
         return Actor(**kwargs), Critic(**kwargs)
     raise ValueError(f"unknown network {network!r}; expected one of {list(NETWORKS)}")
