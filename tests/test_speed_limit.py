@@ -140,6 +140,20 @@ def test_the_actor_limits_its_linear_speed_and_keeps_its_turn() -> None:
     assert v == pytest.approx(0.0, abs=1e-6)
 
 
+def test_the_limit_passes_the_gradient_to_the_actors_own_speed() -> None:
+    # held at a wall, the actor must still learn DWA's back-off from the regulariser
+    limit = StoppingSpeedLimit(SECTORS, LIMIT)
+    v = torch.tensor([0.8, 0.8], requires_grad=True)
+    clearance = torch.cat([_clearance(_wall("ahead", 0.0)), torch.full((1, SECTORS), 1.0)])
+    out = limit(v, clearance)
+    assert out.detach().tolist() == pytest.approx([0.0, 0.8])
+    loss = (out - torch.tensor([-0.15, 0.8])).pow(2).sum()
+    loss.backward()
+    assert v.grad is not None
+    assert float(v.grad[0]) == pytest.approx(2 * 0.15)  # toward backing off
+    assert float(v.grad[1]) == pytest.approx(0.0)
+
+
 def test_the_trainers_noisy_actions_obey_the_limit(tmp_path: Path) -> None:
     from nav_core_trainer.learning.agent import AgentConfig, E2TD3Agent
 

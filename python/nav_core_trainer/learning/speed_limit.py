@@ -19,7 +19,9 @@ ahead (behind: ``phi + pi``) is the least of these over every sector and sampled
 and the linear speed is limited to the largest ``v`` with ``v T + v^2 / (2 a) <= free`` (one
 control period ``T`` at ``v``, then braking at the acceleration limit ``a``). The limit never
 excludes ``v = 0``, and a robot within the margin of a wall beside it must turn away from it
-before it drives on; the angular speed is left as the actor gives it.
+before it drives on; the angular speed is left as the actor gives it. In training the limit
+passes its gradient straight through to the actor's own speed, so the critic's and the
+regulariser's pull still reach an actor whose speed the limit holds.
 """
 
 from __future__ import annotations
@@ -114,7 +116,11 @@ class StoppingSpeedLimit(nn.Module):
 
     def forward(self, v: torch.Tensor, clearance: torch.Tensor) -> torch.Tensor:
         cap = self.admissible(self.free_travel(clearance))
-        return torch.minimum(torch.maximum(v, -cap[:, 1]), cap[:, 0])
+        limited = torch.minimum(torch.maximum(v, -cap[:, 1]), cap[:, 0])
+        # The value is the limited speed, the gradient the unlimited one's (straight through):
+        # a clamp's zero gradient would leave an actor held at a wall unable to learn DWA's
+        # back-off (measured: it froze there, docs/learning.md).
+        return v + (limited - v).detach()
 
     def extra_repr(self) -> str:
         return ", ".join(f"{k}={v}" for k, v in vars(self.settings).items())
