@@ -18,6 +18,7 @@ import pytest
 import nav_core
 from nav_core.clearance import CLEARANCE_RANGE, check_sectors, sector_clearance
 from nav_core.errors import ConfigError
+from tiny_runs import tiny_run
 
 N = 720
 ANGLE_MIN = -math.pi
@@ -35,20 +36,6 @@ def _tool(name: str) -> Any:
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     return module
-
-
-def _tiny_run(out: Path, **overrides: Any) -> Any:
-    """The TrainConfig of a run of a few seconds on the empty room, with ``overrides``."""
-    from nav_core_trainer.learning.config import AgentHyperparams, TrainConfig
-
-    settings: dict[str, Any] = dict(
-        total_steps=64, num_envs=2, out=out, map="empty_room", n_pedestrians=3,
-        prefill_steps=32, batch_size=8, buffer_size=500, eval_every=0, eval_episodes=1,
-        checkpoint_every=64, warm_start_bc_steps=2, warm_start_critic_steps=2, log_every=32,
-        device="cpu", torch_threads=1, progress=False,
-        agent=AgentHyperparams(net_channels=(4, 8), net_hidden=(32, 16)),
-    )  # fmt: skip
-    return TrainConfig(**{**settings, **overrides})
 
 
 def test_each_sector_reads_its_nearest_return_minus_the_radius() -> None:
@@ -132,7 +119,7 @@ def test_a_run_with_clearances_exports_a_policy_that_evaluate_and_the_robot_feed
         return nav_core.make_vector_env(num_envs, **kw)
 
     # both extra inputs, people rows and clearances: their order matters
-    cfg = _tiny_run(
+    cfg = tiny_run(
         tmp_path / "runs", clearance_sectors=12, people_source="ground_truth", people_k=2
     )
     result = train(cfg, env_factory=factory)
@@ -204,7 +191,7 @@ def test_the_critic_survey_reads_a_run_and_ranks_the_actions_it_compares(tmp_pat
     from nav_core_trainer.learning.train import train
 
     tool = _tool("critic_at_walls")
-    cfg = _tiny_run(tmp_path / "runs", n_pedestrians=2, clearance_sectors=8)
+    cfg = tiny_run(tmp_path / "runs", n_pedestrians=2, clearance_sectors=8)
     run = train(cfg, env_factory=None).export.parent
     # every step counts as near a wall: the survey compares the three actions at each one
     s = tool.survey(run, steps=5, within=100.0, seed=0, num_envs=2)

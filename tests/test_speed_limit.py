@@ -20,6 +20,7 @@ from hypothesis import strategies as st
 import nav_core
 from nav_core.clearance import sector_clearance
 from nav_core.errors import ConfigError
+from tiny_runs import tiny_run
 
 torch = pytest.importorskip("torch")
 
@@ -206,24 +207,11 @@ def test_a_robot_driven_straight_at_the_walls_stops_short_of_them() -> None:
     assert _drive_at_walls(_actor(vars(LIMIT), v=0.99, w=0.2)) == 0
 
 
-def _tiny_run(out: Path, **overrides: Any) -> Any:
-    from nav_core_trainer.learning.config import AgentHyperparams, TrainConfig
-
-    settings: dict[str, Any] = dict(
-        total_steps=64, num_envs=2, out=out, map="empty_room", n_pedestrians=3,
-        prefill_steps=32, batch_size=8, buffer_size=500, eval_every=0, eval_episodes=1,
-        checkpoint_every=64, warm_start_bc_steps=2, warm_start_critic_steps=2, log_every=32,
-        device="cpu", torch_threads=1, progress=False,
-        agent=AgentHyperparams(net_channels=(4, 8), net_hidden=(32, 16)),
-    )  # fmt: skip
-    return TrainConfig(**{**settings, **overrides})
-
-
 def test_a_run_with_the_limit_exports_a_policy_that_carries_it(tmp_path: Path) -> None:
     from nav_core.policy import load_policy
     from nav_core_trainer.learning.train import train
 
-    cfg = _tiny_run(tmp_path / "runs", clearance_sectors=SECTORS, speed_limit_margin=0.03)
+    cfg = tiny_run(tmp_path / "runs", clearance_sectors=SECTORS, speed_limit_margin=0.03)
     result = train(cfg)
     meta = json.loads((result.export / "policy.json").read_text())
     limit = meta["action"]["speed_limit"]
@@ -257,4 +245,4 @@ def test_a_limit_without_enough_clearance_sectors_is_refused(
     from nav_core_trainer.learning.config import validate
 
     with pytest.raises(ConfigError, match=match):
-        validate(_tiny_run(tmp_path, **overrides))
+        validate(tiny_run(tmp_path, **overrides))
