@@ -15,7 +15,6 @@ import nav_core
 pytest.importorskip("torch")
 
 from nav_core.errors import ConfigError
-from nav_core_trainer.learning.agent import AgentHyperparams
 from nav_core_trainer.learning.config import (
     TrainConfig,
     config_differences,
@@ -23,18 +22,11 @@ from nav_core_trainer.learning.config import (
     validate,
 )
 from nav_core_trainer.learning.train import train
+from tiny_runs import tiny_run
 
 
 def tiny(out: Path, **kw: Any) -> TrainConfig:
-    base: dict[str, Any] = dict(
-        total_steps=64, num_envs=2, out=out, map="empty_room", n_pedestrians=2,
-        prefill_steps=32, batch_size=8, buffer_size=500, eval_every=0, eval_episodes=1,
-        checkpoint_every=64, warm_start_bc_steps=2, warm_start_critic_steps=2, log_every=32,
-        device="cpu", torch_threads=1, progress=False,
-        agent=AgentHyperparams(net_channels=(4, 8), net_hidden=(32, 16)),
-    )  # fmt: skip
-    base.update(kw)
-    return TrainConfig(**base)
+    return tiny_run(out, **{"n_pedestrians": 2, **kw})
 
 
 def test_bad_expert_world_or_task_is_refused_before_the_run(tmp_path: Path) -> None:

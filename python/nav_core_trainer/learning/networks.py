@@ -445,9 +445,8 @@ class FastActor(nn.Module):
             return a_norm
         clearance = extras[self.extra_keys.index("clearance")]
         lo, hi = self.action_low[0], self.action_high[0]
-        v = lo + (a_norm[:, 0] + 1.0) * 0.5 * (hi - lo)
-        v = self.speed_limit(v, clearance)
-        return torch.stack((2.0 * (v - lo) / (hi - lo) - 1.0, a_norm[:, 1]), dim=1)
+        v = self.speed_limit(scale_action(a_norm[:, 0], lo, hi), clearance)
+        return torch.stack((unscale_action(v, lo, hi), a_norm[:, 1]), dim=1)
 
     def forward(
         self,
